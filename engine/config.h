@@ -1,0 +1,123 @@
+#pragma once
+//! The run configuration: one plain struct per section of the YAML schema
+//! documented in configs/README.md. `load_config` parses and validates a file;
+//! every error names the key path and the YAML line and column.
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace scales {
+
+using Vec3 = std::array<double, 3>;
+
+//! The input surface: a mesh file or a built-in shape (`builtin:NAME`).
+struct MeshSpec {
+  std::string source;                     //!< as written in the config
+  std::filesystem::path path;             //!< resolved against the config's folder; empty for built-ins
+  std::string builtin;                    //!< built-in shape name; empty for files
+  std::map<std::string, double> params;   //!< built-in shape parameters
+  bool is_builtin() const { return !builtin.empty(); }
+};
+
+//! Where scales grow (paper Fig. 2, left). Default: the whole mesh.
+struct GrowthRegionSpec {
+  enum class Kind { all, vertex_color, vertex_mask, face_list, obj_group, box, sphere, half_space };
+  Kind kind = Kind::all;
+  std::filesystem::path file;             //!< PLY with colours/mask, face list, or OBJ with groups;
+                                          //!< empty = the input mesh file itself
+  std::array<int, 3> color{0, 0, 255};    //!< vertex_color: the painted colour
+  double color_tolerance = 0.1;           //!< vertex_color: max distance in [0,1] RGB
+  std::string property = "mask";          //!< vertex_mask: PLY vertex property name
+  double threshold = 0.5;                 //!< vertex_mask: vertices with value >= threshold are in
+  std::vector<std::string> groups;        //!< obj_group: OBJ group names
+  Vec3 min{0, 0, 0}, max{0, 0, 0};        //!< box
+  Vec3 center{0, 0, 0};                   //!< sphere
+  double radius = 0;                      //!< sphere
+  Vec3 point{0, 0, 0}, normal{0, 0, 1};   //!< half_space: keeps the side `normal` points to
+  bool invert = false;                    //!< take the complement
+};
+
+//! A pinhole camera for the paper's screen-space stroke (3.1).
+struct CameraSpec {
+  Vec3 eye{0, 0, 5}, target{0, 0, 0}, up{0, 1, 0};
+  double fov_y_deg = 45;
+  int width = 1920, height = 1080;
+};
+
+//! The lateral line (3.1): a model-space polyline, an OBJ `l` file, or a
+//! screen-space stroke through a camera. Several may be given (section 6).
+struct LateralLineSpec {
+  enum class Kind { polyline, obj_file, stroke };
+  Kind kind = Kind::polyline;
+  std::vector<Vec3> points;                      //!< polyline, model space
+  std::filesystem::path file;                    //!< obj_file
+  std::vector<std::array<double, 2>> stroke;     //!< stroke, pixels (origin top-left)
+  CameraSpec camera;                             //!< stroke
+};
+
+//! A proxy model (4): a built-in name (`builtin:plate`) or a mesh file.
+struct ProxySpec {
+  std::string source = "builtin:plate";
+  std::filesystem::path path;   //!< resolved; empty for built-ins
+  std::string builtin = "plate";
+  bool is_builtin() const { return !builtin.empty(); }
+};
+
+struct ProxiesSpec {
+  ProxySpec lateral;            //!< on the lateral line's sites
+  ProxySpec other;              //!< everywhere else
+  double safety_height = 0.05;  //!< faces with a vertex above this z are unsafe to cut (4.1)
+  int fit_iterations = 20;      //!< scale-and-move rounds of the fit (4.1)
+  double stitch_shrink = 0.97;  //!< factor by which the cut proxy shrinks before stitching
+};
+
+struct FieldSpec {
+  int site_iterations = 500;     //!< first level: on the Delaunay graph of the sites
+  int surface_iterations = 500;  //!< second level: on the surface triangulation
+  double tolerance = 1e-6;       //!< max change of a direction per step
+};
+
+struct CvtSpec {
+  int iterations = 30;
+  double tolerance = 1e-4;       //!< relative energy change that stops Lloyd
+  double edge_length = 0.25;     //!< surface refinement target, as a fraction of gamma
+};
+
+struct OutputSpec {
+  std::filesystem::path path = "scales.ply";  //!< resolved against the config's folder
+  int subdivision_levels = 0;                 //!< Loop subdivision of the result (paper Fig. 1)
+};
+
+struct Config {
+  std::filesystem::path file;         //!< the config file itself (empty when built in code)
+  MeshSpec mesh;
+  GrowthRegionSpec growth_region;
+  std::vector<LateralLineSpec> lateral_lines;
+  double gamma = 0.1;                 //!< scale spacing, model units (3.1)
+  double alpha = 0.0;                 //!< anisotropy, model units (3.3)
+  ProxiesSpec proxies;
+  FieldSpec field;
+  CvtSpec cvt;
+  OutputSpec output;
+  double max_failed_fraction = 0.05;  //!< the run fails when more regions fail than this
+  int threads = 0;                    //!< 0 = all cores
+  std::uint64_t seed = 1;
+};
+
+//! Parses and validates a YAML config. `overrides` are `key.sub=value` strings
+//! (the command line's --set), applied before validation.
+//! \throw MissingFile when the config or a file it names does not exist.
+//! \throw ConfigError naming the key path and line:column of what is wrong.
+Config load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
+//! Parses a config from a string; relative paths resolve against `base_dir`.
+Config parse_config(const std::string& yaml_text, const std::filesystem::path& base_dir,
+                    const std::vector<std::string>& overrides = {},
+                    const std::string& display_name = "<config>");
+
+}  // namespace scales

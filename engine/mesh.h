@@ -1,0 +1,36 @@
+#pragma once
+//! The one surface mesh type of the pipeline: an OpenMesh triangle mesh with
+//! double-precision points. CGAL algorithms run on it directly through
+//! CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h (see surface_query.cpp).
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+
+#include <array>
+#include <cstdint>
+
+namespace scales {
+
+struct MeshTraits : public OpenMesh::DefaultTraits {
+  using Point = OpenMesh::Vec3d;
+  using Normal = OpenMesh::Vec3d;
+  using TexCoord2D = OpenMesh::Vec2d;
+  using Color = OpenMesh::Vec3uc;
+  VertexAttributes(OpenMesh::Attributes::Status);
+  FaceAttributes(OpenMesh::Attributes::Status);
+  EdgeAttributes(OpenMesh::Attributes::Status);
+  HalfedgeAttributes(OpenMesh::Attributes::PrevHalfedge);
+};
+
+using TriMesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
+using Vec2d = OpenMesh::Vec2d;
+using Vec3d = OpenMesh::Vec3d;
+using VertexHandle = TriMesh::VertexHandle;
+using FaceHandle = TriMesh::FaceHandle;
+using HalfedgeHandle = TriMesh::HalfedgeHandle;
+using EdgeHandle = TriMesh::EdgeHandle;
+
+//! Per-face property names used on output meshes (see mesh_io.h).
+inline constexpr const char* kScaleIdProperty = "scale_id";  // int, -1 = no scale
+inline constexpr const char* kProxyIdProperty = "proxy_id";  // uchar
+
+}  // namespace scales

@@ -1,0 +1,212 @@
+// Mesh writers: binary little-endian PLY (with per-face scale_id / proxy_id),
+// OBJ (scales as `g scale_<id>` groups) and OFF. The whole file is built in
+// memory, then written atomically: a temporary beside the target, flushed and
+// synced, then renamed over it. A failure leaves the target as it was.
+// Output is deterministic: the same mesh gives the same bytes.
+
+#include "engine/errors.h"
+#include "engine/mesh_io.h"
+
+#include <bit>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <string>
+#include <system_error>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace scales {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+//! Appends the shortest decimal text that reads back as exactly `value`.
+void append_number(std::string& out, double value) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, result.ptr);
+}
+
+template <class T>
+void append_le(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big)
+    for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
+  out.append(bytes, sizeof(T));
+}
+
+//! Vertex numbers 0..n-1 over the live (not deleted) vertices.
+std::vector<int> vertex_numbers(const TriMesh& mesh, int& count) {
+  std::vector<int> number(mesh.n_vertices(), -1);
+  count = 0;
+  for (const VertexHandle vh : mesh.vertices()) number[vh.idx()] = count++;
+  return number;
+}
+
+int live_faces(const TriMesh& mesh) {
+  int count = 0;
+  for ([[maybe_unused]] const FaceHandle fh : mesh.faces()) ++count;
+  return count;
+}
+
+std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
+  int n_vertices = 0;
+  const std::vector<int> number = vertex_numbers(mesh, n_vertices);
+  std::string out =
+      "ply\nformat binary_little_endian 1.0\ncomment written by scales\nelement vertex " +
+      std::to_string(n_vertices) +
+      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(live_faces(mesh)) +
+      "\nproperty list uchar int vertex_indices\n";
+  if (!attributes.scale_id.empty()) out += std::string("property int ") + kScaleIdProperty + "\n";
+  if (!attributes.proxy_id.empty()) out += std::string("property uchar ") + kProxyIdProperty + "\n";
+  out += "end_header\n";
+  out.reserve(out.size() + 24 * static_cast<std::size_t>(n_vertices) + 18 * mesh.n_faces());
+  for (const VertexHandle vh : mesh.vertices()) {
+    const Vec3d& p = mesh.point(vh);
+    for (int k = 0; k < 3; ++k) append_le<double>(out, p[k]);
+  }
+  for (const FaceHandle fh : mesh.faces()) {
+    int valence = 0;
+    for ([[maybe_unused]] const VertexHandle vh : mesh.fv_range(fh)) ++valence;
+    append_le<std::uint8_t>(out, static_cast<std::uint8_t>(valence));
+    for (const VertexHandle vh : mesh.fv_range(fh)) append_le<std::int32_t>(out, number[vh.idx()]);
+    if (!attributes.scale_id.empty()) append_le<std::int32_t>(out, attributes.scale_id[fh.idx()]);
+    if (!attributes.proxy_id.empty()) append_le<std::uint8_t>(out, attributes.proxy_id[fh.idx()]);
+  }
+  return out;
+}
+
+std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
+  int n_vertices = 0;
+  const std::vector<int> number = vertex_numbers(mesh, n_vertices);
+  std::string out = "# written by scales\n";
+  out.reserve(64 * static_cast<std::size_t>(n_vertices) + 24 * mesh.n_faces());
+  for (const VertexHandle vh : mesh.vertices()) {
+    const Vec3d& p = mesh.point(vh);
+    out += "v ";
+    append_number(out, p[0]);
+    out += ' ';
+    append_number(out, p[1]);
+    out += ' ';
+    append_number(out, p[2]);
+    out += '\n';
+  }
+  // One `g` line wherever the scale changes: the faces keep their order.
+  bool first = true;
+  int current = 0;
+  for (const FaceHandle fh : mesh.faces()) {
+    if (!attributes.scale_id.empty()) {
+      const int id = attributes.scale_id[fh.idx()];
+      if (first || id != current) {
+        out += id < 0 ? std::string("g surface\n") : "g scale_" + std::to_string(id) + "\n";
+        current = id;
+        first = false;
+      }
+    }
+    out += 'f';
+    for (const VertexHandle vh : mesh.fv_range(fh)) {
+      out += ' ';
+      out += std::to_string(number[vh.idx()] + 1);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string off_bytes(const TriMesh& mesh) {
+  int n_vertices = 0;
+  const std::vector<int> number = vertex_numbers(mesh, n_vertices);
+  std::string out = "OFF\n" + std::to_string(n_vertices) + " " + std::to_string(live_faces(mesh)) + " 0\n";
+  out.reserve(64 * static_cast<std::size_t>(n_vertices) + 24 * mesh.n_faces());
+  for (const VertexHandle vh : mesh.vertices()) {
+    const Vec3d& p = mesh.point(vh);
+    append_number(out, p[0]);
+    out += ' ';
+    append_number(out, p[1]);
+    out += ' ';
+    append_number(out, p[2]);
+    out += '\n';
+  }
+  for (const FaceHandle fh : mesh.faces()) {
+    int valence = 0;
+    for ([[maybe_unused]] const VertexHandle vh : mesh.fv_range(fh)) ++valence;
+    out += std::to_string(valence);
+    for (const VertexHandle vh : mesh.fv_range(fh)) {
+      out += ' ';
+      out += std::to_string(number[vh.idx()]);
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+//! Writes `bytes` to `target` through `target.tmp-<pid>` and a rename.
+void write_atomically(const fs::path& target, const std::string& bytes) {
+  const std::string name = target.string();
+  fs::path temporary = target;
+  temporary += ".tmp-" + std::to_string(::getpid());
+  auto fail = [&](const std::string& why, bool remove_temporary) {
+    if (remove_temporary) ::unlink(temporary.c_str());
+    throw CannotWrite(name + ": cannot write the file: " + why);
+  };
+
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) fail("cannot create " + temporary.string() + ": " + std::strerror(errno), false);
+  std::size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
+      ::close(fd);
+      fail(why, true);
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {  // EINVAL: a target that cannot sync
+    const std::string why = std::strerror(errno);
+    ::close(fd);
+    fail(why, true);
+  }
+  if (::close(fd) != 0) fail(std::strerror(errno), true);
+
+  std::error_code ec;
+  fs::rename(temporary, target, ec);
+  if (ec) fail("cannot rename " + temporary.string() + " to it: " + ec.message(), true);
+}
+
+}  // namespace
+
+void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
+  const std::string name = file.string();
+  const std::string extension = lower(file.extension().string());
+  for (const auto& [what, size] : {std::pair<const char*, std::size_t>{kScaleIdProperty, attributes.scale_id.size()},
+                                   {kProxyIdProperty, attributes.proxy_id.size()}})
+    if (size != 0 && size != mesh.n_faces())
+      throw CannotWrite(name + ": cannot write the file: " + what + " has " + std::to_string(size) +
+                        " values for " + std::to_string(mesh.n_faces()) + " faces");
+  std::string bytes;
+  if (extension == ".ply") bytes = ply_bytes(mesh, attributes);
+  else if (extension == ".obj") bytes = obj_bytes(mesh, attributes);
+  else if (extension == ".off") bytes = off_bytes(mesh);
+  else
+    throw CannotWrite(name + ": cannot write the file: unsupported output format " +
+                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
+                      " (supported: .ply, .obj, .off)");
+  write_atomically(file, bytes);
+}
+
+void write_file_atomically(const std::filesystem::path& file, const std::string& bytes) {
+  write_atomically(file, bytes);
+}
+
+}  // namespace scales

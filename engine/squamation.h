@@ -1,0 +1,66 @@
+#pragma once
+//! The plain types the global stages of section 3 hand on: scale-sites with
+//! their frames, and the regions that section 4 fills with scales.
+
+#include "engine/mesh.h"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace scales {
+
+//! An orthonormal frame on the surface: o_x in the tangent plane (the scale's
+//! orientation), o_z the surface normal, o_y = o_z x o_x (paper section 3).
+struct Frame {
+  Vec3d ox{1, 0, 0};
+  Vec3d oy{0, 1, 0};
+  Vec3d oz{0, 0, 1};
+};
+
+//! A scale-site: a point on the surface with its frame.
+struct Site {
+  Vec3d position{0, 0, 0};
+  Frame frame;
+  bool lateral = false;   //!< on a lateral line: never moves, direction held fixed
+  int line = -1;          //!< index of the lateral line that seeded it (-1: other seed)
+};
+
+//! A lateral line resolved onto the surface (paper 3.1): a dense polyline of
+//! surface points in drawing order, with its cumulative arc length and the
+//! unit curve derivative at each point (not yet projected to the tangent plane).
+struct LateralLine {
+  std::vector<Vec3d> points;
+  std::vector<double> arc_length;   //!< arc_length[0] = 0, non-decreasing
+  std::vector<Vec3d> tangents;
+  double length() const { return arc_length.empty() ? 0.0 : arc_length.back(); }
+};
+
+//! The Delaunay graph of the sites, dual of the restricted Voronoi diagram
+//! (paper 3.2): triangles are triples of sites whose regions meet at a
+//! Voronoi vertex; edges are pairs of adjacent sites, each once, smaller id first.
+struct SiteGraph {
+  std::vector<std::array<int, 3>> triangles;
+  std::vector<std::array<int, 2>> edges;
+};
+
+//! Proxy choice of a region (index into the run's proxies).
+enum class ProxyRole : std::uint8_t { lateral = 0, other = 1 };
+
+//! One scale region: a topological disk of the refined surface.
+struct Region {
+  int id = -1;
+  Site site;
+  ProxyRole proxy = ProxyRole::other;
+  std::vector<int> faces;      //!< face ids of the refined surface
+  std::vector<int> boundary;   //!< closed loop of global vertex ids, CCW seen from outside
+};
+
+//! The result of the squamation: what section 4 receives.
+struct Regions {
+  TriMesh surface;                  //!< the refined surface (region boundaries along its edges)
+  std::vector<int> face_region;     //!< per face of `surface`: region id, -1 outside the growth region
+  std::vector<Region> regions;      //!< indexed by region id
+};
+
+}  // namespace scales

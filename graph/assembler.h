@@ -1,0 +1,53 @@
+#pragma once
+//! The concurrent mesh assembler. Regions are added as they finish, from any
+//! thread, each into its own slot (no lock on the hot path). `assemble` then
+//! welds the scales to each other and to the surface kept outside the growth
+//! region by global vertex id (never by position) and orders the result by
+//! region id, so the output bytes do not depend on the thread count.
+
+#include "engine/mesh.h"
+#include "engine/mesh_io.h"
+#include "engine/scale_types.h"
+#include "engine/squamation.h"
+
+#include <atomic>
+#include <optional>
+#include <vector>
+
+namespace scales {
+
+struct AssembledMesh {
+  TriMesh mesh;
+  FaceAttributes attributes;     //!< per face: scale id (-1 = kept surface), proxy id
+  int scales_placed = 0;
+  int scales_failed = 0;         //!< regions that fell back to their surface patch
+  int genus_added = 0;           //!< sum of the placed scales' genera
+};
+
+class MeshAssembler {
+public:
+  //! \pre `regions` outlives the assembler.
+  explicit MeshAssembler(const Regions& regions);
+
+  //! Stores a region's scale. Thread-safe for distinct region ids.
+  void add(ScalePatch patch);
+  //! Marks a region as failed: it keeps its surface patch. Thread-safe.
+  void add_failure(RegionFailure failure);
+
+  int finished() const { return finished_.load(std::memory_order_relaxed); }
+
+  //! Welds everything into one mesh, ordered by region id.
+  //! \pre every region was added or failed.
+  AssembledMesh assemble() const;
+
+  //! The failures, ordered by region id.
+  std::vector<RegionFailure> failures() const;
+
+private:
+  const Regions& regions_;
+  std::vector<std::optional<ScalePatch>> patches_;
+  std::vector<std::optional<RegionFailure>> failures_;
+  std::atomic<int> finished_{0};
+};
+
+}  // namespace scales

@@ -1,0 +1,280 @@
+// The barrier stages of the run (paper section 3): thin wrappers that call
+// the stages in stages/barrier with the config's parameters, log their
+// figures and keep them for the report. Each needs the whole surface.
+
+#include "engine/builtin_shapes.h"
+#include "engine/dumps.h"
+#include "engine/errors.h"
+#include "engine/proxy.h"
+#include "graph/interrupt.h"
+#include "graph/run_state.h"
+#include "stages/barrier/cvt.h"
+#include "stages/barrier/direction_field.h"
+#include "stages/barrier/growth_region.h"
+#include "stages/barrier/lateral_line.h"
+#include "stages/barrier/refine.h"
+#include "stages/barrier/regions.h"
+#include "stages/barrier/spawn.h"
+#include "stages/barrier/voronoi.h"
+#include "stages/region/prepare_proxy.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+namespace scales {
+
+void run_barrier_stage(RunState& state, const char* name, const std::function<void()>& body) {
+  if (state.stopped) return;
+  throw_if_interrupted(name);
+  const auto start = std::chrono::steady_clock::now();
+  body();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  state.timings.set(name, seconds);
+  spdlog::info("{}: done in {:.3f} s", name, seconds);
+  if (state.options.stop_after == name) {
+    state.stopped = true;
+    spdlog::info("stopping after '{}' (--stop-after)", name);
+  }
+  // Dumps are written as soon as what they show is final for this run.
+  const std::string stage = name;
+  const bool sites_final = stage == "cvt" || (state.stopped && (stage == "sites" || stage == "field"));
+  if (sites_final && state.options.dump_sites) {
+    write_sites_ply(*state.options.dump_sites, state.sites);
+    spdlog::info("wrote sites to {}", state.options.dump_sites->string());
+  }
+  if (stage == "regions" && state.options.dump_regions) {
+    write_regions_ply(*state.options.dump_regions, state.regions);
+    spdlog::info("wrote regions to {}", state.options.dump_regions->string());
+  }
+}
+
+namespace {
+
+Json topology_json(const Topology& t) {
+  return Json::object()
+      .set("vertices", t.vertices).set("faces", t.faces).set("edges", t.edges)
+      .set("boundary_loops", t.boundary_loops).set("components", t.components)
+      .set("euler", t.euler).set("genus", t.genus).set("closed", t.closed).set("manifold", t.manifold);
+}
+
+Proxy load_role_proxy(const ProxySpec& spec, double safety_height, const char* key) {
+  Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin) : load_proxy(spec.path, safety_height);
+  try {
+    check_proxy(proxy, safety_height, spec.source);
+  } catch (const InvalidInput& e) {
+    // A proxy that cannot be cut at this safety height is a config error, caught before the run.
+    throw ConfigError(std::string(key) + ": " + e.what());
+  }
+  return proxy;
+}
+
+//! The frame at a surface point with o_x taken from the field (falls back to
+//! the previous o_x projected into the tangent plane where the field is empty).
+Frame frame_from_field(const RunState& state, const SurfacePoint& at, const Vec3d& previous_ox) {
+  Frame frame;
+  frame.oz = state.query->normal_at(at);
+  Vec3d ox = sample_field(state.surface, state.field, at, frame.oz);
+  if (ox.sqrnorm() == 0) ox = previous_ox - frame.oz * OpenMesh::dot(previous_ox, frame.oz);
+  if (ox.sqrnorm() < 1e-24) {
+    // The previous direction is normal to the surface here: any tangent will do.
+    ox = std::abs(frame.oz[0]) < 0.9 ? OpenMesh::cross(frame.oz, Vec3d(1, 0, 0))
+                                     : OpenMesh::cross(frame.oz, Vec3d(0, 1, 0));
+  }
+  frame.ox = ox.normalized();
+  frame.oy = OpenMesh::cross(frame.oz, frame.ox);
+  return frame;
+}
+
+FieldParams field_params(const Config& config, int iterations) {
+  FieldParams params;
+  params.iterations = iterations;
+  params.tolerance = config.field.tolerance;
+  return params;
+}
+
+}  // namespace
+
+void load_stage(RunState& state) {
+  const Config& config = state.config;
+  if (config.mesh.is_builtin()) {
+    state.input.mesh = make_builtin_shape(config.mesh.builtin, config.mesh.params);
+  } else {
+    state.input = read_mesh(config.mesh.path);
+    if (state.input.removed_degenerate_faces > 0)
+      spdlog::warn("{}: removed {} degenerate faces", config.mesh.path.string(),
+                   state.input.removed_degenerate_faces);
+  }
+  state.input_topology = compute_topology(state.input.mesh);
+  spdlog::info("mesh: {} vertices, {} faces, genus {}, {}", state.input_topology.vertices,
+               state.input_topology.faces, state.input_topology.genus,
+               state.input_topology.closed ? "closed" : "open");
+  state.report.set("input", topology_json(state.input_topology));
+
+  const double safety = config.proxies.safety_height;
+  const Proxy lateral = load_role_proxy(config.proxies.lateral, safety, "proxies.lateral");
+  const Proxy other = load_role_proxy(config.proxies.other, safety, "proxies.other");
+  state.proxies.clear();
+  state.proxies.push_back(prepare_proxy(lateral, static_cast<int>(ProxyRole::lateral), safety));
+  state.proxies.push_back(prepare_proxy(other, static_cast<int>(ProxyRole::other), safety));
+  Json proxies = Json::array();
+  for (const auto& p : state.proxies)
+    proxies.push(Json::object().set("id", p.id).set("name", p.name).set("triangles", p.triangles.size())
+                     .set("genus", p.genus));
+  state.report.set("proxies", std::move(proxies));
+}
+
+void growth_stage(RunState& state) {
+  const Config& config = state.config;
+  const std::vector<char> selected = select_growth_faces(state.input, config.growth_region, config.mesh.path);
+  const int selected_faces = static_cast<int>(std::count(selected.begin(), selected.end(), 1));
+
+  // Refine so that every region has enough resolution for a clean boundary.
+  RefineResult refined = refine_surface(state.input.mesh, selected, config.cvt.edge_length * config.gamma);
+  state.surface = std::move(refined.mesh);
+  state.growth_faces = std::move(refined.face_in_region);
+  state.query = std::make_unique<SurfaceQuery>(state.surface);
+  spdlog::info("growth region: {} of {} input faces; refined surface {} vertices, {} faces",
+               selected_faces, state.input.mesh.n_faces(), state.surface.n_vertices(),
+               state.surface.n_faces());
+  state.report.set("growth", Json::object()
+                                 .set("input_faces", selected_faces)
+                                 .set("refined_vertices", state.surface.n_vertices())
+                                 .set("refined_faces", state.surface.n_faces())
+                                 .set("edge_splits", refined.splits)
+                                 .set("max_edge_in_region", refined.max_edge_in_region));
+}
+
+void sites_stage(RunState& state) {
+  const Config& config = state.config;
+  std::vector<Site> seeds;
+  for (size_t i = 0; i < config.lateral_lines.size(); ++i) {
+    const LateralLineSpec& spec = config.lateral_lines[i];
+    std::vector<std::vector<Vec3d>> polylines;
+    if (spec.kind == LateralLineSpec::Kind::polyline) {
+      std::vector<Vec3d> points;
+      for (const auto& p : spec.points) points.emplace_back(p[0], p[1], p[2]);
+      polylines.push_back(std::move(points));
+    } else if (spec.kind == LateralLineSpec::Kind::obj_file) {
+      polylines = read_obj_polylines(spec.file);
+    } else {
+      int dropped = 0;
+      polylines.push_back(project_stroke(*state.query, spec, &dropped));
+      if (dropped > 0) spdlog::warn("lateral line {}: {} stroke points miss the mesh and were dropped", i, dropped);
+    }
+    for (const auto& polyline : polylines) {
+      LateralLine line = trace_lateral_line(*state.query, polyline, config.gamma / 8);
+      const int index = static_cast<int>(state.lines.size());
+      std::vector<Site> sites = place_lateral_sites(*state.query, line, state.growth_faces, config.gamma, index);
+      spdlog::info("lateral line {}: length {:.4g}, {} sites", index, line.length(), sites.size());
+      seeds.insert(seeds.end(), sites.begin(), sites.end());
+      state.lines.push_back(std::move(line));
+    }
+  }
+  if (seeds.empty())
+    throw ConfigError("lateral_line: no point of the lateral line lies in the growth region");
+
+  SpawnParams params;
+  params.gamma = config.gamma;
+  SpawnResult spawned = spawn_sites(*state.query, state.growth_faces, std::move(seeds), params);
+  state.sites = std::move(spawned.sites);
+  spdlog::info("sites: {} lateral, {} spawned, {} re-seeded ({} of {} growth components re-seeded)",
+               spawned.lateral_seeds, spawned.spawned, spawned.reseeds, spawned.reseeded_components,
+               spawned.components);
+  state.report.set("sites", Json::object()
+                                .set("lateral", spawned.lateral_seeds)
+                                .set("spawned", spawned.spawned)
+                                .set("reseeded", spawned.reseeds)
+                                .set("growth_components", spawned.components)
+                                .set("reseeded_components", spawned.reseeded_components)
+                                .set("total", state.sites.size()));
+}
+
+void field_stage(RunState& state) {
+  const Config& config = state.config;
+  // Level 1: on the Delaunay graph of the sites (dual of the restricted Voronoi diagram).
+  const VoronoiColoring coloring = color_vertices(state.surface, state.growth_faces, state.sites, config.alpha);
+  const SiteGraph graph = site_graph(state.surface, coloring);
+  const FieldResult level1 = smooth_site_directions(state.sites, graph, field_params(config, config.field.site_iterations));
+
+  // Level 2: propagated to the surface vertices by region, lateral-line vertices held.
+  std::vector<int> held;
+  std::vector<Vec3d> held_directions;
+  for (const LateralLine& line : state.lines) {
+    std::vector<Vec3d> directions;
+    const std::vector<int> vertices = nearest_vertices(*state.query, line, &directions);
+    held.insert(held.end(), vertices.begin(), vertices.end());
+    held_directions.insert(held_directions.end(), directions.begin(), directions.end());
+  }
+  state.field = smooth_surface_field(state.surface, coloring.site, state.sites, held,
+                                     field_params(config, config.field.surface_iterations), held_directions);
+
+  // Every site's o_x now comes from the field (lateral sites keep theirs).
+  for (Site& site : state.sites) {
+    if (site.lateral) continue;
+    site.frame = frame_from_field(state, state.query->closest_point(site.position), site.frame.ox);
+  }
+  spdlog::info("field: sites {} steps (energy {:.4g} -> {:.4g}), surface {} steps (energy {:.4g} -> {:.4g})",
+               level1.iterations, level1.energy_before, level1.energy_after, state.field.iterations,
+               state.field.energy_before, state.field.energy_after);
+  state.report.set("field", Json::object()
+                                .set("site_graph_edges", graph.edges.size())
+                                .set("site_graph_triangles", graph.triangles.size())
+                                .set("site_iterations", level1.iterations)
+                                .set("site_converged", level1.converged)
+                                .set("site_energy_before", level1.energy_before)
+                                .set("site_energy_after", level1.energy_after)
+                                .set("surface_iterations", state.field.iterations)
+                                .set("surface_converged", state.field.converged)
+                                .set("surface_energy_before", state.field.energy_before)
+                                .set("surface_energy_after", state.field.energy_after)
+                                .set("held_vertices", held.size()));
+}
+
+void cvt_stage(RunState& state) {
+  const Config& config = state.config;
+  CvtParams params;
+  params.max_iterations = config.cvt.iterations;
+  params.tolerance = config.cvt.tolerance;
+  params.alpha = config.alpha;
+  const DirectionAt direction_at = [&state](const SurfacePoint& at, const Vec3d& normal) {
+    return sample_field(state.surface, state.field, at, normal);
+  };
+  const CvtResult cvt = run_cvt(state.surface, state.growth_faces, state.sites, *state.query, direction_at, params);
+  Json energy = Json::array();
+  for (double e : cvt.energy) energy.push(e);
+  spdlog::info("cvt: {} Lloyd steps, energy {:.6g} -> {:.6g}{}", cvt.iterations,
+               cvt.energy.empty() ? 0.0 : cvt.energy.front(), cvt.energy.empty() ? 0.0 : cvt.energy.back(),
+               cvt.converged ? " (converged)" : "");
+  state.report.set("cvt", Json::object()
+                              .set("iterations", cvt.iterations)
+                              .set("converged", cvt.converged)
+                              .set("rejected_moves", cvt.rejected_moves)
+                              .set("empty_sites", cvt.empty_sites)
+                              .set("energy", std::move(energy)));
+}
+
+void regions_stage(RunState& state) {
+  const Config& config = state.config;
+  const VoronoiColoring coloring = color_vertices(state.surface, state.growth_faces, state.sites, config.alpha);
+  const RestrictedVoronoi rvd = subdivide_by_coloring(state.surface, state.growth_faces, coloring, state.sites, config.alpha);
+  RegionsResult result = extract_regions(rvd, state.sites);
+  state.regions = std::move(result.regions);
+  const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;
+  spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.regions.size(),
+               state.regions.surface.n_faces(), repaired, result.empty_dropped);
+  state.report.set("regions", Json::object()
+                                  .set("count", state.regions.regions.size())
+                                  .set("surface_vertices", state.regions.surface.n_vertices())
+                                  .set("surface_faces", state.regions.surface.n_faces())
+                                  .set("split_edges", rvd.split_edges)
+                                  .set("centre_vertices", rvd.centre_vertices)
+                                  .set("repaired_split", result.split_components)
+                                  .set("repaired_annuli", result.annuli)
+                                  .set("repaired_pinched", result.pinched)
+                                  .set("repaired_handles", result.bad_euler)
+                                  .set("faces_reassigned", result.faces_reassigned)
+                                  .set("empty_sites_dropped", result.empty_dropped));
+}
+
+}  // namespace scales

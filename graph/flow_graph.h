@@ -1,0 +1,31 @@
+#pragma once
+//! The whole run as one oneTBB flow graph (see build_and_run_graph).
+
+#include "graph/assembler.h"
+#include "graph/run_state.h"
+
+namespace scales {
+
+struct RegionPhaseFigures {
+  double seconds = 0;                 //!< wall time of the region phase
+  std::vector<double> step_seconds;   //!< summed over regions: flatten, fit, cut, stitch, deform
+  int fallback_flattenings = 0;       //!< regions flattened by the local parameterization
+};
+
+//! Builds the graph and runs it to the end:
+//!
+//!   load -> growth -> sites -> field -> cvt -> regions      (barrier nodes, in order)
+//!        regions --activates--> source -> limiter -> flatten -> fit -> cut -> stitch -> deform
+//!                                            ^                                               |
+//!                                            +------------- decrement <--- assemble <--------+
+//!
+//! The barriers run one after the other, each on the whole surface. Then one
+//! message per region flows through the region nodes with unlimited
+//! concurrency; the limiter bounds the regions in flight so memory stays
+//! flat; the assemble node stores each scale (or its failure) in its
+//! region's slot of `assembler`. Returns the region-phase figures (all zero
+//! when the run stopped before the regions).
+//! \throw whatever a barrier stage throws; Interrupted on SIGINT/SIGTERM.
+RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler);
+
+}  // namespace scales

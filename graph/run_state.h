@@ -1,0 +1,64 @@
+#pragma once
+//! The data of one run, filled stage by stage. The barrier stages write it in
+//! order; the region stages only read it (const), each its own region.
+
+#include "engine/config.h"
+#include "engine/mesh_io.h"
+#include "engine/scale_types.h"
+#include "engine/squamation.h"
+#include "engine/surface_field.h"
+#include "engine/surface_query.h"
+#include "engine/topology.h"
+#include "graph/json.h"
+#include "graph/pipeline.h"
+#include "graph/progress.h"
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace scales {
+
+struct RunState {
+  RunState(const Config& c, const RunOptions& o, const PipelineHooks& h)
+      : config(c), options(o), hooks(h) {}
+
+  const Config& config;
+  const RunOptions& options;
+  const PipelineHooks& hooks;
+  Json report = Json::object();        //!< per-stage figures, in stage order
+  Json timings = Json::object();       //!< per-stage wall seconds
+  bool stopped = false;                //!< --stop-after reached: later stages do nothing
+
+  // load
+  MeshData input;
+  Topology input_topology;
+  std::vector<PreparedProxy> proxies;  //!< indexed by ProxyRole
+  // growth
+  TriMesh surface;                     //!< the refined surface the squamation runs on
+  std::vector<char> growth_faces;      //!< per face of `surface`
+  std::unique_ptr<SurfaceQuery> query; //!< over `surface`
+  // sites
+  std::vector<LateralLine> lines;
+  std::vector<Site> sites;
+  // field
+  SurfaceField field;
+  // regions
+  Regions regions;
+};
+
+//! Runs a barrier stage body when the run has not stopped yet; times it,
+//! checks for a signal, and honours --stop-after.
+void run_barrier_stage(RunState& state, const char* name, const std::function<void()>& body);
+
+// The barrier stages (graph/barrier_stages.cpp), each filling its part of the state.
+void load_stage(RunState& state);
+void growth_stage(RunState& state);
+void sites_stage(RunState& state);
+void field_stage(RunState& state);
+void cvt_stage(RunState& state);
+void regions_stage(RunState& state);
+
+}  // namespace scales

@@ -1,0 +1,154 @@
+//! Anisotropic Lloyd iteration (paper 3.3; S. P. Lloyd, "Least squares
+//! quantization in PCM", 1982; Du, Faber & Gunzburger, "Centroidal Voronoi
+//! tessellations", SIAM Review 1999) on the vertex-lumped discrete measure.
+
+#include "stages/barrier/cvt.h"
+
+#include "engine/errors.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace scales {
+
+namespace {
+
+//! A third of each growth face's area to each of its corners.
+std::vector<double> vertex_masses(const TriMesh& surface, const std::vector<char>& face_in_region) {
+  std::vector<double> mass(surface.n_vertices(), 0.0);
+  for (auto f : surface.faces()) {
+    if (!face_in_region[f.idx()]) continue;
+    auto h = surface.halfedge_handle(f);
+    const Vec3d a = surface.point(surface.from_vertex_handle(h));
+    const Vec3d b = surface.point(surface.to_vertex_handle(h));
+    const Vec3d c = surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h)));
+    const double third = OpenMesh::cross(b - a, c - a).norm() / 6.0;
+    for (auto v : surface.fv_range(f)) mass[v.idx()] += third;
+  }
+  return mass;
+}
+
+double energy_of(const std::vector<double>& mass, const VoronoiColoring& coloring) {
+  double e = 0;  // serial, in vertex order: the same sum for any thread count
+  for (std::size_t i = 0; i < mass.size(); ++i)
+    if (coloring.site[i] >= 0) e += mass[i] * coloring.distance[i] * coloring.distance[i];
+  return e;
+}
+
+//! A unit tangent vector at normal `n` from `d`, else from `fallback`, else any.
+Vec3d tangent_unit(const Vec3d& d, const Vec3d& fallback, const Vec3d& n) {
+  for (const Vec3d& c : {d, fallback}) {
+    Vec3d t = c - OpenMesh::dot(c, n) * n;
+    const double len = t.norm();
+    if (len > 1e-9) return t / len;
+  }
+  const Vec3d axis = std::abs(n[0]) < 0.9 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0);
+  return OpenMesh::cross(n, axis).normalized();
+}
+
+}  // namespace
+
+double cvt_energy(const TriMesh& surface, const std::vector<char>& face_in_region,
+                  const VoronoiColoring& coloring) {
+  if (face_in_region.size() != surface.n_faces() || coloring.site.size() != surface.n_vertices())
+    throw InvalidInput("cvt_energy: the region flags or the coloring do not match the mesh");
+  return energy_of(vertex_masses(surface, face_in_region), coloring);
+}
+
+CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_region,
+                  std::vector<Site>& sites, const SurfaceQuery& query,
+                  const DirectionAt& direction_at, const CvtParams& params) {
+  if (face_in_region.size() != surface.n_faces())
+    throw InvalidInput("run_cvt: the growth-region flags have " +
+                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(surface.n_faces()) + " faces");
+  if (sites.empty()) throw InvalidInput("run_cvt: no scale-sites");
+  if (!(params.alpha >= 0)) throw InvalidInput("run_cvt: alpha must be >= 0");
+  const std::vector<double> mass = vertex_masses(surface, face_in_region);
+  const int nv = static_cast<int>(surface.n_vertices());
+  const int ns = static_cast<int>(sites.size());
+
+  CvtResult out;
+  out.coloring = color_vertices(surface, face_in_region, sites, params.alpha);
+  out.energy.push_back(energy_of(mass, out.coloring));
+  if (!(out.energy.back() > 0)) throw InvalidInput("run_cvt: the growth region has no area");
+
+  std::vector<int> start(ns + 1), members(nv);
+  std::vector<Site> moved(ns);
+  std::vector<char> rejected(ns);
+  std::vector<double> move(ns);
+  for (int it = 1; it <= params.max_iterations; ++it) {
+    // Each site's vertices, in vertex order (counting sort).
+    std::fill(start.begin(), start.end(), 0);
+    for (int v = 0; v < nv; ++v)
+      if (out.coloring.site[v] >= 0) ++start[out.coloring.site[v] + 1];
+    for (int s = 0; s < ns; ++s) start[s + 1] += start[s];
+    {
+      std::vector<int> fill(start.begin(), start.end() - 1);
+      for (int v = 0; v < nv; ++v)
+        if (out.coloring.site[v] >= 0) members[fill[out.coloring.site[v]]++] = v;
+    }
+
+    tbb::parallel_for(tbb::blocked_range<int>(0, ns, 16), [&](const tbb::blocked_range<int>& r) {
+      for (int s = r.begin(); s != r.end(); ++s) {
+        moved[s] = sites[s];
+        rejected[s] = 0;
+        move[s] = 0;
+        if (sites[s].lateral || start[s] == start[s + 1]) continue;
+        double m = 0, e_old = 0;
+        Vec3d c(0, 0, 0);
+        for (int k = start[s]; k < start[s + 1]; ++k) {
+          const int v = members[k];
+          m += mass[v];
+          c += mass[v] * surface.point(VertexHandle(v));
+          e_old += mass[v] * out.coloring.distance[v] * out.coloring.distance[v];
+        }
+        if (!(m > 0)) continue;
+        c /= m;
+        const SurfacePoint q = query.closest_point(c);
+        Site next = sites[s];
+        next.position = q.point;
+        next.frame.oz = query.normal_at(q);
+        next.frame.ox = tangent_unit(direction_at(q, next.frame.oz), sites[s].frame.ox, next.frame.oz);
+        next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
+        // With the region's vertices fixed, keep the move only if it lowers its energy.
+        double e_new = 0;
+        for (int k = start[s]; k < start[s + 1]; ++k) {
+          const int v = members[k];
+          const double d = site_distance(surface.point(VertexHandle(v)), next, params.alpha);
+          e_new += mass[v] * d * d;
+        }
+        if (e_new > e_old) {
+          rejected[s] = 1;
+          continue;
+        }
+        move[s] = (next.position - sites[s].position).norm();
+        moved[s] = next;
+      }
+    });
+    sites.swap(moved);
+    out.rejected_moves += static_cast<int>(std::count(rejected.begin(), rejected.end(), 1));
+    out.last_max_move = *std::max_element(move.begin(), move.end());
+    out.iterations = it;
+
+    out.coloring = color_vertices(surface, face_in_region, sites, params.alpha);
+    const double e = energy_of(mass, out.coloring);
+    const double e_prev = out.energy.back();
+    out.energy.push_back(e);
+    if (std::abs(e_prev - e) / e < params.tolerance) {
+      out.converged = true;
+      break;
+    }
+  }
+  std::vector<char> used(ns, 0);
+  for (int s : out.coloring.site)
+    if (s >= 0) used[s] = 1;
+  out.empty_sites = static_cast<int>(std::count(used.begin(), used.end(), 0));
+  return out;
+}
+
+}  // namespace scales

@@ -1,0 +1,125 @@
+//! Longest-edge bisection of the growth region (M.-C. Rivara, "Algorithms for
+//! refining triangular grids suitable for adaptive and multigrid techniques",
+//! IJNME 1984), in place on an OpenMesh copy of the input.
+
+#include "stages/barrier/refine.h"
+
+#include "engine/errors.h"
+
+#include <cmath>
+#include <queue>
+#include <string>
+#include <utility>
+
+namespace scales {
+
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+                            double max_edge_length) {
+  if (face_in_region.size() != input.n_faces())
+    throw InvalidInput("refine_surface: the growth-region flags have " +
+                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(input.n_faces()) + " faces");
+  if (!(max_edge_length > 0) || !std::isfinite(max_edge_length))
+    throw InvalidInput("refine_surface: the target edge length must be > 0 (got " +
+                       std::to_string(max_edge_length) + ")");
+
+  RefineResult out;
+  TriMesh& m = out.mesh;
+  m = input;
+
+  // Input faces to refine: the growth faces and those sharing a vertex with one,
+  // so that the region's boundary edges and their neighbourhood are fine too.
+  std::vector<char> vertex_touch(input.n_vertices(), 0);
+  for (auto f : input.faces())
+    if (face_in_region[f.idx()])
+      for (auto v : input.fv_range(f)) vertex_touch[v.idx()] = 1;
+  std::vector<char> origin_refined(input.n_faces(), 0);
+  for (auto f : input.faces())
+    for (auto v : input.fv_range(f)) origin_refined[f.idx()] |= vertex_touch[v.idx()];
+
+  // The origin travels with split_copy, which copies face properties to new faces.
+  OpenMesh::FPropHandleT<int> origin;
+  m.add_property(origin);
+  for (auto f : m.faces()) m.property(origin, f) = f.idx();
+
+  const double limit2 = max_edge_length * max_edge_length;
+  auto eligible = [&](EdgeHandle e) {
+    for (int i = 0; i < 2; ++i) {
+      const auto f = m.face_handle(m.halfedge_handle(e, i));
+      if (f.is_valid() && origin_refined[m.property(origin, f)]) return true;
+    }
+    return false;
+  };
+  // Max-heap on squared length; ties by lower edge id for determinism.
+  using Entry = std::pair<double, int>;
+  auto cmp = [](const Entry& a, const Entry& b) {
+    return a.first < b.first || (a.first == b.first && a.second > b.second);
+  };
+  std::priority_queue<Entry, std::vector<Entry>, decltype(cmp)> heap(cmp);
+  auto push = [&](EdgeHandle e) {
+    const double l2 = m.calc_edge_sqr_length(e);
+    if (l2 > limit2 && eligible(e)) heap.push({l2, e.idx()});
+  };
+  for (auto e : m.edges()) push(e);
+
+  // Rivara's conformity rule: an edge is bisected only once it is the longest
+  // edge of both its triangles; a longer edge of a neighbour (outside the
+  // region, say) is bisected first, so no triangle is split off-longest.
+  auto longest_other = [&](EdgeHandle e) {
+    EdgeHandle best;
+    double best_l2 = m.calc_edge_sqr_length(e);
+    for (int i = 0; i < 2; ++i) {
+      const auto f = m.face_handle(m.halfedge_handle(e, i));
+      if (!f.is_valid()) continue;
+      for (auto fe : m.fe_range(f)) {
+        const double l2 = m.calc_edge_sqr_length(fe);
+        if (l2 > best_l2) {  // strictly longer: the walk terminates
+          best_l2 = l2;
+          best = fe;
+        }
+      }
+    }
+    return best;
+  };
+  std::vector<EdgeHandle> chain;
+  auto bisect = [&](EdgeHandle e) {
+    const auto h = m.halfedge_handle(e, 0);
+    const Vec3d mid = 0.5 * (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h)));
+    const auto v = m.add_vertex(mid);
+    m.split_copy(e, v);
+    ++out.splits;
+    for (auto ve : m.ve_range(v)) push(ve);
+  };
+  while (!heap.empty()) {
+    const auto [l2, idx] = heap.top();
+    heap.pop();
+    const EdgeHandle e(idx);
+    if (m.calc_edge_sqr_length(e) != l2) continue;  // stale: the edge was split meanwhile
+    // Walk to the longest edge of the neighbourhood (lengths grow strictly), split back.
+    chain.assign(1, e);
+    while (!chain.empty()) {
+      const EdgeHandle longer = longest_other(chain.back());
+      if (longer.is_valid()) {
+        chain.push_back(longer);
+        continue;
+      }
+      bisect(chain.back());
+      chain.pop_back();
+    }
+  }
+
+  out.face_origin.resize(m.n_faces());
+  out.face_in_region.resize(m.n_faces());
+  for (auto f : m.faces()) {
+    const int o = m.property(origin, f);
+    out.face_origin[f.idx()] = o;
+    out.face_in_region[f.idx()] = face_in_region[o];
+    if (face_in_region[o])
+      for (auto e : m.fe_range(f))
+        out.max_edge_in_region = std::max(out.max_edge_in_region, m.calc_edge_length(e));
+  }
+  m.remove_property(origin);
+  return out;
+}
+
+}  // namespace scales

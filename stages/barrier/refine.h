@@ -1,0 +1,34 @@
+#pragma once
+//! Surface refinement before the restricted Voronoi diagram (paper 3): the
+//! discrete diagram of [TT97] is only as fine as the mesh, and an input may
+//! have fewer than four faces per scale (the fish at 3,300 scales). Longest-
+//! edge bisection (Rivara) of the growth region and a one-face band around it
+//! gives every region enough resolution for a clean boundary while keeping the
+//! geometry exactly: new vertices are edge midpoints, i.e. they lie on the
+//! input's edges or inside its faces, and no vertex moves.
+
+#include "engine/mesh.h"
+
+#include <vector>
+
+namespace scales {
+
+struct RefineResult {
+  TriMesh mesh;                        //!< input vertices first (same ids), new ones appended
+  std::vector<int> face_origin;        //!< per refined face: the input face it lies in
+  std::vector<char> face_in_region;    //!< per refined face: the growth flag of its origin
+  int splits = 0;                      //!< edges bisected
+  double max_edge_in_region = 0;       //!< longest edge of a refined growth face afterwards
+};
+
+//! Bisects, longest first, every edge longer than `max_edge_length` that
+//! belongs to a face lying in (or sharing a vertex with) the growth region.
+//! Splitting the globally longest eligible edge first splits each triangle's
+//! longest edge, so angles stay bounded below (no slivers). Serial and
+//! deterministic.
+//! \pre face_in_region has one entry per input face.
+//! \throw InvalidInput when sizes disagree or max_edge_length is not > 0.
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+                            double max_edge_length);
+
+}  // namespace scales

@@ -1,0 +1,291 @@
+// Hexagonal spawning of scale-sites (paper 3.1), breadth-first from the
+// lateral line, with re-seeding of the parts the expansion does not reach.
+
+#include "stages/barrier/spawn.h"
+
+#include "engine/errors.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <numeric>
+#include <optional>
+#include <string>
+#include <unordered_map>
+
+namespace scales {
+namespace {
+
+//! Normals this opposed (cos below it) belong to the two sides of a thin part.
+constexpr double kOppositeCos = -0.5;
+
+Vec3d tangent_unit(const Vec3d& v, const Vec3d& n) {
+  const Vec3d t = v - OpenMesh::dot(v, n) * n;
+  const double len = t.norm();
+  return len > 1e-12 ? t / len : Vec3d(0, 0, 0);
+}
+
+//! A unit vector orthogonal to unit n: the least aligned axis, projected.
+Vec3d any_tangent(const Vec3d& n) {
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(n[i]) < std::abs(n[k])) k = i;
+  Vec3d e(0, 0, 0);
+  e[k] = 1;
+  return tangent_unit(e, n);
+}
+
+//! v rotated about unit axis k by the angle with cosine c and sine s (Rodrigues).
+Vec3d rotate(const Vec3d& v, const Vec3d& k, double c, double s) {
+  return v * c + OpenMesh::cross(k, v) * s + k * (OpenMesh::dot(k, v) * (1 - c));
+}
+
+//! The parent's frame carried to a point with normal n (paper 3.1): rotation
+//! about o_z x n by the angle between them, then exact orthonormalisation.
+Frame carry_frame(const Frame& parent, const Vec3d& n) {
+  const Vec3d axis = OpenMesh::cross(parent.oz, n);
+  const double s = axis.norm();
+  const double c = OpenMesh::dot(parent.oz, n);
+  Vec3d ox = parent.ox;
+  if (s > 1e-12)
+    ox = rotate(parent.ox, axis / s, c, s);
+  // s == 0 and c < 0 (n = -o_z): half a turn about o_x leaves o_x unchanged.
+  Frame f;
+  f.oz = n;
+  f.ox = tangent_unit(ox, n);
+  if (f.ox.sqrnorm() == 0) f.ox = any_tangent(n);
+  f.oy = OpenMesh::cross(n, f.ox);
+  return f;
+}
+
+//! Uniform hash grid of site positions, cell size gamma.
+class SiteGrid {
+public:
+  SiteGrid(double cell, const std::vector<Site>& sites) : inv_(1.0 / cell), sites_(sites) {}
+
+  void insert(int id) { cells_[key(cell_of(sites_[id].position))].push_back(id); }
+
+  //! True when a site within `radius` (<= cell) of p has a normal not opposite to n.
+  bool blocked(const Vec3d& p, const Vec3d& n, double radius) const {
+    const auto c = cell_of(p);
+    const double r2 = radius * radius;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
+          if (it == cells_.end()) continue;
+          for (int id : it->second) {
+            const Site& s = sites_[id];
+            if ((s.position - p).sqrnorm() < r2 && OpenMesh::dot(s.frame.oz, n) >= kOppositeCos)
+              return true;
+          }
+        }
+    return false;
+  }
+
+private:
+  std::array<std::int64_t, 3> cell_of(const Vec3d& p) const {
+    return {static_cast<std::int64_t>(std::floor(p[0] * inv_)),
+            static_cast<std::int64_t>(std::floor(p[1] * inv_)),
+            static_cast<std::int64_t>(std::floor(p[2] * inv_))};
+  }
+  static std::uint64_t key(const std::array<std::int64_t, 3>& c) {
+    // 21 bits per axis (cells clamped to +-2^20): plenty for any gamma that passes max_sites.
+    std::uint64_t k = 0;
+    for (int i = 0; i < 3; ++i) {
+      const std::int64_t v = std::clamp<std::int64_t>(c[i], -(1 << 20), (1 << 20) - 1) + (1 << 20);
+      k = (k << 21) | static_cast<std::uint64_t>(v);
+    }
+    return k;
+  }
+
+  double inv_;
+  const std::vector<Site>& sites_;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells_;
+};
+
+//! Connected components of the growth faces (through shared edges); -1 outside.
+std::vector<int> growth_components(const TriMesh& mesh, const std::vector<char>& in, int* count) {
+  std::vector<int> parent(mesh.n_faces());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (auto e : mesh.edges()) {
+    if (mesh.is_boundary(e)) continue;
+    const int a = mesh.face_handle(mesh.halfedge_handle(e, 0)).idx();
+    const int b = mesh.face_handle(mesh.halfedge_handle(e, 1)).idx();
+    if (in[a] && in[b]) {
+      const int ra = find(a), rb = find(b);
+      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+  }
+  std::vector<int> comp(mesh.n_faces(), -1);
+  std::vector<int> id_of_root(mesh.n_faces(), -1);
+  int n = 0;
+  for (size_t f = 0; f < comp.size(); ++f) {
+    if (!in[f]) continue;
+    const int r = find(static_cast<int>(f));
+    if (id_of_root[r] < 0) id_of_root[r] = n++;
+    comp[f] = id_of_root[r];
+  }
+  *count = n;
+  return comp;
+}
+
+class Spawner {
+public:
+  Spawner(const SurfaceQuery& surface, const std::vector<char>& in, const SpawnParams& params,
+          SpawnResult& result)
+      : surface_(surface), in_(in), gamma_(params.gamma),
+        min_dist_(params.gamma * (1 - params.epsilon)), max_sites_(params.max_sites),
+        result_(result), grid_(params.gamma, result.sites) {}
+
+  //! Adds a site (already accepted) and queues it for expansion.
+  void add(const Site& site) {
+    if (static_cast<int>(result_.sites.size()) >= max_sites_)
+      throw ConfigError("gamma: more than " + std::to_string(max_sites_) +
+                        " sites spawned; gamma is too small for this mesh");
+    result_.sites.push_back(site);
+    const int id = static_cast<int>(result_.sites.size()) - 1;
+    grid_.insert(id);
+    queue_.push_back(id);
+  }
+
+  //! Breadth-first expansion until the queue is empty.
+  void expand() {
+    while (!queue_.empty()) {
+      const int id = queue_.front();
+      queue_.pop_front();
+      const Site parent = result_.sites[id];  // copy: add() may reallocate
+      for (int k = 0; k < 6; ++k) {
+        const double a = k * M_PI / 3.0;
+        const Vec3d c = parent.position +
+                        gamma_ * (std::cos(a) * parent.frame.ox + std::sin(a) * parent.frame.oy);
+        const std::optional<SurfacePoint> projected = project(c, parent.frame.oz);
+        if (!projected || !in_[projected->face.idx()]) {
+          ++result_.rejected_outside;
+          continue;
+        }
+        const SurfacePoint& q = *projected;
+        const Vec3d n = surface_.normal_at(q);
+        if (grid_.blocked(q.point, n, min_dist_)) {
+          ++result_.rejected_close;
+          continue;
+        }
+        Site child;
+        child.position = q.point;
+        child.frame = carry_frame(parent.frame, n);
+        add(child);
+        ++result_.spawned;
+      }
+    }
+  }
+
+  bool covered(const Vec3d& p, const Vec3d& n) const { return grid_.blocked(p, n, gamma_); }
+
+private:
+  //! The candidate's surface point: along the parent's normal both ways,
+  //! keeping the nearest hit within gamma whose normal agrees with o_z, else
+  //! the closest point (missed line, or only the opposite side of a thin part).
+  //! None when that closest point lies on a boundary edge of an open mesh
+  //! away from the candidate: the candidate fell off the surface's edge, and
+  //! clamping it onto the border would break the lattice there.
+  std::optional<SurfacePoint> project(const Vec3d& c, const Vec3d& oz) const {
+    std::optional<SurfacePoint> best;
+    for (const Vec3d& dir : {oz, -oz}) {
+      auto hit = surface_.ray_hit(c, dir);
+      if (!hit || hit->distance > gamma_) continue;
+      if (OpenMesh::dot(surface_.normal_at(*hit), oz) <= 0) continue;
+      if (!best || hit->distance < best->distance) best = hit;
+    }
+    if (best) return best;
+    SurfacePoint q = surface_.closest_point(c);
+    if (q.distance > 1e-6 * gamma_ && on_boundary(q)) return std::nullopt;
+    return q;
+  }
+
+  //! True when p lies on a boundary edge of its face (barycentric coordinate
+  //! of the opposite corner ~ 0).
+  bool on_boundary(const SurfacePoint& p) const {
+    const TriMesh& mesh = surface_.mesh();
+    // Both circulations start at the face's halfedge: corner k is to_vertex of
+    // the k-th halfedge, which runs from corner k-1 to corner k.
+    int k = 0;
+    for (auto h : mesh.fh_range(p.face)) {
+      const int opposite = (k + 1) % 3;
+      if (mesh.is_boundary(mesh.opposite_halfedge_handle(h)) && p.barycentric[opposite] < 1e-9)
+        return true;
+      ++k;
+    }
+    return false;
+  }
+
+  const SurfaceQuery& surface_;
+  const std::vector<char>& in_;
+  double gamma_, min_dist_;
+  int max_sites_;
+  SpawnResult& result_;
+  SiteGrid grid_;
+  std::deque<int> queue_;
+};
+
+}  // namespace
+
+SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& face_in_region,
+                        std::vector<Site> seeds, const SpawnParams& params) {
+  if (!(params.gamma > 0)) throw ConfigError("gamma must be > 0");
+  const TriMesh& mesh = surface.mesh();
+
+  SpawnResult result;
+  for (auto f : mesh.faces())
+    if (face_in_region[f.idx()]) result.region_area += mesh.calc_face_area(f);
+  const double estimate = result.region_area / (std::sqrt(3.0) / 2 * params.gamma * params.gamma);
+  if (estimate > params.max_sites)
+    throw ConfigError("gamma: " + std::to_string(params.gamma) + " would need about " +
+                      std::to_string(static_cast<long long>(estimate)) + " sites (limit " +
+                      std::to_string(params.max_sites) + ")");
+
+  int n_components = 0;
+  const std::vector<int> comp = growth_components(mesh, face_in_region, &n_components);
+  result.components = n_components;
+  std::vector<char> comp_has_site(n_components, 0);
+
+  result.sites.reserve(seeds.size() + static_cast<size_t>(estimate * 1.2) + 16);
+  result.lateral_seeds = static_cast<int>(seeds.size());
+  Spawner spawner(surface, face_in_region, params, result);
+  for (const Site& s : seeds) {
+    const int f = surface.closest_point(s.position).face.idx();
+    if (comp[f] >= 0) comp_has_site[comp[f]] = 1;
+    spawner.add(s);
+  }
+  spawner.expand();
+
+  // Re-seed wherever a growth face is farther than gamma from every site.
+  for (auto f : mesh.faces()) {
+    if (!face_in_region[f.idx()]) continue;
+    SurfacePoint at;
+    at.face = f;
+    at.barycentric = Vec3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
+    for (auto v : mesh.fv_range(f)) at.point += mesh.point(v) / 3.0;
+    const Vec3d n = surface.normal_at(at);
+    if (spawner.covered(at.point, n)) continue;
+    if (!comp_has_site[comp[f.idx()]]) {
+      comp_has_site[comp[f.idx()]] = 1;
+      ++result.reseeded_components;
+    }
+    Site s;
+    s.position = at.point;
+    s.frame.oz = n;
+    s.frame.ox = any_tangent(n);
+    s.frame.oy = OpenMesh::cross(n, s.frame.ox);
+    spawner.add(s);
+    ++result.reseeds;
+    spawner.expand();
+  }
+  return result;
+}
+
+}  // namespace scales

@@ -1,0 +1,387 @@
+//! Discrete restricted Voronoi diagram (paper 3; Teichmann & Teller, "Polygonal
+//! approximation of Voronoi diagrams of a set of triangles in three dimensions",
+//! MIT LCS TR 766, 1997): vertex colouring, dual site graph, face subdivision.
+
+#include "stages/barrier/voronoi.h"
+
+#include "engine/errors.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace scales {
+
+double site_distance(const Vec3d& x, const Site& site, double alpha) {
+  const Vec3d d = x - site.position;
+  const double t = std::clamp(OpenMesh::dot(d, site.frame.oy), -alpha, alpha);
+  return (d - t * site.frame.oy).norm();
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+//! A uniform grid over the sites' segments: each site is listed in every cell
+//! its segment's bounding box touches, so that a ring search around a query
+//! point can stop as soon as the best distance is below the ring's radius.
+class SegmentGrid {
+public:
+  SegmentGrid(const TriMesh& surface, const std::vector<Site>& sites, double alpha, double cell)
+      : sites_(sites), alpha_(alpha) {
+    Vec3d lo(kInf, kInf, kInf), hi(-kInf, -kInf, -kInf);
+    auto grow = [&](const Vec3d& p) {
+      lo.minimize(p);
+      hi.maximize(p);
+    };
+    for (const auto& s : sites) {
+      grow(s.position - alpha * s.frame.oy);
+      grow(s.position + alpha * s.frame.oy);
+    }
+    // Every query point must lie inside the grid for the ring bound to hold.
+    for (auto v : surface.vertices()) grow(surface.point(v));
+    const Vec3d extent = hi - lo;
+    cell = std::max(cell, 1e-12 * std::max(1.0, extent.max()));
+    // Cap the number of cells (memory, and empty-ring scanning).
+    constexpr double kMaxCells = 1 << 22;
+    for (;;) {
+      for (int i = 0; i < 3; ++i) dims_[i] = std::max(1, static_cast<int>(std::ceil(extent[i] / cell)));
+      if (static_cast<double>(dims_[0]) * dims_[1] * dims_[2] <= kMaxCells) break;
+      cell *= 1.5;
+    }
+    origin_ = lo;
+    cell_ = cell;
+    const std::size_t n_cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
+    start_.assign(n_cells + 1, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<int> fill;
+      if (pass == 1) {
+        for (std::size_t c = 0; c < n_cells; ++c) start_[c + 1] += start_[c];
+        entries_.resize(start_[n_cells]);
+        fill.assign(start_.begin(), start_.end() - 1);
+      }
+      for (int s = 0; s < static_cast<int>(sites.size()); ++s) {
+        const auto a = cell_of(sites[s].position - alpha * sites[s].frame.oy);
+        const auto b = cell_of(sites[s].position + alpha * sites[s].frame.oy);
+        for (int z = std::min(a[2], b[2]); z <= std::max(a[2], b[2]); ++z)
+          for (int y = std::min(a[1], b[1]); y <= std::max(a[1], b[1]); ++y)
+            for (int x = std::min(a[0], b[0]); x <= std::max(a[0], b[0]); ++x) {
+              const std::size_t c = index(x, y, z);
+              if (pass == 0) ++start_[c + 1];
+              else entries_[fill[c]++] = s;
+            }
+      }
+    }
+  }
+
+  //! The nearest site to `x` (ties: lower id); when `normal` is non-zero,
+  //! sites whose o_z opposes it are skipped. Returns -1 when every site is skipped.
+  int nearest(const Vec3d& x, const Vec3d& normal, bool guard, double& best_d) const {
+    const auto c0 = cell_of(x);
+    const int max_ring = std::max({dims_[0], dims_[1], dims_[2]});
+    int best = -1;
+    best_d = kInf;
+    for (int r = 0; r <= max_ring; ++r) {
+      const int z0 = std::max(0, c0[2] - r), z1 = std::min(dims_[2] - 1, c0[2] + r);
+      const int y0 = std::max(0, c0[1] - r), y1 = std::min(dims_[1] - 1, c0[1] + r);
+      const int x0 = std::max(0, c0[0] - r), x1 = std::min(dims_[0] - 1, c0[0] + r);
+      for (int z = z0; z <= z1; ++z)
+        for (int y = y0; y <= y1; ++y) {
+          const bool inner = std::abs(z - c0[2]) < r && std::abs(y - c0[1]) < r;
+          // Only the shell of ring r: inside rows, just the two end cells.
+          const int step = inner ? std::max(1, 2 * r) : 1;
+          for (int xx = inner ? c0[0] - r : x0; xx <= x1; xx += step) {
+            if (xx < x0) continue;
+            const std::size_t c = index(xx, y, z);
+            for (int k = start_[c]; k < start_[c + 1]; ++k) {
+              const int s = entries_[k];
+              const Site& site = sites_[s];
+              if (guard && OpenMesh::dot(normal, site.frame.oz) < kOpposingNormal) continue;
+              const double d = site_distance(x, site, alpha_);
+              if (d < best_d || (d == best_d && s < best)) {
+                best_d = d;
+                best = s;
+              }
+            }
+          }
+        }
+      // Everything outside the visited cube is at least r cells away.
+      if (best >= 0 && best_d <= r * cell_) break;
+    }
+    return best;
+  }
+
+private:
+  std::array<int, 3> cell_of(const Vec3d& p) const {
+    std::array<int, 3> c;
+    for (int i = 0; i < 3; ++i)
+      c[i] = std::clamp(static_cast<int>(std::floor((p[i] - origin_[i]) / cell_)), 0, dims_[i] - 1);
+    return c;
+  }
+  std::size_t index(int x, int y, int z) const {
+    return (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
+  }
+
+  const std::vector<Site>& sites_;
+  double alpha_;
+  Vec3d origin_;
+  double cell_ = 1;
+  std::array<int, 3> dims_{1, 1, 1};
+  std::vector<int> start_;
+  std::vector<int> entries_;
+};
+
+void check_face_flags(const TriMesh& surface, const std::vector<char>& face_in_region,
+                      const char* what) {
+  if (face_in_region.size() != surface.n_faces())
+    throw InvalidInput(std::string(what) + ": the growth-region flags have " +
+                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(surface.n_faces()) + " faces");
+}
+
+Vec3d face_area_normal(const TriMesh& m, FaceHandle f) {
+  auto h = m.halfedge_handle(f);
+  const Vec3d a = m.point(m.from_vertex_handle(h));
+  const Vec3d b = m.point(m.to_vertex_handle(h));
+  const Vec3d c = m.point(m.to_vertex_handle(m.next_halfedge_handle(h)));
+  return OpenMesh::cross(b - a, c - a);  // twice the area, along the normal
+}
+
+}  // namespace
+
+VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
+                               const std::vector<Site>& sites, double alpha) {
+  check_face_flags(surface, face_in_region, "color_vertices");
+  const int nv = static_cast<int>(surface.n_vertices());
+  VoronoiColoring out;
+  out.site.assign(nv, -1);
+  out.distance.assign(nv, 0.0);
+
+  // Growth area sets the grid's cell: about one site spacing.
+  double area = 0;
+  bool any = false;
+  for (auto f : surface.faces())
+    if (face_in_region[f.idx()]) {
+      area += 0.5 * face_area_normal(surface, f).norm();
+      any = true;
+    }
+  if (!any) return out;
+  if (sites.empty())
+    throw InvalidInput("color_vertices: no scale-sites for a non-empty growth region");
+  const double spacing = std::sqrt(area / static_cast<double>(sites.size()));
+  const SegmentGrid grid(surface, sites, alpha, spacing);
+
+  std::vector<char> fallback(nv, 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 256), [&](const tbb::blocked_range<int>& r) {
+    for (int i = r.begin(); i != r.end(); ++i) {
+      const VertexHandle v(i);
+      bool touches = false;
+      Vec3d n(0, 0, 0);
+      for (auto f : surface.vf_range(v)) {
+        touches = touches || face_in_region[f.idx()];
+        n += face_area_normal(surface, f);
+      }
+      if (!touches) continue;
+      const double len = n.norm();
+      const bool guard = len > 0;
+      if (guard) n /= len;
+      double d = 0;
+      int s = grid.nearest(surface.point(v), n, guard, d);
+      if (s < 0) {
+        s = grid.nearest(surface.point(v), n, false, d);
+        fallback[i] = 1;
+      }
+      out.site[i] = s;
+      out.distance[i] = d;
+    }
+  });
+  out.fallback_vertices = static_cast<int>(std::count(fallback.begin(), fallback.end(), 1));
+  return out;
+}
+
+SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring) {
+  if (coloring.site.size() != surface.n_vertices())
+    throw InvalidInput("site_graph: the coloring has " + std::to_string(coloring.site.size()) +
+                       " entries for a mesh of " + std::to_string(surface.n_vertices()) + " vertices");
+  SiteGraph g;
+  const auto& col = coloring.site;
+  for (auto e : surface.edges()) {
+    const auto h = surface.halfedge_handle(e, 0);
+    const int a = col[surface.from_vertex_handle(h).idx()];
+    const int b = col[surface.to_vertex_handle(h).idx()];
+    if (a >= 0 && b >= 0 && a != b) g.edges.push_back({std::min(a, b), std::max(a, b)});
+  }
+  for (auto f : surface.faces()) {
+    std::array<int, 3> t;
+    int k = 0;
+    for (auto v : surface.fv_range(f)) t[k++] = col[v.idx()];
+    std::sort(t.begin(), t.end());
+    if (t[0] >= 0 && t[0] != t[1] && t[1] != t[2]) g.triangles.push_back(t);
+  }
+  std::sort(g.edges.begin(), g.edges.end());
+  g.edges.erase(std::unique(g.edges.begin(), g.edges.end()), g.edges.end());
+  std::sort(g.triangles.begin(), g.triangles.end());
+  g.triangles.erase(std::unique(g.triangles.begin(), g.triangles.end()), g.triangles.end());
+  return g;
+}
+
+RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
+                                        const std::vector<char>& face_in_region,
+                                        const VoronoiColoring& coloring,
+                                        const std::vector<Site>& sites, double alpha) {
+  check_face_flags(surface, face_in_region, "subdivide_by_coloring");
+  const int nv = static_cast<int>(surface.n_vertices());
+  const int ne = static_cast<int>(surface.n_edges());
+  const int nf = static_cast<int>(surface.n_faces());
+  if (static_cast<int>(coloring.site.size()) != nv)
+    throw InvalidInput("subdivide_by_coloring: the coloring has " +
+                       std::to_string(coloring.site.size()) + " entries for a mesh of " +
+                       std::to_string(nv) + " vertices");
+  const auto& col = coloring.site;
+  for (int c : col)
+    if (c >= static_cast<int>(sites.size()))
+      throw InvalidInput("subdivide_by_coloring: the coloring names site " + std::to_string(c) +
+                         " of " + std::to_string(sites.size()));
+
+  // 1. Bicoloured edges of growth faces: where the two distances are equal.
+  constexpr double kClampLo = 0.1, kClampHi = 0.9;
+  constexpr int kBisections = 30;
+  std::vector<double> edge_t(ne, -1.0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, ne, 512), [&](const tbb::blocked_range<int>& r) {
+    for (int i = r.begin(); i != r.end(); ++i) {
+      const EdgeHandle e(i);
+      const auto h0 = surface.halfedge_handle(e, 0), h1 = surface.halfedge_handle(e, 1);
+      const auto f0 = surface.face_handle(h0), f1 = surface.face_handle(h1);
+      const bool growth = (f0.is_valid() && face_in_region[f0.idx()]) ||
+                          (f1.is_valid() && face_in_region[f1.idx()]);
+      const int a = col[surface.from_vertex_handle(h0).idx()];
+      const int b = col[surface.to_vertex_handle(h0).idx()];
+      if (!growth || a < 0 || b < 0 || a == b) continue;
+      const Vec3d p = surface.point(surface.from_vertex_handle(h0));
+      const Vec3d q = surface.point(surface.to_vertex_handle(h0));
+      double lo = 0, hi = 1;
+      for (int it = 0; it < kBisections; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        const Vec3d x = p + mid * (q - p);
+        if (site_distance(x, sites[a], alpha) < site_distance(x, sites[b], alpha)) lo = mid;
+        else hi = mid;
+      }
+      edge_t[i] = std::clamp(0.5 * (lo + hi), kClampLo, kClampHi);
+    }
+  });
+
+  RestrictedVoronoi out;
+  std::vector<Vec3d> points;
+  points.reserve(nv);
+  for (auto v : surface.vertices()) points.push_back(surface.point(v));
+  out.vertex_site.assign(col.begin(), col.end());
+  std::vector<int> edge_vertex(ne, -1);
+  for (int i = 0; i < ne; ++i) {
+    if (edge_t[i] < 0) continue;
+    const auto h0 = surface.halfedge_handle(EdgeHandle(i), 0);
+    const auto va = surface.from_vertex_handle(h0), vb = surface.to_vertex_handle(h0);
+    edge_vertex[i] = static_cast<int>(points.size());
+    points.push_back(surface.point(va) + edge_t[i] * (surface.point(vb) - surface.point(va)));
+    out.vertex_site.push_back(std::min(col[va.idx()], col[vb.idx()]));
+    ++out.split_edges;
+  }
+
+  // 2. Per face: its corners, their split points, the pieces' count.
+  struct FaceSplit {
+    std::array<int, 3> v, m;
+    int splits = 0;
+  };
+  std::vector<FaceSplit> fs(nf);
+  std::vector<int> face_offset(nf + 1, 0);
+  std::vector<int> centre(nf, -1);
+  for (int i = 0; i < nf; ++i) {
+    const FaceHandle f(i);
+    auto h = surface.halfedge_handle(f);
+    FaceSplit& s = fs[i];
+    for (int k = 0; k < 3; ++k, h = surface.next_halfedge_handle(h)) {
+      s.v[k] = surface.from_vertex_handle(h).idx();
+      s.m[k] = edge_vertex[surface.edge_handle(h).idx()];
+      s.splits += s.m[k] >= 0;
+    }
+    if (face_in_region[i])
+      for (int k = 0; k < 3; ++k)
+        if (col[s.v[k]] < 0)
+          throw InternalError("subdivide_by_coloring: vertex " + std::to_string(s.v[k]) +
+                              " of growth face " + std::to_string(i) + " has no site");
+    static constexpr int kPieces[4] = {1, 2, 3, 6};
+    face_offset[i + 1] = face_offset[i] + kPieces[s.splits];
+    if (s.splits == 3) {
+      centre[i] = static_cast<int>(points.size());
+      points.push_back((points[s.m[0]] + points[s.m[1]] + points[s.m[2]]) / 3.0);
+      const bool g = face_in_region[i];
+      out.vertex_site.push_back(
+          g ? std::min({col[s.v[0]], col[s.v[1]], col[s.v[2]]}) : -1);
+      ++out.centre_vertices;
+    }
+  }
+
+  // 3. The pieces, in the input's orientation (each listed counter-clockwise
+  //    like its face); a piece's region is the colour of its original corner.
+  const int n_out = face_offset[nf];
+  std::vector<std::array<int, 3>> tris(n_out);
+  out.face_region.assign(n_out, -1);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 512), [&](const tbb::blocked_range<int>& r) {
+    for (int i = r.begin(); i != r.end(); ++i) {
+      const FaceSplit& s = fs[i];
+      const bool g = face_in_region[i];
+      int o = face_offset[i];
+      auto emit = [&](int a, int b, int c, int colour_vertex) {
+        tris[o] = {a, b, c};
+        out.face_region[o] = g ? col[colour_vertex] : -1;
+        ++o;
+      };
+      const auto& v = s.v;
+      const auto& m = s.m;
+      if (s.splits == 0) {
+        emit(v[0], v[1], v[2], v[0]);
+      } else if (s.splits == 1) {
+        const int k = m[0] >= 0 ? 0 : (m[1] >= 0 ? 1 : 2);
+        const int a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3];
+        emit(a, m[k], c, a);
+        emit(m[k], b, c, b);
+      } else if (s.splits == 2) {
+        const int k = m[0] < 0 ? 0 : (m[1] < 0 ? 1 : 2);  // the unsplit edge v_k v_k+1
+        const int a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3];
+        const int mbc = m[(k + 1) % 3], mca = m[(k + 2) % 3];
+        emit(mbc, c, mca, c);
+        // The quad a b mbc mca, cut along its shorter diagonal.
+        if ((points[a] - points[mbc]).sqrnorm() <= (points[b] - points[mca]).sqrnorm()) {
+          emit(a, b, mbc, a);
+          emit(a, mbc, mca, a);
+        } else {
+          emit(a, b, mca, a);
+          emit(b, mbc, mca, b);
+        }
+      } else {
+        const int c = centre[i];
+        for (int k = 0; k < 3; ++k) {
+          emit(v[k], m[k], c, v[k]);
+          emit(m[k], v[(k + 1) % 3], c, v[(k + 1) % 3]);
+        }
+      }
+    }
+  });
+
+  // 4. The mesh: input vertices keep their ids, new ones follow.
+  out.mesh.reserve(points.size(), points.size() + n_out, n_out);
+  for (const auto& p : points) out.mesh.add_vertex(p);
+  for (int i = 0; i < n_out; ++i) {
+    const auto f = out.mesh.add_face(VertexHandle(tris[i][0]), VertexHandle(tris[i][1]),
+                                     VertexHandle(tris[i][2]));
+    if (!f.is_valid())
+      throw InternalError("subdivide_by_coloring: piece " + std::to_string(i) +
+                          " could not be added (non-manifold subdivision)");
+  }
+  return out;
+}
+
+}  // namespace scales

@@ -1,0 +1,83 @@
+#pragma once
+//! The discrete restricted Voronoi diagram of the scale-sites on a surface
+//! (paper section 3, after Teichmann & Teller [TT97]): colour every vertex by
+//! its nearest site under the anisotropic distance of 3.3, read the Delaunay
+//! graph of the sites off the colouring (3.2), and subdivide the faces whose
+//! vertices disagree so that every region boundary runs along mesh edges.
+//!
+//! Distance. A site with position p and frame (o_x, o_y, o_z) is the segment
+//! p - alpha o_y .. p + alpha o_y (3.3); alpha = 0 gives the ordinary Voronoi
+//! diagram. Distances are Euclidean in 3D, the standard discrete approximation
+//! of the surface distance (TT97). On thin parts (fins, a thin tail) a vertex
+//! may be closer in 3D to a site on the far side than to any site on its own
+//! side, so sites whose normal opposes the vertex normal
+//! (n_v . o_z < kOpposingNormal) are ignored for that vertex; when every
+//! site is ignored (e.g. a site set that only covers one side) the nearest
+//! site regardless of normals is taken. Ties go to the lower site id.
+
+#include "engine/mesh.h"
+#include "engine/squamation.h"
+
+#include <vector>
+
+namespace scales {
+
+//! Sites whose o_z makes a dot product below this with the vertex normal are
+//! on the other side of a thin part and are ignored for that vertex. -0.2
+//! (~100 degrees) tolerates the normal variation within one scale region on
+//! strongly curved parts while rejecting the opposite side of a sheet.
+inline constexpr double kOpposingNormal = -0.2;
+
+//! The anisotropic distance of 3.3: from `x` to the segment
+//! site.position -/+ alpha * site.frame.oy.
+double site_distance(const Vec3d& x, const Site& site, double alpha);
+
+//! Per vertex, the nearest site and its distance.
+struct VoronoiColoring {
+  std::vector<int> site;          //!< per vertex: site id, -1 for vertices touching no growth face
+  std::vector<double> distance;   //!< per vertex: anisotropic distance to that site (0 where -1)
+  int fallback_vertices = 0;      //!< vertices where every site opposed the normal (nearest taken)
+};
+
+//! Colours every vertex of `surface` that touches a growth face by its nearest
+//! site (see the file comment for the distance and the normal guard). Uses a
+//! uniform grid over the sites' segments; parallel over vertices, the result
+//! is the same for any thread count.
+//! \pre face_in_region has one entry per face; sites is not empty when any face
+//! is in the region; alpha >= 0. \throw InvalidInput when the sizes disagree
+//! or sites is empty while the region is not.
+VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
+                               const std::vector<Site>& sites, double alpha);
+
+//! The Delaunay graph of the sites as the dual of the coloring: an edge between
+//! two sites whose vertices share a mesh edge, a triangle for every face whose
+//! three vertices have three different sites. Deduplicated; each edge and
+//! triangle sorted ascending, the lists sorted lexicographically.
+SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring);
+
+//! The TT97 subdivision: a mesh in which every face belongs to one site.
+struct RestrictedVoronoi {
+  TriMesh mesh;                   //!< the input's vertices first (same ids), split vertices appended
+  std::vector<int> face_region;   //!< per face of `mesh`: site id, -1 outside the growth region
+  std::vector<int> vertex_site;   //!< per vertex of `mesh`: site id (split vertices: the lower of
+                                  //!< the sites they separate), -1 outside the growth region
+  int split_edges = 0;            //!< bicoloured edges split
+  int centre_vertices = 0;        //!< tricoloured faces given a centre vertex
+};
+
+//! Splits each bicoloured edge (of a growth face) once, at the point where the
+//! two sites' anisotropic distances are equal (bisection on the edge, clamped
+//! to [0.1, 0.9] of it so that no slivers appear), gives every tricoloured face
+//! a centre vertex, and triangulates each face's pieces with the input's
+//! orientation. Faces outside the growth region are copied, or split
+//! conformingly where a neighbour's split edge runs along them (region -1).
+//! The result is closed / manifold where the input is.
+//! \pre coloring was computed on `surface` with the same region and sites.
+//! \throw InvalidInput when sizes disagree; InternalError when a growth face
+//! has an uncoloured vertex.
+RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
+                                        const std::vector<char>& face_in_region,
+                                        const VoronoiColoring& coloring,
+                                        const std::vector<Site>& sites, double alpha);
+
+}  // namespace scales

@@ -1,0 +1,411 @@
+//! Merging (paper 4.2): similarity [Umeyama 1991, in place of ZG07's], then
+//! Laplacian deformation with implicit optimisation [SCOL*04], two rings fixed.
+
+#include "stages/region/deform.h"
+
+#include "stages/region/region_error.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace scales {
+namespace {
+
+double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
+
+//! Barycentric coordinates of p in (a, b, c); false for a degenerate triangle.
+bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
+  const double d = cross2(b - a, c - a);
+  if (d == 0 || !std::isfinite(d)) return false;
+  const double l1 = cross2(p - a, c - a) / d;
+  const double l2 = cross2(b - a, p - a) / d;
+  l = Vec3d(1 - l1 - l2, l1, l2);
+  return true;
+}
+
+//! Barycentric coordinates of the point of triangle (a, b, c) closest to p,
+//! and its squared distance.
+double closest_barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
+  if (barycentric(p, a, b, c, l) && l[0] >= 0 && l[1] >= 0 && l[2] >= 0) return 0;
+  const Vec2d v[3] = {a, b, c};
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const Vec2d& s = v[k];
+    const Vec2d e = v[(k + 1) % 3] - s;
+    const double l2 = e.sqrnorm();
+    const double t = l2 > 0 ? std::clamp(((p - s) | e) / l2, 0.0, 1.0) : 0.0;
+    const double d = (p - (s + t * e)).sqrnorm();
+    if (d < best) {
+      best = d;
+      l = Vec3d(0, 0, 0);
+      l[k] = 1 - t;
+      l[(k + 1) % 3] = t;
+    }
+  }
+  return best;
+}
+
+Vec3d interpolate(const FlatRegion& region, const Tri& t, const Vec3d& l) {
+  return l[0] * region.positions[t[0]] + l[1] * region.positions[t[1]] + l[2] * region.positions[t[2]];
+}
+
+//! Point location in the flattened triangles: a uniform grid of triangle
+//! bounding boxes (CSR), falling back to the nearest triangle.
+class Locator {
+public:
+  explicit Locator(const FlatRegion& region) : region_(region) {
+    const auto& uv = region.uv;
+    lo_ = hi_ = uv.empty() ? Vec2d(0, 0) : uv[0];
+    for (const Vec2d& p : uv) {
+      lo_.minimize(p);
+      hi_.maximize(p);
+    }
+    const std::size_t nt = region.triangles.size();
+    g_ = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(nt)) * 0.75));
+    const Vec2d ext = hi_ - lo_;
+    inv_cell_ = Vec2d(ext[0] > 0 ? g_ / ext[0] : 0, ext[1] > 0 ? g_ / ext[1] : 0);
+    start_.assign(static_cast<std::size_t>(g_) * g_ + 1, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<int> fill;
+      if (pass == 1) {
+        for (std::size_t i = 1; i < start_.size(); ++i) start_[i] += start_[i - 1];
+        items_.resize(start_.back());
+        fill.assign(start_.begin(), start_.end() - 1);
+      }
+      for (std::size_t f = 0; f < nt; ++f) {
+        const Tri& t = region.triangles[f];
+        Vec2d a = uv[t[0]], b = uv[t[0]];
+        for (int k = 1; k < 3; ++k) {
+          a.minimize(uv[t[k]]);
+          b.maximize(uv[t[k]]);
+        }
+        const int x0 = cell(a[0], 0), x1 = cell(b[0], 0), y0 = cell(a[1], 1), y1 = cell(b[1], 1);
+        for (int y = y0; y <= y1; ++y) {
+          for (int x = x0; x <= x1; ++x) {
+            const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
+            if (pass == 0) {
+              ++start_[c + 1];
+            } else {
+              items_[fill[c]++] = static_cast<int>(f);
+            }
+          }
+        }
+      }
+    }
+  }
+
+  Vec3d map(const Vec2d& p) const {
+    const int x = cell(p[0], 0), y = cell(p[1], 1);
+    const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
+    int best = -1;
+    double best_min = -1e-12;
+    Vec3d best_l(0, 0, 0), l;
+    for (int i = start_[c]; i < start_[c + 1]; ++i) {
+      const Tri& t = region_.triangles[items_[i]];
+      if (!barycentric(p, region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) continue;
+      const double m = std::min({l[0], l[1], l[2]});
+      if (m > best_min) {
+        best_min = m;
+        best = items_[i];
+        best_l = l;
+      }
+    }
+    if (best >= 0) return interpolate(region_, region_.triangles[best], best_l);
+    return map_to_surface(region_, p);
+  }
+
+private:
+  int cell(double v, int axis) const {
+    const int c = static_cast<int>((v - lo_[axis]) * inv_cell_[axis]);
+    return std::clamp(c, 0, g_ - 1);
+  }
+
+  const FlatRegion& region_;
+  Vec2d lo_, hi_, inv_cell_;
+  int g_ = 1;
+  std::vector<int> start_, items_;
+};
+
+//! Area-weighted vertex normals (not normalised) of a triangle mesh.
+void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri>& tris,
+                    std::vector<Eigen::Vector3d>& n) {
+  n.assign(x.size(), Eigen::Vector3d::Zero());
+  for (const Tri& t : tris) {
+    const Eigen::Vector3d fn = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+    for (int k = 0; k < 3; ++k) n[t[k]] += fn;
+  }
+}
+
+//! The rotation taking unit vector a to unit vector b about a x b.
+Eigen::Matrix3d minimal_rotation(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d v = a.cross(b);
+  const double c = a.dot(b);
+  if (c <= -1 + 1e-9) return Eigen::Matrix3d::Identity();  // opposite: no meaningful estimate
+  Eigen::Matrix3d vx;
+  vx << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return Eigen::Matrix3d::Identity() + vx + vx * vx / (1 + c);
+}
+
+}  // namespace
+
+Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
+  int best = -1;
+  double best_min = -1e-12;
+  Vec3d best_l(0, 0, 0), l;
+  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
+    const Tri& t = region.triangles[f];
+    if (!barycentric(uv, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l)) continue;
+    const double m = std::min({l[0], l[1], l[2]});
+    if (m > best_min) {
+      best_min = m;
+      best = static_cast<int>(f);
+      best_l = l;
+    }
+  }
+  if (best < 0) {
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < region.triangles.size(); ++f) {
+      const Tri& t = region.triangles[f];
+      const double d = closest_barycentric(uv, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l);
+      if (d < best_d) {
+        best_d = d;
+        best = static_cast<int>(f);
+        best_l = l;
+      }
+    }
+  }
+  if (best < 0) return Vec3d(0, 0, 0);
+  return interpolate(region, region.triangles[best], best_l);
+}
+
+ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
+                  const PreparedProxy& proxy, const DeformParams& params) {
+  auto fail = [&](const std::string& reason) -> void { throw RegionError(region.region_id, "deform", reason); };
+  const int nb = static_cast<int>(region.boundary.size());
+  const int n = static_cast<int>(stitched.points.size());
+  if (nb < 3 || region.positions.size() < 3) fail("the region has fewer than 3 vertices");
+  if (n < nb) fail("the stitched scale has fewer points than the region boundary");
+  if (!(fit.scale > 0) || !std::isfinite(fit.scale)) fail("the fit's scale is not positive and finite");
+
+  // Constrained points: ring 1 (the first nb), ring 2.
+  std::vector<char> fixed(n, 0);
+  std::fill(fixed.begin(), fixed.begin() + nb, 1);
+  for (int v : stitched.ring2) {
+    if (v < nb || v >= n || fixed[v]) fail("ring-2 vertex " + std::to_string(v) + " is out of range or repeated");
+    fixed[v] = 1;
+  }
+
+  // (a) Best similarity (uv, 0) -> surface positions; the scale mapped to scale space through it.
+  const int nr = static_cast<int>(region.positions.size());
+  Eigen::Matrix3Xd src(3, nr), dst(3, nr);
+  for (int i = 0; i < nr; ++i) {
+    src.col(i) << region.uv[i][0], region.uv[i][1], 0;
+    dst.col(i) << region.positions[i][0], region.positions[i][1], region.positions[i][2];
+  }
+  const Eigen::Matrix4d sim = Eigen::umeyama(src, dst, true);
+  if (!sim.allFinite()) fail("the similarity from the flattened region to the surface is not finite");
+  const Eigen::Matrix3d sr = sim.topLeftCorner<3, 3>();
+  const Eigen::Vector3d st = sim.topRightCorner<3, 1>();
+
+  std::vector<Eigen::Vector3d> x0(n), x(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec3d& q = stitched.points[i];
+    const Vec2d uv = fit.invert(Vec2d(q[0], q[1]));
+    x0[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] / fit.scale) + st;
+  }
+
+  // Hard constraints: ring 1 the surface vertices, ring 2 their barycentric images.
+  for (int i = 0; i < nb; ++i) {
+    const Vec3d& p = region.positions[region.boundary[i]];
+    x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+  {
+    const Locator locator(region);
+    for (int v : stitched.ring2) {
+      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[v][0], stitched.points[v][1])));
+      x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+  }
+
+  // Edges of the stitched mesh (undirected, unique) -> uniform Laplacian.
+  std::vector<std::uint64_t> edges;
+  edges.reserve(3 * stitched.triangles.size());
+  for (const Tri& t : stitched.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (a < 0 || b < 0 || a >= n || b >= n || a == b) fail("the stitched scale has an invalid triangle");
+      edges.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b)));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+
+  std::vector<int> degree(n, 0);
+  std::vector<Eigen::Vector3d> delta(n, Eigen::Vector3d::Zero());  // L x0, L = D - A
+  for (std::uint64_t e : edges) {
+    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+    ++degree[a];
+    ++degree[b];
+    delta[a] += x0[a] - x0[b];
+    delta[b] += x0[b] - x0[a];
+  }
+
+  // Every part of the scale must reach a constraint, or L_ff is singular there.
+  {
+    std::vector<int> start(n + 1, 0), adj(2 * edges.size());
+    for (int i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (std::uint64_t e : edges) {
+      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+      adj[fill[a]++] = b;
+      adj[fill[b]++] = a;
+    }
+    std::vector<char> reached(fixed);
+    std::vector<int> stack;
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i]) stack.push_back(i);
+    }
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      for (int k = start[v]; k < start[v + 1]; ++k) {
+        if (!reached[adj[k]]) {
+          reached[adj[k]] = 1;
+          stack.push_back(adj[k]);
+        }
+      }
+    }
+    const auto unreached = std::count(reached.begin(), reached.end(), 0);
+    if (unreached > 0) {
+      fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
+    }
+  }
+
+  std::vector<int> free_index(n, -1);
+  int nf = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!fixed[i]) free_index[i] = nf++;
+  }
+
+  ScalePatch patch;
+  patch.region_id = region.region_id;
+  patch.proxy_id = static_cast<std::uint8_t>(proxy.id);
+  {
+    const long chi = static_cast<long>(n) - static_cast<long>(edges.size()) + static_cast<long>(stitched.triangles.size());
+    patch.genus = static_cast<int>((1 - chi) / 2);  // one boundary loop
+  }
+
+  if (nf > 0) {
+    // (b, c) The constrained vertices moved to the right-hand side. SCOL*04's
+    // least squares over every row of L (A = L[:, free]; A^T A is the
+    // bi-Laplacian on the free vertices: the scale continues the surface's
+    // curvature across the two rings) or the membrane L_ff x_f = ... (the
+    // harmonic interpolant, flatter, cheaper). Both SPD once every part
+    // reaches a constraint (checked above).
+    const bool least_squares = params.energy == DeformParams::Energy::least_squares;
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(n + 2 * edges.size());
+    // fixed_part: per row of L, the sum over its constrained columns L_ij x_j.
+    Eigen::MatrixXd fixed_part = Eigen::MatrixXd::Zero(n, 3);
+    for (int i = 0; i < n; ++i) {
+      if (free_index[i] >= 0) {
+        trip.emplace_back(i, free_index[i], degree[i]);
+      } else {
+        fixed_part.row(i) += degree[i] * x[i].transpose();
+      }
+    }
+    for (std::uint64_t e : edges) {
+      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+      if (free_index[b] >= 0) {
+        trip.emplace_back(a, free_index[b], -1.0);
+      } else {
+        fixed_part.row(a) -= x[b].transpose();
+      }
+      if (free_index[a] >= 0) {
+        trip.emplace_back(b, free_index[a], -1.0);
+      } else {
+        fixed_part.row(b) -= x[a].transpose();
+      }
+    }
+    Eigen::SparseMatrix<double> a_full(n, nf), at, system;
+    a_full.setFromTriplets(trip.begin(), trip.end());
+    at = a_full.transpose();
+    if (least_squares) {
+      system = at * a_full;
+    } else {
+      // Rows of the free vertices only: L_ff (symmetric).
+      std::vector<Eigen::Triplet<double>> ff;
+      ff.reserve(trip.size());
+      for (const auto& t : trip) {
+        if (free_index[t.row()] >= 0) ff.emplace_back(free_index[t.row()], t.col(), t.value());
+      }
+      system.resize(nf, nf);
+      system.setFromTriplets(ff.begin(), ff.end());
+    }
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(system);
+    if (ldlt.info() != Eigen::Success) fail("the Laplacian factorisation failed");
+
+    Eigen::MatrixXd target(n, 3), rhs(nf, 3), sol;
+    auto solve = [&](const std::vector<Eigen::Vector3d>& d) {
+      for (int i = 0; i < n; ++i) target.row(i) = d[i].transpose() - fixed_part.row(i);
+      if (least_squares) {
+        rhs = at * target;
+      } else {
+        for (int i = 0; i < n; ++i) {
+          if (free_index[i] >= 0) rhs.row(free_index[i]) = target.row(i);
+        }
+      }
+      sol = ldlt.solve(rhs);
+      if (ldlt.info() != Eigen::Success || !sol.allFinite()) fail("the Laplacian solve failed or is not finite");
+      for (int i = 0; i < n; ++i) {
+        if (free_index[i] >= 0) x[i] = sol.row(free_index[i]).transpose();
+      }
+    };
+    solve(delta);
+
+    // Implicit optimisation: each Laplacian coordinate follows the rotation
+    // (normal to normal) and scale (one-ring length ratio) of its vertex in the
+    // last solve, then the same factorisation solves again.
+    std::vector<Eigen::Vector3d> n0, n1, rotated(n);
+    std::vector<double> len0(n), len1(n);
+    for (int round = 0; round < params.rotation_rounds; ++round) {
+      vertex_normals(x0, stitched.triangles, n0);
+      vertex_normals(x, stitched.triangles, n1);
+      std::fill(len0.begin(), len0.end(), 0.0);
+      std::fill(len1.begin(), len1.end(), 0.0);
+      for (std::uint64_t e : edges) {
+        const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+        const double l0 = (x0[a] - x0[b]).norm(), l1 = (x[a] - x[b]).norm();
+        len0[a] += l0;
+        len0[b] += l0;
+        len1[a] += l1;
+        len1[b] += l1;
+      }
+      for (int i = 0; i < n; ++i) {
+        rotated[i] = delta[i];
+        const double a = n0[i].norm(), b = n1[i].norm();
+        if (!(a > 0) || !(b > 0) || !(len0[i] > 0)) continue;
+        rotated[i] = (len1[i] / len0[i]) * (minimal_rotation(n0[i] / a, n1[i] / b) * delta[i]);
+      }
+      solve(rotated);
+    }
+  }
+
+  patch.points.resize(n);
+  patch.global_id.assign(n, -1);
+  for (int i = 0; i < n; ++i) patch.points[i] = Vec3d(x[i].x(), x[i].y(), x[i].z());
+  for (int i = 0; i < nb; ++i) {
+    patch.points[i] = region.positions[region.boundary[i]];  // bit for bit
+    patch.global_id[i] = region.global_ids[region.boundary[i]];
+  }
+  patch.triangles = stitched.triangles;
+  patch.face_uv = stitched.face_uv;
+  return patch;
+}
+
+}  // namespace scales

@@ -1,0 +1,58 @@
+#pragma once
+//! Merging a stitched scale onto its region of the surface (paper 4.2): the
+//! best similarity from the flattened region to the surface, then a Laplacian
+//! deformation with implicit optimisation [SCOL*04] whose hard constraints are
+//! the outer two rings of the scale.
+
+#include "engine/scale_types.h"
+
+namespace scales {
+
+struct DeformParams {
+  //! Rounds of the implicit optimisation: the Laplacian coordinates are
+  //! rotated (and scaled) by the per-vertex transformation estimated from the
+  //! previous solve and re-solved with the same factorisation. 0: plain
+  //! Laplacian editing.
+  int rotation_rounds = 1;
+  //! least_squares: SCOL*04's min sum over all vertices |L x - delta|^2, the
+  //! normal equations (L^T L restricted to the free vertices) being a
+  //! bi-Laplacian that carries the surface's curvature from the two fixed
+  //! rings into the scale. membrane: L_ff x_f = delta_f - L_fc x_c, the
+  //! harmonic interpolant (flat inside a curved boundary; cheaper).
+  enum class Energy { least_squares, membrane };
+  Energy energy = Energy::least_squares;
+};
+
+//! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region
+//! `region` was flattened from.
+//!
+//! The stitched mesh is first mapped back to scale space (xy by fit.invert, z
+//! divided by fit.scale, so the scale keeps its proportions relative to the
+//! region) and through the Umeyama similarity of (uv, 0) onto the region's
+//! positions. Then the uniform (graph) Laplacian L = D - A of the stitched mesh
+//! is solved (see DeformParams::energy) with ring 1 (the first region.boundary.size() points) fixed at the
+//! region's surface vertices and ring 2 (stitched.ring2) fixed at their
+//! barycentric images in the flattened triangles. Uniform weights keep L
+//! symmetric positive definite on the free vertices whatever slivers the cut
+//! leaves (cotan weights turn negative on obtuse triangles); with the
+//! Laplacian coordinates taken from the mapped mesh itself they reproduce it
+//! exactly where the constraints agree. One SimplicialLDLT factorisation, the
+//! three coordinates as right-hand sides, reused by every rotation round.
+//!
+//! Ring-1 points equal the surface positions bit for bit and carry their
+//! global ids; every other point has global_id -1. Triangles keep the stitched
+//! order, which is oriented like the surface.
+//! \pre stitched's first region.boundary.size() points are the region's
+//!      boundary vertices in loop order; ring2 lists distinct other points.
+//! \throw RegionError (stage "deform") on an inconsistent stitched mesh, a
+//!        degenerate region, a failed factorisation or non-finite results.
+ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
+                  const PreparedProxy& proxy, const DeformParams& params = {});
+
+//! The surface point of scale-space point `uv`: barycentric interpolation of
+//! region.positions in the flattened triangle containing it (the nearest
+//! triangle when it lies in none). Linear in the triangle count: for tests;
+//! deform uses a grid.
+Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv);
+
+}  // namespace scales

@@ -1,0 +1,316 @@
+//! The fit of paper 4.1. The safety region is represented by the convex hull
+//! of the unsafe part (PreparedProxy::safety_hull): enclosing the hull
+//! encloses every unsafe face, and a convex safety region makes the "shrink
+//! until it meets" and "move until it hits" steps closed-form ray casts. The
+//! final placement is checked with CGAL's exact predicates.
+
+#include "stages/region/fit.h"
+
+#include "stages/region/region_error.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_2_algorithms.h>
+#include <CGAL/intersections.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace scales {
+namespace {
+
+using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
+Vec2d outward(const Vec2d& e) { return Vec2d(e[1], -e[0]); }  // of a CCW polygon's edge
+
+double signed_area(const std::vector<Vec2d>& p) {
+  double a = 0;
+  for (std::size_t i = 0, n = p.size(); i < n; ++i) a += cross2(p[i], p[(i + 1) % n]);
+  return 0.5 * a;
+}
+
+double point_segment_distance(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
+  const Vec2d e = b - a;
+  const double l2 = e.sqrnorm();
+  const double t = l2 > 0 ? std::clamp(((p - a) | e) / l2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * e)).norm();
+}
+
+//! Smallest tau >= 0 at which o + tau d leaves the CCW polygon `poly` through
+//! an edge it crosses outwards (a point on the boundary going out gives 0).
+double ray_exit(const std::vector<Vec2d>& poly, const Vec2d& o, const Vec2d& d, double tiny) {
+  double best = kInf;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Vec2d& p = poly[i];
+    const Vec2d e = poly[(i + 1) % n] - p;
+    if ((d | outward(e)) <= 0) continue;  // entering or parallel
+    const double den = cross2(d, e);
+    const double tau = cross2(p - o, e) / den;
+    const double u = cross2(p - o, d) / den;
+    if (u < -1e-12 || u > 1 + 1e-12 || tau < -tiny) continue;
+    best = std::min(best, std::max(tau, 0.0));
+  }
+  return best;
+}
+
+//! The parameter interval of the line o + mu d inside the convex CCW polygon
+//! `hull` (Cyrus-Beck); lo > hi when the line misses it.
+void convex_interval(const std::vector<Vec2d>& hull, const Vec2d& o, const Vec2d& d, double& lo, double& hi) {
+  lo = -kInf;
+  hi = kInf;
+  for (std::size_t i = 0, n = hull.size(); i < n; ++i) {
+    const Vec2d m = outward(hull[(i + 1) % n] - hull[i]);
+    const double num = -(m | (o - hull[i]));  // inside: mu * (m.d) <= num
+    const double den = m | d;
+    if (den == 0) {
+      if (num < 0) {
+        lo = kInf;
+        hi = -kInf;
+        return;
+      }
+    } else if (den > 0) {
+      hi = std::min(hi, num / den);
+    } else {
+      lo = std::max(lo, num / den);
+    }
+  }
+}
+
+//! The scale-and-move iteration on one region boundary.
+class Fitter {
+public:
+  Fitter(const PreparedProxy& proxy, const FlatRegion& region, const FitParams& params)
+      : hull_(proxy.safety_hull), params_(params), region_id_(region.region_id) {
+    poly_.reserve(region.boundary.size());
+    for (int v : region.boundary) poly_.push_back(region.uv[v]);
+    double d = 0;
+    for (std::size_t i = 1; i < hull_.size(); ++i) d = std::max(d, (hull_[i] - hull_[0]).norm());
+    hull_size_ = d;
+    q_.resize(poly_.size());
+  }
+
+  FitResult run(const PreparedProxy& proxy) {
+    check_boundary();
+    if (hull_.size() < 3 || !(hull_size_ > 0)) fail("the proxy has no safety hull (not prepared?)");
+    const double tiny = 1e-12 * hull_size_;
+
+    FitResult result;
+    Vec2d z = proxy.safety_centroid;  // where the anchor sits
+    double s = min_scale(z);
+    for (int it = 0; it < params_.iterations; ++it) {
+      if (!std::isfinite(s) || !(s > 0)) break;
+      place(s, z);
+      // Move along the normal of the closest safety edge by half the room there is.
+      Vec2d n(0, 0);
+      const double rho = best_move(n, tiny);
+      z += (0.5 * rho) * n;
+      const double s_new = min_scale(z);
+      result.iterations = it + 1;
+      const bool small = 0.5 * rho <= params_.tolerance * hull_size_ && std::abs(s - s_new) <= params_.tolerance * s;
+      s = s_new;
+      if (small) {
+        result.converged = true;
+        break;
+      }
+    }
+    if (!std::isfinite(s) || !(s > 0)) fail("the fitted scale is not finite (" + std::to_string(s) + ")");
+
+    // Margin, then an exact check that the hull is enclosed (enlarging when a
+    // non-star-shaped boundary defeated the ray casts).
+    s *= 1 + params_.margin;
+    int grow = 0;
+    for (place(s, z); !encloses_hull(); place(s, z)) {
+      if (++grow > 60) fail("the boundary cannot be scaled to enclose the proxy's raised part");
+      s *= 1.05;
+    }
+    if (!inside_footprint(proxy.outline)) {
+      fail("the boundary scaled by " + std::to_string(s) +
+           " to enclose the proxy's raised part leaves the proxy's footprint (the cut would fall off the proxy)");
+    }
+    result.similarity.scale = s;
+    result.similarity.translation = z - s * anchor_;
+    result.clearance = boundary_distance();
+    return result;
+  }
+
+private:
+  [[noreturn]] void fail(const std::string& reason) const { throw RegionError(region_id_, "fit", reason); }
+
+  void check_boundary() {
+    const std::size_t n = poly_.size();
+    if (n < 3) fail("the boundary has " + std::to_string(n) + " vertices");
+    Vec2d lo = poly_[0], hi = poly_[0];
+    for (const Vec2d& p : poly_) {
+      lo.minimize(p);
+      hi.maximize(p);
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1])) fail("the boundary has a non-finite uv");
+    }
+    const double diag = (hi - lo).norm();
+    const double area = signed_area(poly_);
+    if (!(area > 1e-10 * diag * diag)) {
+      fail("the boundary is degenerate or clockwise (signed area " + std::to_string(area) + ")");
+    }
+    Vec2d c(0, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = cross2(poly_[i], poly_[(i + 1) % n]);
+      c += w * (poly_[i] + poly_[(i + 1) % n]);
+    }
+    c /= 6 * area;
+    if (inside_poly(c)) {
+      anchor_ = c;
+    } else if (inside_poly(Vec2d(0, 0))) {
+      anchor_ = Vec2d(0, 0);
+    } else {
+      fail("the boundary encloses neither its centroid nor the site");
+    }
+  }
+
+  bool inside_poly(const Vec2d& p) const {
+    std::vector<Epick::Point_2> pts;
+    pts.reserve(poly_.size());
+    for (const Vec2d& v : poly_) pts.emplace_back(v[0], v[1]);
+    return CGAL::bounded_side_2(pts.begin(), pts.end(), Epick::Point_2(p[0], p[1]), Epick()) ==
+           CGAL::ON_BOUNDED_SIDE;
+  }
+
+  void place(double s, const Vec2d& z) {
+    for (std::size_t i = 0; i < poly_.size(); ++i) q_[i] = z + s * (poly_[i] - anchor_);
+  }
+
+  //! The smallest scale about anchor -> z at which the boundary encloses the
+  //! hull: every hull vertex inside (ray from the anchor) and no boundary
+  //! vertex inside the hull (ray from z through the hull).
+  double min_scale(const Vec2d& z) const {
+    double s = 0;
+    for (const Vec2d& k : hull_) {
+      const Vec2d d = k - z;
+      if (d.norm() <= 1e-14 * hull_size_) continue;
+      const double tau = ray_exit(poly_, anchor_, d, 0.0);
+      if (!(tau > 0)) return kInf;
+      s = std::max(s, 1.0 / tau);
+    }
+    for (const Vec2d& v : poly_) {
+      double lo, hi;
+      convex_interval(hull_, z, v - anchor_, lo, hi);
+      if (lo <= hi && hi > 0) s = std::max(s, hi);
+    }
+    return s;
+  }
+
+  //! Largest translation along n keeping the hull inside the placed boundary.
+  double room_along(const Vec2d& n, double tiny) const {
+    double rho = kInf;
+    for (const Vec2d& k : hull_) rho = std::min(rho, ray_exit(q_, k, -n, tiny));
+    for (const Vec2d& v : q_) {
+      double lo, hi;
+      convex_interval(hull_, v, n, lo, hi);
+      if (lo <= hi && hi > tiny) rho = std::min(rho, std::max(lo, 0.0));
+    }
+    return std::isfinite(rho) ? rho : 0.0;
+  }
+
+  //! The closest safety edge to the placed boundary (ties: the one with most
+  //! room), its outward normal in n; returns the room rho along it.
+  double best_move(Vec2d& n, double tiny) {
+    const std::size_t h = hull_.size();
+    std::vector<double>& vertex_dist = vertex_dist_;  // hull vertex -> placed boundary
+    vertex_dist.assign(h, kInf);
+    for (std::size_t k = 0; k < h; ++k) {
+      for (std::size_t i = 0, m = q_.size(); i < m; ++i) {
+        vertex_dist[k] = std::min(vertex_dist[k], point_segment_distance(hull_[k], q_[i], q_[(i + 1) % m]));
+      }
+    }
+    std::vector<double>& edge_dist = edge_dist_;
+    edge_dist.resize(h);
+    double best = kInf;
+    for (std::size_t j = 0; j < h; ++j) {
+      const Vec2d& a = hull_[j];
+      const Vec2d& b = hull_[(j + 1) % h];
+      double d = std::min(vertex_dist[j], vertex_dist[(j + 1) % h]);
+      for (const Vec2d& v : q_) d = std::min(d, point_segment_distance(v, a, b));
+      edge_dist[j] = d;
+      best = std::min(best, d);
+    }
+    double rho_best = -1;
+    for (std::size_t j = 0; j < h; ++j) {
+      if (edge_dist[j] > best + 1e-9 * hull_size_) continue;
+      Vec2d m = outward(hull_[(j + 1) % h] - hull_[j]);
+      const double len = m.norm();
+      if (!(len > 0)) continue;
+      m /= len;
+      const double rho = room_along(m, tiny);
+      if (rho > rho_best) {
+        rho_best = rho;
+        n = m;
+      }
+    }
+    return std::max(rho_best, 0.0);
+  }
+
+  bool encloses_hull() const {
+    std::vector<Epick::Point_2> q;
+    q.reserve(q_.size());
+    for (const Vec2d& v : q_) q.emplace_back(v[0], v[1]);
+    for (const Vec2d& k : hull_) {
+      if (CGAL::bounded_side_2(q.begin(), q.end(), Epick::Point_2(k[0], k[1]), Epick()) != CGAL::ON_BOUNDED_SIDE) {
+        return false;
+      }
+    }
+    return !boundaries_cross(q, hull_);
+  }
+
+  bool inside_footprint(const std::vector<Vec2d>& outline) const {
+    if (outline.size() < 3) return true;  // nothing to check against
+    std::vector<Epick::Point_2> o;
+    o.reserve(outline.size());
+    for (const Vec2d& v : outline) o.emplace_back(v[0], v[1]);
+    for (const Vec2d& v : q_) {
+      if (CGAL::bounded_side_2(o.begin(), o.end(), Epick::Point_2(v[0], v[1]), Epick()) != CGAL::ON_BOUNDED_SIDE) {
+        return false;
+      }
+    }
+    return !boundaries_cross(o, q_);
+  }
+
+  //! Whether an edge of polygon `a` intersects an edge of polygon `b` (exact).
+  static bool boundaries_cross(const std::vector<Epick::Point_2>& a, const std::vector<Vec2d>& b) {
+    for (std::size_t j = 0, m = b.size(); j < m; ++j) {
+      const Epick::Segment_2 sb(Epick::Point_2(b[j][0], b[j][1]), Epick::Point_2(b[(j + 1) % m][0], b[(j + 1) % m][1]));
+      for (std::size_t i = 0, n = a.size(); i < n; ++i) {
+        if (CGAL::do_intersect(Epick::Segment_2(a[i], a[(i + 1) % n]), sb)) return true;
+      }
+    }
+    return false;
+  }
+
+  double boundary_distance() const {
+    double d = kInf;
+    const std::size_t h = hull_.size(), m = q_.size();
+    for (std::size_t k = 0; k < h; ++k) {
+      for (std::size_t i = 0; i < m; ++i) {
+        d = std::min(d, point_segment_distance(hull_[k], q_[i], q_[(i + 1) % m]));
+        d = std::min(d, point_segment_distance(q_[i], hull_[k], hull_[(k + 1) % h]));
+      }
+    }
+    return d;
+  }
+
+  const std::vector<Vec2d>& hull_;
+  const FitParams& params_;
+  int region_id_;
+  std::vector<Vec2d> poly_;  // region boundary, uv
+  std::vector<Vec2d> q_;     // placed boundary, proxy xy
+  Vec2d anchor_{0, 0};
+  double hull_size_ = 0;
+  std::vector<double> vertex_dist_, edge_dist_;  // scratch of best_move
+};
+
+}  // namespace
+
+FitResult fit(const PreparedProxy& proxy, const FlatRegion& region, const FitParams& params) {
+  return Fitter(proxy, region, params).run(proxy);
+}
+
+}  // namespace scales

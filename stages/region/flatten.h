@@ -1,0 +1,37 @@
+#pragma once
+//! Flattening of one region to scale space (paper 4): the projection
+//! x = (v - p).o_x, y = (v - p).o_y, with a local parameterization (LSCM
+//! [LZX*08]'s conformal relative, then a fixed-border mean-value map) when the
+//! projection folds.
+
+#include "engine/mesh.h"
+#include "engine/scale_types.h"
+#include "engine/squamation.h"
+
+namespace scales {
+
+struct FlattenParams {
+  //! A triangle folds when its uv signed area is at most this fraction of
+  //! the square of the region's uv bounding-box diagonal.
+  double fold_area_epsilon = 1e-10;
+  //! Testing only: skip the projection and go straight to the fallback.
+  bool force_fallback = false;
+};
+
+//! Maps `region` of `surface` to scale space. Local vertex ids follow the
+//! sorted global ids; triangles keep the surface's orientation (made CCW in
+//! uv). When the projection folds (a triangle with signed area <= epsilon, or
+//! a self-crossing boundary) the region is parameterized instead and the
+//! result rotated, scaled and translated onto the projection in the least
+//! squares sense, so that x still points along o_x (used_fallback is set).
+//! \pre region.faces are valid faces of surface; region.boundary is the
+//!      region's boundary loop, CCW seen from outside (along the faces' order).
+//! \throw RegionError (stage "flatten") when the region is not a disk bounded
+//!        by region.boundary, or when every flattening folds.
+FlatRegion flatten(const TriMesh& surface, const Region& region, const FlattenParams& params = {});
+
+//! True when the uv map of `flat` has no triangle with signed area <= epsilon
+//! (relative, as in FlattenParams) and its boundary polygon is simple.
+bool is_embedding(const FlatRegion& flat, double fold_area_epsilon = 1e-10);
+
+}  // namespace scales

@@ -1,0 +1,162 @@
+//! Proxy preparation (paper 4.1): the safety region and its hull, the footprint.
+
+#include "stages/region/prepare_proxy.h"
+
+#include "engine/errors.h"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/convex_hull_2.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace scales {
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+
+double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
+Vec2d xy(const Vec3d& p) { return Vec2d(p[0], p[1]); }
+
+double signed_area(const std::vector<Vec2d>& poly) {
+  double a = 0;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) a += cross2(poly[i], poly[(i + 1) % n]);
+  return 0.5 * a;
+}
+
+//! The boundary loops of the mesh as vertex-position loops in xy.
+std::vector<std::vector<Vec2d>> boundary_loops(const TriMesh& mesh) {
+  std::vector<std::vector<Vec2d>> loops;
+  std::vector<char> seen(mesh.n_halfedges(), 0);
+  for (auto h : mesh.halfedges()) {
+    if (!mesh.is_boundary(h) || seen[h.idx()]) continue;
+    std::vector<Vec2d> loop;
+    auto c = h;
+    do {
+      seen[c.idx()] = 1;
+      loop.push_back(xy(mesh.point(mesh.from_vertex_handle(c))));
+      c = mesh.next_halfedge_handle(c);
+    } while (c != h && loop.size() <= mesh.n_halfedges());
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+}  // namespace
+
+PreparedProxy prepare_proxy(const Proxy& proxy, int id, double safety_height) {
+  const TriMesh& mesh = proxy.mesh;
+  const std::string where = "proxy '" + proxy.name + "'";
+  if (mesh.n_faces() == 0) throw InvalidInput(where + ": has no faces");
+
+  PreparedProxy out;
+  out.id = id;
+  out.name = proxy.name;
+  out.genus = proxy.genus;
+  out.points.reserve(mesh.n_vertices());
+  for (auto v : mesh.vertices()) out.points.push_back(mesh.point(v));
+
+  out.triangles.reserve(mesh.n_faces());
+  if (proxy.has_uv) out.face_uv.reserve(mesh.n_faces());
+  for (auto f : mesh.faces()) {
+    Tri t{};
+    std::array<Vec2d, 3> uv{};
+    int k = 0;
+    // Walk the face's halfedges so that each corner's texcoord pairs with its vertex.
+    for (auto h : mesh.fh_range(f)) {
+      if (k == 3) throw InvalidInput(where + ": face " + std::to_string(f.idx()) + " is not a triangle");
+      t[k] = mesh.to_vertex_handle(h).idx();
+      if (proxy.has_uv) uv[k] = mesh.texcoord2D(h);
+      ++k;
+    }
+    if (k != 3) throw InvalidInput(where + ": face " + std::to_string(f.idx()) + " is not a triangle");
+    out.triangles.push_back(t);
+    if (proxy.has_uv) out.face_uv.push_back(uv);
+  }
+
+  // Orientation: CCW from +z as a whole (single faces of spines may face sideways).
+  double projected = 0;
+  for (const Tri& t : out.triangles) {
+    projected += cross2(xy(out.points[t[1]]) - xy(out.points[t[0]]), xy(out.points[t[2]]) - xy(out.points[t[0]]));
+  }
+  if (projected < 0) {
+    for (Tri& t : out.triangles) std::swap(t[1], t[2]);
+    for (auto& uv : out.face_uv) std::swap(uv[1], uv[2]);
+  }
+
+  out.face_neighbor = compute_face_neighbors(out.triangles);
+
+  // Safety region: a face is safe when none of its vertices is above the height.
+  out.face_safe.resize(out.triangles.size());
+  int n_safe = 0;
+  for (std::size_t f = 0; f < out.triangles.size(); ++f) {
+    const Tri& t = out.triangles[f];
+    const bool safe = out.points[t[0]][2] <= safety_height && out.points[t[1]][2] <= safety_height &&
+                      out.points[t[2]][2] <= safety_height;
+    out.face_safe[f] = safe ? 1 : 0;
+    n_safe += safe ? 1 : 0;
+  }
+  if (n_safe == 0) {
+    throw InvalidInput(where + ": no safe face (every face has a vertex above the safety height " +
+                       std::to_string(safety_height) + ")");
+  }
+  if (n_safe == static_cast<int>(out.triangles.size())) {
+    throw InvalidInput(where + ": nothing protrudes above the safety height " + std::to_string(safety_height));
+  }
+
+  // Safety boundary: edges of unsafe faces whose other side is safe or the proxy boundary.
+  for (auto e : mesh.edges()) {
+    const auto h0 = mesh.halfedge_handle(e, 0), h1 = mesh.halfedge_handle(e, 1);
+    const auto f0 = mesh.face_handle(h0), f1 = mesh.face_handle(h1);
+    const int s0 = f0.is_valid() ? out.face_safe[f0.idx()] : 1;
+    const int s1 = f1.is_valid() ? out.face_safe[f1.idx()] : 1;
+    if (s0 == s1) continue;
+    out.safety_boundary.push_back({xy(mesh.point(mesh.from_vertex_handle(h0))), xy(mesh.point(mesh.to_vertex_handle(h0)))});
+  }
+
+  // Centroid of the unsafe part, weighted by 3D area: raised parts can be
+  // vertical (a spine's flanks project to nothing) yet are what must be kept.
+  double wsum = 0;
+  Vec2d c(0, 0);
+  std::vector<K::Point_2> unsafe_points;
+  for (std::size_t f = 0; f < out.triangles.size(); ++f) {
+    if (out.face_safe[f]) continue;
+    const Tri& t = out.triangles[f];
+    const Vec3d& a = out.points[t[0]];
+    const Vec3d& b = out.points[t[1]];
+    const Vec3d& d = out.points[t[2]];
+    const double w = 0.5 * ((b - a) % (d - a)).norm();
+    c += w * xy((a + b + d) / 3.0);
+    wsum += w;
+    for (int k = 0; k < 3; ++k) unsafe_points.emplace_back(out.points[t[k]][0], out.points[t[k]][1]);
+  }
+  if (!(wsum > 0)) throw InvalidInput(where + ": the raised part has zero area");
+  out.safety_centroid = c / wsum;
+
+  std::vector<K::Point_2> hull;
+  CGAL::convex_hull_2(unsafe_points.begin(), unsafe_points.end(), std::back_inserter(hull));  // CCW
+  out.safety_hull.reserve(hull.size());
+  for (const auto& p : hull) out.safety_hull.emplace_back(p.x(), p.y());
+  if (out.safety_hull.size() < 3) throw InvalidInput(where + ": the raised part has no extent in xy");
+
+  out.bbox_min = out.bbox_max = xy(out.points[0]);
+  for (const Vec3d& p : out.points) {
+    for (int k = 0; k < 2; ++k) {
+      out.bbox_min[k] = std::min(out.bbox_min[k], p[k]);
+      out.bbox_max[k] = std::max(out.bbox_max[k], p[k]);
+    }
+  }
+
+  // Footprint: the boundary loop of largest projected area, made CCW.
+  auto loops = boundary_loops(mesh);
+  if (loops.empty()) throw InvalidInput(where + ": has no boundary (a proxy must be open at z = 0)");
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < loops.size(); ++i) {
+    if (std::abs(signed_area(loops[i])) > std::abs(signed_area(loops[best]))) best = i;
+  }
+  out.outline = std::move(loops[best]);
+  if (signed_area(out.outline) < 0) std::reverse(out.outline.begin(), out.outline.end());
+  return out;
+}
+
+}  // namespace scales

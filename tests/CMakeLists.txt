@@ -1,0 +1,15 @@
+# One GoogleTest executable per tests/test_*.cpp; helpers.h holds shared fixtures.
+# CLI tests run build/scales (SCALES_BINARY): build all targets before ctest.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB SCALES_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${SCALES_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE scales_graph GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    SCALES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SCALES_BINARY="$<TARGET_FILE:scales>")
+  scales_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()

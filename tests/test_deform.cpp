@@ -1,0 +1,232 @@
+// Merging a stitched scale onto its region (paper 4.2): similarity, Laplacian
+// deformation with two fixed rings, orientation, failures. The stitched
+// scales here are built in code (rings of the fitted boundary shrunk towards
+// the bump, with the bump's height), so this test does not depend on cut/stitch.
+
+#include "region_fixtures.h"
+
+#include "stages/region/deform.h"
+#include "stages/region/fit.h"
+#include "stages/region/flatten.h"
+#include "stages/region/prepare_proxy.h"
+#include "stages/region/region_error.h"
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace scales;
+using namespace scales::test;
+
+namespace {
+
+constexpr double kSafety = 0.05;
+constexpr double kHeight = 0.3, kRadius = 0.45;
+
+double bump_z(double x, double y) {
+  const double d = std::hypot(x, y);
+  return d < kRadius ? kHeight * std::pow(std::cos(M_PI * d / (2 * kRadius)), 2) : 0.0;
+}
+
+//! A stitched scale in proxy coordinates: ring 1 the fitted boundary at z = 0,
+//! ring 2 shrunk by 0.97 towards the proxy centre, then `rings` more rings
+//! down to 0.1 and a centre point, all at the bump's height.
+ScaleMesh synthetic_stitch(const FlatRegion& f, const Similarity2& s, int rings = 8) {
+  ScaleMesh m;
+  const int nb = static_cast<int>(f.boundary.size());
+  std::vector<double> factor = {1.0, 0.97};
+  for (int k = 1; k <= rings; ++k) factor.push_back(0.97 - (0.97 - 0.1) * k / rings);
+  for (std::size_t k = 0; k < factor.size(); ++k) {
+    for (int i = 0; i < nb; ++i) {
+      const Vec2d q = factor[k] * s.apply(f.uv[f.boundary[i]]);
+      m.points.emplace_back(q[0], q[1], k <= 1 ? 0.0 : bump_z(q[0], q[1]));  // rings 1, 2 on the skirt
+      if (k == 1) m.ring2.push_back(static_cast<int>(m.points.size()) - 1);
+    }
+  }
+  m.points.emplace_back(0, 0, bump_z(0, 0));
+  const int centre = static_cast<int>(m.points.size()) - 1;
+  for (std::size_t k = 0; k + 1 < factor.size(); ++k) {
+    for (int i = 0; i < nb; ++i) {
+      const int o0 = static_cast<int>(k) * nb + i, o1 = static_cast<int>(k) * nb + (i + 1) % nb;
+      const int i0 = o0 + nb, i1 = o1 + nb;
+      m.triangles.push_back({o0, o1, i1});
+      m.triangles.push_back({o0, i1, i0});
+      m.source_face.push_back(k == 0 ? -1 : 0);
+      m.source_face.push_back(k == 0 ? -1 : 0);
+    }
+  }
+  const int last = static_cast<int>(factor.size() - 1) * nb;
+  for (int i = 0; i < nb; ++i) {
+    m.triangles.push_back({last + i, last + (i + 1) % nb, centre});
+    m.source_face.push_back(0);
+  }
+  for (int i = 0; i < nb; ++i) m.boundary.push_back(i);
+  m.boundary_region_index = m.boundary;
+  return m;
+}
+
+struct Deformed {
+  FlatRegion flat;
+  FitResult fit;
+  ScaleMesh stitched;
+  ScalePatch patch;
+};
+
+Deformed run(const RegionCase& c, const PreparedProxy& p) {
+  Deformed d;
+  d.flat = flatten(c.surface, c.region);
+  d.fit = fit(p, d.flat);
+  d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+  return d;
+}
+
+//! What issue 4 asks of every patch: an oriented 2-manifold disk (or the
+//! proxy's genus) whose boundary loop is the region's loop id for id, ring 1
+//! exactly the surface vertices, ring 2 within 1e-9 of its mapped points.
+void expect_valid_patch(const Deformed& d, const Region& region, int genus) {
+  const ScalePatch& p = d.patch;
+  ASSERT_EQ(p.points.size(), d.stitched.points.size());
+  ASSERT_EQ(p.global_id.size(), p.points.size());
+  int rejected = 0;
+  const TriMesh m = to_trimesh(p.points, p.triangles, rejected);
+  EXPECT_EQ(rejected, 0);
+  const Topology t = compute_topology(m);
+  EXPECT_TRUE(t.manifold);
+  EXPECT_EQ(t.boundary_loops, 1);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.euler, 1 - 2 * genus);
+  EXPECT_EQ(p.genus, genus);
+  const std::vector<int> loop = triangle_boundary_from(p.triangles, 0);
+  ASSERT_EQ(loop.size(), region.boundary.size());
+  for (std::size_t i = 0; i < loop.size(); ++i) EXPECT_EQ(p.global_id[loop[i]], region.boundary[i]);
+  const std::size_t nb = region.boundary.size();
+  for (std::size_t i = 0; i < p.points.size(); ++i) {
+    if (i < nb) {
+      EXPECT_EQ(p.points[i], d.flat.positions[d.flat.boundary[i]]);  // bit for bit
+    } else {
+      EXPECT_EQ(p.global_id[i], -1);
+    }
+    for (int k = 0; k < 3; ++k) EXPECT_TRUE(std::isfinite(p.points[i][k]));
+  }
+  for (int v : d.stitched.ring2) {
+    const Vec3d& q = d.stitched.points[v];
+    const Vec3d target = map_to_surface(d.flat, d.fit.similarity.invert(Vec2d(q[0], q[1])));
+    EXPECT_LT((p.points[v] - target).norm(), 1e-9);
+  }
+}
+
+//! Skirt faces (every corner at most the safety height in the stitched scale)
+//! must face the way the surface does: normal . surface normal > 0 at their
+//! centroid. Returns how many were checked.
+int expect_no_skirt_flip(const Deformed& d, const std::function<Vec3d(const Vec3d&)>& surface_normal) {
+  int checked = 0;
+  for (const Tri& t : d.patch.triangles) {
+    bool skirt = true;
+    for (int v : t) skirt = skirt && d.stitched.points[v][2] <= kSafety;
+    if (!skirt) continue;
+    const Vec3d& a = d.patch.points[t[0]];
+    const Vec3d n = (d.patch.points[t[1]] - a) % (d.patch.points[t[2]] - a);
+    EXPECT_GT(n | surface_normal((a + d.patch.points[t[1]] + d.patch.points[t[2]]) / 3), 0);
+    ++checked;
+  }
+  return checked;
+}
+
+}  // namespace
+
+TEST(Deform, PlanarRegionsReproduceTheMappedScale) {
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 2, kSafety);
+  for (const RegionCase& c : {hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0)), diamond_case(0.6, 1.2, 8)}) {
+    const Deformed d = run(c, p);
+    expect_valid_patch(d, c.region, 0);
+    EXPECT_EQ(d.patch.region_id, c.region.id);
+    EXPECT_EQ(d.patch.proxy_id, 2);
+    // On a plane the similarity is the identity in xy and the constraints agree
+    // with it, so the Laplacian solve gives back the mapped scale:
+    // (fit.invert(q.xy) + site, q.z / fit.scale).
+    const Similarity2& s = d.fit.similarity;
+    double err = 0, top = 0;
+    for (std::size_t i = 0; i < d.patch.points.size(); ++i) {
+      const Vec3d& q = d.stitched.points[i];
+      const Vec2d uv = s.invert(Vec2d(q[0], q[1]));
+      const Vec3d expect(uv[0] + c.region.site.position[0], uv[1] + c.region.site.position[1], q[2] / s.scale);
+      err = std::max(err, (d.patch.points[i] - expect).norm());
+      top = std::max(top, d.patch.points[i][2]);
+    }
+    EXPECT_LT(err, 1e-9);
+    EXPECT_NEAR(top, kHeight / s.scale, 1e-9);
+    for (int v : d.stitched.ring2) EXPECT_NEAR(d.patch.points[v][2], 0, 1e-12);
+    EXPECT_GT(expect_no_skirt_flip(d, [](const Vec3d&) { return Vec3d(0, 0, 1); }), 0);
+  }
+}
+
+TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = cap_case(4, 0.1);  // 0.4 rad of a unit sphere
+  const Deformed d = run(c, p);
+  expect_valid_patch(d, c.region, 0);
+  const int checked = expect_no_skirt_flip(d, [](const Vec3d& x) { return x.normalized(); });
+  EXPECT_GT(checked, 2 * static_cast<int>(c.region.boundary.size()));
+  // Every face of the scale faces outwards here (the bump is gentle).
+  for (const Tri& t : d.patch.triangles) {
+    const Vec3d& a = d.patch.points[t[0]];
+    const Vec3d n = (d.patch.points[t[1]] - a) % (d.patch.points[t[2]] - a);
+    EXPECT_GT(n | (a + d.patch.points[t[1]] + d.patch.points[t[2]]), 0);
+  }
+  // The raised part stands out of the sphere by about its scaled height.
+  double top = 0, low = 1e9;
+  for (const Vec3d& x : d.patch.points) {
+    top = std::max(top, x.norm() - 1);
+    low = std::min(low, x.norm() - 1);
+  }
+  const double h = kHeight / d.fit.similarity.scale;
+  EXPECT_GT(top, 0.8 * h);
+  EXPECT_LT(top, 1.2 * h);
+  EXPECT_GT(low, -0.02);  // the skirt hugs the (polygonal) sphere
+}
+
+TEST(Deform, RotationRoundsKeepTheConstraints) {
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = cap_case(6, 0.1);
+  Deformed d;
+  d.flat = flatten(c.surface, c.region);
+  d.fit = fit(p, d.flat);
+  d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+  for (int rounds : {0, 2}) {
+    DeformParams dp;
+    dp.rotation_rounds = rounds;
+    d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
+    expect_valid_patch(d, c.region, 0);
+  }
+}
+
+TEST(Deform, FailsOnAnUnconstrainedPartOrBadRing) {
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = hexagon_case(3);
+  const FlatRegion f = flatten(c.surface, c.region);
+  const FitResult r = fit(p, f);
+  ScaleMesh m = synthetic_stitch(f, r.similarity);
+  {
+    ScaleMesh island = m;
+    const int n = static_cast<int>(island.points.size());
+    island.points.push_back(Vec3d(0, 0, 1));
+    island.points.push_back(Vec3d(0.1, 0, 1));
+    island.points.push_back(Vec3d(0, 0.1, 1));
+    island.triangles.push_back({n, n + 1, n + 2});
+    try {
+      deform(island, f, r.similarity, p);
+      FAIL() << "an unconstrained island was solved";
+    } catch (const RegionError& e) {
+      EXPECT_EQ(e.stage(), "deform");
+      EXPECT_EQ(e.region_id(), c.region.id);
+      EXPECT_NE(e.reason().find("3 points"), std::string::npos) << e.reason();
+    }
+  }
+  {
+    ScaleMesh bad = m;
+    bad.ring2.push_back(0);  // a ring-1 vertex
+    EXPECT_THROW(deform(bad, f, r.similarity, p), RegionError);
+  }
+}

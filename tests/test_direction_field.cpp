@@ -1,0 +1,327 @@
+// The two-level direction field (paper 3.2): on the sites' Delaunay graph, then
+// on the surface triangulation; held lateral directions, tangent unit vectors,
+// decreasing Dirichlet energy, and the constant field on a flat patch.
+
+#include "stages/barrier/direction_field.h"
+
+#include "engine/builtin_shapes.h"
+#include "engine/errors.h"
+#include "engine/surface_query.h"
+#include "stages/barrier/lateral_line.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+namespace scales {
+namespace {
+
+Vec3d tangent(const Vec3d& v, const Vec3d& n) {
+  Vec3d t = v - OpenMesh::dot(v, n) * n;
+  return t / t.norm();
+}
+
+//! A random unit tangent at normal n (deterministic generator).
+Vec3d random_tangent(std::mt19937& rng, const Vec3d& n) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (;;) {
+    const Vec3d v(u(rng), u(rng), u(rng));
+    const Vec3d t = v - OpenMesh::dot(v, n) * n;
+    if (t.norm() > 0.1) return t / t.norm();
+  }
+}
+
+//! Sites at the vertices of a mesh, its faces as their Delaunay graph.
+SiteGraph graph_of(const TriMesh& mesh) {
+  SiteGraph g;
+  for (auto f : mesh.faces()) {
+    std::array<int, 3> t{};
+    int i = 0;
+    for (auto v : mesh.fv_range(f)) t[i++] = v.idx();
+    g.triangles.push_back(t);
+  }
+  for (auto e : mesh.edges()) {
+    const auto h = mesh.halfedge_handle(e, 0);
+    const int a = mesh.from_vertex_handle(h).idx(), b = mesh.to_vertex_handle(h).idx();
+    g.edges.push_back({std::min(a, b), std::max(a, b)});
+  }
+  return g;
+}
+
+//! Sites on a coarse unit sphere: the equator band is lateral, o_x along it.
+std::vector<Site> sphere_sites(const TriMesh& mesh, std::mt19937& rng) {
+  std::vector<Site> sites;
+  for (auto v : mesh.vertices()) {
+    Site s;
+    s.position = mesh.point(v);
+    s.frame.oz = s.position / s.position.norm();
+    s.lateral = std::abs(s.frame.oz[2]) < 0.15;
+    s.frame.ox = s.lateral ? tangent(OpenMesh::cross(Vec3d(0, 0, 1), s.frame.oz), s.frame.oz)
+                           : random_tangent(rng, s.frame.oz);
+    s.frame.oy = OpenMesh::cross(s.frame.oz, s.frame.ox);
+    sites.push_back(s);
+  }
+  return sites;
+}
+
+TEST(SiteField, ConvergesTangentUnitAndHoldsLateralSites) {
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(7);
+  std::vector<Site> sites = sphere_sites(mesh, rng);
+  const std::vector<Site> before = sites;
+  int lateral = 0;
+  for (const auto& s : sites) lateral += s.lateral;
+  ASSERT_GT(lateral, 10);
+  FieldParams params;
+  params.iterations = 5000;
+  params.tolerance = 1e-9;
+  const FieldResult r = smooth_site_directions(sites, graph_of(mesh), params);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(r.iterations, 5000);
+  EXPECT_EQ(r.fallback_edges, 0);
+  EXPECT_LT(r.energy_after, 0.1 * r.energy_before);
+  std::cout << "[ figures  ] site field, " << sites.size() << " sites: " << r.iterations
+            << " iterations, energy " << r.energy_before << " -> " << r.energy_after << "\n";
+  for (size_t i = 0; i < sites.size(); ++i) {
+    const Frame& f = sites[i].frame;
+    EXPECT_NEAR(f.ox.norm(), 1.0, 1e-12);
+    EXPECT_LT(std::abs(OpenMesh::dot(f.ox, f.oz)), 1e-9);
+    EXPECT_LT((OpenMesh::cross(f.oz, f.ox) - f.oy).norm(), 1e-12);
+    EXPECT_EQ(f.oz, before[i].frame.oz);
+    EXPECT_EQ(sites[i].position, before[i].position);
+    if (sites[i].lateral) {
+      EXPECT_EQ(f.ox, before[i].frame.ox);
+      EXPECT_EQ(f.oy, before[i].frame.oy);
+    } else if (std::abs(f.oz[2]) < 0.5) {
+      // Near the held band the field runs along the parallels as well.
+      const Vec3d along = tangent(OpenMesh::cross(Vec3d(0, 0, 1), f.oz), f.oz);
+      EXPECT_GT(OpenMesh::dot(f.ox, along), 0.95) << i;
+    }
+  }
+}
+
+TEST(SiteField, SameResultForOneAndManyThreads) {
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 3.0}});
+  std::mt19937 rng(3);
+  const std::vector<Site> input = sphere_sites(mesh, rng);
+  const SiteGraph graph = graph_of(mesh);
+  FieldParams params;
+  params.iterations = 200;
+  std::vector<Site> a = input, b = input;
+  FieldResult ra, rb;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    ra = smooth_site_directions(a, graph, params);
+  }
+  rb = smooth_site_directions(b, graph, params);
+  EXPECT_EQ(ra.iterations, rb.iterations);
+  EXPECT_EQ(ra.energy_after, rb.energy_after);
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].frame.ox, b[i].frame.ox);
+}
+
+TEST(SiteField, FlatLatticeWithEqualHeldDirectionsBecomesConstant) {
+  // A hexagonal lattice in z = 0; the middle row is lateral with o_x = +x.
+  const double g = 1.0, h = std::sqrt(3.0) / 2;
+  const int nx = 12, ny = 11;
+  std::mt19937 rng(11);
+  std::vector<Site> sites;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      Site s;
+      s.position = Vec3d((i + 0.5 * (j % 2)) * g, j * h, 0);
+      s.frame.oz = Vec3d(0, 0, 1);
+      s.lateral = j == ny / 2;
+      s.frame.ox = s.lateral ? Vec3d(1, 0, 0) : random_tangent(rng, s.frame.oz);
+      s.frame.oy = OpenMesh::cross(s.frame.oz, s.frame.ox);
+      sites.push_back(s);
+    }
+  SiteGraph graph;
+  auto id = [&](int i, int j) { return j * nx + i; };
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      // Rows alternate their offset: even rows' up-neighbours are i-1+1/2 ... i+1/2.
+      if (j % 2 == 0) {
+        graph.triangles.push_back({id(i, j), id(i + 1, j), id(i, j + 1)});
+        graph.triangles.push_back({id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+      } else {
+        graph.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        graph.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      }
+    }
+  // Every triangle is equilateral: check the construction itself.
+  for (const auto& t : graph.triangles)
+    for (int k = 0; k < 3; ++k)
+      ASSERT_NEAR((sites[t[k]].position - sites[t[(k + 1) % 3]].position).norm(), g, 1e-12);
+  FieldParams params;
+  params.iterations = 20000;
+  params.tolerance = 1e-12;
+  const FieldResult r = smooth_site_directions(sites, graph, params);
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT(r.energy_after, 1e-12);
+  EXPECT_GT(r.energy_before, 1.0);
+  for (const auto& s : sites) EXPECT_LT((s.frame.ox - Vec3d(1, 0, 0)).norm(), 1e-6);
+}
+
+TEST(SiteField, RejectsBadIds) {
+  std::vector<Site> sites(3);
+  SiteGraph graph;
+  graph.edges.push_back({0, 3});
+  EXPECT_THROW(smooth_site_directions(sites, graph, {}), InvalidInput);
+}
+
+TEST(SurfaceFieldTest, SmoothsOnTheSurfaceWithHeldLateralVertices) {
+  const TriMesh coarse = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(5);
+  std::vector<Site> sites = sphere_sites(coarse, rng);
+  FieldParams site_params;
+  site_params.iterations = 300;
+  smooth_site_directions(sites, graph_of(coarse), site_params);
+
+  const TriMesh surface = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 4.0}});
+  const SurfaceQuery query(surface);
+  // Voronoi colouring by nearest site; the cap z < -0.6 is outside the growth region.
+  std::vector<int> vertex_site(surface.n_vertices(), -1);
+  for (auto v : surface.vertices()) {
+    const Vec3d& p = surface.point(v);
+    if (p[2] < -0.6) continue;
+    double best = 1e300;
+    for (size_t s = 0; s < sites.size(); ++s) {
+      const double d = (sites[s].position - p).sqrnorm();
+      if (d < best) {
+        best = d;
+        vertex_site[v.idx()] = static_cast<int>(s);
+      }
+    }
+  }
+  const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
+  std::vector<Vec3d> held_dirs;
+  const std::vector<int> held = nearest_vertices(query, line, &held_dirs);
+  ASSERT_GT(held.size(), 20u);
+  FieldParams params;
+  params.iterations = 3000;
+  params.tolerance = 1e-7;
+  const SurfaceField field = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  EXPECT_TRUE(field.converged);
+  EXPECT_LT(field.energy_after, field.energy_before);
+  std::cout << "[ figures  ] surface field, " << surface.n_vertices() << " vertices: "
+            << field.iterations << " iterations, energy " << field.energy_before << " -> "
+            << field.energy_after << "\n";
+  ASSERT_EQ(field.directions.size(), surface.n_vertices());
+
+  std::vector<char> is_held(surface.n_vertices(), 0);
+  for (int v : held) is_held[v] = 1;
+  for (auto v : surface.vertices()) {
+    const Vec3d& d = field.directions[v.idx()];
+    if (vertex_site[v.idx()] < 0) {
+      EXPECT_EQ(d, Vec3d(0, 0, 0));
+      continue;
+    }
+    SurfacePoint at;  // the vertex normal, as the query computes it
+    at.face = *surface.vf_range(v).begin();
+    int k = 0;
+    for (auto fv : surface.fv_range(at.face)) at.barycentric[k++] = fv == v ? 1.0 : 0.0;
+    const Vec3d n = query.normal_at(at);
+    EXPECT_NEAR(d.norm(), 1.0, 1e-12);
+    EXPECT_LT(std::abs(OpenMesh::dot(d, n)), 1e-9);
+  }
+  for (size_t i = 0; i < held.size(); ++i) {
+    const Vec3d& d = field.directions[held[i]];
+    SurfacePoint at;
+    at.face = *surface.vf_range(VertexHandle(held[i])).begin();
+    int k = 0;
+    for (auto fv : surface.fv_range(at.face)) at.barycentric[k++] = fv.idx() == held[i] ? 1.0 : 0.0;
+    EXPECT_LT((d - tangent(held_dirs[i], query.normal_at(at))).norm(), 1e-12);
+  }
+
+  // Sampling: unit and tangent inside; zero where no corner has a direction.
+  std::uniform_real_distribution<double> u(-1, 1);
+  int sampled = 0;
+  for (int i = 0; i < 200; ++i) {
+    Vec3d q(u(rng), u(rng), u(rng));
+    if (q.norm() < 0.1) continue;
+    const SurfacePoint sp = query.closest_point(q / q.norm());
+    const Vec3d n = query.normal_at(sp);
+    const Vec3d d = sample_field(surface, field, sp, n);
+    bool any = false, all = true;
+    for (auto fv : surface.fv_range(sp.face)) {
+      any |= vertex_site[fv.idx()] >= 0;
+      all &= vertex_site[fv.idx()] >= 0;
+    }
+    if (!any) {
+      EXPECT_EQ(d, Vec3d(0, 0, 0));
+    } else {
+      EXPECT_NEAR(d.norm(), 1.0, 1e-12);
+      EXPECT_LT(std::abs(OpenMesh::dot(d, n)), 1e-9);
+      ++sampled;
+    }
+  }
+  EXPECT_GT(sampled, 100);
+}
+
+TEST(SurfaceFieldTest, FlatPatchWithEqualHeldDirectionsBecomesConstant) {
+  const TriMesh surface = make_builtin_shape("flat_patch", {{"size", 2.0}, {"resolution", 16}});
+  const SurfaceQuery query(surface);
+  std::mt19937 rng(9);
+  std::vector<Site> sites(5);
+  for (auto& s : sites) {
+    s.frame.oz = Vec3d(0, 0, 1);
+    s.frame.ox = random_tangent(rng, s.frame.oz);
+    s.frame.oy = OpenMesh::cross(s.frame.oz, s.frame.ox);
+  }
+  std::vector<int> vertex_site(surface.n_vertices());
+  std::uniform_int_distribution<int> pick(0, 4);
+  for (auto& vs : vertex_site) vs = pick(rng);
+  // Held: the vertices along y = 0, all at +x.
+  const LateralLine line = trace_lateral_line(query, {{-1, 0, 0}, {1, 0, 0}}, 0.05);
+  const std::vector<int> held = nearest_vertices(query, line);
+  for (int v : held) ASSERT_NEAR(surface.point(VertexHandle(v))[1], 0.0, 1e-12);
+  const std::vector<Vec3d> dirs(held.size(), Vec3d(1, 0, 0));
+  FieldParams params;
+  params.iterations = 20000;
+  params.tolerance = 1e-12;
+  const SurfaceField field = smooth_surface_field(surface, vertex_site, sites, held, params, dirs);
+  EXPECT_TRUE(field.converged);
+  EXPECT_LT(field.energy_after, 1e-12);
+  for (const auto& d : field.directions) EXPECT_LT((d - Vec3d(1, 0, 0)).norm(), 1e-6);
+  // A vertex point samples to its own direction.
+  SurfacePoint at;
+  at.face = *surface.faces().begin();
+  at.barycentric = Vec3d(0.2, 0.3, 0.5);
+  EXPECT_LT((sample_field(surface, field, at, Vec3d(0, 0, 1)) - Vec3d(1, 0, 0)).norm(), 1e-6);
+}
+
+TEST(SampleField, FallsBackToTheHeaviestCornerWhenCornersCancel) {
+  TriMesh mesh;
+  const auto a = mesh.add_vertex({0, 0, 0}), b = mesh.add_vertex({1, 0, 0}), c = mesh.add_vertex({0, 1, 0});
+  const auto f = mesh.add_face(a, b, c);
+  SurfaceField field;
+  field.directions = {Vec3d(1, 0, 0), Vec3d(-1, 0, 0), Vec3d(0, 1, 0)};
+  SurfacePoint at;
+  at.face = f;
+  int k = 0;
+  std::array<Vec3d, 3> corner{};
+  for (auto v : mesh.fv_range(f)) corner[k++] = field.directions[v.idx()];
+  // Weights 0.48 / 0.47 / 0.05 on corners pointing +x, -x, +y: the blend nearly cancels.
+  k = 0;
+  int plus_x = -1, minus_x = -1, plus_y = -1;
+  for (int i = 0; i < 3; ++i) {
+    if (corner[i][0] > 0.5) plus_x = i;
+    if (corner[i][0] < -0.5) minus_x = i;
+    if (corner[i][1] > 0.5) plus_y = i;
+  }
+  at.barycentric[plus_x] = 0.48;
+  at.barycentric[minus_x] = 0.47;
+  at.barycentric[plus_y] = 0.05;
+  EXPECT_LT((sample_field(mesh, field, at, Vec3d(0, 0, 1)) - Vec3d(1, 0, 0)).norm(), 1e-12);
+  // Agreeing corners blend.
+  at.barycentric[plus_x] = 0.5;
+  at.barycentric[minus_x] = 0.0;
+  at.barycentric[plus_y] = 0.5;
+  EXPECT_LT((sample_field(mesh, field, at, Vec3d(0, 0, 1)) - Vec3d(1, 1, 0) / std::sqrt(2.0)).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace scales

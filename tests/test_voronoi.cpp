@@ -1,0 +1,318 @@
+// Surface refinement and the discrete restricted Voronoi diagram (paper 3, TT97):
+// refinement keeps the surface, colouring equals brute force, the normal guard
+// on thin sheets, the dual site graph, the watertight subdivision.
+
+#include "stages/barrier/refine.h"
+#include "stages/barrier/voronoi.h"
+
+#include "engine/builtin_shapes.h"
+#include "engine/errors.h"
+#include "engine/mesh_io.h"
+#include "engine/surface_query.h"
+#include "engine/topology.h"
+#include "engine/validation.h"
+#include "tests/helpers.h"
+#include "tests/squamation_fixtures.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <set>
+
+namespace scales {
+namespace {
+
+using test::brute_force_coloring;
+using test::fibonacci_sites;
+using test::sphere_mesh;
+
+double min_angle(const TriMesh& m, FaceHandle f) {
+  std::array<Vec3d, 3> p;
+  int k = 0;
+  for (auto v : m.fv_range(f)) p[k++] = m.point(v);
+  double best = M_PI;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3d a = (p[(i + 1) % 3] - p[i]).normalized(), b = (p[(i + 2) % 3] - p[i]).normalized();
+    best = std::min(best, std::acos(std::clamp(OpenMesh::dot(a, b), -1.0, 1.0)));
+  }
+  return best;
+}
+
+double face_area(const TriMesh& m, FaceHandle f) {
+  auto h = m.halfedge_handle(f);
+  const Vec3d a = m.point(m.from_vertex_handle(h)), b = m.point(m.to_vertex_handle(h));
+  const Vec3d c = m.point(m.to_vertex_handle(m.next_halfedge_handle(h)));
+  return 0.5 * OpenMesh::cross(b - a, c - a).norm();
+}
+
+std::vector<char> upper_region(const TriMesh& m, double z_min) {
+  std::vector<char> in(m.n_faces(), 0);
+  for (auto f : m.faces()) in[f.idx()] = m.calc_face_centroid(f)[2] > z_min;
+  return in;
+}
+
+TEST(Refine, KeepsTheSurfaceAndBoundsEdgesInTheRegion) {
+  const TriMesh input = sphere_mesh(2);  // 320 faces, edges ~0.3
+  const auto in_region = upper_region(input, -0.3);
+  const double target = 0.07;
+  const RefineResult r = refine_surface(input, in_region, target);
+
+  ASSERT_EQ(r.face_origin.size(), r.mesh.n_faces());
+  ASSERT_EQ(r.face_in_region.size(), r.mesh.n_faces());
+  EXPECT_GT(r.splits, 0);
+  EXPECT_EQ(r.mesh.n_vertices(), input.n_vertices() + r.splits);
+  // Input vertices keep their ids and positions.
+  for (auto v : input.vertices()) ASSERT_EQ(r.mesh.point(v), input.point(v));
+  // Every new vertex lies on the input surface.
+  const SurfaceQuery query(input);
+  for (int i = static_cast<int>(input.n_vertices()); i < static_cast<int>(r.mesh.n_vertices()); ++i)
+    ASSERT_LT(query.closest_point(r.mesh.point(VertexHandle(i))).distance, 1e-12) << "vertex " << i;
+  // Every refined face lies in its origin face, the areas add up, the flags carry over.
+  std::vector<double> area(input.n_faces(), 0.0);
+  double input_min_angle = M_PI, refined_min_angle = M_PI;
+  for (auto f : input.faces()) input_min_angle = std::min(input_min_angle, min_angle(input, f));
+  for (auto f : r.mesh.faces()) {
+    const int o = r.face_origin[f.idx()];
+    ASSERT_GE(o, 0);
+    ASSERT_EQ(r.face_in_region[f.idx()], in_region[o]);
+    area[o] += face_area(r.mesh, f);
+    const Vec3d n_in = input.calc_face_normal(FaceHandle(o));
+    const Vec3d p0 = input.point(input.from_vertex_handle(input.halfedge_handle(FaceHandle(o))));
+    for (auto v : r.mesh.fv_range(f)) ASSERT_NEAR(OpenMesh::dot(r.mesh.point(v) - p0, n_in), 0.0, 1e-12);
+    EXPECT_GT(OpenMesh::dot(r.mesh.calc_face_normal(f), n_in), 0.999);  // orientation kept
+    refined_min_angle = std::min(refined_min_angle, min_angle(r.mesh, f));
+    if (r.face_in_region[f.idx()]) {
+      for (auto e : r.mesh.fe_range(f)) ASSERT_LE(r.mesh.calc_edge_length(e), target + 1e-12);
+    }
+  }
+  for (auto f : input.faces()) EXPECT_NEAR(area[f.idx()], face_area(input, f), 1e-12);
+  EXPECT_LE(r.max_edge_in_region, target + 1e-12);
+  // Longest-edge bisection: angles at least half the input's smallest.
+  EXPECT_GE(refined_min_angle, 0.5 * input_min_angle - 1e-9);
+  // Refinement is local: faces far from the region (z < -0.8) are mostly not split
+  // (Rivara's propagation splits a few outside ones, along their longest edge).
+  std::vector<int> pieces(input.n_faces(), 0);
+  for (int o : r.face_origin) ++pieces[o];
+  int far = 0, far_unsplit = 0;
+  for (auto f : input.faces())
+    if (input.calc_face_centroid(f)[2] < -0.8) {
+      ++far;
+      far_unsplit += pieces[f.idx()] == 1;
+    }
+  EXPECT_GT(far, 10);
+  EXPECT_GE(far_unsplit, far / 2);
+  const Topology before = compute_topology(input), after = compute_topology(r.mesh);
+  EXPECT_TRUE(after.closed);
+  EXPECT_TRUE(after.manifold);
+  EXPECT_EQ(after.euler, before.euler);
+  EXPECT_EQ(after.components, 1);
+}
+
+TEST(Refine, RejectsBadArguments) {
+  const TriMesh input = sphere_mesh(0);
+  EXPECT_THROW(refine_surface(input, std::vector<char>(3, 1), 0.1), InvalidInput);
+  EXPECT_THROW(refine_surface(input, std::vector<char>(input.n_faces(), 1), 0.0), InvalidInput);
+}
+
+TEST(Refine, FishAtThreeThousandScalesIsFastAndOpenMeshStaysOpen) {
+  const MeshData fish = read_mesh(test::source_path("configs/meshes/fish.obj"));
+  double area = 0;
+  for (auto f : fish.mesh.faces()) area += face_area(fish.mesh, f);
+  const double gamma = std::sqrt(area / (3300 * std::sqrt(3.0) / 2));
+  const std::vector<char> all(fish.mesh.n_faces(), 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  const RefineResult r = refine_surface(fish.mesh, all, 0.25 * gamma);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << "fish: gamma " << gamma << ", refined to " << r.mesh.n_faces() << " faces in " << s
+            << " s\n";
+  EXPECT_LE(r.max_edge_in_region, 0.25 * gamma + 1e-12);
+  const Topology t = compute_topology(r.mesh);
+  EXPECT_TRUE(t.closed);
+  EXPECT_EQ(t.euler, compute_topology(fish.mesh).euler);
+
+  const MeshData alligator = read_mesh(test::source_path("configs/meshes/alligator.obj"));
+  const std::vector<char> all_a(alligator.mesh.n_faces(), 1);
+  const RefineResult ra = refine_surface(alligator.mesh, all_a, 0.02 * compute_topology(alligator.mesh).bbox_max[0]);
+  const Topology ta = compute_topology(ra.mesh), ta0 = compute_topology(alligator.mesh);
+  EXPECT_EQ(ta.boundary_loops, ta0.boundary_loops);
+  EXPECT_EQ(ta.euler, ta0.euler);
+  EXPECT_TRUE(ta.manifold);
+}
+
+TEST(Voronoi, ColoringEqualsBruteForce) {
+  const TriMesh mesh = sphere_mesh(3);
+  for (double alpha : {0.0, 0.2}) {
+    std::vector<Site> sites = fibonacci_sites(60, 1.0, 0.5);
+    const auto in_region = upper_region(mesh, -0.5);
+    const VoronoiColoring c = color_vertices(mesh, in_region, sites, alpha);
+    const std::vector<int> ref = brute_force_coloring(mesh, in_region, sites, alpha);
+    ASSERT_EQ(c.site.size(), mesh.n_vertices());
+    int uncoloured = 0;
+    for (auto v : mesh.vertices()) {
+      ASSERT_EQ(c.site[v.idx()], ref[v.idx()]) << "vertex " << v.idx() << " alpha " << alpha;
+      if (ref[v.idx()] >= 0) {
+        ASSERT_NEAR(c.distance[v.idx()], site_distance(mesh.point(v), sites[ref[v.idx()]], alpha), 1e-15);
+      }
+      uncoloured += ref[v.idx()] < 0;
+    }
+    EXPECT_GT(uncoloured, 0);  // the lower cap touches no growth face
+    EXPECT_EQ(c.fallback_vertices, 0);
+  }
+}
+
+TEST(Voronoi, AnisotropyChangesTheColoring) {
+  const TriMesh mesh = sphere_mesh(3);
+  const std::vector<Site> sites = fibonacci_sites(60, 1.0, 0.5);
+  const std::vector<char> all(mesh.n_faces(), 1);
+  const auto a = color_vertices(mesh, all, sites, 0.0), b = color_vertices(mesh, all, sites, 0.3);
+  int differ = 0;
+  for (std::size_t i = 0; i < a.site.size(); ++i) differ += a.site[i] != b.site[i];
+  EXPECT_GT(differ, static_cast<int>(mesh.n_vertices() / 20));
+}
+
+TEST(Voronoi, NormalGuardKeepsThinSheetSidesApart) {
+  // A sphere squashed to a sheet 0.06 thick; sites on the top face up, sites on
+  // the bottom (offset by half a spacing) face down.
+  TriMesh sheet = sphere_mesh(4);
+  for (auto v : sheet.vertices()) {
+    auto p = sheet.point(v);
+    p[2] *= 0.03;
+    sheet.set_point(v, p);
+  }
+  std::vector<Site> sites;
+  for (int side = 0; side < 2; ++side)
+    for (const Site& s : test::lattice_sites(0.3, 0.6)) {
+      Site t = s;
+      const double off = side ? 0.15 : 0.0;
+      t.position = Vec3d(s.position[0] + off, s.position[1], side ? -0.03 : 0.03);
+      t.frame.oz = Vec3d(0, 0, side ? -1 : 1);
+      t.frame.oy = OpenMesh::cross(t.frame.oz, t.frame.ox);
+      sites.push_back(t);
+    }
+  const int n_top = static_cast<int>(sites.size() / 2);
+  const std::vector<char> all(sheet.n_faces(), 1);
+  const VoronoiColoring c = color_vertices(sheet, all, sites, 0.0);
+  sheet.request_vertex_normals();
+  sheet.request_face_normals();
+  sheet.update_normals();
+  int checked = 0, nearer_on_other_side = 0;
+  for (auto v : sheet.vertices()) {
+    const auto p = sheet.point(v);
+    if (std::hypot(p[0], p[1]) > 0.5) continue;  // the rim, where the sides meet
+    const bool bottom = sheet.normal(v)[2] < 0;
+    ASSERT_EQ(c.site[v.idx()] >= n_top, bottom) << "vertex " << v.idx();
+    ++checked;
+    // The guard matters: the nearest site in 3D is often on the other side.
+    int nearest = 0;
+    for (int s = 1; s < static_cast<int>(sites.size()); ++s)
+      if ((sites[s].position - p).norm() < (sites[nearest].position - p).norm()) nearest = s;
+    nearer_on_other_side += (nearest >= n_top) != bottom;
+  }
+  EXPECT_GT(checked, 200);
+  EXPECT_GT(nearer_on_other_side, checked / 10);
+}
+
+TEST(Voronoi, SiteGraphIsTheSortedDual) {
+  const TriMesh mesh = sphere_mesh(4);
+  const std::vector<Site> sites = fibonacci_sites(80);
+  const std::vector<char> all(mesh.n_faces(), 1);
+  const VoronoiColoring c = color_vertices(mesh, all, sites, 0.0);
+  const SiteGraph g = site_graph(mesh, c);
+  ASSERT_FALSE(g.edges.empty());
+  ASSERT_FALSE(g.triangles.empty());
+  EXPECT_TRUE(std::is_sorted(g.edges.begin(), g.edges.end()));
+  EXPECT_TRUE(std::adjacent_find(g.edges.begin(), g.edges.end()) == g.edges.end());
+  std::set<std::array<int, 2>> edge_set(g.edges.begin(), g.edges.end());
+  // Every mesh edge between two colours is a graph edge, and nothing else is.
+  std::set<std::array<int, 2>> expected;
+  for (auto e : mesh.edges()) {
+    const int a = c.site[mesh.from_vertex_handle(mesh.halfedge_handle(e, 0)).idx()];
+    const int b = c.site[mesh.to_vertex_handle(mesh.halfedge_handle(e, 0)).idx()];
+    if (a != b) expected.insert({std::min(a, b), std::max(a, b)});
+  }
+  EXPECT_EQ(edge_set, expected);
+  for (const auto& t : g.triangles) {
+    ASSERT_TRUE(t[0] < t[1] && t[1] < t[2]);
+    EXPECT_TRUE(edge_set.count({t[0], t[1]}) && edge_set.count({t[1], t[2]}) && edge_set.count({t[0], t[2]}));
+  }
+  // A sphere's Delaunay triangulation: E = 3V - 6 when every Voronoi vertex is
+  // met by one tricoloured face; the discrete dual stays close to that.
+  EXPECT_NEAR(static_cast<double>(g.edges.size()), 3.0 * 80 - 6, 10.0);
+}
+
+TEST(Voronoi, SubdivisionIsWatertightAndEveryPieceHasOneSite) {
+  const TriMesh mesh = sphere_mesh(3);
+  const std::vector<Site> sites = fibonacci_sites(40, 1.0, 0.3);
+  for (double alpha : {0.0, 0.15}) {
+    const auto in_region = upper_region(mesh, -0.4);
+    const VoronoiColoring c = color_vertices(mesh, in_region, sites, alpha);
+    const RestrictedVoronoi rvd = subdivide_by_coloring(mesh, in_region, c, sites, alpha);
+    ASSERT_EQ(rvd.face_region.size(), rvd.mesh.n_faces());
+    ASSERT_EQ(rvd.vertex_site.size(), rvd.mesh.n_vertices());
+    EXPECT_GT(rvd.split_edges, 0);
+    EXPECT_GT(rvd.centre_vertices, 0);
+    EXPECT_EQ(rvd.mesh.n_vertices(), mesh.n_vertices() + rvd.split_edges + rvd.centre_vertices);
+    for (auto v : mesh.vertices()) ASSERT_EQ(rvd.mesh.point(v), mesh.point(v));
+
+    const MeshValidation val = validate_mesh(rvd.mesh, true);
+    EXPECT_TRUE(val.closed);
+    EXPECT_TRUE(val.manifold);
+    EXPECT_EQ(val.components, 1);
+    EXPECT_EQ(val.euler, 2);
+    EXPECT_EQ(val.self_intersections, 0);
+
+    double area_in = 0, area_out = 0, growth_in = 0, growth_out = 0;
+    for (auto f : mesh.faces()) {
+      area_in += face_area(mesh, f);
+      if (in_region[f.idx()]) growth_in += face_area(mesh, f);
+    }
+    for (auto f : rvd.mesh.faces()) {
+      const int r = rvd.face_region[f.idx()];
+      const double a = face_area(rvd.mesh, f);
+      area_out += a;
+      EXPECT_GT(a, 0.0);
+      EXPECT_GT(OpenMesh::dot(rvd.mesh.calc_face_normal(f), rvd.mesh.calc_face_centroid(f)), 0.0);
+      if (r < 0) continue;
+      growth_out += a;
+      // Original corners of a piece carry its site; split vertices separate it from another.
+      for (auto v : rvd.mesh.fv_range(f)) {
+        if (v.idx() < static_cast<int>(mesh.n_vertices())) ASSERT_EQ(c.site[v.idx()], r);
+      }
+    }
+    EXPECT_NEAR(area_out, area_in, 1e-10);
+    EXPECT_NEAR(growth_out, growth_in, 1e-10);
+    // Each split vertex is (up to the clamp) equidistant from the sites it separates.
+    int near_equal = 0, split = 0;
+    for (auto e : rvd.mesh.edges()) {
+      const auto h = rvd.mesh.halfedge_handle(e, 0);
+      const auto f0 = rvd.mesh.face_handle(h), f1 = rvd.mesh.face_handle(rvd.mesh.opposite_halfedge_handle(h));
+      const int r0 = rvd.face_region[f0.idx()], r1 = rvd.face_region[f1.idx()];
+      if (r0 < 0 || r1 < 0 || r0 == r1) continue;
+      for (auto v : {rvd.mesh.from_vertex_handle(h), rvd.mesh.to_vertex_handle(h)}) {
+        if (v.idx() < static_cast<int>(mesh.n_vertices()) + rvd.split_edges &&
+            v.idx() >= static_cast<int>(mesh.n_vertices())) {
+          const Vec3d p = rvd.mesh.point(v);
+          ++split;
+          near_equal += std::abs(site_distance(p, sites[r0], alpha) - site_distance(p, sites[r1], alpha)) < 1e-6;
+        }
+      }
+    }
+    EXPECT_GT(split, 0);
+    EXPECT_GT(near_equal, split * 7 / 10);
+  }
+}
+
+TEST(Voronoi, RejectsMismatchedInputs) {
+  const TriMesh mesh = sphere_mesh(1);
+  const std::vector<Site> sites = fibonacci_sites(5);
+  EXPECT_THROW(color_vertices(mesh, std::vector<char>(2, 1), sites, 0.0), InvalidInput);
+  EXPECT_THROW(color_vertices(mesh, std::vector<char>(mesh.n_faces(), 1), {}, 0.0), InvalidInput);
+  VoronoiColoring bad;
+  bad.site.assign(3, 0);
+  EXPECT_THROW(site_graph(mesh, bad), InvalidInput);
+}
+
+}  // namespace
+}  // namespace scales
