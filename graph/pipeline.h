@@ -24,8 +24,7 @@ struct RunOptions {
 };
 
 //! Stage names accepted by --stop-after, in pipeline order.
-inline constexpr const char* kStageNames[] = {"load", "growth", "sites", "field", "cvt", "regions",
-                                              "synthesis", "assemble"};
+inline constexpr const char* kStageNames[] = {"load", "growth", "sites", "field", "cvt", "regions"};
 
 //! Checks the config's inputs without running anything heavy: the mesh can be
 //! read, the proxies load and pass their checks, the lateral line can be read,

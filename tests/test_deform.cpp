@@ -182,8 +182,7 @@ TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
     low = std::min(low, x.norm() - 1);
   }
   const double h = kHeight / d.fit.similarity.scale;
-  EXPECT_GT(top, 0.8 * h);
-  EXPECT_LT(top, 1.2 * h);
+  EXPECT_NEAR(top, h, 0.05 * h);  // two rotation rounds (default); none: 21 % low
   EXPECT_GT(low, -0.02);  // the skirt hugs the (polygonal) sphere
 }
 
@@ -194,12 +193,22 @@ TEST(Deform, RotationRoundsKeepTheConstraints) {
   d.flat = flatten(c.surface, c.region);
   d.fit = fit(p, d.flat);
   d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
-  for (int rounds : {0, 2}) {
-    DeformParams dp;
-    dp.rotation_rounds = rounds;
-    d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
-    expect_valid_patch(d, c.region, 0);
+  std::vector<double> tops;
+  for (auto energy : {DeformParams::Energy::least_squares, DeformParams::Energy::membrane}) {
+    for (int rounds : {0, 1, 2}) {
+      DeformParams dp;
+      dp.rotation_rounds = rounds;
+      dp.energy = energy;
+      d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
+      expect_valid_patch(d, c.region, 0);
+      tops.push_back(d.patch.points.back().norm() - 1);  // the centre point: the bump's top
+    }
   }
+  // The rounds raise the least-squares scale back towards its height; the
+  // membrane (harmonic) solution stays flatter than the least-squares one.
+  EXPECT_LT(tops[0], tops[1]);
+  EXPECT_LT(tops[1], tops[2]);
+  EXPECT_LT(tops[3], tops[2]);
 }
 
 TEST(Deform, FailsOnAnUnconstrainedPartOrBadRing) {

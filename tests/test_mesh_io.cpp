@@ -638,6 +638,14 @@ TEST(MeshIo, HugeCountsInAHeaderDoNotAllocateOrCrash) {
   expect_error<InvalidInput>([&] { read_mesh(dir.write("hugelist.ply", l.data)); },
                              {"hugelist.ply", "announces 4000000000 values"});
   expect_error<InvalidInput>(
+      [&] {
+        read_mesh(dir.write("hugeascii.ply",
+                            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                            "property float z\nelement face 1\nproperty list uint int vertex_indices\n"
+                            "end_header\n4000000000 0 1 2\n"));
+      },
+      {"hugeascii.ply", "element 'face' 0", "ends early"});
+  expect_error<InvalidInput>(
       [&] { read_mesh(dir.write("hugeoff.off", "OFF\n2000000000 2000000000 0\n0 0 0\n")); },
       {"hugeoff.off", "ends after 1 of 2000000000 vertices"});
 }

@@ -2,7 +2,10 @@
 //! is exactly the region's loop, the ring is CCW everywhere and keeps the
 //! Euler characteristic of the cut.
 
+#include "engine/proxy.h"
 #include "stages/region/cut.h"
+#include "stages/region/fit.h"
+#include "stages/region/prepare_proxy.h"
 #include "stages/region/region_error.h"
 #include "stages/region/stitch.h"
 
@@ -158,6 +161,31 @@ TEST(Stitch, SplitVerticesGoToTheCloserRegionVertex) {
       for (int i = 0; i < n; ++i) {
         EXPECT_LE((p - xy_of(s.points[outer])).norm(), (p - xy_of(s.points[i])).norm() + 1e-12) << "face " << f;
       }
+    }
+  }
+}
+
+TEST(Stitch, BuiltinProxies) {
+  // Every built-in proxy through prepare_proxy, fit, cut and stitch: the outer
+  // boundary is the region's loop, the ring is CCW, chi is the cut's (1 - 2 genus).
+  const std::vector<std::vector<Vec2d>> shapes = {regular_polygon(6, 1.0), regular_polygon(17, 1.0, 0.05)};
+  for (const std::string& name : builtin_proxy_names()) {
+    const PreparedProxy proxy = prepare_proxy(make_builtin_proxy(name), 0, 0.05);
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+      SCOPED_TRACE(name + ", shape " + std::to_string(k));
+      const FlatRegion region = test::polygon_region(shapes[k]);
+      const Similarity2 sim = fit(proxy, region).similarity;
+      const ScaleMesh c = cut(proxy, region, sim, {});
+      const ScaleMesh s = stitch(c, region, sim, {});
+      const int n = static_cast<int>(shapes[k].size());
+      ASSERT_EQ(s.boundary.size(), static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) EXPECT_EQ(s.boundary[i], i);
+      for (std::size_t f = c.triangles.size(); f < s.triangles.size(); ++f) {
+        EXPECT_TRUE(exactly_ccw(s, s.triangles[f])) << "ring face " << f;
+      }
+      const test::Figures fs = test::check_oriented_disk_like(s);
+      EXPECT_EQ(fs.euler, 1 - 2 * proxy.genus);
+      ASSERT_EQ(s.face_uv.size(), s.triangles.size());
     }
   }
 }

@@ -278,7 +278,9 @@ TEST(Voronoi, SubdivisionIsWatertightAndEveryPieceHasOneSite) {
       growth_out += a;
       // Original corners of a piece carry its site; split vertices separate it from another.
       for (auto v : rvd.mesh.fv_range(f)) {
-        if (v.idx() < static_cast<int>(mesh.n_vertices())) ASSERT_EQ(c.site[v.idx()], r);
+        if (v.idx() < static_cast<int>(mesh.n_vertices())) {
+          ASSERT_EQ(c.site[v.idx()], r);
+        }
       }
     }
     EXPECT_NEAR(area_out, area_in, 1e-10);

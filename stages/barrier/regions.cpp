@@ -26,6 +26,35 @@ struct Diagnosis {
   bool disk() const { return components == 1 && loops == 1 && !pinched && euler == 1; }
 };
 
+//! The number of connected runs formed by a set of edges (joined at shared vertices).
+int contiguous_runs(const std::vector<std::pair<int, int>>& edges) {
+  std::vector<int> verts;
+  for (const auto& [a, b] : edges) {
+    verts.push_back(a);
+    verts.push_back(b);
+  }
+  std::sort(verts.begin(), verts.end());
+  verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+  std::vector<int> parent(verts.size());
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto id = [&](int v) {
+    return static_cast<int>(std::lower_bound(verts.begin(), verts.end(), v) - verts.begin());
+  };
+  int runs = static_cast<int>(verts.size());
+  for (const auto& [a, b] : edges) {
+    const int x = find(id(a)), y = find(id(b));
+    if (x != y) {
+      parent[x] = y;
+      --runs;
+    }
+  }
+  return runs;
+}
+
 class RegionBuilder {
 public:
   RegionBuilder(const TriMesh& mesh, std::vector<int>& face_region, int n_sites)
@@ -183,7 +212,8 @@ public:
       piece.clear();
       stack.assign(1, f0);
       face_stamp_[f0] = stamp_;  // claimed by this piece
-      std::map<int, int> shared;
+      // Per neighbouring region, the edges it shares with the piece.
+      std::map<int, std::vector<std::pair<int, int>>> shared;
       while (!stack.empty()) {
         const int f = stack.back();
         stack.pop_back();
@@ -198,16 +228,24 @@ public:
               stack.push_back(g.idx());
             }
           } else if (rg >= 0) {
-            ++shared[rg];
+            shared[rg].push_back({m_.from_vertex_handle(h).idx(), m_.to_vertex_handle(h).idx()});
           }
         }
       }
+      // Prefer a neighbour that touches the piece along one contiguous run of
+      // edges: joining there cannot close a loop (a strip cut from an annulus
+      // touches its old region along both sides, and must not go back to it).
       int target = -1, most = 0;
-      for (const auto& [rg, n] : shared)  // ascending ids: ties go to the lower one
-        if (n > most) {
+      bool target_single = false;
+      for (const auto& [rg, edges] : shared) {  // ascending ids: ties go to the lower one
+        const bool single = contiguous_runs(edges) == 1;
+        const int n = static_cast<int>(edges.size());
+        if ((single && !target_single) || (single == target_single && n > most)) {
           most = n;
           target = rg;
+          target_single = single;
         }
+      }
       for (int f : piece) fr_[f] = target;
       if (target < 0) orphaned += static_cast<int>(piece.size());
       else reassigned += static_cast<int>(piece.size());

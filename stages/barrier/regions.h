@@ -10,8 +10,10 @@
 //! disk that grows from its site's face by adding faces that keep it a disk
 //! (a face joins along one edge with a new vertex, or along two edges); the
 //! faces left over go, piece by piece, to the neighbouring region that shares
-//! the longest boundary with the piece. This is repeated until every region is
-//! a disk (a neighbour that received faces is checked again).
+//! the longest boundary with the piece, preferring one that touches it along a
+//! single run of edges (so that a strip cut from an annulus does not go back
+//! to it). This is repeated until every region is a disk (a neighbour that
+//! received faces is checked again).
 
 #include "engine/squamation.h"
 #include "stages/barrier/voronoi.h"

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace scales {
@@ -40,7 +41,9 @@ bool strictly_between(const Vec2d& p, const Vec2d& q, const Vec2d& r) {
 double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 
 std::string fmt_point(const Vec2d& p) {
-  return "(" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ")";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "(%.9g, %.9g)", p[0], p[1]);
+  return buf;
 }
 
 //! Barycentric coordinates of p in the 3D triangle (a, b, c); p in its plane.
@@ -458,6 +461,10 @@ private:
     ScaleMesh out;
     w_.remap.assign(w_.xy.size(), -1);
     const bool uv = !proxy_.face_uv.empty();
+    out.points.reserve(w_.xy.size());
+    out.triangles.reserve(nt);
+    out.source_face.reserve(nt);
+    if (uv) out.face_uv.reserve(nt);
     const int n_proxy = static_cast<int>(proxy_.triangles.size());
     for (int t = 0; t < nt; ++t) {
       if (!w_.inside[t]) continue;

@@ -368,29 +368,20 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     };
     solve(delta);
 
-    // Implicit optimisation: each Laplacian coordinate follows the rotation
-    // (normal to normal) and scale (one-ring length ratio) of its vertex in the
-    // last solve, then the same factorisation solves again.
+    // Implicit optimisation: each Laplacian coordinate follows the rotation of
+    // its vertex normal from the mapped scale to the last solve (the minimal
+    // rotation between them), then the same factorisation solves again. No
+    // isotropic scale: estimated from one-ring lengths it feeds back and
+    // overshoots.
     std::vector<Eigen::Vector3d> n0, n1, rotated(n);
-    std::vector<double> len0(n), len1(n);
+    vertex_normals(x0, stitched.triangles, n0);
     for (int round = 0; round < params.rotation_rounds; ++round) {
-      vertex_normals(x0, stitched.triangles, n0);
       vertex_normals(x, stitched.triangles, n1);
-      std::fill(len0.begin(), len0.end(), 0.0);
-      std::fill(len1.begin(), len1.end(), 0.0);
-      for (std::uint64_t e : edges) {
-        const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-        const double l0 = (x0[a] - x0[b]).norm(), l1 = (x[a] - x[b]).norm();
-        len0[a] += l0;
-        len0[b] += l0;
-        len1[a] += l1;
-        len1[b] += l1;
-      }
       for (int i = 0; i < n; ++i) {
         rotated[i] = delta[i];
         const double a = n0[i].norm(), b = n1[i].norm();
-        if (!(a > 0) || !(b > 0) || !(len0[i] > 0)) continue;
-        rotated[i] = (len1[i] / len0[i]) * (minimal_rotation(n0[i] / a, n1[i] / b) * delta[i]);
+        if (!(a > 0) || !(b > 0)) continue;
+        rotated[i] = minimal_rotation(n0[i] / a, n1[i] / b) * delta[i];
       }
       solve(rotated);
     }

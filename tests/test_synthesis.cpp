@@ -1,0 +1,172 @@
+// The whole per-region chain (paper 4): flatten -> fit -> cut -> stitch ->
+// deform, on regions built in code with every built-in proxy.
+
+#include "region_fixtures.h"
+
+#include "engine/proxy.h"
+#include "stages/region/prepare_proxy.h"
+#include "stages/region/region_error.h"
+#include "stages/region/synthesize.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+using namespace scales;
+using namespace scales::test;
+
+namespace {
+
+constexpr double kSafety = 0.05;  // the config's default proxies.safety_height
+
+long euler(std::size_t v, const std::vector<Tri>& tris) {
+  std::vector<std::pair<int, int>> e;
+  for (const Tri& t : tris) {
+    for (int k = 0; k < 3; ++k) e.emplace_back(std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]));
+  }
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  return static_cast<long>(v) - static_cast<long>(e.size()) + static_cast<long>(tris.size());
+}
+
+struct Chain {
+  FlatRegion flat;
+  FitResult fit;
+  ScaleMesh cut, stitched;
+  ScalePatch patch;
+};
+
+Chain run_steps(const RegionCase& c, const PreparedProxy& p) {
+  Chain ch;
+  ch.flat = flatten(c.surface, c.region);
+  ch.fit = fit(p, ch.flat);
+  ch.cut = cut(p, ch.flat, ch.fit.similarity);
+  ch.stitched = stitch(ch.cut, ch.flat, ch.fit.similarity);
+  ch.patch = deform(ch.stitched, ch.flat, ch.fit.similarity, p);
+  return ch;
+}
+
+//! Issue 4's checks on one synthesized patch. `surface_normal` is the exact
+//! normal of the smooth surface the region samples.
+void expect_scale(const RegionCase& c, const PreparedProxy& p, const Chain& ch,
+                  const std::function<Vec3d(const Vec3d&)>& surface_normal) {
+  const ScalePatch& s = ch.patch;
+  // An oriented 2-manifold with one boundary loop.
+  int rejected = 0;
+  const TriMesh m = to_trimesh(s.points, s.triangles, rejected);
+  EXPECT_EQ(rejected, 0);
+  const Topology t = compute_topology(m);
+  EXPECT_TRUE(t.manifold);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.boundary_loops, 1);
+  // Its Euler characteristic is that of the kept part of the proxy (the
+  // stitch ring is an annulus), and the whole raised part is kept.
+  EXPECT_EQ(t.euler, euler(ch.cut.points.size(), ch.cut.triangles));
+  EXPECT_EQ(t.euler, 1 - 2 * p.genus);
+  EXPECT_EQ(s.genus, p.genus);
+  // The boundary loop is the region's loop, id for id.
+  const std::vector<int> loop = triangle_boundary_from(s.triangles, 0);
+  ASSERT_EQ(loop.size(), c.region.boundary.size());
+  for (std::size_t i = 0; i < loop.size(); ++i) EXPECT_EQ(s.global_id[loop[i]], c.region.boundary[i]);
+  // Ring 1 is the surface's vertices bit for bit; ring 2 within 1e-9 of its mapped points.
+  const std::size_t nb = c.region.boundary.size();
+  for (std::size_t i = 0; i < nb; ++i) {
+    EXPECT_EQ(s.points[i], c.surface.point(VertexHandle(c.region.boundary[i])));
+  }
+  for (std::size_t i = nb; i < s.points.size(); ++i) EXPECT_EQ(s.global_id[i], -1);
+  for (int v : ch.stitched.ring2) {
+    const Vec3d& q = ch.stitched.points[v];
+    EXPECT_LT((s.points[v] - map_to_surface(ch.flat, ch.fit.similarity.invert(Vec2d(q[0], q[1])))).norm(), 1e-9);
+  }
+  // No skirt triangle (every corner at most the safety height in the stitched
+  // scale) flips against the surface normal at its centroid.
+  int skirt = 0;
+  for (const Tri& f : s.triangles) {
+    bool low = true;
+    for (int v : f) low = low && ch.stitched.points[v][2] <= kSafety;
+    if (!low) continue;
+    const Vec3d& a = s.points[f[0]];
+    const Vec3d n = (s.points[f[1]] - a) % (s.points[f[2]] - a);
+    EXPECT_GT(n | surface_normal((a + s.points[f[1]] + s.points[f[2]]) / 3), 0) << "skirt face flips";
+    ++skirt;
+  }
+  EXPECT_GE(skirt, static_cast<int>(nb));  // at least the stitch ring
+  // The proxy's per-face UVs reach the patch.
+  EXPECT_EQ(s.face_uv.size(), p.face_uv.empty() ? 0u : s.triangles.size());
+}
+
+}  // namespace
+
+TEST(Synthesis, EveryBuiltinProxyOnHexagonDiamondAndCap) {
+  struct Case {
+    const char* name;
+    RegionCase rc;
+    std::function<Vec3d(const Vec3d&)> normal;
+  };
+  const auto up = [](const Vec3d&) { return Vec3d(0, 0, 1); };
+  const auto radial = [](const Vec3d& x) { return x.normalized(); };
+  const std::vector<Case> cases = {{"hexagon", hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0)), up},
+                                   {"diamond", diamond_case(0.6, 1.2, 8), up},
+                                   {"cap", cap_case(4, 0.1), radial}};
+  for (const std::string& name : builtin_proxy_names()) {
+    const PreparedProxy p = prepare_proxy(make_builtin_proxy(name), 1, kSafety);
+    for (const Case& c : cases) {
+      SCOPED_TRACE(name + " on " + c.name);
+      Chain ch;
+      try {
+        ch = run_steps(c.rc, p);
+      } catch (const RegionError& e) {
+        ADD_FAILURE() << e.what();
+        continue;
+      }
+      expect_scale(c.rc, p, ch, c.normal);
+      // synthesize_region is exactly this chain, and times its steps.
+      StageTimes times;
+      const ScalePatch s = synthesize_region(c.rc.surface, c.rc.region, p, {}, &times);
+      EXPECT_EQ(s.points, ch.patch.points);
+      EXPECT_EQ(s.triangles, ch.patch.triangles);
+      EXPECT_EQ(s.proxy_id, 1);
+      EXPECT_GT(times.flatten, 0);
+      EXPECT_GT(times.deform, 0);
+      EXPECT_NEAR(times.total(), times.flatten + times.fit + times.cut + times.stitch + times.deform, 1e-15);
+    }
+  }
+}
+
+TEST(Synthesis, FoldedProjectionGoesThroughTheFallback) {
+  // Polar angle up to 2.2 rad: past the equator the projection folds.
+  const RegionCase c = cap_case(11, 0.2);
+  const PreparedProxy p = prepare_proxy(make_builtin_proxy("plate"), 0, kSafety);
+  const Chain ch = run_steps(c, p);
+  EXPECT_TRUE(ch.flat.used_fallback);
+  int rejected = 0;
+  const Topology t = compute_topology(to_trimesh(ch.patch.points, ch.patch.triangles, rejected));
+  EXPECT_EQ(rejected, 0);
+  EXPECT_TRUE(t.manifold);
+  EXPECT_EQ(t.boundary_loops, 1);
+  for (std::size_t i = 0; i < c.region.boundary.size(); ++i) {
+    EXPECT_EQ(ch.patch.points[i], c.surface.point(VertexHandle(c.region.boundary[i])));
+  }
+}
+
+TEST(Synthesis, ImpossibleFitFailsWithAClearReason) {
+  // A rhombus 40 times longer than wide cannot enclose a round raised part
+  // without leaving the proxy.
+  const RegionCase c = diamond_case(0.05, 2.0, 8);
+  const PreparedProxy p = prepare_proxy(make_builtin_proxy("plate"), 0, kSafety);
+  StageTimes times;
+  try {
+    synthesize_region(c.surface, c.region, p, {}, &times);
+    FAIL() << "a sliver region was synthesised";
+  } catch (const RegionError& e) {
+    EXPECT_EQ(e.stage(), "fit");
+    EXPECT_EQ(e.region_id(), c.region.id);
+    EXPECT_NE(e.reason().find("leaves the proxy's footprint"), std::string::npos) << e.reason();
+    const RegionFailure f = e.to_failure();
+    EXPECT_EQ(f.stage, "fit");
+    EXPECT_EQ(f.reason, e.reason());
+  }
+  EXPECT_GT(times.flatten, 0);
+  EXPECT_EQ(times.cut, 0);
+}
