@@ -2,12 +2,18 @@
 // Fig. 11 genus-1 ring, Fig. 13 long and serrated spines) and the checks a
 // user's proxy must pass.
 //
-// A built-in proxy is a flat skirt over the square [-1, 1]^2 at z = 0 with one
+// A built-in proxy is a flat skirt over a square [-R, R]^2 at z = 0 with one
 // hole per raised part, meshed by CGAL's Delaunay refinement (min angle ~20.7
-// deg, edges <= kSkirtEdge), and lofts that rise from the hole rims: closed
-// rings of a parametric surface P(t, angle), spaced by its own arc length and
-// stitched by zip_rings, ending in an apex or in another hole's rim (the
-// ring's arch, which makes the surface genus 1).
+// deg) with a graded size bound, and lofts that rise from the hole rims:
+// closed rings of a parametric surface P(t, angle), spaced by its own arc
+// length and stitched by zip_rings, ending in an apex or in another hole's
+// rim (the ring's arch, which makes the surface genus 1).
+//
+// The footprint is sized so that any region the fit (4.1) can meet, up to a
+// 3:1 diamond (alpha > 0, Figs. 5-6) or a jagged Voronoi cell, still lies on
+// the proxy once scaled to enclose the raised part (see footprint_for), and
+// the skirt is fine next to the raised part, where the cut boundary usually
+// runs, and coarser outward, where only elongated regions reach.
 
 #include "engine/proxy.h"
 
@@ -22,6 +28,7 @@
 #include <CGAL/Delaunay_mesher_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/convex_hull_2.h>
 
 #include <algorithm>
 #include <cmath>
@@ -38,10 +45,20 @@ namespace {
 using Tri = std::array<int, 3>;
 constexpr double kPi = M_PI;
 constexpr double kTwoPi = 2.0 * M_PI;
-constexpr double kSkirtEdge = 0.12;   // skirt edge bound: ~1/17 of the 2-unit footprint
-constexpr double kRaisedEdge = 0.07;  // loft edge target on the raised parts
-constexpr double kMinEdge = 0.02;     // finest loft edge, near apexes
-constexpr int kMinRing = 8;           // loft rings keep this many vertices until kMinEdge
+// Skirt edge bound h(d) = min(kSkirtEdgeMax, kSkirtEdge + kSkirtGrowth d) at
+// xy distance d from the raised part's convex hull: a cut boundary that hugs
+// the raised part (hexagonal regions) crosses edges of 0.15 - 0.4, the tips
+// of elongated regions far out cross coarse ones.
+constexpr double kSkirtEdge = 0.15;     // next to the raised part (about 1/8 of a plate's width)
+constexpr double kSkirtGrowth = 0.8;    // per unit of distance; below 1 keeps the grading smooth
+constexpr double kSkirtEdgeMax = 1.0;   // far out, where only the tips of elongated regions reach
+constexpr double kRaisedEdge = 0.09;    // loft edge target on the raised parts
+constexpr double kMinEdge = 0.02;       // finest loft edge, near apexes
+constexpr int kMinRing = 8;             // loft rings keep this many vertices until kMinEdge
+// A 3:1 rhombus that encloses a disk of radius r about its centre reaches
+// sqrt(10) r = 3.16 r from it; the footprint reaches kReach r, the rest being
+// room for jagged cells, the fit's moves and its margin.
+constexpr double kReach = 3.6;
 
 //! Points and triangles before they become a TriMesh.
 struct Soup {
@@ -163,14 +180,83 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Vb = CGAL::Delaunay_mesh_vertex_base_2<Kernel, CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, Kernel>>;
 using Fb = CGAL::Delaunay_mesh_face_base_2<Kernel>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
-using Criteria = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
 
-//! Meshes the square [-1, 1]^2 minus the holes, lifts it by z = height(x, y)
+//! The footprint [-half_width, half_width]^2 and the skirt's size bound over it.
+struct SkirtLayout {
+  double half_width = 1.0;
+  //! The raised part's convex hull in xy (CCW); empty: the bound is kSkirtEdge everywhere.
+  std::vector<Vec2d> raised_hull;
+
+  //! xy distance from p to the raised hull (0 inside it).
+  double distance(const Vec2d& p) const {
+    const std::size_t n = raised_hull.size();
+    if (n < 3) return 0.0;
+    bool inside = true;
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2d& a = raised_hull[i];
+      const Vec2d e = raised_hull[(i + 1) % n] - a;
+      const Vec2d w = p - a;
+      inside = inside && e[0] * w[1] - e[1] * w[0] >= 0;
+      const double t = std::clamp((w | e) / e.sqrnorm(), 0.0, 1.0);
+      d = std::min(d, (w - t * e).norm());
+    }
+    return inside ? 0.0 : d;
+  }
+  //! The skirt's edge bound at p: fine by the raised part, coarser outward.
+  double edge_bound(const Vec2d& p) const {
+    return std::min(kSkirtEdgeMax, kSkirtEdge + kSkirtGrowth * distance(p));
+  }
+};
+
+//! CGAL's size criteria with a size bound that varies over the plane: a face
+//! is too big when its longest edge exceeds the layout's bound at its centroid.
+class GradedCriteria : public CGAL::Delaunay_mesh_size_criteria_2<Cdt> {
+public:
+  using Base = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
+  using Quality = Base::Quality;
+
+  // The angle bound lives in a virtual base: the most derived class sets it.
+  GradedCriteria(double aspect_bound, const SkirtLayout& layout)
+      : CGAL::Delaunay_mesh_criteria_2<Cdt>(aspect_bound), Base(aspect_bound, 1.0), layout_(&layout) {}
+
+  class Is_bad : public Base::Is_bad {
+  public:
+    Is_bad(const GradedCriteria& c) : Base::Is_bad(c.bound(), 1.0, c.traits), layout_(c.layout_) {}
+    using Base::Is_bad::operator();
+    CGAL::Mesh_2::Face_badness operator()(const Cdt::Face_handle& fh, Quality& q) const {
+      const Kernel::Point_2& pa = fh->vertex(0)->point();
+      const Kernel::Point_2& pb = fh->vertex(1)->point();
+      const Kernel::Point_2& pc = fh->vertex(2)->point();
+      double e[3] = {CGAL::squared_distance(pb, pc), CGAL::squared_distance(pc, pa), CGAL::squared_distance(pa, pb)};
+      std::sort(e, e + 3);
+      const double h = layout_->edge_bound(Vec2d((pa.x() + pb.x() + pc.x()) / 3, (pa.y() + pb.y() + pc.y()) / 3));
+      q.second = e[2] / (h * h);
+      if (q.size() > 1) {
+        q.first = 1;  // too big: split first, the angle does not matter
+        return CGAL::Mesh_2::IMPERATIVELY_BAD;
+      }
+      const double area = 2 * CGAL::area(pa, pb, pc);
+      q.first = area * area / (e[2] * e[1]);  // squared sine of the smallest angle
+      return q.sine() < this->B ? CGAL::Mesh_2::BAD : CGAL::Mesh_2::NOT_BAD;
+    }
+
+  private:
+    const SkirtLayout* layout_;
+  };
+
+  Is_bad is_bad_object() const { return Is_bad(*this); }
+
+private:
+  const SkirtLayout* layout_;
+};
+
+//! Meshes the layout's square minus the holes, lifts it by z = height(x, y)
 //! (0 on the rim of the square) and returns each hole's rim as an angular ring.
 //! Delaunay refinement may split rim segments; those points take the angle
 //! interpolated along the rim between the sampled neighbours.
 std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
-                               const std::function<double(double, double)>& height) {
+                               const std::function<double(double, double)>& height, const SkirtLayout& layout) {
   Cdt cdt;
   auto insert_loop = [&](const std::vector<Vec2d>& pts, int hole, const std::vector<double>& angles) {
     std::vector<Cdt::Vertex_handle> vs;
@@ -181,14 +267,21 @@ std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
     }
     for (std::size_t i = 0; i < vs.size(); ++i) cdt.insert_constraint(vs[i], vs[(i + 1) % vs.size()]);
   };
-  // The square, its sides cut at the skirt edge bound.
-  const int per_side = static_cast<int>(std::ceil(2.0 / kSkirtEdge));
+  // The square, each side cut evenly at the finest bound along it.
+  const double r = layout.half_width;
+  const Vec2d corners[4] = {{-r, -r}, {r, -r}, {r, r}, {-r, r}};
   std::vector<Vec2d> square;
-  const Vec2d corners[4] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
   for (int s = 0; s < 4; ++s) {
-    for (int i = 0; i < per_side; ++i) {
-      const double w = static_cast<double>(i) / per_side;
-      square.push_back(corners[s] * (1 - w) + corners[(s + 1) % 4] * w);
+    const Vec2d a = corners[s], b = corners[(s + 1) % 4];
+    double h = kSkirtEdgeMax;
+    for (int i = 0; i <= 16; ++i) h = std::min(h, layout.edge_bound(a + (b - a) * (i / 16.0)));
+    const int n = static_cast<int>(std::ceil(2 * r / h));
+    for (int i = 0; i < n; ++i) {
+      const double w = static_cast<double>(i) / n;
+      // Exact on the side: one coordinate is copied, not interpolated.
+      Vec2d p = a * (1 - w) + b * w;
+      if (a[0] == b[0]) p[0] = a[0]; else p[1] = a[1];
+      square.push_back(p);
     }
   }
   insert_loop(square, -1, {});
@@ -204,7 +297,7 @@ std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
     insert_loop(pts, static_cast<int>(h), angles);
     seeds.emplace_back(holes[h].inside[0], holes[h].inside[1]);
   }
-  CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(), Criteria(0.125, kSkirtEdge));
+  CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(), GradedCriteria(0.125, layout));
 
   // Faces in the domain, CCW seen from +z; vertices numbered as first met.
   std::vector<Cdt::Vertex_handle> vertex_of;  // soup index - first -> vertex
@@ -300,7 +393,8 @@ Proxy finish(const std::string& name, const Soup& soup, int genus) {
                           " cannot be added (non-manifold or flipped)");
     }
   }
-  // Planar UVs: the footprint [-1, 1]^2 onto [0, 1]^2, per corner.
+  // Planar UVs, per corner: the central tile [-1, 1]^2, which holds the raised
+  // part, onto [0, 1]^2; the outer skirt runs past [0, 1] (skin, not scale).
   mesh.request_halfedge_texcoords2D();
   for (auto h : mesh.halfedges()) {
     const Vec3d& p = mesh.point(mesh.to_vertex_handle(h));
@@ -317,13 +411,13 @@ Curve2 ellipse(Vec2d centre, double a, double b) {
 //! An overlapping fish scale: a shingle over an ellipse that rises gently
 //! from its -y end to a crest near +y and falls back to the skirt at +y; a
 //! shear y += lean * z tilts the crest back over the next scale.
-Proxy plate() {
+Proxy plate(const SkirtLayout& layout) {
   const Vec2d c(0, -0.1);
   const double a = 0.58, b = 0.72, height = 0.22, lean = 0.6;
   // z = k (1 - r^2) ((1 + v) / 2)^1.5 over the unit disk peaks at v = r = 3/7.
   const double crest = (1.0 - 9.0 / 49.0) * std::pow(5.0 / 7.0, 1.5);
   Soup soup;
-  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat);
+  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat, layout);
   loft(soup, [=](double t, double q) {
     const double r = 1.0 - t, u = r * std::cos(q), v = r * std::sin(q);
     const double z = height / crest * (1.0 - r * r) * std::pow(0.5 * (1.0 + v), 1.5);
@@ -333,12 +427,12 @@ Proxy plate() {
 }
 
 //! A cone on an ellipse, its apex leaning to +y.
-Proxy spike() {
+Proxy spike(const SkirtLayout& layout) {
   const Vec2d c(0, -0.05);
   const double a = 0.24, b = 0.32;
   const Vec3d apex(0, 0.1, 0.75);
   Soup soup;
-  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat);
+  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat, layout);
   loft(soup, [=](double t, double q) {
     const Vec3d base(c[0] + a * std::cos(q), c[1] + b * std::sin(q), 0.0);
     return base * (1.0 - t) + apex * t;
@@ -347,11 +441,11 @@ Proxy spike() {
 }
 
 //! A tall thin spine on an axis tilted back towards +y (horizontal slices).
-Proxy spine_long() {
+Proxy spine_long(const SkirtLayout& layout) {
   const Vec2d c(0, -0.35);
   const double a = 0.13, b = 0.3, height = 1.3, sweep = 0.75;
   Soup soup;
-  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat);
+  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat, layout);
   loft(soup, [=](double t, double q) {
     // The blade-like base section turns round towards the tip, so that the
     // apex is not a needle (a cone's apex angles sum to 2 pi sin(half-angle)).
@@ -362,12 +456,12 @@ Proxy spine_long() {
 }
 
 //! A shorter blade-like spine whose back (+y) edge carries saw teeth.
-Proxy spine_serrated() {
+Proxy spine_serrated(const SkirtLayout& layout) {
   const Vec2d c(0, -0.3);
   const double a = 0.085, b = 0.36, height = 0.8, sweep = 0.3, tooth = 0.13;
   const int teeth = 4;
   Soup soup;
-  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat);
+  const auto rims = skirt(soup, {{ellipse(c, a, b), c}}, flat, layout);
   loft(soup, [=](double t, double q) {
     const double r = 1.0 - t, w = std::pow(t, 1.5), rx = r * (a + (b - a) * 0.5 * w), ry = r * (b + (a - b) * 0.5 * w);
     // Each tooth grows slowly with height and falls back fast: points up and back.
@@ -381,7 +475,7 @@ Proxy spine_serrated() {
 }
 
 //! Paper Fig. 1: a low dome with four horns that lean back and out.
-Proxy four_prong() {
+Proxy four_prong(const SkirtLayout& layout) {
   const double a = 0.62, b = 0.78, dome = 0.16, foot = 0.1, rise = 0.4;
   auto height = [=](double x, double y) {
     const double r2 = (x / a) * (x / a) + (y / b) * (y / b);
@@ -391,7 +485,7 @@ Proxy four_prong() {
   std::vector<Hole> holes;
   for (const Vec2d& f : feet) holes.push_back({ellipse(f, foot, foot), f});
   Soup soup;
-  const auto rims = skirt(soup, holes, height);
+  const auto rims = skirt(soup, holes, height, layout);
   for (int k = 0; k < 4; ++k) {
     const Vec2d f = feet[k];
     const Vec3d base(f[0], f[1], height(f[0], f[1]));
@@ -408,7 +502,7 @@ Proxy four_prong() {
 
 //! Paper Fig. 11: a genus-1 scale, a strap arching over the skirt from one
 //! foot to the other along y, with a hole under it.
-Proxy ring() {
+Proxy ring(const SkirtLayout& layout) {
   const double feet = 0.42, arch = 0.5, wide = 0.2, thick = 0.13;
   // The strap's cross-section moves along the arch (0, -feet cos, arch sin),
   // turning with it; at t = 1 it runs the foot at +y the other way round.
@@ -428,10 +522,57 @@ Proxy ring() {
     });
   };
   Soup soup;
-  const auto rims = skirt(soup, {{foot(0.0), Vec2d(0, -feet)}, {foot(1.0), Vec2d(0, feet)}}, flat);
+  const auto rims = skirt(soup, {{foot(0.0), Vec2d(0, -feet)}, {foot(1.0), Vec2d(0, feet)}}, flat, layout);
   loft(soup, strap, rims[0], &rims[1]);
   return finish("ring", soup, 1);
 }
+
+// ---------------------------------------------------------------- footprint
+
+//! The skirt layout for a proxy whose raised part is that of `mesh` (its
+//! faces with a vertex above z = 0). The rule: with c the raised part's
+//! area centroid in xy (where the fit first puts a region's centroid) and r
+//! the largest xy distance from c to the raised part, the footprint is
+//! [-R, R]^2 with R = max(|c_x|, |c_y|) + kReach r. A region scaled about c
+//! to enclose the disk of radius r stays within (its outer radius / its inner
+//! radius) r of c: sqrt(10) = 3.16 for a 3:1 rhombus, 1.15 for a hexagon.
+SkirtLayout footprint_for(const TriMesh& mesh) {
+  Vec2d c(0, 0);
+  double area = 0;
+  std::vector<Vec2d> raised;
+  for (auto f : mesh.faces()) {
+    Vec3d p[3];
+    int k = 0;
+    bool up = false;
+    for (auto v : mesh.fv_range(f)) p[k] = mesh.point(v), up = up || p[k][2] > 0, ++k;
+    if (!up) continue;
+    const double a = 0.5 * ((p[1] - p[0]) % (p[2] - p[0])).norm();
+    const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
+    c += a * Vec2d(m[0], m[1]);
+    area += a;
+    for (const Vec3d& q : p) raised.emplace_back(q[0], q[1]);
+  }
+  if (!(area > 0)) throw InternalError("built-in proxy: no raised part to size the footprint by");
+  c /= area;
+  double r = 0;
+  for (const Vec2d& p : raised) r = std::max(r, (p - c).norm());
+
+  SkirtLayout layout;
+  // Rounded up to 0.05: plain numbers in the files and the docs.
+  layout.half_width = std::ceil(20.0 * (std::max(std::abs(c[0]), std::abs(c[1])) + kReach * r)) / 20.0;
+  std::vector<Kernel::Point_2> pts, hull;
+  for (const Vec2d& p : raised) pts.emplace_back(p[0], p[1]);
+  CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));  // CCW
+  for (const auto& p : hull) layout.raised_hull.emplace_back(p.x(), p.y());
+  return layout;
+}
+
+using Builder = Proxy (*)(const SkirtLayout&);
+
+//! Two passes: the first, on the unit square with a uniform skirt, measures
+//! the raised part (which depends on the rims alone); the second lays the
+//! graded skirt out around it.
+Proxy build(Builder builder) { return builder(footprint_for(builder(SkirtLayout{}).mesh)); }
 
 // ------------------------------------------------------------------- checks
 
@@ -486,12 +627,12 @@ const std::vector<std::string>& builtin_proxy_names() {
 }
 
 Proxy make_builtin_proxy(const std::string& name) {
-  if (name == "plate") return plate();
-  if (name == "spike") return spike();
-  if (name == "four_prong") return four_prong();
-  if (name == "ring") return ring();
-  if (name == "spine_long") return spine_long();
-  if (name == "spine_serrated") return spine_serrated();
+  if (name == "plate") return build(plate);
+  if (name == "spike") return build(spike);
+  if (name == "four_prong") return build(four_prong);
+  if (name == "ring") return build(ring);
+  if (name == "spine_long") return build(spine_long);
+  if (name == "spine_serrated") return build(spine_serrated);
   std::string valid;
   for (const auto& n : builtin_proxy_names()) valid += (valid.empty() ? "" : ", ") + n;
   throw ConfigError("unknown built-in proxy '" + name + "'; valid: " + valid);

@@ -59,15 +59,79 @@ RegionJobPtr run_step(RegionContext& context, Step step, RegionJobPtr job, Body&
   return job;
 }
 
+//! The five region stages with the run's parameters: the bodies of the
+//! graph's region nodes and of the serial baseline, so both run the same code.
+class RegionSteps {
+public:
+  explicit RegionSteps(RegionContext& context) : context_(context), regions_(context.state.regions) {
+    fit_params_.iterations = context.state.config.proxies.fit_iterations;
+    stitch_params_.shrink = context.state.config.proxies.stitch_shrink;
+  }
+
+  RegionJobPtr flatten_step(RegionJobPtr job) const {
+    return run_step(context_, kFlatten, job, [&](RegionJob& j) {
+      j.flat = flatten(regions_.surface, regions_.regions[j.region_id]);
+      if (j.flat.used_fallback) context_.fallback_flattenings.fetch_add(1, std::memory_order_relaxed);
+    });
+  }
+  RegionJobPtr fit_step(RegionJobPtr job) const {
+    return run_step(context_, kFit, job, [&](RegionJob& j) {
+      j.fit = fit(proxy_of(j.region_id), j.flat, fit_params_).similarity;
+    });
+  }
+  RegionJobPtr cut_step(RegionJobPtr job) const {
+    return run_step(context_, kCut, job, [&](RegionJob& j) { j.cut = cut(proxy_of(j.region_id), j.flat, j.fit); });
+  }
+  RegionJobPtr stitch_step(RegionJobPtr job) const {
+    return run_step(context_, kStitch, job, [&](RegionJob& j) {
+      j.stitched = stitch(j.cut, j.flat, j.fit, stitch_params_);
+      j.cut = ScaleMesh{};  // free early: memory stays flat however many regions there are
+    });
+  }
+  RegionJobPtr deform_step(RegionJobPtr job) const {
+    return run_step(context_, kDeform, job, [&](RegionJob& j) {
+      j.patch = deform(j.stitched, j.flat, j.fit, proxy_of(j.region_id));
+      j.patch.region_id = j.region_id;
+      j.patch.proxy_id = static_cast<std::uint8_t>(proxy_of(j.region_id).id);
+    });
+  }
+  //! Hands the finished job to the assembler (its scale, or its failure).
+  static void store(MeshAssembler& assembler, RegionJob& job) {
+    if (job.failure) {
+      assembler.add_failure(*job.failure);
+    } else {
+      assembler.add(std::move(job.patch));
+    }
+  }
+
+private:
+  const PreparedProxy& proxy_of(int region) const {
+    return context_.state.proxies[static_cast<int>(regions_.regions[region].proxy)];
+  }
+
+  RegionContext& context_;
+  const Regions& regions_;
+  FitParams fit_params_;
+  StitchParams stitch_params_;
+};
+
+RegionPhaseFigures figures_of(const RegionContext& context, double seconds) {
+  RegionPhaseFigures figures;
+  figures.seconds = seconds;
+  for (int s = 0; s < kSteps; ++s) figures.step_seconds.push_back(context.step_nanoseconds[s].load() * 1e-9);
+  figures.fallback_flattenings = context.fallback_flattenings.load();
+  return figures;
+}
+
 }  // namespace
 
-RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler) {
+RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler, GraphStart start) {
   using namespace tbb::flow;
   graph g;
   RegionContext context{state};
-  const Config& config = state.config;
+  const RegionSteps steps(context);
   const int threads = tbb::this_task_arena::max_concurrency();
-  Progress progress(state.options.progress);
+  Progress& progress = state.progress;
 
   // The barrier stages, one node each, run in order on the whole surface.
   auto barrier = [&](const char* name, void (*stage)(RunState&), double progress_at) {
@@ -96,50 +160,17 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
   });
   limiter_node<RegionJobPtr> limiter(g, static_cast<std::size_t>(4 * threads));
 
-  const auto& regions_data = state.regions;
-  auto proxy_of = [&](int region) -> const PreparedProxy& {
-    return state.proxies[static_cast<int>(regions_data.regions[region].proxy)];
-  };
-  FitParams fit_params;
-  fit_params.iterations = config.proxies.fit_iterations;
-  StitchParams stitch_params;
-  stitch_params.shrink = config.proxies.stitch_shrink;
-
-  function_node<RegionJobPtr, RegionJobPtr> flatten_node(g, unlimited, [&](RegionJobPtr job) {
-    return run_step(context, kFlatten, job, [&](RegionJob& j) {
-      j.flat = flatten(regions_data.surface, regions_data.regions[j.region_id]);
-      if (j.flat.used_fallback) context.fallback_flattenings.fetch_add(1, std::memory_order_relaxed);
-    });
-  });
-  function_node<RegionJobPtr, RegionJobPtr> fit_node(g, unlimited, [&](RegionJobPtr job) {
-    return run_step(context, kFit, job, [&](RegionJob& j) {
-      j.fit = fit(proxy_of(j.region_id), j.flat, fit_params).similarity;
-    });
-  });
-  function_node<RegionJobPtr, RegionJobPtr> cut_node(g, unlimited, [&](RegionJobPtr job) {
-    return run_step(context, kCut, job, [&](RegionJob& j) { j.cut = cut(proxy_of(j.region_id), j.flat, j.fit); });
-  });
-  function_node<RegionJobPtr, RegionJobPtr> stitch_node(g, unlimited, [&](RegionJobPtr job) {
-    return run_step(context, kStitch, job, [&](RegionJob& j) {
-      j.stitched = stitch(j.cut, j.flat, j.fit, stitch_params);
-      j.cut = ScaleMesh{};  // free early: memory stays flat however many regions there are
-    });
-  });
-  function_node<RegionJobPtr, RegionJobPtr> deform_node(g, unlimited, [&](RegionJobPtr job) {
-    return run_step(context, kDeform, job, [&](RegionJob& j) {
-      j.patch = deform(j.stitched, j.flat, j.fit, proxy_of(j.region_id));
-      j.patch.region_id = j.region_id;
-      j.patch.proxy_id = static_cast<std::uint8_t>(proxy_of(j.region_id).id);
-    });
-  });
+  // One node per region stage (the bodies are RegionSteps, shared with the serial baseline).
+  using RegionNode = function_node<RegionJobPtr, RegionJobPtr>;
+  RegionNode flatten_node(g, unlimited, [&](RegionJobPtr job) { return steps.flatten_step(job); });
+  RegionNode fit_node(g, unlimited, [&](RegionJobPtr job) { return steps.fit_step(job); });
+  RegionNode cut_node(g, unlimited, [&](RegionJobPtr job) { return steps.cut_step(job); });
+  RegionNode stitch_node(g, unlimited, [&](RegionJobPtr job) { return steps.stitch_step(job); });
+  RegionNode deform_node(g, unlimited, [&](RegionJobPtr job) { return steps.deform_step(job); });
   std::atomic<int> done{0};
   Clock::time_point region_start;
   function_node<RegionJobPtr, continue_msg> assemble_node(g, unlimited, [&](RegionJobPtr job) {
-    if (job->failure) {
-      assembler->add_failure(*job->failure);
-    } else {
-      assembler->add(std::move(job->patch));
-    }
+    RegionSteps::store(*assembler, *job);
     const int finished = done.fetch_add(1, std::memory_order_relaxed) + 1;
     progress.update(0.35 + 0.55 * finished / std::max(1, n_regions));
     return continue_msg();
@@ -171,14 +202,31 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
   make_edge(deform_node, assemble_node);
   make_edge(assemble_node, limiter.decrementer());
 
-  load.try_put(continue_msg());
+  if (start == GraphStart::load) {
+    load.try_put(continue_msg());
+  } else {
+    start_regions.try_put(continue_msg());  // the barriers' results are already in `state`
+  }
   g.wait_for_all();  // rethrows the first exception of a barrier node
-  RegionPhaseFigures figures;
-  if (assembler) figures.seconds = std::chrono::duration<double>(Clock::now() - region_start).count();
-  for (int s = 0; s < kSteps; ++s) figures.step_seconds.push_back(context.step_nanoseconds[s].load() * 1e-9);
-  figures.fallback_flattenings = context.fallback_flattenings.load();
+  const double seconds = assembler ? std::chrono::duration<double>(Clock::now() - region_start).count() : 0.0;
   throw_if_interrupted("the region phase");
-  return figures;
+  return figures_of(context, seconds);
+}
+
+RegionPhaseFigures run_region_phase_serial(const RunState& state, MeshAssembler& assembler) {
+  RegionContext context{state};
+  const RegionSteps steps(context);
+  const auto start = Clock::now();
+  const int n_regions = static_cast<int>(state.regions.regions.size());
+  for (int region = 0; region < n_regions; ++region) {
+    auto job = std::make_shared<RegionJob>();
+    job->region_id = region;
+    job = steps.deform_step(steps.stitch_step(steps.cut_step(steps.fit_step(steps.flatten_step(job)))));
+    RegionSteps::store(assembler, *job);
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  throw_if_interrupted("the region phase");
+  return figures_of(context, seconds);
 }
 
 }  // namespace scales

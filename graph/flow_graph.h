@@ -12,6 +12,10 @@ struct RegionPhaseFigures {
   int fallback_flattenings = 0;       //!< regions flattened by the local parameterization
 };
 
+//! Where the graph starts: at `load` (a whole run), or at the region phase on
+//! a state whose barrier stages have already run (the benchmark repeats it).
+enum class GraphStart { load, regions };
+
 //! Builds the graph and runs it to the end:
 //!
 //!   load -> growth -> sites -> field -> cvt -> regions      (barrier nodes, in order)
@@ -25,7 +29,17 @@ struct RegionPhaseFigures {
 //! flat; the assemble node stores each scale (or its failure) in its
 //! region's slot of `assembler`. Returns the region-phase figures (all zero
 //! when the run stopped before the regions).
+//! With GraphStart::regions the barrier nodes do not run: `state` must hold
+//! their results. Progress goes to `state.progress`.
 //! \throw whatever a barrier stage throws; Interrupted on SIGINT/SIGTERM.
-RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler);
+RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler,
+                                       GraphStart start = GraphStart::load);
+
+//! The same five region stages (same failure handling and timing) in a plain
+//! serial loop over the regions, without the graph: the baseline against which
+//! the benchmark measures the graph's overhead.
+//! \pre the barrier stages have run on `state`; `assembler` is fresh, built on state.regions.
+//! \throw Interrupted on SIGINT/SIGTERM.
+RegionPhaseFigures run_region_phase_serial(const RunState& state, MeshAssembler& assembler);
 
 }  // namespace scales

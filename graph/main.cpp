@@ -15,6 +15,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <malloc.h>
 #include <iomanip>
 #include <iostream>
 #include <new>
@@ -159,6 +160,11 @@ void add_config_options(CLI::App& sub, RunArgs& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The region phase allocates and frees small per-region buffers thousands of
+  // times; glibc would hand freed memory back to the kernel after each region
+  // (about a third of a region's time in profiles). Keep it in the process.
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_TOP_PAD, 16 << 20);
   CLI::App app{"scales: scales and scale-like structures on triangle meshes\n"
                "(Landreneau & Schaefer, \"Scales and Scale-like Structures\")",
                "scales"};

@@ -146,6 +146,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
       defect_list.push(d);
     }
     report.set("validation", validation_json(validation).set("defects", std::move(defect_list)));
+    state.progress.update(0.95);
     if (options.strict && !defects.empty())
       throw InternalError("--strict: the output has defects: " + defects.front());
 
@@ -180,6 +181,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   report.set("stage_seconds", state.timings);
   report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
   if (options.report) write_file_atomically(*options.report, report.dump());
+  state.progress.finish();  // 100% only once the run has completed
 }
 
 }  // namespace scales

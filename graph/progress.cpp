@@ -11,22 +11,21 @@ Progress::Progress(bool enabled) : enabled_(enabled), terminal_(isatty(STDERR_FI
 void Progress::update(double fraction) {
   if (!enabled_) return;
   const int percent = std::clamp(static_cast<int>(fraction * 100.0), 0, 100);
-  int last = last_percent_.load(std::memory_order_relaxed);
-  while (percent > last) {
-    if (last_percent_.compare_exchange_weak(last, percent)) {
-      std::lock_guard<std::mutex> lock(print_mutex_);
-      if (terminal_) {
-        const int width = 40, filled = percent * width / 100;
-        std::fprintf(stderr, "\r[%-*.*s] %3d%%", width, filled,
-                     "########################################", percent);
-        if (percent == 100) std::fputc('\n', stderr);
-      } else {
-        std::fprintf(stderr, "ALF_PROGRESS %d%%\n", percent);
-      }
-      std::fflush(stderr);
-      return;
-    }
+  // Most calls change nothing: check without the lock first. Compare, store
+  // and print under the lock, so that lines from concurrent regions come out
+  // in increasing order.
+  if (percent <= last_percent_.load(std::memory_order_relaxed)) return;
+  std::lock_guard<std::mutex> lock(print_mutex_);
+  if (percent <= last_percent_.load(std::memory_order_relaxed)) return;
+  last_percent_.store(percent, std::memory_order_relaxed);
+  if (terminal_) {
+    const int width = 40, filled = percent * width / 100;
+    std::fprintf(stderr, "\r[%-*.*s] %3d%%", width, filled, "########################################", percent);
+    if (percent == 100) std::fputc('\n', stderr);
+  } else {
+    std::fprintf(stderr, "ALF_PROGRESS %d%%\n", percent);
   }
+  std::fflush(stderr);
 }
 
 void Progress::finish() { update(1.0); }

@@ -23,11 +23,12 @@ namespace scales {
 
 struct RunState {
   RunState(const Config& c, const RunOptions& o, const PipelineHooks& h)
-      : config(c), options(o), hooks(h) {}
+      : config(c), options(o), hooks(h), progress(o.progress) {}
 
   const Config& config;
   const RunOptions& options;
   const PipelineHooks& hooks;
+  Progress progress;                   //!< stderr progress of the whole run
   Json report = Json::object();        //!< per-stage figures, in stage order
   Json timings = Json::object();       //!< per-stage wall seconds
   bool stopped = false;                //!< --stop-after reached: later stages do nothing

@@ -212,6 +212,22 @@ inline void expect_no_duplicate_points(const ScaleMesh& m) {
   }
 }
 
+//! q lies strictly inside the simple polygon `poly` (crossing number, and off its edges).
+inline bool strictly_inside(const std::vector<Vec2d>& poly, const Vec2d& q) {
+  bool inside = false;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Vec2d& a = poly[i];
+    const Vec2d& b = poly[(i + 1) % n];
+    const Vec2d ab = b - a;
+    const double s = std::clamp(((q - a) | ab) / (ab | ab), 0.0, 1.0);
+    if ((q - (a + s * ab)).norm() == 0) return false;
+    if ((a[1] > q[1]) != (b[1] > q[1]) && q[0] < a[0] + (q[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
 //! Distance from q to the segment a-b.
 inline double segment_distance(const Vec2d& q, const Vec2d& a, const Vec2d& b) {
   const Vec2d ab = b - a;

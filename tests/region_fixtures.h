@@ -9,7 +9,6 @@
 #include "engine/squamation.h"
 #include "engine/topology.h"
 
-#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
@@ -62,8 +61,11 @@ inline Region make_region(const TriMesh& mesh, std::vector<int> faces, const Vec
 
 //! A planar hexagon of circumradius `radius` with `rings` lattice rings inside,
 //! embedded in a larger hexagon of the same lattice (two more rings). Site at
-//! `site`, frame = world axes.
-inline RegionCase hexagon_case(int rings = 4, double radius = 1.0, Vec3d site = Vec3d(0, 0, 0)) {
+//! `site`, frame = world axes. With stretch != 1 the hexagon is turned to
+//! point along y and stretched along y by that factor: the elongated,
+//! pointed shape the anisotropic CVT (alpha > 0) makes.
+inline RegionCase hexagon_case(int rings = 4, double radius = 1.0, Vec3d site = Vec3d(0, 0, 0),
+                               double stretch = 1.0) {
   RegionCase c;
   const int outer = rings + 2;
   const double h = radius / rings;
@@ -72,7 +74,8 @@ inline RegionCase hexagon_case(int rings = 4, double radius = 1.0, Vec3d site = 
   for (int a = -outer; a <= outer; ++a) {
     for (int b = -outer; b <= outer; ++b) {
       if (norm(a, b) > outer) continue;
-      vid[{a, b}] = c.surface.add_vertex(Vec3d((a + 0.5 * b) * h, b * std::sqrt(3.0) / 2 * h, 0));
+      const double x = (a + 0.5 * b) * h, y = b * std::sqrt(3.0) / 2 * h;
+      vid[{a, b}] = c.surface.add_vertex(stretch == 1.0 ? Vec3d(x, y, 0) : Vec3d(-y, x * stretch, 0));
     }
   }
   std::vector<int> faces;

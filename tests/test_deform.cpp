@@ -165,7 +165,17 @@ TEST(Deform, PlanarRegionsReproduceTheMappedScale) {
 TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
   const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
   const RegionCase c = cap_case(4, 0.1);  // 0.4 rad of a unit sphere
-  const Deformed d = run(c, p);
+  Deformed d = run(c, p);  // default: membrane
+  expect_valid_patch(d, c.region, 0);
+  {
+    double top = 0;
+    for (const Vec3d& x : d.patch.points) top = std::max(top, x.norm() - 1);
+    EXPECT_GT(top, 0.6 * kHeight / d.fit.similarity.scale);
+  }
+  DeformParams ls;
+  ls.energy = DeformParams::Energy::least_squares;
+  ls.rotation_rounds = 2;
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, ls);
   expect_valid_patch(d, c.region, 0);
   const int checked = expect_no_skirt_flip(d, [](const Vec3d& x) { return x.normalized(); });
   EXPECT_GT(checked, 2 * static_cast<int>(c.region.boundary.size()));
@@ -182,7 +192,7 @@ TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
     low = std::min(low, x.norm() - 1);
   }
   const double h = kHeight / d.fit.similarity.scale;
-  EXPECT_NEAR(top, h, 0.05 * h);  // two rotation rounds (default); none: 21 % low
+  EXPECT_NEAR(top, h, 0.05 * h);  // least squares, two rotation rounds; none: 21 % low
   EXPECT_GT(low, -0.02);  // the skirt hugs the (polygonal) sphere
 }
 
@@ -206,9 +216,9 @@ TEST(Deform, RotationRoundsKeepTheConstraints) {
   }
   // The rounds raise the least-squares scale back towards its height; the
   // membrane (harmonic) solution stays flatter than the least-squares one.
+  EXPECT_LT(tops[3], tops[0]);
   EXPECT_LT(tops[0], tops[1]);
   EXPECT_LT(tops[1], tops[2]);
-  EXPECT_LT(tops[3], tops[2]);
 }
 
 TEST(Deform, FailsOnAnUnconstrainedPartOrBadRing) {

@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <random>
 
 namespace scales {
@@ -100,6 +101,83 @@ TEST(SiteField, ConvergesTangentUnitAndHoldsLateralSites) {
       const Vec3d along = tangent(OpenMesh::cross(Vec3d(0, 0, 1), f.oz), f.oz);
       EXPECT_GT(OpenMesh::dot(f.ox, along), 0.95) << i;
     }
+  }
+}
+
+TEST(SiteField, LimitIsAFixedPointOfThePapersSmoothingStep) {
+  // The solver takes Newton steps, but what it computes is the limit of paper
+  // 3.2's step: every free site's direction equals the cotan-weighted mean of
+  // its neighbours', projected into its tangent plane and renormalised.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(17);
+  std::vector<Site> sites = sphere_sites(mesh, rng);
+  const SiteGraph graph = graph_of(mesh);
+  FieldParams params;
+  params.tolerance = 1e-11;
+  const FieldResult r = smooth_site_directions(sites, graph, params);
+  ASSERT_TRUE(r.converged);
+  // Cotan weights, as [PP93]: each triangle adds cot(angle)/2 to the opposite side.
+  std::map<std::pair<int, int>, double> w;
+  for (const auto& t : graph.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      const Vec3d u = sites[a].position - sites[c].position, v = sites[b].position - sites[c].position;
+      const double cot = OpenMesh::dot(u, v) / OpenMesh::cross(u, v).norm();
+      ASSERT_GT(cot, 0.0);  // acute triangles: no weight is clamped
+      w[{std::min(a, b), std::max(a, b)}] += 0.5 * cot;
+    }
+  std::vector<Vec3d> mean(sites.size(), Vec3d(0, 0, 0));
+  for (const auto& [e, we] : w) {
+    mean[e.first] += we * sites[e.second].frame.ox;
+    mean[e.second] += we * sites[e.first].frame.ox;
+  }
+  int free_sites = 0;
+  for (size_t i = 0; i < sites.size(); ++i) {
+    if (sites[i].lateral) continue;
+    ++free_sites;
+    const Vec3d step = tangent(mean[i], sites[i].frame.oz);
+    EXPECT_LT((step - sites[i].frame.ox).norm(), 1e-8) << i;
+  }
+  EXPECT_GT(free_sites, 100);
+}
+
+TEST(SiteField, SmoothStartConvergesInFewSteps) {
+  // Directions along the parallels, each turned by up to 0.3 rad: the case of
+  // spawned sites, whose frames are already nearly smooth.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 3.0}});
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> turn(-0.3, 0.3);
+  std::vector<Site> sites;
+  for (auto v : mesh.vertices()) {
+    Site s;
+    s.position = mesh.point(v);
+    s.frame.oz = s.position / s.position.norm();
+    s.lateral = std::abs(s.frame.oz[2]) < 0.1;
+    if (std::abs(s.frame.oz[2]) > 0.95) continue;  // no sites at the poles (singularities)
+    const Vec3d along = tangent(OpenMesh::cross(Vec3d(0, 0, 1), s.frame.oz), s.frame.oz);
+    const double a = s.lateral ? 0.0 : turn(rng);
+    s.frame.ox = std::cos(a) * along + std::sin(a) * OpenMesh::cross(s.frame.oz, along);
+    s.frame.oy = OpenMesh::cross(s.frame.oz, s.frame.ox);
+    sites.push_back(s);
+  }
+  // The graph: the mesh's triangles among the kept vertices.
+  std::vector<int> id(mesh.n_vertices(), -1);
+  int next = 0;
+  for (auto v : mesh.vertices())
+    if (std::abs(mesh.point(v)[2] / mesh.point(v).norm()) <= 0.95) id[v.idx()] = next++;
+  SiteGraph graph;
+  for (const auto& t : graph_of(mesh).triangles)
+    if (id[t[0]] >= 0 && id[t[1]] >= 0 && id[t[2]] >= 0) graph.triangles.push_back({id[t[0]], id[t[1]], id[t[2]]});
+  FieldParams params;
+  params.tolerance = 1e-9;
+  const FieldResult r = smooth_site_directions(sites, graph, params);
+  std::cout << "[ figures  ] smooth start, " << sites.size() << " sites: " << r.iterations << " steps\n";
+  EXPECT_TRUE(r.converged);
+  EXPECT_LE(r.iterations, 12);  // Newton: a handful of steps (Jacobi needs hundreds)
+  EXPECT_LT(r.energy_after, r.energy_before);
+  for (const auto& s : sites) {
+    const Vec3d along = tangent(OpenMesh::cross(Vec3d(0, 0, 1), s.frame.oz), s.frame.oz);
+    EXPECT_GT(OpenMesh::dot(s.frame.ox, along), 0.99);  // near the parallels, not the 0.3 rad turns
   }
 }
 
@@ -259,6 +337,40 @@ TEST(SurfaceFieldTest, SmoothsOnTheSurfaceWithHeldLateralVertices) {
     }
   }
   EXPECT_GT(sampled, 100);
+}
+
+TEST(SurfaceFieldTest, SameResultForOneAndManyThreads) {
+  const TriMesh coarse = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(21);
+  const std::vector<Site> sites = sphere_sites(coarse, rng);
+  const TriMesh surface = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 5.0}});
+  const SurfaceQuery query(surface);
+  std::vector<int> vertex_site(surface.n_vertices());
+  for (auto v : surface.vertices()) {
+    double best = 1e300;
+    for (size_t s = 0; s < sites.size(); ++s) {
+      const double d = (sites[s].position - surface.point(v)).sqrnorm();
+      if (d < best) {
+        best = d;
+        vertex_site[v.idx()] = static_cast<int>(s);
+      }
+    }
+  }
+  const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
+  std::vector<Vec3d> held_dirs;
+  const std::vector<int> held = nearest_vertices(query, line, &held_dirs);
+  FieldParams params;
+  SurfaceField one;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  }
+  const SurfaceField many = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  EXPECT_TRUE(many.converged);
+  EXPECT_EQ(one.iterations, many.iterations);
+  EXPECT_EQ(one.energy_after, many.energy_after);
+  ASSERT_EQ(one.directions.size(), many.directions.size());
+  for (size_t v = 0; v < one.directions.size(); ++v) ASSERT_EQ(one.directions[v], many.directions[v]) << v;
 }
 
 TEST(SurfaceFieldTest, FlatPatchWithEqualHeldDirectionsBecomesConstant) {

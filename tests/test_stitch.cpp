@@ -2,7 +2,10 @@
 //! is exactly the region's loop, the ring is CCW everywhere and keeps the
 //! Euler characteristic of the cut.
 
+#include "engine/config.h"
 #include "engine/proxy.h"
+#include "graph/run_state.h"
+#include "stages/region/flatten.h"
 #include "stages/region/cut.h"
 #include "stages/region/fit.h"
 #include "stages/region/prepare_proxy.h"
@@ -10,11 +13,17 @@
 #include "stages/region/stitch.h"
 
 #include "cut_fixtures.h"
+#include "helpers.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
 #include <numbers>
 #include <string>
 
@@ -56,18 +65,37 @@ void stitch_and_check(const std::vector<Vec2d>& uv, const Similarity2& fit, bool
     const Vec2d q = fit.apply(region.uv[region.boundary[i]]);
     EXPECT_EQ(s.points[i], Vec3d(q[0], q[1], 0));
   }
-  // The cut follows, shrunk about the site's image in xy only; ring 2 is its boundary.
+  // The cut follows: interior points as they are; ring 2, its boundary, moved
+  // in xy only, strictly into B, by at most feature_fraction of each vertex's
+  // smallest height over the cut triangles around it.
   ASSERT_EQ(s.points.size(), c.points.size() + n);
-  const Vec2d centre = fit.apply(Vec2d(0, 0));
+  ASSERT_EQ(s.ring2.size(), c.boundary.size());
+  for (int j = 0; j < m; ++j) EXPECT_EQ(s.ring2[j], c.boundary[j] + n);
+  const std::vector<Vec2d> b = test::fitted_polygon(region, fit);
+  std::vector<double> feature(c.points.size(), std::numeric_limits<double>::infinity());
+  for (const Tri& t : c.triangles) {
+    const double area2 = 2 * test::xy_area(c, t);
+    if (area2 <= 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const double opposite = (xy_of(c.points[t[(k + 2) % 3]]) - xy_of(c.points[t[(k + 1) % 3]])).norm();
+      feature[t[k]] = std::min(feature[t[k]], area2 / opposite);
+    }
+  }
+  std::vector<char> on_boundary(c.points.size(), 0);
+  for (const int v : c.boundary) on_boundary[v] = 1;
   for (std::size_t v = 0; v < c.points.size(); ++v) {
     const Vec3d& p = c.points[v];
     const Vec3d& q = s.points[n + v];
-    EXPECT_DOUBLE_EQ(q[0], centre[0] + params.shrink * (p[0] - centre[0]));
-    EXPECT_DOUBLE_EQ(q[1], centre[1] + params.shrink * (p[1] - centre[1]));
     EXPECT_EQ(q[2], p[2]);
+    if (!on_boundary[v]) {
+      EXPECT_EQ(q, p) << "interior cut point " << v << " moved";
+      continue;
+    }
+    const double moved = (xy_of(q) - xy_of(p)).norm();
+    EXPECT_GT(moved, 0) << "cut-boundary point " << v;
+    EXPECT_LE(moved, params.feature_fraction * feature[v] + 1e-9) << "cut-boundary point " << v;
+    EXPECT_TRUE(test::strictly_inside(b, xy_of(q))) << "cut-boundary point " << v;
   }
-  ASSERT_EQ(s.ring2.size(), c.boundary.size());
-  for (int j = 0; j < m; ++j) EXPECT_EQ(s.ring2[j], c.boundary[j] + n);
 
   // One ring face per ring-1 and per ring-2 edge; cut faces unchanged.
   ASSERT_EQ(s.triangles.size(), c.triangles.size() + n + m);
@@ -202,19 +230,49 @@ void expect_stitch_failure(const ScaleMesh& c, const FlatRegion& region, const S
   }
 }
 
+TEST(Stitch, HookShapedBoundaryThatIsNotStarShaped) {
+  // The hook edge (0.8, 1) -> (1, 0.7) faces away from the site at the origin:
+  // scaling the cut about the site folds the ring there; the inset does not.
+  const std::vector<Vec2d> hook = {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0},
+                                   {1.0, 0.7},   {0.7, 0.7},  {0.6, 1.5}, {-1.5, 1.5}};
+  EXPECT_LT(test::cross2(hook[4] - hook[3], Vec2d(0, 0) - hook[3]), 0) << "the site is behind edge 3";
+  stitch_and_check(hook, Similarity2{});
+  stitch_and_check(hook, Similarity2{1.1, Vec2d(0.01, -0.02)});
+}
+
+TEST(Stitch, NarrowZigZagBoundary) {
+  // A comb above the proxy's raised part (which ends at 0.5): 5 teeth 0.1 wide
+  // at the top, slots 0.15 wide at the bottom, convex and reflex corners next
+  // to each other, far from star-shaped about the site.
+  std::vector<Vec2d> comb = {{-1.0, -1.0}, {1.0, -1.0}};
+  for (int k = 4; k >= 0; --k) {
+    const double x = -1.0 + 0.4 * k + 0.1;
+    comb.push_back({x + 0.25, 1.4});
+    comb.push_back({x + 0.15, 1.4});
+    comb.push_back({x + 0.15, 0.6});
+    comb.push_back({x, 0.6});
+  }
+  comb.pop_back();
+  comb.pop_back();
+  comb.push_back({-1.0, 1.4});
+  stitch_and_check(comb, Similarity2{1.0, Vec2d(0.013, 0.007)});
+}
+
 TEST(Stitch, Failures) {
   const PreparedProxy proxy = test::grid_proxy();
-  // Not star-shaped about the site: the hook edge (0.8, 1) -> (1, 0.7) faces away from it.
-  const FlatRegion hook = test::polygon_region(
-      {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0}, {1.0, 0.7}, {0.7, 0.7}, {0.6, 1.5}, {-1.5, 1.5}});
-  const ScaleMesh hook_cut = cut(proxy, hook, Similarity2{}, {});
-  expect_stitch_failure(hook_cut, hook, Similarity2{}, "folds");
-
   const FlatRegion hex = test::polygon_region(regular_polygon(6, 1.2));
   const ScaleMesh good = cut(proxy, hex, Similarity2{}, {});
   StitchParams bad_shrink;
   bad_shrink.shrink = 1.0;
   expect_stitch_failure(good, hex, Similarity2{}, "shrink", bad_shrink);
+  StitchParams bad_fraction;
+  bad_fraction.feature_fraction = 0.5;
+  expect_stitch_failure(good, hex, Similarity2{}, "feature fraction", bad_fraction);
+
+  // A cut that is no flat skirt at its boundary (every triangle clockwise): nothing to move inward.
+  ScaleMesh flipped = good;
+  for (Tri& t : flipped.triangles) std::swap(t[1], t[2]);
+  expect_stitch_failure(flipped, hex, Similarity2{}, "is on no counter-clockwise cut triangle");
 
   ScaleMesh swapped = good;  // two region vertices out of order
   int a = -1, b = -1;
@@ -231,6 +289,86 @@ TEST(Stitch, Failures) {
     if (i == 3) i = -1;
   }
   expect_stitch_failure(missing, hex, Similarity2{}, "region boundary vertex 3 is not on the cut boundary");
+}
+
+//! The regions of a real run: the barrier stages of `config_file` (section 3).
+struct RealRun {
+  Config config;
+  RunOptions options;
+  PipelineHooks hooks;
+  std::unique_ptr<RunState> state;
+  explicit RealRun(const std::string& config_file) : config(load_config(test::source_path(config_file))) {
+    options.progress = false;
+    state = std::make_unique<RunState>(config, options, hooks);
+    load_stage(*state);
+    growth_stage(*state);
+    sites_stage(*state);
+    field_stage(*state);
+    cvt_stage(*state);
+    regions_stage(*state);
+  }
+};
+
+TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
+  // configs/example_sphere.yaml: builtin:sphere, gamma 0.2, the plate proxy.
+  // Its restricted-Voronoi boundaries zig-zag and are often not star-shaped
+  // about the site; every region must still flatten, fit, cut and stitch.
+  const RealRun run("configs/example_sphere.yaml");
+  const Regions& regions = run.state->regions;
+  ASSERT_GT(regions.regions.size(), 300u);
+  FitParams fit_params;
+  fit_params.iterations = run.config.proxies.fit_iterations;
+  StitchParams stitch_params;
+  stitch_params.shrink = run.config.proxies.stitch_shrink;
+
+  std::map<std::string, int> failures;  // stage: count
+  std::vector<double> stitch_seconds;
+  int checked = 0;
+  for (const Region& r : regions.regions) {
+    const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
+    ASSERT_EQ(proxy.name, "plate");
+    ScaleMesh c, s;
+    FlatRegion flat;
+    Similarity2 sim;
+    try {
+      flat = flatten(regions.surface, r);
+      sim = fit(proxy, flat, fit_params).similarity;
+      c = cut(proxy, flat, sim, {});
+      const auto start = std::chrono::steady_clock::now();
+      s = stitch(c, flat, sim, stitch_params);
+      stitch_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    } catch (const RegionError& e) {
+      if (failures[e.stage()]++ < 3) ADD_FAILURE() << e.what();
+      continue;
+    }
+    SCOPED_TRACE("region " + std::to_string(r.id));
+    // Ring 1 is the region's loop, global id for global id, in order.
+    const int n = static_cast<int>(r.boundary.size());
+    ASSERT_EQ(s.boundary.size(), static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      ASSERT_EQ(s.boundary[i], i);
+      ASSERT_EQ(flat.global_ids[flat.boundary[i]], r.boundary[i]);
+      const Vec2d q = sim.apply(flat.uv[flat.boundary[i]]);
+      ASSERT_EQ(s.points[i], Vec3d(q[0], q[1], 0));
+    }
+    // An oriented manifold disk whose only boundary loop is ring 1, every triangle CCW.
+    const test::Figures fs = test::check_oriented_disk_like(s);
+    EXPECT_EQ(fs.euler, 1);
+    int cw = 0;
+    for (const Tri& t : s.triangles) cw += exactly_ccw(s, t) ? 0 : 1;
+    EXPECT_EQ(cw, 0) << "triangles not CCW";
+    ++checked;
+  }
+  EXPECT_TRUE(failures.empty());
+  EXPECT_EQ(checked, static_cast<int>(regions.regions.size()));
+  if (!stitch_seconds.empty()) {
+    std::sort(stitch_seconds.begin(), stitch_seconds.end());
+    double sum = 0;
+    for (const double t : stitch_seconds) sum += t;
+    std::printf("[ stitch   ] %zu regions: median %.2f us, mean %.2f us, max %.2f us per region\n",
+                stitch_seconds.size(), 1e6 * stitch_seconds[stitch_seconds.size() / 2],
+                1e6 * sum / stitch_seconds.size(), 1e6 * stitch_seconds.back());
+  }
 }
 
 }  // namespace

@@ -79,13 +79,17 @@ void expect_scale(const RegionCase& c, const PreparedProxy& p, const Chain& ch,
     const Vec3d& q = ch.stitched.points[v];
     EXPECT_LT((s.points[v] - map_to_surface(ch.flat, ch.fit.similarity.invert(Vec2d(q[0], q[1])))).norm(), 1e-9);
   }
-  // No skirt triangle (every corner at most the safety height in the stitched
-  // scale) flips against the surface normal at its centroid.
+  // No skirt triangle flips against the surface normal at its centroid. A
+  // skirt triangle: every corner at most the safety height in the stitched
+  // scale, and facing up there (its normal within 60 degrees of +z); the feet
+  // of lofts and arches below the safety height face sideways or down.
   int skirt = 0;
   for (const Tri& f : s.triangles) {
     bool low = true;
     for (int v : f) low = low && ch.stitched.points[v][2] <= kSafety;
-    if (!low) continue;
+    const Vec3d& b = ch.stitched.points[f[0]];
+    const Vec3d np = (ch.stitched.points[f[1]] - b) % (ch.stitched.points[f[2]] - b);
+    if (!low || !(np[2] > 0.5 * np.norm())) continue;
     const Vec3d& a = s.points[f[0]];
     const Vec3d n = (s.points[f[1]] - a) % (s.points[f[2]] - a);
     EXPECT_GT(n | surface_normal((a + s.points[f[1]] + s.points[f[2]]) / 3), 0) << "skirt face flips";
@@ -98,7 +102,7 @@ void expect_scale(const RegionCase& c, const PreparedProxy& p, const Chain& ch,
 
 }  // namespace
 
-TEST(Synthesis, EveryBuiltinProxyOnHexagonDiamondAndCap) {
+TEST(Synthesis, EveryBuiltinProxyOnHexagonElongatedAndCap) {
   struct Case {
     const char* name;
     RegionCase rc;
@@ -107,7 +111,7 @@ TEST(Synthesis, EveryBuiltinProxyOnHexagonDiamondAndCap) {
   const auto up = [](const Vec3d&) { return Vec3d(0, 0, 1); };
   const auto radial = [](const Vec3d& x) { return x.normalized(); };
   const std::vector<Case> cases = {{"hexagon", hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0)), up},
-                                   {"diamond", diamond_case(0.6, 1.2, 8), up},
+                                   {"elongated", hexagon_case(4, 1.0, Vec3d(0, 0, 0), 1.25), up},
                                    {"cap", cap_case(4, 0.1), radial}};
   for (const std::string& name : builtin_proxy_names()) {
     const PreparedProxy p = prepare_proxy(make_builtin_proxy(name), 1, kSafety);

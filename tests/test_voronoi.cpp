@@ -306,6 +306,189 @@ TEST(Voronoi, SubdivisionIsWatertightAndEveryPieceHasOneSite) {
   }
 }
 
+// --- Incremental recolouring (the CVT's Lloyd steps) -------------------------
+
+//! Coloured vertices of a colouring.
+long coloured(const VoronoiColoring& c) {
+  return static_cast<long>(std::count_if(c.site.begin(), c.site.end(), [](int s) { return s >= 0; }));
+}
+
+//! The incremental colouring must be the full one, bit for bit, and both the brute force.
+void expect_same_as_full(const IncrementalColoring& inc, const TriMesh& mesh,
+                         const std::vector<char>& in_region, const std::vector<Site>& sites,
+                         double alpha, const char* step) {
+  const VoronoiColoring full = color_vertices(mesh, in_region, sites, alpha);
+  const std::vector<int> ref = brute_force_coloring(mesh, in_region, sites, alpha);
+  const VoronoiColoring& c = inc.coloring();
+  ASSERT_EQ(c.site.size(), full.site.size());
+  for (std::size_t i = 0; i < c.site.size(); ++i) {
+    ASSERT_EQ(c.site[i], full.site[i]) << step << ": vertex " << i << " alpha " << alpha;
+    ASSERT_EQ(c.distance[i], full.distance[i]) << step << ": vertex " << i << " alpha " << alpha;
+    ASSERT_EQ(c.site[i], ref[i]) << step << ": vertex " << i << " alpha " << alpha;
+  }
+  EXPECT_EQ(c.fallback_vertices, full.fallback_vertices) << step;
+}
+
+//! A site moved by `offset` and put back on the unit sphere, frame along latitudes.
+Site moved_on_sphere(const Site& s, const Vec3d& offset) {
+  Site t = s;
+  const Vec3d p = (s.position + offset).normalized();
+  t.position = p;
+  t.frame = test::tangent_frame(p, test::latitude(p) + Vec3d(0.3, 0, 0));
+  return t;
+}
+
+TEST(IncrementalColoring, EqualsTheFullColoringThroughLloydLikeSteps) {
+  const TriMesh mesh = sphere_mesh(5);  // 10,242 vertices
+  const auto in_region = upper_region(mesh, -0.5);
+  const int n = 200;
+  const double spacing = std::sqrt(4 * M_PI / n);
+  for (double alpha : {0.0, 0.3 * spacing}) {
+    std::vector<Site> sites = fibonacci_sites(n, 1.0, 0.3);
+    IncrementalColoring inc(mesh, in_region, alpha);
+    inc.update(sites);
+    expect_same_as_full(inc, mesh, in_region, sites, alpha, "first");
+    EXPECT_EQ(inc.searched_vertices(), coloured(inc.coloring()));  // a full search
+
+    unsigned state = 7u;
+    auto rnd = [&] {
+      state = state * 1664525u + 1013904223u;
+      return (state >> 8) / double(1u << 24) - 0.5;
+    };
+    // Late Lloyd steps: every site moves a little; few vertices need a search.
+    for (Site& s : sites) s = moved_on_sphere(s, 0.01 * spacing * Vec3d(rnd(), rnd(), rnd()));
+    inc.update(sites);
+    expect_same_as_full(inc, mesh, in_region, sites, alpha, "small moves");
+    EXPECT_LT(inc.searched_vertices(), coloured(inc.coloring()) / 4);
+
+    // Early Lloyd steps: a tenth moves up to half a spacing, two jump across the
+    // sphere (many cells), the rest stay.
+    for (int i = 0; i < n; i += 10) sites[i] = moved_on_sphere(sites[i], spacing * Vec3d(rnd(), rnd(), rnd()));
+    sites[3] = moved_on_sphere(sites[3], Vec3d(0, 0, 2) - 2 * sites[3].position);
+    sites[77].position = -sites[150].position + Vec3d(1e-3, 0, 0);
+    sites[77] = moved_on_sphere(sites[77], Vec3d(0, 0, 0));
+    inc.update(sites);
+    expect_same_as_full(inc, mesh, in_region, sites, alpha, "large moves");
+
+    // Frames turn in place (the segments rotate at alpha > 0), and a few sites
+    // flip o_z so that the normal guard now rejects them.
+    for (int i = 0; i < n; i += 3) {
+      const Frame f = sites[i].frame;
+      sites[i].frame.ox = f.oy;
+      sites[i].frame.oy = -f.ox;
+    }
+    for (int i = 1; i < n; i += 17) sites[i].frame.oz = -sites[i].frame.oz;
+    inc.update(sites);
+    expect_same_as_full(inc, mesh, in_region, sites, alpha, "turned frames");
+
+    // Nothing moves: the bound keeps almost every vertex.
+    inc.update(sites);
+    expect_same_as_full(inc, mesh, in_region, sites, alpha, "no move");
+    EXPECT_LT(inc.searched_vertices(), coloured(inc.coloring()) / 10);
+  }
+}
+
+TEST(IncrementalColoring, SeesASiteArrivingInAnEmptyPartFromAfar) {
+  // Sites only on the northern cap: vertices near the south pole are many grid
+  // cells from every site. One site then moves to two cells from the pole:
+  // nothing moved in the cells around the pole, yet its vertices change colour.
+  const TriMesh mesh = sphere_mesh(4);
+  const std::vector<char> all(mesh.n_faces(), 1);
+  std::vector<Site> sites;
+  for (const Site& s : fibonacci_sites(400))
+    if (s.position[2] > 0.3) sites.push_back(s);
+  IncrementalColoring inc(mesh, all, 0.0);
+  inc.update(sites);
+  expect_same_as_full(inc, mesh, all, sites, 0.0, "cap");
+  const double cell = std::sqrt(4 * M_PI / static_cast<double>(sites.size()));
+  sites[5] = moved_on_sphere(sites[5], Vec3d(2 * cell, 0, -1) - sites[5].position);
+  inc.update(sites);
+  expect_same_as_full(inc, mesh, all, sites, 0.0, "arrival");
+  int taken = 0;
+  for (int s : inc.coloring().site) taken += s == 5;
+  EXPECT_GT(taken, 50);
+}
+
+//! A flat square [-h, h]^2 in z = 0, an n x n grid of squares cut into triangles.
+TriMesh flat_patch(int n, double h) {
+  TriMesh m;
+  std::vector<VertexHandle> v;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) v.push_back(m.add_vertex(Vec3d(-h + 2 * h * i / n, -h + 2 * h * j / n, 0)));
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const auto a = v[j * (n + 1) + i], b = v[j * (n + 1) + i + 1];
+      const auto c = v[(j + 1) * (n + 1) + i + 1], d = v[(j + 1) * (n + 1) + i];
+      m.add_face(a, b, c);
+      m.add_face(a, c, d);
+    }
+  return m;
+}
+
+TEST(IncrementalColoring, EqualsTheFullColoringOnExactTiesOfAFlatLattice) {
+  // Grid vertices at multiples of 1/32 and lattice sites at multiples of 1/8
+  // in x: many vertices are exactly equidistant from two sites (ties go to the
+  // lower id), and moves by multiples of 1/32 create new exact ties.
+  const TriMesh patch = flat_patch(64, 1.0);
+  const std::vector<char> all(patch.n_faces(), 1);
+  for (double alpha : {0.0, 0.125}) {
+    std::vector<Site> sites = test::lattice_sites(0.25, 1.0);
+    IncrementalColoring inc(patch, all, alpha);
+    inc.update(sites);
+    expect_same_as_full(inc, patch, all, sites, alpha, "lattice");
+    int ties = 0;
+    for (auto v : patch.vertices()) {
+      const int own = inc.coloring().site[v.idx()];
+      for (int s = 0; s < static_cast<int>(sites.size()); ++s)
+        if (s != own && site_distance(patch.point(v), sites[s], alpha) == inc.coloring().distance[v.idx()]) {
+          ++ties;
+          break;
+        }
+    }
+    EXPECT_GT(ties, 100) << "alpha " << alpha;
+    for (int step = 0; step < 4; ++step) {
+      for (int i = step % 2; i < static_cast<int>(sites.size()); i += 2)
+        sites[i].position[0] += (step < 2 ? 1 : -1) * 0.03125;
+      inc.update(sites);
+      expect_same_as_full(inc, patch, all, sites, alpha, "shifted lattice");
+    }
+  }
+}
+
+TEST(IncrementalColoring, FollowsTheNormalGuardWhenSitesFlip) {
+  // The thin sheet of NormalGuardKeepsThinSheetSidesApart: the top sites turn
+  // to face down (every site then opposes the top: the fallback), and back.
+  TriMesh sheet = sphere_mesh(4);
+  for (auto v : sheet.vertices()) {
+    auto p = sheet.point(v);
+    p[2] *= 0.03;
+    sheet.set_point(v, p);
+  }
+  std::vector<Site> sites;
+  for (int side = 0; side < 2; ++side)
+    for (const Site& s : test::lattice_sites(0.3, 0.6)) {
+      Site t = s;
+      t.position = Vec3d(s.position[0] + (side ? 0.15 : 0.0), s.position[1], side ? -0.03 : 0.03);
+      t.frame.oz = Vec3d(0, 0, side ? -1 : 1);
+      t.frame.oy = OpenMesh::cross(t.frame.oz, t.frame.ox);
+      sites.push_back(t);
+    }
+  const int n_top = static_cast<int>(sites.size() / 2);
+  const std::vector<char> all(sheet.n_faces(), 1);
+  IncrementalColoring inc(sheet, all, 0.0);
+  inc.update(sites);
+  expect_same_as_full(inc, sheet, all, sites, 0.0, "sheet");
+  const int fallback_before = inc.coloring().fallback_vertices;
+  for (int i = 0; i < n_top; ++i) sites[i].frame.oz = Vec3d(0, 0, -1);
+  inc.update(sites);
+  expect_same_as_full(inc, sheet, all, sites, 0.0, "top flipped");
+  EXPECT_GT(inc.coloring().fallback_vertices, fallback_before + 100);
+  for (int i = 0; i < n_top; ++i) sites[i].frame.oz = Vec3d(0, 0, 1);
+  inc.update(sites);
+  expect_same_as_full(inc, sheet, all, sites, 0.0, "top back");
+  EXPECT_EQ(inc.coloring().fallback_vertices, fallback_before);
+}
+
 TEST(Voronoi, RejectsMismatchedInputs) {
   const TriMesh mesh = sphere_mesh(1);
   const std::vector<Site> sites = fibonacci_sites(5);

@@ -39,12 +39,15 @@ double energy_of(const std::vector<double>& mass, const VoronoiColoring& colorin
   return e;
 }
 
-//! A unit tangent vector at normal `n` from `d`, else from `fallback`, else any.
-Vec3d tangent_unit(const Vec3d& d, const Vec3d& fallback, const Vec3d& n) {
+//! A unit tangent vector at normal `n` from `d`, else from `fallback`, else
+//! any; `from_d` tells whether `d` gave it.
+Vec3d tangent_unit(const Vec3d& d, const Vec3d& fallback, const Vec3d& n, bool& from_d) {
+  from_d = true;
   for (const Vec3d& c : {d, fallback}) {
     Vec3d t = c - OpenMesh::dot(c, n) * n;
     const double len = t.norm();
     if (len > 1e-9) return t / len;
+    from_d = false;
   }
   const Vec3d axis = std::abs(n[0]) < 0.9 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0);
   return OpenMesh::cross(n, axis).normalized();
@@ -73,29 +76,38 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
   const int ns = static_cast<int>(sites.size());
 
   CvtResult out;
-  out.coloring = color_vertices(surface, face_in_region, sites, params.alpha);
-  out.energy.push_back(energy_of(mass, out.coloring));
+  // Recolouring after a step searches only where a site could have changed.
+  IncrementalColoring coloring(surface, face_in_region, params.alpha);
+  const VoronoiColoring& colors = coloring.update(sites);
+  out.energy.push_back(energy_of(mass, colors));
   if (!(out.energy.back() > 0)) throw InvalidInput("run_cvt: the growth region has no area");
 
   std::vector<int> start(ns + 1), members(nv);
   std::vector<Site> moved(ns);
   std::vector<char> rejected(ns);
   std::vector<double> move(ns);
+  // A site whose region kept exactly its vertices has the same centroid, so
+  // its projection and new frame are those computed last time: reuse them
+  // (unless they depended on its old frame, the degenerate-direction case).
+  std::vector<Site> projected(ns);
+  std::vector<char> reusable(ns, 0), cached(ns, 0), projected_now(ns, 0);
+  std::vector<int> previous_site;
   for (int it = 1; it <= params.max_iterations; ++it) {
     // Each site's vertices, in vertex order (counting sort).
     std::fill(start.begin(), start.end(), 0);
     for (int v = 0; v < nv; ++v)
-      if (out.coloring.site[v] >= 0) ++start[out.coloring.site[v] + 1];
+      if (colors.site[v] >= 0) ++start[colors.site[v] + 1];
     for (int s = 0; s < ns; ++s) start[s + 1] += start[s];
     {
       std::vector<int> fill(start.begin(), start.end() - 1);
       for (int v = 0; v < nv; ++v)
-        if (out.coloring.site[v] >= 0) members[fill[out.coloring.site[v]]++] = v;
+        if (colors.site[v] >= 0) members[fill[colors.site[v]]++] = v;
     }
 
     tbb::parallel_for(tbb::blocked_range<int>(0, ns, 16), [&](const tbb::blocked_range<int>& r) {
       for (int s = r.begin(); s != r.end(); ++s) {
         moved[s] = sites[s];
+        projected_now[s] = 0;
         rejected[s] = 0;
         move[s] = 0;
         if (sites[s].lateral || start[s] == start[s + 1]) continue;
@@ -105,16 +117,24 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
           const int v = members[k];
           m += mass[v];
           c += mass[v] * surface.point(VertexHandle(v));
-          e_old += mass[v] * out.coloring.distance[v] * out.coloring.distance[v];
+          e_old += mass[v] * colors.distance[v] * colors.distance[v];
         }
         if (!(m > 0)) continue;
         c /= m;
-        const SurfacePoint q = query.closest_point(c);
-        Site next = sites[s];
-        next.position = q.point;
-        next.frame.oz = query.normal_at(q);
-        next.frame.ox = tangent_unit(direction_at(q, next.frame.oz), sites[s].frame.ox, next.frame.oz);
-        next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
+        if (!reusable[s]) {
+          projected_now[s] = 1;
+          const SurfacePoint q = query.closest_point(c);
+          Site& next = projected[s];
+          next = sites[s];
+          next.position = q.point;
+          next.frame.oz = query.normal_at(q);
+          bool from_field = false;
+          next.frame.ox = tangent_unit(direction_at(q, next.frame.oz), sites[s].frame.ox,
+                                       next.frame.oz, from_field);
+          next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
+          cached[s] = from_field;
+        }
+        const Site& next = projected[s];
         // With the region's vertices fixed, keep the move only if it lowers its energy.
         double e_new = 0;
         for (int k = start[s]; k < start[s + 1]; ++k) {
@@ -131,12 +151,23 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
       }
     });
     sites.swap(moved);
+    out.projections += std::count(projected_now.begin(), projected_now.end(), 1);
     out.rejected_moves += static_cast<int>(std::count(rejected.begin(), rejected.end(), 1));
     out.last_max_move = *std::max_element(move.begin(), move.end());
     out.iterations = it;
 
-    out.coloring = color_vertices(surface, face_in_region, sites, params.alpha);
-    const double e = energy_of(mass, out.coloring);
+    previous_site.assign(colors.site.begin(), colors.site.end());
+    coloring.update(sites);
+    // Sites that lost or gained a vertex need a new projection.
+    reusable = cached;
+    for (int v = 0; v < nv; ++v)
+      if (previous_site[v] != colors.site[v]) {
+        if (previous_site[v] >= 0) reusable[previous_site[v]] = 0;
+        if (colors.site[v] >= 0) reusable[colors.site[v]] = 0;
+      }
+    out.recolored_vertices += static_cast<long>(nv) - std::count(colors.site.begin(), colors.site.end(), -1);
+    out.searched_vertices += coloring.searched_vertices();
+    const double e = energy_of(mass, colors);
     const double e_prev = out.energy.back();
     out.energy.push_back(e);
     if (std::abs(e_prev - e) / e < params.tolerance) {
@@ -144,6 +175,7 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
       break;
     }
   }
+  out.coloring = colors;
   std::vector<char> used(ns, 0);
   for (int s : out.coloring.site)
     if (s >= 0) used[s] = 1;

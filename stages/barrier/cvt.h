@@ -36,6 +36,9 @@ struct CvtResult {
   int rejected_moves = 0;       //!< moves undone because they raised their region's energy
   int empty_sites = 0;          //!< sites with no vertex at the end (left where they are)
   double last_max_move = 0;     //!< largest site displacement in the last step
+  long projections = 0;         //!< sites projected onto the surface (others reused their last projection)
+  long recolored_vertices = 0;  //!< vertices recoloured over all steps (coloured vertices x steps)
+  long searched_vertices = 0;   //!< of those, the ones that needed a grid search (IncrementalColoring)
   VoronoiColoring coloring;     //!< the colouring of the final sites
 };
 

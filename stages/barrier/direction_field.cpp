@@ -6,6 +6,8 @@
 
 #include "engine/errors.h"
 
+#include <Eigen/SparseCholesky>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -13,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <string>
 
 namespace scales {
@@ -104,57 +107,249 @@ double dirichlet_energy(const Graph& g, const std::vector<Vec3d>& d) {
   return e;
 }
 
+//! How the step's linear system is solved: a sparse Cholesky (small graphs:
+//! the sites) or Jacobi-preconditioned conjugate gradients (the surface,
+//! where factorising costs ~1 s per step on the fish).
+enum class LinearSolve { direct, iterative };
+
 struct SmoothOutcome {
   int iterations = 0;
   bool converged = false;
 };
 
-//! Jacobi steps of the constrained smoothing: every free node takes the
-//! weighted mean of its neighbours' previous directions, projected into its
-//! tangent plane and normalised. Held nodes and isolated nodes stay put.
-SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<char>& held,
-                     std::vector<Vec3d>& dir, const FieldParams& params) {
-  const int n = static_cast<int>(dir.size());
-  // Row-normalised weights, once: the step is then a plain weighted sum.
-  std::vector<double> weight(g.weight.size());
-  for (int i = 0; i < n; ++i) {
-    double wsum = 0;
-    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) wsum += g.weight[k];
-    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) weight[k] = g.weight[k] / wsum;
+//! The Dirichlet energy, summed in a fixed split of the edge list: the same
+//! figure for any thread count (parallel_deterministic_reduce).
+double dirichlet_energy_parallel(const Graph& g, const std::vector<Vec3d>& d) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<size_t>(0, g.edges.size(), 8192), 0.0,
+      [&](const tbb::blocked_range<size_t>& r, double e) {
+        for (size_t k = r.begin(); k != r.end(); ++k)
+          e += g.edge_weight[k] * (d[g.edges[k][0]] - d[g.edges[k][1]]).sqrnorm();
+        return e;
+      },
+      std::plus<double>());
+}
+
+//! Jacobi-preconditioned conjugate gradients on the step's matrix, stored as
+//! the graph: y_r = diag_r x_r + sum_k offdiag[k] x[slot_row[k]] over row r's
+//! slots (slot_row -1: a held neighbour, no unknown). Starts from zero; the
+//! dot products are deterministic reductions, so the result does not depend on
+//! the thread count. Returns the iterations taken.
+int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std::vector<int>& slot_row,
+                        const std::vector<double>& offdiag, const Eigen::VectorXd& diag,
+                        const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, double tolerance) {
+  const int m = static_cast<int>(b.size());
+  auto dot = [m](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
+    return tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<int>(0, m, 4096), 0.0,
+        [&](const tbb::blocked_range<int>& r, double s) {
+          for (int i = r.begin(); i != r.end(); ++i) s += u[i] * v[i];
+          return s;
+        },
+        std::plus<double>());
+  };
+  auto apply = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) {
+        const int i = node[r];
+        double v = diag[r] * u[r];
+        for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
+          if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
+        y[r] = v;
+      }
+    });
+  };
+  x.setZero(m);
+  Eigen::VectorXd r = b, z = r.cwiseQuotient(diag), p = z, q(m);
+  double rz = dot(r, z);
+  const double stop = tolerance * tolerance * dot(b, b);
+  int it = 0;
+  while (it < max_iterations && dot(r, r) > stop) {
+    apply(p, q);
+    const double alpha = rz / dot(p, q);
+    x += alpha * p;
+    r -= alpha * q;
+    z = r.cwiseQuotient(diag);
+    const double rz_next = dot(r, z);
+    p = z + (rz_next / rz) * p;
+    rz = rz_next;
+    ++it;
   }
-  std::vector<Vec3d> next(dir);
-  const double tol2 = params.tolerance * params.tolerance;
+  return it;
+}
+
+//! The constrained smoothing of paper 3.2 run to its limit. The paper's step
+//! (each free node takes the cotan-weighted mean of its neighbours, reprojected
+//! into its tangent plane and renormalised, held nodes fixed) is a fixed-point
+//! iteration whose limit is a critical point of the Dirichlet energy
+//! E = sum w_ij |d_i - d_j|^2 over unit tangent fields: there the mean is
+//! parallel to d_i, i.e. its component along t_i = n_i x d_i vanishes. Taken
+//! literally (Jacobi) it needs O(diameter^2) steps, thousands on the fish.
+//! Instead each step here is a Gauss-Newton step on the rotation angles:
+//! d_i(delta) = d_i + delta_i t_i linearises the rotation of d_i in its
+//! tangent plane, E(delta) is then quadratic with the SPD matrix
+//!   H_ii = W_i (1 + damping),  H_ij = -w_ij t_i . t_j   (free i, j),
+//! right-hand side r_i = sum_j w_ij d_j . t_i (= -dE/d delta_i / 2), solved
+//! exactly by a sparse Cholesky (SimplicialLDLT; the pattern, i.e. the
+//! ordering and symbolic factorisation, is analysed once). The new direction
+//! is d_i + s delta_i t_i, reprojected and renormalised; s halves until E does
+//! not rise beyond rounding noise. Held nodes never change. Converged when the
+//! largest rotation of a step is below the tolerance (radians). Every step is
+//! serial in the solve and element-wise or deterministically reduced
+//! elsewhere, so the result does not depend on the thread count.
+SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<char>& held,
+                     std::vector<Vec3d>& dir, const FieldParams& params, LinearSolve how) {
+  using SpMat = Eigen::SparseMatrix<double>;
+  const int n = static_cast<int>(dir.size());
   SmoothOutcome out;
-  for (int it = 0; it < params.iterations; ++it) {
-    const double change2 = tbb::parallel_reduce(
-        tbb::blocked_range<int>(0, n, 1024), 0.0,
-        [&](const tbb::blocked_range<int>& r, double local) {
-          for (int i = r.begin(); i != r.end(); ++i) {
-            if (held[i] || g.offset[i] == g.offset[i + 1]) {
-              next[i] = dir[i];
+
+  // Unknowns: the free nodes (not held, with a neighbour), numbered in node order.
+  std::vector<int> row(n, -1), node;
+  for (int i = 0; i < n; ++i)
+    if (!held[i] && g.offset[i] != g.offset[i + 1]) {
+      row[i] = static_cast<int>(node.size());
+      node.push_back(i);
+    }
+  const int m = static_cast<int>(node.size());
+  if (m == 0) {
+    out.converged = true;
+    return out;
+  }
+
+  // The pattern of H's lower triangle; `slot_value[k]` is the stored entry of
+  // graph slot k (i -> j with row[j] < row[i]), `diag_value[r]` the diagonal's.
+  // Direct solve: the pattern of H's lower triangle; `slot_value[k]` is the
+  // stored entry of graph slot k (i -> j with row[j] < row[i]), `diag_value[r]`
+  // the diagonal's (first in its column).
+  SpMat h(m, m);
+  std::vector<int> slot_value(g.neighbour.size(), -1), diag_value(m);
+  if (how == LinearSolve::direct) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(g.neighbour.size() / 2 + m);
+    for (int r = 0; r < m; ++r) {
+      triplets.emplace_back(r, r, 1.0);
+      const int i = node[r];
+      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
+        const int c = row[g.neighbour[k]];
+        if (c >= 0 && c < r) triplets.emplace_back(r, c, 1.0);
+      }
+    }
+    h.setFromTriplets(triplets.begin(), triplets.end());
+    for (int r = 0; r < m; ++r) {
+      const int i = node[r];
+      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
+        const int c = row[g.neighbour[k]];
+        if (c < 0 || c >= r) continue;
+        const int* begin = h.innerIndexPtr() + h.outerIndexPtr()[c];
+        const int* end = h.innerIndexPtr() + h.outerIndexPtr()[c + 1];
+        slot_value[k] = static_cast<int>(std::lower_bound(begin, end, r) - h.innerIndexPtr());
+      }
+    }
+    for (int c = 0; c < m; ++c) diag_value[c] = h.outerIndexPtr()[c];
+  }
+
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> solver;
+  if (how == LinearSolve::direct) solver.analyzePattern(h);
+  // The iterative solve reads the matrix off the graph: per slot, the row of
+  // its neighbour's unknown and the off-diagonal entry.
+  std::vector<int> slot_row(g.neighbour.size());
+  for (size_t k = 0; k < g.neighbour.size(); ++k) slot_row[k] = row[g.neighbour[k]];
+  std::vector<double> offdiag(how == LinearSolve::iterative ? g.neighbour.size() : 0);
+
+  std::vector<Vec3d> t(n), trial(n);
+  Eigen::VectorXd rhs(m), delta(m), weight_sum(m), weight_dot(m), diag(m);
+  // A step along delta, its largest rotation and its energy: every free
+  // direction turns by angle s delta_i in its tangent plane (d cos + t sin).
+  auto try_step = [&](double s, double& max_angle) {
+    max_angle = tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<int>(0, n, 2048), 0.0,
+        [&](const tbb::blocked_range<int>& range, double local) {
+          for (int i = range.begin(); i != range.end(); ++i) {
+            if (row[i] < 0) {
+              trial[i] = dir[i];
               continue;
             }
-            double sx = 0, sy = 0, sz = 0;
-            for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
-              const Vec3d& d = dir[g.neighbour[k]];
-              sx += weight[k] * d[0];
-              sy += weight[k] * d[1];
-              sz += weight[k] * d[2];
-            }
-            const Vec3d& nm = normals[i];
-            const double dn = sx * nm[0] + sy * nm[1] + sz * nm[2];
-            const Vec3d t(sx - dn * nm[0], sy - dn * nm[1], sz - dn * nm[2]);
-            const double len2 = t.sqrnorm();
-            // Neighbours that cancel out (a singularity): keep the direction.
-            next[i] = len2 > 1e-24 ? t / std::sqrt(len2) : dir[i];
-            local = std::max(local, (next[i] - dir[i]).sqrnorm());
+            const double a = s * delta[row[i]];
+            // Reprojected and renormalised, so rounding never drifts off the tangent plane.
+            const Vec3d v = tangent_unit(std::cos(a) * dir[i] + std::sin(a) * t[i], normals[i]);
+            trial[i] = v.sqrnorm() > 0 ? v : dir[i];
+            local = std::max(local, std::abs(a));
           }
           return local;
         },
         [](double a, double b) { return std::max(a, b); });
-    dir.swap(next);
+    return dirichlet_energy_parallel(g, trial);
+  };
+  // Solves with the given diagonal; false when H is not positive definite.
+  auto solve = [&](bool newton, double lambda) {
+    for (int r = 0; r < m; ++r)
+      diag[r] = (newton ? std::max(weight_dot[r], 0.5 * weight_sum[r]) : weight_sum[r]) + lambda * weight_sum[r];
+    if (how == LinearSolve::iterative) {
+      conjugate_gradients(g, node, slot_row, offdiag, diag, rhs, delta, params.cg_iterations,
+                                     params.cg_tolerance);
+      return delta.allFinite();
+    }
+    for (int r = 0; r < m; ++r) h.valuePtr()[diag_value[r]] = diag[r];
+    solver.factorize(h);
+    if (solver.info() != Eigen::Success || !(solver.vectorD().minCoeff() > 0)) return false;
+    delta = solver.solve(rhs);
+    return delta.allFinite();
+  };
+
+  double energy = dirichlet_energy_parallel(g, dir);
+  // The energy may not rise beyond the rounding noise of its own sum.
+  const double noise = 1e-12;
+  double lambda = how == LinearSolve::direct ? params.damping : std::max(params.initial_damping, params.damping);
+  for (int it = 0; it < params.iterations; ++it) {
+    // Assemble H and r for the current directions. Every entry of row r is
+    // written by row r's task only: no race, and a fixed order of sums.
+    if (how == LinearSolve::direct) std::fill(h.valuePtr(), h.valuePtr() + h.nonZeros(), 0.0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) t[node[r]] = OpenMesh::cross(normals[node[r]], dir[node[r]]);
+    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) {
+        const int i = node[r];
+        double wsum = 0, wdot = 0, b = 0;
+        for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
+          const int j = g.neighbour[k];
+          wsum += g.weight[k];
+          wdot += g.weight[k] * OpenMesh::dot(dir[i], dir[j]);
+          b += g.weight[k] * OpenMesh::dot(dir[j], t[i]);
+          if (slot_row[k] < 0) continue;
+          const double hij = -g.weight[k] * OpenMesh::dot(t[i], t[j]);
+          if (how == LinearSolve::iterative) offdiag[k] = hij;
+          else if (slot_value[k] >= 0) h.valuePtr()[slot_value[k]] += hij;
+        }
+        weight_sum[r] = wsum;
+        weight_dot[r] = wdot;
+        rhs[r] = b;
+      }
+    });
+
+    // Newton first (quadratic convergence near the solution); where its
+    // Hessian is indefinite (near singularities) or its step does not lower
+    // the energy, the Gauss-Newton matrix, which is always positive definite.
+    bool accepted = false;
+    double energy_trial = energy, max_angle = 0;
+    // CG needs a positive definite matrix: Gauss-Newton only.
+    for (int attempt = how == LinearSolve::direct ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
+      if (!solve(attempt == 0, lambda)) continue;
+      double s = 1.0;
+      for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
+        energy_trial = try_step(s, max_angle);
+        accepted = energy_trial <= energy * (1 + noise);
+      }
+    }
+    if (!accepted) break;  // no descent in either direction: stop unconverged
+    dir.swap(trial);
+    const double energy_before_step = energy;
+    energy = energy_trial;
     out.iterations = it + 1;
-    if (change2 < tol2) {
+    lambda = std::max(lambda * 0.25, params.damping);
+    const bool energy_settled =
+        how == LinearSolve::iterative && energy_before_step - energy <= params.energy_tolerance * energy;
+    if (max_angle < params.tolerance || energy_settled) {
       out.converged = true;
       break;
     }
@@ -247,7 +442,7 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
     held[i] = sites[i].lateral ? 1 : 0;
   }
   result.energy_before = dirichlet_energy(g, dir);
-  const SmoothOutcome o = smooth(g, normals, held, dir, params);
+  const SmoothOutcome o = smooth(g, normals, held, dir, params, LinearSolve::direct);
   result.iterations = o.iterations;
   result.converged = o.converged;
   result.energy_after = dirichlet_energy(g, dir);
@@ -331,7 +526,7 @@ SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>
 
   SurfaceField field;
   field.energy_before = dirichlet_energy(g, dir);
-  const SmoothOutcome o = smooth(g, normals, held, dir, params);
+  const SmoothOutcome o = smooth(g, normals, held, dir, params, LinearSolve::iterative);
   field.iterations = o.iterations;
   field.converged = o.converged;
   field.energy_after = dirichlet_energy(g, dir);

@@ -15,7 +15,17 @@ namespace scales {
 
 struct FieldParams {
   int iterations = 500;      //!< step limit (config field.site_iterations / surface_iterations)
-  double tolerance = 1e-6;   //!< converged when no direction changes more than this in a step
+  double tolerance = 1e-6;   //!< converged when no direction turns more than this (radians) in a step
+  //! Levenberg-Marquardt damping of the Gauss-Newton step, relative to the
+  //! diagonal: keeps the step defined on parts with no held node (where
+  //! rotating the whole field costs nothing) and short near singularities.
+  double damping = 1e-6;
+  //! Second level only: conjugate-gradient iterations per step at most, and
+  //! the relative residual at which a step's linear solve stops.
+  int cg_iterations = 50;
+  double initial_damping = 0.1;
+  double energy_tolerance = 1e-3;
+  double cg_tolerance = 1e-3;
   //! Cotan weights below `min_weight` times the mean positive weight are raised
   //! to it: negative weights (obtuse triangles) make the averaging step
   //! non-convex, so it can overshoot and oscillate instead of smoothing.

@@ -5,6 +5,7 @@
 #include "engine/errors.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -55,6 +56,16 @@ int contiguous_runs(const std::vector<std::pair<int, int>>& edges) {
   return runs;
 }
 
+//! Per-thread scratch for the per-region passes: vertex marks stamped per use
+//! (no clearing), and buffers that keep their capacity from region to region.
+struct Scratch {
+  explicit Scratch(std::size_t n_vertices) : vertex_stamp(n_vertices, 0), vertex_slot(n_vertices, 0) {}
+  std::vector<int> vertex_stamp, vertex_slot;
+  int stamp = 0;
+  std::vector<int> stack, boundary;
+  std::vector<char> seen;
+};
+
 class RegionBuilder {
 public:
   RegionBuilder(const TriMesh& mesh, std::vector<int>& face_region, int n_sites)
@@ -89,28 +100,48 @@ public:
     return g;
   }
 
-  //! Region r's boundary halfedges (region on their left), ascending.
-  std::vector<int> boundary_halfedges(int r) const {
-    std::vector<int> b;
+  //! Region r's boundary halfedges (region on their left), in face order.
+  void boundary_halfedges(int r, std::vector<int>& b) const {
+    b.clear();
     for (int k = start_[r]; k < start_[r + 1]; ++k)
       for (auto h : m_.fh_range(FaceHandle(faces_[k])))
         if (!in(m_.opposite_halfedge_handle(h), r)) b.push_back(h.idx());
-    std::sort(b.begin(), b.end());
-    return b;
   }
 
-  //! Safe to run for different regions at once: it writes face_mark_ only on r's faces.
-  Diagnosis diagnose(int r) {
+  //! The number of boundary loops, by walking from each halfedge not yet seen;
+  //! `b` sorted, so that halfedges are found by bisection (a pinched boundary,
+  //! where a vertex starts two boundary halfedges and slots cannot be used).
+  int count_loops_sorted(int r, std::vector<int> b) const {
+    std::sort(b.begin(), b.end());
+    std::vector<char> seen(b.size(), 0);
+    int loops = 0;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      if (seen[i]) continue;
+      ++loops;
+      HalfedgeHandle h(b[i]);
+      for (std::size_t steps = 0; steps <= b.size(); ++steps) {
+        const auto it = std::lower_bound(b.begin(), b.end(), h.idx());
+        if (it == b.end() || *it != h.idx() || seen[it - b.begin()]) break;
+        seen[it - b.begin()] = 1;
+        h = next_boundary(h, r);
+      }
+    }
+    return loops;
+  }
+
+  //! Safe to run for different regions at once (each with its own scratch):
+  //! it writes face_mark_ only on r's faces.
+  Diagnosis diagnose(int r, Scratch& w) {
     Diagnosis d;
     const int nf = count(r);
     if (nf == 0) return d;
     // Components: flood fill across edges inside r.
     for (int k = start_[r]; k < start_[r + 1]; ++k) face_mark_[faces_[k]] = -1;
-    std::vector<int> stack;
+    std::vector<int>& stack = w.stack;
     for (int k = start_[r]; k < start_[r + 1]; ++k) {
       if (face_mark_[faces_[k]] >= 0) continue;
       face_mark_[faces_[k]] = d.components;
-      stack.push_back(faces_[k]);
+      stack.assign(1, faces_[k]);
       while (!stack.empty()) {
         const FaceHandle f(stack.back());
         stack.pop_back();
@@ -124,31 +155,46 @@ public:
       }
       ++d.components;
     }
-    // Euler characteristic and the boundary.
-    std::vector<int> verts;
-    verts.reserve(3 * nf);
+    // Euler characteristic: vertices counted once each (stamped), edges from
+    // the face corners and the boundary halfedges.
+    const int corner_stamp = ++w.stamp;
+    int n_verts = 0;
     for (int k = start_[r]; k < start_[r + 1]; ++k)
-      for (auto v : m_.fv_range(FaceHandle(faces_[k]))) verts.push_back(v.idx());
-    std::sort(verts.begin(), verts.end());
-    const int n_verts = static_cast<int>(std::unique(verts.begin(), verts.end()) - verts.begin());
-    const std::vector<int> b = boundary_halfedges(r);
-    const int n_edges = (3 * nf + static_cast<int>(b.size())) / 2;
+      for (auto v : m_.fv_range(FaceHandle(faces_[k])))
+        if (w.vertex_stamp[v.idx()] != corner_stamp) {
+          w.vertex_stamp[v.idx()] = corner_stamp;
+          ++n_verts;
+        }
+    std::vector<int>& b = w.boundary;
+    boundary_halfedges(r, b);
+    const int n_b = static_cast<int>(b.size());
+    const int n_edges = (3 * nf + n_b) / 2;
     d.euler = n_verts - n_edges + nf;
-    std::vector<int> from;
-    from.reserve(b.size());
-    for (int h : b) from.push_back(m_.from_vertex_handle(HalfedgeHandle(h)).idx());
-    std::sort(from.begin(), from.end());
-    d.pinched = std::adjacent_find(from.begin(), from.end()) != from.end();
-    // Loops (well defined once no vertex is visited twice).
-    std::vector<char> seen(b.size(), 0);
-    for (std::size_t i = 0; i < b.size(); ++i) {
-      if (seen[i]) continue;
+    // Pinched: a vertex that starts two boundary halfedges. Otherwise each
+    // boundary vertex names its one outgoing boundary halfedge (its slot in b).
+    const int from_stamp = ++w.stamp;
+    for (int i = 0; i < n_b; ++i) {
+      const int v = m_.from_vertex_handle(HalfedgeHandle(b[i])).idx();
+      if (w.vertex_stamp[v] == from_stamp) d.pinched = true;
+      w.vertex_stamp[v] = from_stamp;
+      w.vertex_slot[v] = i;
+    }
+    if (d.pinched) {
+      d.loops = count_loops_sorted(r, b);
+      return d;
+    }
+    // Loops: walk each one from a halfedge not yet seen.
+    w.seen.assign(n_b, 0);
+    for (int i = 0; i < n_b; ++i) {
+      if (w.seen[i]) continue;
       ++d.loops;
       HalfedgeHandle h(b[i]);
-      for (std::size_t steps = 0; steps <= b.size(); ++steps) {
-        const auto it = std::lower_bound(b.begin(), b.end(), h.idx());
-        if (it == b.end() || *it != h.idx() || seen[it - b.begin()]) break;
-        seen[it - b.begin()] = 1;
+      for (int steps = 0; steps <= n_b; ++steps) {
+        const int v = m_.from_vertex_handle(h).idx();
+        if (w.vertex_stamp[v] != from_stamp) break;
+        const int slot = w.vertex_slot[v];
+        if (b[slot] != h.idx() || w.seen[slot]) break;
+        w.seen[slot] = 1;
         h = next_boundary(h, r);
       }
     }
@@ -156,8 +202,9 @@ public:
   }
 
   //! Keeps the disk grown from the face nearest the site; hands the rest on.
-  //! Returns the number of faces reassigned; adds orphans to `orphaned`.
-  int repair(int r, const Vec3d& site, int& orphaned) {
+  //! Returns the number of faces reassigned; adds orphans to `orphaned` and
+  //! the regions that received faces to `touched`.
+  int repair(int r, const Vec3d& site, int& orphaned, std::vector<int>& touched) {
     ++stamp_;
     int seed = -1;
     double best = std::numeric_limits<double>::infinity();
@@ -247,6 +294,7 @@ public:
         }
       }
       for (int f : piece) fr_[f] = target;
+      if (target >= 0) touched.push_back(target);
       if (target < 0) orphaned += static_cast<int>(piece.size());
       else reassigned += static_cast<int>(piece.size());
     }
@@ -254,8 +302,9 @@ public:
   }
 
   //! Region r's boundary loop as vertex ids, from its smallest vertex id.
-  std::vector<int> loop(int r) const {
-    const std::vector<int> b = boundary_halfedges(r);
+  std::vector<int> loop(int r, Scratch& w) const {
+    std::vector<int>& b = w.boundary;
+    boundary_halfedges(r, b);
     if (b.empty()) return {};
     HalfedgeHandle start(b.front());
     for (int h : b)
@@ -263,6 +312,7 @@ public:
           m_.from_vertex_handle(start).idx())
         start = HalfedgeHandle(h);
     std::vector<int> out;
+    out.reserve(b.size());
     HalfedgeHandle h = start;
     do {
       out.push_back(m_.from_vertex_handle(h).idx());
@@ -285,7 +335,10 @@ private:
 
 }  // namespace
 
-RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Site>& sites) {
+namespace {
+
+//! Everything but the surface itself, which the callers copy or move in.
+RegionsResult extract(const RestrictedVoronoi& rvd, const std::vector<Site>& sites) {
   const TriMesh& mesh = rvd.mesh;
   if (rvd.face_region.size() != mesh.n_faces())
     throw InvalidInput("extract_regions: face_region has " + std::to_string(rvd.face_region.size()) +
@@ -299,15 +352,22 @@ RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Si
   RegionsResult out;
   std::vector<int> fr = rvd.face_region;
   RegionBuilder builder(mesh, fr, ns);
+  tbb::enumerable_thread_specific<Scratch> scratch([&] { return Scratch(mesh.n_vertices()); });
   std::vector<Diagnosis> diag(ns);
+  // Regions to diagnose, ascending: all at first, then those a repair changed
+  // (the others are disks and kept their faces).
+  std::vector<int> check(ns);
+  for (int s = 0; s < ns; ++s) check[s] = s;
   constexpr int kMaxRounds = 32;
   for (int round = 0;; ++round) {
     builder.index_faces();
-    tbb::parallel_for(tbb::blocked_range<int>(0, ns, 8), [&](const tbb::blocked_range<int>& r) {
-      for (int s = r.begin(); s != r.end(); ++s) diag[s] = builder.diagnose(s);
-    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(check.size()), 8),
+                      [&](const tbb::blocked_range<int>& r) {
+                        Scratch& w = scratch.local();
+                        for (int i = r.begin(); i != r.end(); ++i) diag[check[i]] = builder.diagnose(check[i], w);
+                      });
     std::vector<int> bad;
-    for (int s = 0; s < ns; ++s)
+    for (int s : check)
       if (builder.count(s) > 0 && !diag[s].disk()) bad.push_back(s);
     if (bad.empty()) break;
     if (round == kMaxRounds) {
@@ -328,8 +388,11 @@ RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Si
       else ++out.bad_euler;
     }
     // Serial, in site order: a repair reads the regions the previous ones changed.
-    builder.index_faces();
-    for (int s : bad) out.faces_reassigned += builder.repair(s, sites[s].position, out.orphaned_faces);
+    check = bad;
+    for (int s : bad)
+      out.faces_reassigned += builder.repair(s, sites[s].position, out.orphaned_faces, check);
+    std::sort(check.begin(), check.end());
+    check.erase(std::unique(check.begin(), check.end()), check.end());
   }
 
   // Dense ids in site order over the sites that keep faces.
@@ -348,17 +411,31 @@ RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Si
     regions.regions.push_back(std::move(reg));
   }
   tbb::parallel_for(tbb::blocked_range<int>(0, ns, 8), [&](const tbb::blocked_range<int>& r) {
+    Scratch& w = scratch.local();
     for (int s = r.begin(); s != r.end(); ++s) {
       if (id_of[s] < 0) continue;
       Region& reg = regions.regions[id_of[s]];
       reg.faces.assign(builder.faces().begin() + builder.start()[s],
                        builder.faces().begin() + builder.start()[s + 1]);
-      reg.boundary = builder.loop(s);
+      reg.boundary = builder.loop(s, w);
     }
   });
   regions.face_region.resize(fr.size());
   for (std::size_t f = 0; f < fr.size(); ++f) regions.face_region[f] = fr[f] < 0 ? -1 : id_of[fr[f]];
-  regions.surface = mesh;
+  return out;
+}
+
+}  // namespace
+
+RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Site>& sites) {
+  RegionsResult out = extract(rvd, sites);
+  out.regions.surface = rvd.mesh;
+  return out;
+}
+
+RegionsResult extract_regions(RestrictedVoronoi&& rvd, const std::vector<Site>& sites) {
+  RegionsResult out = extract(rvd, sites);
+  out.regions.surface = std::move(rvd.mesh);
   return out;
 }
 

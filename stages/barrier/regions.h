@@ -44,4 +44,8 @@ struct RegionsResult {
 //! cannot be made a disk.
 RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Site>& sites);
 
+//! The same, moving rvd.mesh into the result instead of copying it (the
+//! refined surface: half a million faces on the fish).
+RegionsResult extract_regions(RestrictedVoronoi&& rvd, const std::vector<Site>& sites);
+
 }  // namespace scales

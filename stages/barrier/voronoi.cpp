@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -78,13 +79,17 @@ public:
     }
   }
 
-  //! The nearest site to `x` (ties: lower id); when `normal` is non-zero,
-  //! sites whose o_z opposes it are skipped. Returns -1 when every site is skipped.
-  int nearest(const Vec3d& x, const Vec3d& normal, bool guard, double& best_d) const {
+  //! The nearest site to `x` (ties: lower id); when `guard` is set, sites
+  //! whose o_z opposes `normal` are skipped. Returns -1 when every site is
+  //! skipped. When `lower` is given, it receives a lower bound on the distance
+  //! from `x` to every other site, skipped ones included (IncrementalColoring).
+  int nearest(const Vec3d& x, const Vec3d& normal, bool guard, double& best_d,
+              double* lower = nullptr) const {
     const auto c0 = cell_of(x);
     const int max_ring = std::max({dims_[0], dims_[1], dims_[2]});
     int best = -1;
     best_d = kInf;
+    double second = kInf;
     for (int r = 0; r <= max_ring; ++r) {
       const int z0 = std::max(0, c0[2] - r), z1 = std::min(dims_[2] - 1, c0[2] + r);
       const int y0 = std::max(0, c0[1] - r), y1 = std::min(dims_[1] - 1, c0[1] + r);
@@ -100,19 +105,66 @@ public:
             for (int k = start_[c]; k < start_[c + 1]; ++k) {
               const int s = entries_[k];
               const Site& site = sites_[s];
-              if (guard && OpenMesh::dot(normal, site.frame.oz) < kOpposingNormal) continue;
+              const bool opposed = guard && OpenMesh::dot(normal, site.frame.oz) < kOpposingNormal;
+              if (opposed && !lower) continue;
               const double d = site_distance(x, site, alpha_);
-              if (d < best_d || (d == best_d && s < best)) {
+              if (!opposed && (d < best_d || (d == best_d && s < best))) {
+                if (best >= 0) second = std::min(second, best_d);
                 best_d = d;
                 best = s;
+              } else if (s != best) {
+                second = std::min(second, d);
               }
             }
           }
         }
       // Everything outside the visited cube is at least r cells away.
-      if (best >= 0 && best_d <= r * cell_) break;
+      if (best >= 0 && best_d <= r * cell_) {
+        second = std::min(second, r * cell_);
+        break;
+      }
     }
+    if (lower) *lower = second;
     return best;
+  }
+
+  double cell() const { return cell_; }
+  //! A margin for rounding in distances and cell indices: far below any gap that matters.
+  double slack() const { return 1e-9 * std::max({1.0, cell_ * dims_[0], cell_ * dims_[1], cell_ * dims_[2]}); }
+
+  //! Records each site's displacement (`delta`, per site) as, per cell, the
+  //! largest displacement of a site listed in that cell or in one of its 26
+  //! neighbours: every site within one cell of a point in the cell is there.
+  void set_moves(const std::vector<double>& delta) {
+    const std::size_t n_cells = start_.size() - 1;
+    near_move_.assign(n_cells, 0.0);
+    for (std::size_t c = 0; c < n_cells; ++c)
+      for (int k = start_[c]; k < start_[c + 1]; ++k)
+        near_move_[c] = std::max(near_move_[c], delta[entries_[k]]);
+    // The 3x3x3 maximum, one axis at a time.
+    std::vector<double> line;
+    const std::size_t stride[3] = {1, static_cast<std::size_t>(dims_[0]),
+                                   static_cast<std::size_t>(dims_[0]) * dims_[1]};
+    for (int axis = 0; axis < 3; ++axis) {
+      const int n = dims_[axis];
+      if (n == 1) continue;
+      line.resize(n);
+      for (std::size_t c = 0; c < n_cells; ++c) {
+        if ((c / stride[axis]) % n != 0) continue;  // start of a line along `axis`
+        for (int i = 0; i < n; ++i) line[i] = near_move_[c + i * stride[axis]];
+        for (int i = 0; i < n; ++i) {
+          double m = line[i];
+          if (i > 0) m = std::max(m, line[i - 1]);
+          if (i + 1 < n) m = std::max(m, line[i + 1]);
+          near_move_[c + i * stride[axis]] = m;
+        }
+      }
+    }
+  }
+  //! The largest displacement of a site within one cell of `x` (after set_moves).
+  double near_move(const Vec3d& x) const {
+    const auto c = cell_of(x);
+    return near_move_[index(c[0], c[1], c[2])];
   }
 
 private:
@@ -133,6 +185,7 @@ private:
   std::array<int, 3> dims_{1, 1, 1};
   std::vector<int> start_;
   std::vector<int> entries_;
+  std::vector<double> near_move_;
 };
 
 void check_face_flags(const TriMesh& surface, const std::vector<char>& face_in_region,
@@ -153,54 +206,95 @@ Vec3d face_area_normal(const TriMesh& m, FaceHandle f) {
 
 }  // namespace
 
-VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
-                               const std::vector<Site>& sites, double alpha) {
+IncrementalColoring::IncrementalColoring(const TriMesh& surface, const std::vector<char>& face_in_region,
+                                         double alpha)
+    : surface_(surface), face_in_region_(face_in_region), alpha_(alpha) {
   check_face_flags(surface, face_in_region, "color_vertices");
   const int nv = static_cast<int>(surface.n_vertices());
-  VoronoiColoring out;
-  out.site.assign(nv, -1);
-  out.distance.assign(nv, 0.0);
-
-  // Growth area sets the grid's cell: about one site spacing.
-  double area = 0;
-  bool any = false;
+  coloring_.site.assign(nv, -1);
+  coloring_.distance.assign(nv, 0.0);
+  normal_.assign(nv, Vec3d(0, 0, 0));
+  guard_.assign(nv, 0);
+  touches_.assign(nv, 0);
+  lower_.assign(nv, 0.0);
+  fallback_.assign(nv, 0);
   for (auto f : surface.faces())
-    if (face_in_region[f.idx()]) {
-      area += 0.5 * face_area_normal(surface, f).norm();
-      any = true;
-    }
-  if (!any) return out;
-  if (sites.empty())
-    throw InvalidInput("color_vertices: no scale-sites for a non-empty growth region");
-  const double spacing = std::sqrt(area / static_cast<double>(sites.size()));
-  const SegmentGrid grid(surface, sites, alpha, spacing);
-
-  std::vector<char> fallback(nv, 0);
-  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 256), [&](const tbb::blocked_range<int>& r) {
+    if (face_in_region[f.idx()]) area_ += 0.5 * face_area_normal(surface, f).norm();
+  // Per vertex, once: whether it is coloured, and its normal for the guard.
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 1024), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
-      const VertexHandle v(i);
-      bool touches = false;
       Vec3d n(0, 0, 0);
-      for (auto f : surface.vf_range(v)) {
-        touches = touches || face_in_region[f.idx()];
+      for (auto f : surface.vf_range(VertexHandle(i))) {
+        touches_[i] = touches_[i] || face_in_region[f.idx()];
         n += face_area_normal(surface, f);
       }
-      if (!touches) continue;
       const double len = n.norm();
-      const bool guard = len > 0;
-      if (guard) n /= len;
-      double d = 0;
-      int s = grid.nearest(surface.point(v), n, guard, d);
-      if (s < 0) {
-        s = grid.nearest(surface.point(v), n, false, d);
-        fallback[i] = 1;
-      }
-      out.site[i] = s;
-      out.distance[i] = d;
+      guard_[i] = len > 0;
+      normal_[i] = guard_[i] ? n / len : n;
     }
   });
-  out.fallback_vertices = static_cast<int>(std::count(fallback.begin(), fallback.end(), 1));
-  return out;
+}
+
+const VoronoiColoring& IncrementalColoring::update(const std::vector<Site>& sites) {
+  const int nv = static_cast<int>(surface_.n_vertices());
+  searched_ = 0;
+  if (std::find(touches_.begin(), touches_.end(), 1) == touches_.end()) return coloring_;
+  if (sites.empty())
+    throw InvalidInput("color_vertices: no scale-sites for a non-empty growth region");
+  // The grid's cell: about one site spacing.
+  const double spacing = std::sqrt(area_ / static_cast<double>(sites.size()));
+  SegmentGrid grid(surface_, sites, alpha_, spacing);
+  const bool incremental = previous_.size() == sites.size();
+  if (incremental) {
+    // How far each site's segment moved: the larger endpoint displacement.
+    std::vector<double> delta(sites.size());
+    for (std::size_t s = 0; s < sites.size(); ++s) {
+      const Site &a = previous_[s], &b = sites[s];
+      delta[s] = std::max((b.position - alpha_ * b.frame.oy - (a.position - alpha_ * a.frame.oy)).norm(),
+                          (b.position + alpha_ * b.frame.oy - (a.position + alpha_ * a.frame.oy)).norm());
+    }
+    grid.set_moves(delta);
+  }
+  const double slack = grid.slack();
+  const double reach = grid.cell() - slack;  // a kept site must be nearer than one cell
+  std::atomic<long> searched{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 256), [&](const tbb::blocked_range<int>& r) {
+    long local = 0;
+    for (int i = r.begin(); i != r.end(); ++i) {
+      if (!touches_[i]) continue;
+      const Vec3d x = surface_.point(VertexHandle(i));
+      if (incremental && !fallback_[i]) {
+        const Site& own = sites[coloring_.site[i]];
+        if (!guard_[i] || OpenMesh::dot(normal_[i], own.frame.oz) >= kOpposingNormal) {
+          const double d = site_distance(x, own, alpha_);
+          const double bound = lower_[i] - grid.near_move(x) - slack;
+          if (d < bound && d < reach) {  // no other site can be as near: keep it
+            coloring_.distance[i] = d;
+            lower_[i] = std::min(bound, reach);
+            continue;
+          }
+        }
+      }
+      ++local;
+      double d = 0;
+      int s = grid.nearest(x, normal_[i], guard_[i], d, &lower_[i]);
+      fallback_[i] = s < 0;
+      if (s < 0) s = grid.nearest(x, normal_[i], false, d);
+      coloring_.site[i] = s;
+      coloring_.distance[i] = d;
+    }
+    searched += local;
+  });
+  searched_ = searched;
+  coloring_.fallback_vertices = static_cast<int>(std::count(fallback_.begin(), fallback_.end(), 1));
+  previous_ = sites;
+  return coloring_;
+}
+
+VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
+                               const std::vector<Site>& sites, double alpha) {
+  IncrementalColoring coloring(surface, face_in_region, alpha);
+  return coloring.update(sites);
 }
 
 SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring) {
@@ -296,17 +390,22 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
     int splits = 0;
   };
   std::vector<FaceSplit> fs(nf);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 1024), [&](const tbb::blocked_range<int>& r) {
+    for (int i = r.begin(); i != r.end(); ++i) {
+      auto h = surface.halfedge_handle(FaceHandle(i));
+      FaceSplit& s = fs[i];
+      for (int k = 0; k < 3; ++k, h = surface.next_halfedge_handle(h)) {
+        s.v[k] = surface.from_vertex_handle(h).idx();
+        s.m[k] = edge_vertex[surface.edge_handle(h).idx()];
+        s.splits += s.m[k] >= 0;
+      }
+    }
+  });
+  // Serial, in face order: piece offsets and centre vertices get stable ids.
   std::vector<int> face_offset(nf + 1, 0);
   std::vector<int> centre(nf, -1);
   for (int i = 0; i < nf; ++i) {
-    const FaceHandle f(i);
-    auto h = surface.halfedge_handle(f);
-    FaceSplit& s = fs[i];
-    for (int k = 0; k < 3; ++k, h = surface.next_halfedge_handle(h)) {
-      s.v[k] = surface.from_vertex_handle(h).idx();
-      s.m[k] = edge_vertex[surface.edge_handle(h).idx()];
-      s.splits += s.m[k] >= 0;
-    }
+    const FaceSplit& s = fs[i];
     if (face_in_region[i])
       for (int k = 0; k < 3; ++k)
         if (col[s.v[k]] < 0)

@@ -49,6 +49,50 @@ struct VoronoiColoring {
 VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
                                const std::vector<Site>& sites, double alpha);
 
+//! The colouring of a site set that moves step by step (Lloyd's algorithm,
+//! 3.3), equal to color_vertices after every step, vertex for vertex and bit
+//! for bit, but without a grid search where none can change the answer.
+//!
+//! Bound. Each vertex keeps a lower bound on its distance to every site other
+//! than its own (guarded or not), from its last grid search. A site whose
+//! segment moved by at most delta (the larger endpoint displacement) changed
+//! its distance to any point by at most delta, so after a step the bound drops
+//! by the largest delta among the sites listed in the grid cells around the
+//! vertex (sites farther than one cell are at least a cell away). A vertex
+//! keeps its site without a search when its new distance to it is below that
+//! bound (minus a rounding margin) and below a cell, and its site still passes
+//! the normal guard; every other vertex is searched as in color_vertices. A
+//! kept site is then the unique nearest, so the result is the full colouring's.
+class IncrementalColoring {
+public:
+  //! \pre face_in_region has one entry per face; alpha >= 0.
+  //! \throw InvalidInput when the sizes disagree.
+  IncrementalColoring(const TriMesh& surface, const std::vector<char>& face_in_region, double alpha);
+
+  //! Colours for `sites`: a full search the first time or when the number of
+  //! sites changed, else incrementally from the previous call's sites.
+  //! \throw InvalidInput when sites is empty while the region is not.
+  const VoronoiColoring& update(const std::vector<Site>& sites);
+
+  const VoronoiColoring& coloring() const { return coloring_; }
+  //! Vertices that needed a grid search in the last update.
+  long searched_vertices() const { return searched_; }
+
+private:
+  const TriMesh& surface_;
+  const std::vector<char>& face_in_region_;
+  double alpha_;
+  double area_ = 0;                  //!< growth region area (sets the grid cell)
+  std::vector<Vec3d> normal_;        //!< unit area-weighted vertex normals
+  std::vector<char> guard_;          //!< the normal is defined: apply the normal guard
+  std::vector<char> touches_;        //!< vertex touches a growth face
+  std::vector<double> lower_;        //!< lower bound on the distance to any other site
+  std::vector<char> fallback_;       //!< every site opposed the normal (searched every time)
+  std::vector<Site> previous_;       //!< the sites of the last update
+  VoronoiColoring coloring_;
+  long searched_ = 0;
+};
+
 //! The Delaunay graph of the sites as the dual of the coloring: an edge between
 //! two sites whose vertices share a mesh edge, a triangle for every face whose
 //! three vertices have three different sites. Deduplicated; each edge and

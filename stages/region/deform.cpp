@@ -308,58 +308,52 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     // harmonic interpolant, flatter, cheaper). Both SPD once every part
     // reaches a constraint (checked above).
     const bool least_squares = params.energy == DeformParams::Energy::least_squares;
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(n + 2 * edges.size());
-    // fixed_part: per row of L, the sum over its constrained columns L_ij x_j.
-    Eigen::MatrixXd fixed_part = Eigen::MatrixXd::Zero(n, 3);
+    // fixed_part: per row of L, the sum over its constrained columns of L_ij x_j.
+    std::vector<Eigen::Vector3d> fixed_part(n, Eigen::Vector3d::Zero());
     for (int i = 0; i < n; ++i) {
-      if (free_index[i] >= 0) {
-        trip.emplace_back(i, free_index[i], degree[i]);
-      } else {
-        fixed_part.row(i) += degree[i] * x[i].transpose();
-      }
+      if (free_index[i] < 0) fixed_part[i] += degree[i] * x[i];
     }
     for (std::uint64_t e : edges) {
       const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-      if (free_index[b] >= 0) {
-        trip.emplace_back(a, free_index[b], -1.0);
-      } else {
-        fixed_part.row(a) -= x[b].transpose();
-      }
-      if (free_index[a] >= 0) {
-        trip.emplace_back(b, free_index[a], -1.0);
-      } else {
-        fixed_part.row(b) -= x[a].transpose();
-      }
+      if (free_index[b] < 0) fixed_part[a] -= x[b];
+      if (free_index[a] < 0) fixed_part[b] -= x[a];
     }
-    Eigen::SparseMatrix<double> a_full(n, nf), at, system;
-    a_full.setFromTriplets(trip.begin(), trip.end());
-    at = a_full.transpose();
+    // least squares: A = L[:, free] (all rows); membrane: L_ff (free rows only).
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(n + 2 * edges.size());
+    auto row = [&](int i) { return least_squares ? i : free_index[i]; };
+    for (int i = 0; i < n; ++i) {
+      if (free_index[i] >= 0) trip.emplace_back(row(i), free_index[i], degree[i]);
+    }
+    for (std::uint64_t e : edges) {
+      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+      if (free_index[b] >= 0 && (least_squares || free_index[a] >= 0)) trip.emplace_back(row(a), free_index[b], -1.0);
+      if (free_index[a] >= 0 && (least_squares || free_index[b] >= 0)) trip.emplace_back(row(b), free_index[a], -1.0);
+    }
+    Eigen::SparseMatrix<double> a_full, at, system;
     if (least_squares) {
+      a_full.resize(n, nf);
+      a_full.setFromTriplets(trip.begin(), trip.end());
+      at = a_full.transpose();
       system = at * a_full;
     } else {
-      // Rows of the free vertices only: L_ff (symmetric).
-      std::vector<Eigen::Triplet<double>> ff;
-      ff.reserve(trip.size());
-      for (const auto& t : trip) {
-        if (free_index[t.row()] >= 0) ff.emplace_back(free_index[t.row()], t.col(), t.value());
-      }
       system.resize(nf, nf);
-      system.setFromTriplets(ff.begin(), ff.end());
+      system.setFromTriplets(trip.begin(), trip.end());
     }
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(system);
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(system);  // AMD ordering
     if (ldlt.info() != Eigen::Success) fail("the Laplacian factorisation failed");
 
-    Eigen::MatrixXd target(n, 3), rhs(nf, 3), sol;
+    Eigen::MatrixXd target, rhs(nf, 3), sol;
+    if (least_squares) target.resize(n, 3);
     auto solve = [&](const std::vector<Eigen::Vector3d>& d) {
-      for (int i = 0; i < n; ++i) target.row(i) = d[i].transpose() - fixed_part.row(i);
-      if (least_squares) {
-        rhs = at * target;
-      } else {
-        for (int i = 0; i < n; ++i) {
-          if (free_index[i] >= 0) rhs.row(free_index[i]) = target.row(i);
+      for (int i = 0; i < n; ++i) {
+        if (least_squares) {
+          target.row(i) = (d[i] - fixed_part[i]).transpose();
+        } else if (free_index[i] >= 0) {
+          rhs.row(free_index[i]) = (d[i] - fixed_part[i]).transpose();
         }
       }
+      if (least_squares) rhs = at * target;
       sol = ldlt.solve(rhs);
       if (ldlt.info() != Eigen::Success || !sol.allFinite()) fail("the Laplacian solve failed or is not finite");
       for (int i = 0; i < n; ++i) {

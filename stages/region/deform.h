@@ -12,16 +12,22 @@ struct DeformParams {
   //! Rounds of the implicit optimisation: the Laplacian coordinates are
   //! rotated by the per-vertex rotation (normal to normal) estimated from the
   //! previous solve and re-solved with the same factorisation. 0: plain
-  //! Laplacian editing. Two rounds recover the scale's height on a cap of 0.4
-  //! rad to within 2 % (one: 9 % low, none: 21 % low).
-  int rotation_rounds = 2;
-  //! least_squares: SCOL*04's min sum over all vertices |L x - delta|^2, the
-  //! normal equations (L^T L restricted to the free vertices) being a
-  //! bi-Laplacian that carries the surface's curvature from the two fixed
-  //! rings into the scale. membrane: L_ff x_f = delta_f - L_fc x_c, the
-  //! harmonic interpolant (flat inside a curved boundary; cheaper).
-  enum class Energy { least_squares, membrane };
-  Energy energy = Energy::least_squares;
+  //! Laplacian editing.
+  int rotation_rounds = 1;
+  //! membrane (default): L_ff x_f = delta_f - L_fc x_c on the free vertices.
+  //! Its correction to the mapped scale is discrete-harmonic, so it obeys the
+  //! maximum principle: where ring 2 is cut through the foot of the raised
+  //! part (z up to the safety height) and pinned to the surface, the mismatch
+  //! spreads without overshoot and no skirt face flips. On a curved region the
+  //! skirt's interior stays nearly flat (a cap of 0.4 rad: the scale stands
+  //! 27 % lower than its height).
+  //! least_squares: SCOL*04's min over all vertices of |L x - delta|^2, i.e.
+  //! L^T L on the free vertices, a bi-Laplacian that carries the surface's
+  //! curvature across the two rings (with two rotation rounds the height on
+  //! that cap is within 2 %) but overshoots a ring-2 mismatch (faces flip on
+  //! the built-in plate and four_prong), and costs about 3 times more.
+  enum class Energy { membrane, least_squares };
+  Energy energy = Energy::membrane;
 };
 
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region

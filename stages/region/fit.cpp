@@ -277,9 +277,22 @@ private:
   //! Whether an edge of polygon `a` intersects an edge of polygon `b` (exact).
   static bool boundaries_cross(const std::vector<Epick::Point_2>& a, const std::vector<Vec2d>& b) {
     for (std::size_t j = 0, m = b.size(); j < m; ++j) {
-      const Epick::Segment_2 sb(Epick::Point_2(b[j][0], b[j][1]), Epick::Point_2(b[(j + 1) % m][0], b[(j + 1) % m][1]));
+      const Vec2d& b0 = b[j];
+      const Vec2d& b1 = b[(j + 1) % m];
+      const double bx0 = std::min(b0[0], b1[0]), bx1 = std::max(b0[0], b1[0]);
+      const double by0 = std::min(b0[1], b1[1]), by1 = std::max(b0[1], b1[1]);
       for (std::size_t i = 0, n = a.size(); i < n; ++i) {
-        if (CGAL::do_intersect(Epick::Segment_2(a[i], a[(i + 1) % n]), sb)) return true;
+        const Epick::Point_2& a0 = a[i];
+        const Epick::Point_2& a1 = a[(i + 1) % n];
+        // Disjoint bounding boxes cannot intersect (exact: no arithmetic).
+        if (std::max(a0.x(), a1.x()) < bx0 || std::min(a0.x(), a1.x()) > bx1 || std::max(a0.y(), a1.y()) < by0 ||
+            std::min(a0.y(), a1.y()) > by1) {
+          continue;
+        }
+        if (CGAL::do_intersect(Epick::Segment_2(a0, a1),
+                               Epick::Segment_2(Epick::Point_2(b0[0], b0[1]), Epick::Point_2(b1[0], b1[1])))) {
+          return true;
+        }
       }
     }
     return false;

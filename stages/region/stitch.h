@@ -1,32 +1,74 @@
 #pragma once
 //! Stitching the cut proxy to the region's boundary (paper 4.1, Fig. 9 bottom
-//! right): the cut proxy shrinks a little and a ring of triangles joins its
-//! boundary to the region's boundary vertices, so that the scale's outer
-//! boundary is exactly the region's loop, with no vertex added.
+//! right): the cut proxy's boundary moves a little inward and a ring of
+//! triangles joins it to the region's boundary vertices, so that the scale's
+//! outer boundary is exactly the region's loop, with no vertex added.
+//!
+//! Against the paper's text. The paper scales "the cut proxy model to be
+//! slightly smaller" and then connects each region boundary vertex to its own
+//! copy. A uniform scaling about the site folds the ring wherever the boundary
+//! is not star-shaped about the site, and restricted-Voronoi boundaries (a
+//! zig-zag through a refined mesh) often are not: 15-20 % of the regions of a
+//! run. Here the cut's interior stays as it is and only its boundary (ring 2)
+//! moves: an inward offset of the region polygon, mitred at the region
+//! vertices (each region vertex's copy moves along the inward angle bisector)
+//! and linear along each region edge (the edge splits between two region
+//! vertices stay on the segment joining their copies). The offset distance is
+//! the paper's shrink read as a width, (1 - shrink) times the mean distance of
+//! the boundary from the site, capped by a fraction of the local feature size,
+//! so that it holds for every simple polygon. The strip between ring 1 and
+//! ring 2 is then triangulated as in the paper.
 
 #include "engine/scale_types.h"
 
 namespace scales {
 
 struct StitchParams {
-  double shrink = 0.97;  //!< factor, in (0, 1), by which the cut proxy shrinks in xy
+  //! The paper's shrink factor, in (0, 1): ring 2 lies (1 - shrink) R inside
+  //! the region boundary where there is room, R the boundary's mean distance
+  //! from the scale-site (config proxies.stitch_shrink).
+  double shrink = 0.97;
+  //! In (0, 0.5): how far ring 2 may move, as a fraction of the local feature
+  //! size of each cut-boundary vertex (its smallest height over the cut
+  //! triangles around it, which also bounds its distance to the rest of the
+  //! boundary).
+  double feature_fraction = 0.25;
 };
 
-//! Shrinks `cut` about the image of the scale-site, fit.apply((0, 0)), in xy by
-//! params.shrink, then returns a mesh whose first n = region.boundary.size()
-//! points are ring 1, the region boundary vertices at (fit.apply(uv), 0) in
-//! loop order, followed by the shrunk cut points (cut vertex v becomes n + v).
-//! Between two consecutive region vertices i and i + 1 the strip to their cut
+//! Returns a mesh whose first n = region.boundary.size() points are ring 1,
+//! the region boundary vertices at (fit.apply(uv), 0) in loop order, followed
+//! by the cut points (cut vertex v becomes n + v): interior ones unchanged,
+//! boundary ones (ring 2) moved inward in xy (z kept).
+//!
+//! Ring 2: with b_i the region vertices, theta_i the interior angle at b_i
+//! and delta_i > 0 the offset there, the copy of b_i goes to the mitre point
+//! b_i + delta_i / sin(theta_i / 2) along the inward bisector, and each cut
+//! vertex between b_i and b_{i+1} to the point of the segment joining the two
+//! copies that has its abscissa along b_i b_{i+1}. delta_i is the smallest of
+//! (1 - shrink) R; f h sin(theta_i / 2) for the copy's feature size h;
+//! f h over the cut vertices of the two edges at b_i; and, for each of those
+//! edges with cot(theta) summed over its two ends positive, half its length
+//! over that sum (f = feature_fraction). Then every cut vertex moves by at
+//! most f of its feature size, both region vertices of an edge lie strictly
+//! on the outer side of the inner chain, and every ring triangle is positive
+//! whatever the split; the boundary triangles of the cut are checked too.
+//!
+//! Between two consecutive region vertices i and i + 1 the strip to their
 //! copies is triangulated with the cut-boundary vertices in between (edge
-//! splits) fanned to the closer of the two; every ring triangle is checked
-//! CCW with exact orientation. `boundary` = 0..n-1, `boundary_region_index[i]`
-//! = i, `ring2` = the shrunk cut boundary; ring faces have source_face -1 and,
-//! when the cut has UVs, the UVs of the cut-boundary corners they join.
+//! splits) fanned to the closer of the two (another split if that would fold);
+//! every ring triangle and every cut triangle at ring 2 is checked CCW with
+//! exact orientation, and the inset is halved (up to 12 times) if any is not.
+//! `boundary` = 0..n-1, `boundary_region_index[i]` = i, `ring2` = the moved
+//! cut boundary; ring faces have source_face -1 and, when the cut has UVs,
+//! the UVs of the cut-boundary corners they join.
 //! \pre cut comes from cut(proxy, region, fit, ...).
 //! \throw RegionError (stage "stitch") when the cut boundary does not visit
 //!        every region boundary vertex once, in order, when shrink is not in
-//!        (0, 1), or when a ring triangle would fold (the boundary is not
-//!        star-shaped about the site).
+//!        (0, 1) or feature_fraction not in (0, 0.5), when two consecutive
+//!        region vertices coincide or the boundary turns back on itself, when
+//!        a cut-boundary vertex is on no counter-clockwise cut triangle or
+//!        one there has no area, or when the ring still folds at the
+//!        smallest inset.
 ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarity2& fit,
                  const StitchParams& params = {});
 

@@ -1,0 +1,151 @@
+// The whole pipeline in-process on the bundled real meshes: fish (the paper's
+// Fig. 2 config at a larger gamma, a few hundred scales), spot, fertility
+// (genus 4) and alligator (open, boundary kept). Each output is read back and
+// checked with CGAL against the input: closed and manifold where the input
+// is, same components, chi = chi_input - 2 * sum of scale genera, one scale id
+// per placed region, the same boundary loops.
+//
+// max_failed_fraction is relaxed to 1 while the stitch stage still fails on
+// ~15-20% of regions; DefaultFailureBudget checks the default (0.05).
+
+#include "engine_fixtures.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+#include <string>
+#include <tuple>
+
+namespace scales {
+namespace {
+
+namespace fs = std::filesystem;
+using test::EngineRun;
+using test::TempDir;
+
+struct CorpusCase {
+  std::string name;
+  Config config;
+};
+
+//! A config on one of configs/meshes with a lateral line through surface points.
+Config mesh_config(const std::string& mesh, const std::string& polyline, double gamma) {
+  return test::config_from_yaml("mesh: configs/meshes/" + mesh + "\nlateral_line:\n  polyline: " + polyline +
+                                "\nscales: {gamma: " + std::to_string(gamma) + "}\nmax_failed_fraction: 1\n");
+}
+
+const CorpusCase& corpus_case(const std::string& name) {
+  static const std::map<std::string, CorpusCase> cases = [] {
+    std::map<std::string, CorpusCase> c;
+    // configs/fish.yaml as shipped (growth region = the painted body) at gamma 4
+    // instead of 1.14: ~300 scales instead of ~3,300.
+    c["fish"] = {"fish", load_config(test::source_path("configs/fish.yaml"),
+                                     {"scales.gamma=4", "max_failed_fraction=1"})};
+    c["spot"] = {"spot", mesh_config("spot.obj",
+                                     "[[0.348799, -0.334989, -0.0832331], [0.3, 0.0, -0.1], [0.209701, 0.569968, -0.0807895]]",
+                                     0.16)};
+    c["fertility"] = {"fertility",
+                      mesh_config("fertility.obj",
+                                  "[[5.47789, 31.182199, 10.7274], [-13.2531, 14.8319, 34.366699], [-36.720798, 8.31737, 24.5257]]",
+                                  16)};
+    c["alligator"] = {"alligator",
+                      mesh_config("alligator.obj", "[[150, 89, 0], [400.96443, 89.069955, 0], [650, 100, 0]]", 20)};
+    return c;
+  }();
+  return cases.at(name);
+}
+
+struct CorpusRun {
+  EngineRun run;
+  MeshData input;
+  Topology input_topology;
+};
+
+//! Each mesh runs once for the whole file (2 threads).
+const CorpusRun& corpus_run(const std::string& name) {
+  static TempDir dir;
+  static std::map<std::string, CorpusRun> runs;
+  auto it = runs.find(name);
+  if (it == runs.end()) {
+    const CorpusCase& c = corpus_case(name);
+    CorpusRun r;
+    r.input = read_mesh(c.config.mesh.path);
+    r.input_topology = compute_topology(r.input.mesh);
+    r.run = test::run_engine(c.config, dir, name);
+    it = runs.emplace(name, std::move(r)).first;
+  }
+  return it->second;
+}
+
+class EngineCorpus : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EngineCorpus, OutputIsSoundAgainstTheInput) {
+  const CorpusRun& r = corpus_run(GetParam());
+  test::expect_sound_output(r.run, r.input_topology);
+  // The report's input figures are the file's.
+  EXPECT_EQ(r.run.report["input"]["vertices"].integer(), r.input_topology.vertices);
+  EXPECT_EQ(r.run.report["input"]["genus"].integer(), r.input_topology.genus);
+  // A few hundred scales.
+  const int regions = r.run.report["scales"]["regions"].integer();
+  EXPECT_GE(regions, 100);
+  EXPECT_LE(regions, 600);
+}
+
+TEST_P(EngineCorpus, DefaultFailureBudget) {
+  const auto& scales = corpus_run(GetParam()).run.report["scales"];
+  EXPECT_LE(scales["failed"].number(), 0.05 * scales["regions"].number());
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot", "fertility", "alligator"),
+                         [](const auto& info) { return info.param; });
+
+TEST(EngineCorpusTopology, FertilityKeepsGenusFour) {
+  const CorpusRun& r = corpus_run("fertility");
+  ASSERT_EQ(r.input_topology.genus, 4);
+  const Topology out = compute_topology(read_mesh(r.run.output).mesh);
+  EXPECT_EQ(out.genus, 4);
+  EXPECT_EQ(out.euler, -6);
+  EXPECT_TRUE(out.closed);
+}
+
+TEST(EngineCorpusTopology, FishScalesOnlyOnThePaintedBody) {
+  // Faces outside the growth region (the fins) are kept as they are: no scale
+  // id, and there are at least as many of them as fin faces in the input.
+  const CorpusRun& r = corpus_run("fish");
+  const MeshData out = read_mesh(r.run.output);
+  const int body_faces = r.run.report["growth"]["input_faces"].integer();
+  ASSERT_LT(body_faces, r.input_topology.faces);
+  int bare = 0;
+  for (const double id : out.face_properties.at("scale_id")) bare += id < 0;
+  EXPECT_GE(bare, r.input_topology.faces - body_faces);
+}
+
+//! Positions of the boundary vertices of a mesh.
+std::set<std::tuple<double, double, double>> boundary_positions(const TriMesh& mesh) {
+  std::set<std::tuple<double, double, double>> positions;
+  for (const auto v : mesh.vertices())
+    if (mesh.is_boundary(v)) {
+      const Vec3d p = mesh.point(v);
+      positions.emplace(p[0], p[1], p[2]);
+    }
+  return positions;
+}
+
+TEST(EngineCorpusTopology, AlligatorBoundaryIsKept) {
+  const CorpusRun& r = corpus_run("alligator");
+  ASSERT_FALSE(r.input_topology.closed);
+  ASSERT_EQ(r.input_topology.boundary_loops, 1);
+  const MeshData out = read_mesh(r.run.output);
+  const Topology t = compute_topology(out.mesh);
+  EXPECT_EQ(t.boundary_loops, 1);
+  EXPECT_GE(t.boundary_edges, r.input_topology.boundary_edges);  // refinement may split boundary edges
+  // Every input boundary vertex is still on the boundary, at the same place.
+  const auto kept = boundary_positions(out.mesh);
+  int missing = 0;
+  for (const auto& p : boundary_positions(r.input.mesh)) missing += kept.count(p) == 0;
+  EXPECT_EQ(missing, 0);
+}
+
+}  // namespace
+}  // namespace scales
