@@ -73,7 +73,7 @@ struct ProxiesSpec {
   ProxySpec other;              //!< everywhere else
   double safety_height = 0.05;  //!< faces with a vertex above this z are unsafe to cut (4.1)
   int fit_iterations = 20;      //!< scale-and-move rounds of the fit (4.1)
-  double stitch_shrink = 0.97;  //!< factor by which the cut proxy shrinks before stitching
+  double stitch_shrink = 0.97;  //!< the stitch ring is (1 - this) x the region radius wide, where there is room
 };
 
 struct FieldSpec {

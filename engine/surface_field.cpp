@@ -1,18 +1,12 @@
 // Sampling of the per-vertex direction field (paper 3.2).
 
 #include "engine/surface_field.h"
+#include "engine/tangent.h"
 
 #include <array>
 
 namespace scales {
 namespace {
-
-//! v projected into the plane orthogonal to unit n, normalised; zero when degenerate.
-Vec3d tangent_unit(const Vec3d& v, const Vec3d& n) {
-  const Vec3d t = v - OpenMesh::dot(v, n) * n;
-  const double len = t.norm();
-  return len > 1e-12 ? t / len : Vec3d(0, 0, 0);
-}
 
 }  // namespace
 

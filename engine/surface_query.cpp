@@ -4,6 +4,7 @@
 #include "engine/surface_query.h"
 
 #include "engine/errors.h"
+#include "engine/cgal_point_map.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
@@ -21,20 +22,7 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point3 = Kernel::Point_3;
 
-//! Reads TriMesh points as CGAL points (the adaptor's own map would write floats).
-struct PointMap {
-  using key_type = boost::graph_traits<TriMesh>::vertex_descriptor;
-  using value_type = Point3;
-  using reference = Point3;
-  using category = boost::readable_property_map_tag;
-  const TriMesh* mesh = nullptr;
-  friend Point3 get(const PointMap& map, key_type v) {
-    const Vec3d& p = map.mesh->point(v);
-    return {p[0], p[1], p[2]};
-  }
-};
-
-using Primitive = CGAL::AABB_face_graph_triangle_primitive<TriMesh, PointMap>;
+using Primitive = CGAL::AABB_face_graph_triangle_primitive<TriMesh, CgalPointMap>;
 using Traits = CGAL::AABB_traits<Kernel, Primitive>;
 using Tree = CGAL::AABB_tree<Traits>;
 
@@ -48,7 +36,7 @@ struct SurfaceQuery::Tree {
 
 SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(&mesh), tree_(std::make_unique<Tree>()) {
   if (mesh.n_faces() == 0) throw InvalidInput("surface query: the mesh has no faces");
-  PointMap map{&mesh};
+  CgalPointMap map{&mesh};
   tree_->tree.insert(faces(mesh).first, faces(mesh).second, mesh, map);
   tree_->tree.build();
   // Build the search structure now: queries are then const and thread-safe.

@@ -2,6 +2,7 @@
 // CGAL's BGL adaptor.
 
 #include "engine/validation.h"
+#include "engine/cgal_point_map.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
@@ -20,19 +21,6 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 namespace PMP = CGAL::Polygon_mesh_processing;
-
-//! Reads TriMesh points as CGAL points.
-struct PointMap {
-  using key_type = boost::graph_traits<TriMesh>::vertex_descriptor;
-  using value_type = Kernel::Point_3;
-  using reference = Kernel::Point_3;
-  using category = boost::readable_property_map_tag;
-  const TriMesh* mesh = nullptr;
-  friend Kernel::Point_3 get(const PointMap& map, key_type v) {
-    const Vec3d& p = map.mesh->point(v);
-    return {p[0], p[1], p[2]};
-  }
-};
 
 //! Counts and discards the output of PMP::self_intersections.
 struct CountingOutput {
@@ -68,7 +56,7 @@ MeshValidation validate_mesh(const TriMesh& mesh, bool self_intersections) {
   if (self_intersections) {
     std::int64_t count = 0;
     PMP::self_intersections<CGAL::Parallel_if_available_tag>(
-        mesh, CountingOutput{&count}, CGAL::parameters::vertex_point_map(PointMap{&mesh}));
+        mesh, CountingOutput{&count}, CGAL::parameters::vertex_point_map(CgalPointMap{&mesh}));
     out.self_intersections = count;
   } else {
     out.self_intersections = -1;

@@ -6,6 +6,7 @@
 #include "engine/dumps.h"
 #include "engine/errors.h"
 #include "engine/proxy.h"
+#include "engine/tangent.h"
 #include "graph/interrupt.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
@@ -75,13 +76,9 @@ Frame frame_from_field(const RunState& state, const SurfacePoint& at, const Vec3
   Frame frame;
   frame.oz = state.query->normal_at(at);
   Vec3d ox = sample_field(state.surface, state.field, at, frame.oz);
-  if (ox.sqrnorm() == 0) ox = previous_ox - frame.oz * OpenMesh::dot(previous_ox, frame.oz);
-  if (ox.sqrnorm() < 1e-24) {
-    // The previous direction is normal to the surface here: any tangent will do.
-    ox = std::abs(frame.oz[0]) < 0.9 ? OpenMesh::cross(frame.oz, Vec3d(1, 0, 0))
-                                     : OpenMesh::cross(frame.oz, Vec3d(0, 1, 0));
-  }
-  frame.ox = ox.normalized();
+  if (ox.sqrnorm() == 0) ox = tangent_unit(previous_ox, frame.oz);
+  if (ox.sqrnorm() == 0) ox = any_tangent(frame.oz);  // the previous o_x is normal to the surface here
+  frame.ox = ox;
   frame.oy = OpenMesh::cross(frame.oz, frame.ox);
   return frame;
 }
@@ -240,7 +237,7 @@ void cvt_stage(RunState& state) {
   const DirectionAt direction_at = [&state](const SurfacePoint& at, const Vec3d& normal) {
     return sample_field(state.surface, state.field, at, normal);
   };
-  const CvtResult cvt = run_cvt(state.surface, state.growth_faces, state.sites, *state.query, direction_at, params);
+  CvtResult cvt = run_cvt(state.surface, state.growth_faces, state.sites, *state.query, direction_at, params);
   Json energy = Json::array();
   for (double e : cvt.energy) energy.push(e);
   spdlog::info("cvt: {} Lloyd steps, energy {:.6g} -> {:.6g}{}", cvt.iterations,
@@ -252,13 +249,15 @@ void cvt_stage(RunState& state) {
                               .set("rejected_moves", cvt.rejected_moves)
                               .set("empty_sites", cvt.empty_sites)
                               .set("energy", std::move(energy)));
+  state.coloring = std::move(cvt.coloring);
 }
 
 void regions_stage(RunState& state) {
   const Config& config = state.config;
-  const VoronoiColoring coloring = color_vertices(state.surface, state.growth_faces, state.sites, config.alpha);
-  const RestrictedVoronoi rvd = subdivide_by_coloring(state.surface, state.growth_faces, coloring, state.sites, config.alpha);
-  RegionsResult result = extract_regions(rvd, state.sites);
+  // The CVT's last colouring is the colouring of the final sites.
+  RestrictedVoronoi rvd = subdivide_by_coloring(state.surface, state.growth_faces, state.coloring, state.sites, config.alpha);
+  const int split_edges = rvd.split_edges, centre_vertices = rvd.centre_vertices;
+  RegionsResult result = extract_regions(std::move(rvd), state.sites);
   state.regions = std::move(result.regions);
   const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;
   spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.regions.size(),
@@ -267,8 +266,8 @@ void regions_stage(RunState& state) {
                                   .set("count", state.regions.regions.size())
                                   .set("surface_vertices", state.regions.surface.n_vertices())
                                   .set("surface_faces", state.regions.surface.n_faces())
-                                  .set("split_edges", rvd.split_edges)
-                                  .set("centre_vertices", rvd.centre_vertices)
+                                  .set("split_edges", split_edges)
+                                  .set("centre_vertices", centre_vertices)
                                   .set("repaired_split", result.split_components)
                                   .set("repaired_annuli", result.annuli)
                                   .set("repaired_pinched", result.pinched)

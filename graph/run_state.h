@@ -12,6 +12,7 @@
 #include "graph/json.h"
 #include "graph/pipeline.h"
 #include "graph/progress.h"
+#include "stages/barrier/voronoi.h"
 
 #include <chrono>
 #include <functional>
@@ -46,6 +47,8 @@ struct RunState {
   std::vector<Site> sites;
   // field
   SurfaceField field;
+  // cvt
+  VoronoiColoring coloring;            //!< the colouring of the final sites
   // regions
   Regions regions;
 };

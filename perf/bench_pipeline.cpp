@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
+#include <malloc.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -136,19 +137,31 @@ void BM_GraphOverhead(benchmark::State& state) {
   Prepared& p = prepared();
   tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism, 1);
   double serial = 0, graph = 0, serial_cpu = 0, graph_cpu = 0;
-  for (auto _ : state) {
+  // Each run frees its scales before the next starts, and the order alternates,
+  // so that neither pays for fresh pages the other left the allocator to get.
+  auto run_serial = [&] {
     MeshAssembler plain(p.state->regions);
     const double c0 = thread_cpu_seconds();
-    const double s = run_region_phase_serial(*p.state, plain).seconds;
-    const double c1 = thread_cpu_seconds();
+    serial += run_region_phase_serial(*p.state, plain).seconds;
+    serial_cpu += thread_cpu_seconds() - c0;
+  };
+  auto run_graph = [&] {
     std::unique_ptr<MeshAssembler> assembler;
-    const double g = build_and_run_graph(*p.state, assembler, GraphStart::regions).seconds;
-    const double c2 = thread_cpu_seconds();
-    state.SetIterationTime(s + g);
-    serial += s;
-    graph += g;
-    serial_cpu += c1 - c0;
-    graph_cpu += c2 - c1;
+    const double c0 = thread_cpu_seconds();
+    graph += build_and_run_graph(*p.state, assembler, GraphStart::regions).seconds;
+    graph_cpu += thread_cpu_seconds() - c0;
+  };
+  int round = 0;
+  for (auto _ : state) {
+    const double before = serial + graph;
+    if (round++ % 2 == 0) {
+      run_serial();
+      run_graph();
+    } else {
+      run_graph();
+      run_serial();
+    }
+    state.SetIterationTime(serial + graph - before);
   }
   const double n = static_cast<double>(state.iterations());
   means()["overhead/serial"] = serial / n;
@@ -197,7 +210,7 @@ void register_benchmarks() {
   benchmark::RegisterBenchmark("RegionPhase/serial_loop", BM_RegionPhaseSerialLoop)
       ->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
   benchmark::RegisterBenchmark("RegionPhase/graph_vs_serial_1thread", BM_GraphOverhead)
-      ->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+      ->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(4);
   whole->ArgName("threads")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 }
 
@@ -250,6 +263,9 @@ int main(int argc, char** argv) {
     }
   }
   int rest_argc = static_cast<int>(rest.size());
+  // The allocator settings of `scales run` (graph/main.cpp), so that the figures are the binary's.
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_TOP_PAD, 16 << 20);
   spdlog::set_level(spdlog::level::err);  // per-region fallbacks are expected here; keep the rows readable
   benchmark::Initialize(&rest_argc, rest.data());
   if (benchmark::ReportUnrecognizedArguments(rest_argc, rest.data())) return 1;

@@ -12,6 +12,7 @@
 #include "helpers.h"
 
 #include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
 
 #include <fcntl.h>
 #include <signal.h>
@@ -185,6 +186,7 @@ inline EngineRun run_engine(const Config& config, const TempDir& dir, const std:
   options.threads = threads;
   options.report = dir / (name + ".json");
   options.progress = false;
+  spdlog::set_level(spdlog::level::err);  // per-region fallbacks and defects are asserted, not read
   run_pipeline(config, options, hooks);
   run.report = parse_json(read_bytes(*options.report));
   return run;

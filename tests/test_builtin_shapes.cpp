@@ -3,6 +3,7 @@
 
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
+#include "engine/cgal_point_map.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -21,22 +22,9 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
-//! Reads TriMesh points as CGAL points.
-struct PointMap {
-  using key_type = boost::graph_traits<TriMesh>::vertex_descriptor;
-  using value_type = Kernel::Point_3;
-  using reference = Kernel::Point_3;
-  using category = boost::readable_property_map_tag;
-  const TriMesh* mesh = nullptr;
-  friend Kernel::Point_3 get(const PointMap& map, key_type v) {
-    const Vec3d& p = map.mesh->point(v);
-    return {p[0], p[1], p[2]};
-  }
-};
-
 bool cgal_self_intersects(const TriMesh& mesh) {
   return CGAL::Polygon_mesh_processing::does_self_intersect(
-      mesh, CGAL::parameters::vertex_point_map(PointMap{&mesh}).geom_traits(Kernel()));
+      mesh, CGAL::parameters::vertex_point_map(CgalPointMap{&mesh}).geom_traits(Kernel()));
 }
 
 struct Figures {

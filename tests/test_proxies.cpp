@@ -1,11 +1,19 @@
 // Built-in proxies (paper section 4): each passes the proxy checks and has the
-// stated topology and shape; the committed OBJ files match the generator; and
-// check_proxy rejects each kind of unusable proxy with a message naming it.
+// stated topology and shape; its footprint is large enough for the fit (4.1)
+// of every region shape the CVT makes, its skirt graded; the committed OBJ
+// files match the generator; and check_proxy rejects each kind of unusable
+// proxy with a message naming it.
 
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
 #include "engine/proxy.h"
 #include "helpers.h"
+#include "region_fixtures.h"
+#include "stages/region/fit.h"
+#include "stages/region/flatten.h"
+#include "stages/region/prepare_proxy.h"
+#include "stages/region/region_error.h"
+#include "stages/region/synthesize.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -83,6 +91,30 @@ double min_angle_deg(const std::array<Vec3d, 3>& p) {
   return out;
 }
 
+//! The raised part of a proxy (its faces with a vertex above z = 0) in xy:
+//! its vertices, its 3D-area centroid and the largest distance from it.
+struct RaisedExtent {
+  std::vector<Vec2d> points;
+  Vec2d centroid{0, 0};
+  double reach = 0;
+};
+RaisedExtent raised_extent(const TriMesh& mesh) {
+  RaisedExtent out;
+  double area = 0;
+  for (auto f : mesh.faces()) {
+    const auto p = corners(mesh, f);
+    if (std::max({p[0][2], p[1][2], p[2][2]}) <= 0) continue;
+    const double a = 0.5 * ((p[1] - p[0]) % (p[2] - p[0])).norm();
+    const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
+    out.centroid += a * Vec2d(m[0], m[1]);
+    area += a;
+    for (const Vec3d& q : p) out.points.emplace_back(q[0], q[1]);
+  }
+  out.centroid /= area;
+  for (const Vec2d& q : out.points) out.reach = std::max(out.reach, (q - out.centroid).norm());
+  return out;
+}
+
 //! A copy of `mesh` through its face lists, every face reversed when `flip`.
 TriMesh rebuilt(const TriMesh& mesh, bool flip) {
   TriMesh out;
@@ -136,16 +168,24 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     for (auto v : mesh.vertices()) EXPECT_TRUE(mesh.is_manifold(v));
     EXPECT_GE(mesh.n_faces(), 200u);
     EXPECT_LE(mesh.n_faces(), 2500u);
+    if (name == "plate") {  // the default proxy: its size drives the output's and the deform's
+      EXPECT_GE(mesh.n_faces(), 600u);
+      EXPECT_LE(mesh.n_faces(), 900u);
+    }
 
-    // Geometry: rim exactly at z = 0 on the square [-1, 1]^2, nothing below.
+    // Geometry: rim exactly at z = 0 on a square [-R, R]^2, nothing below.
+    double half = 0;
+    for (auto v : mesh.vertices()) {
+      if (mesh.is_boundary(v)) half = std::max({half, std::abs(mesh.point(v)[0]), std::abs(mesh.point(v)[1])});
+    }
     double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9, zmax = 0;
     for (auto v : mesh.vertices()) {
       const Vec3d p = mesh.point(v);
       EXPECT_GE(p[2], 0.0);
-      EXPECT_LE(std::max(std::abs(p[0]), std::abs(p[1])), 1.0 + 1e-12);
+      EXPECT_LE(std::max(std::abs(p[0]), std::abs(p[1])), half + 1e-12);
       if (mesh.is_boundary(v)) {
         EXPECT_EQ(p[2], 0.0);
-        EXPECT_NEAR(std::max(std::abs(p[0]), std::abs(p[1])), 1.0, 1e-12);
+        EXPECT_NEAR(std::max(std::abs(p[0]), std::abs(p[1])), half, 1e-12);
       }
       zmax = std::max(zmax, p[2]);
       if (p[2] > 1e-9) {
@@ -153,6 +193,13 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
         ymin = std::min(ymin, p[1]), ymax = std::max(ymax, p[1]);
       }
     }
+    // The footprint rule: with c the raised part's area centroid and r its
+    // reach from c (in xy), R covers a 3:1 rhombus that encloses the disk of
+    // radius r about c (which reaches sqrt(10) r from c), and is not much more.
+    const RaisedExtent raised = raised_extent(mesh);
+    const double offset = std::max(std::abs(raised.centroid[0]), std::abs(raised.centroid[1]));
+    EXPECT_GE(half, offset + std::sqrt(10.0) * raised.reach);
+    EXPECT_LE(half, offset + 4.0 * raised.reach);
     EXPECT_GT(zmax, 0.2);
     // The raised part is longer along y (the direction of greater anisotropy) for all six.
     EXPECT_GT(ymax - ymin, 1.2 * (xmax - xmin));
@@ -179,10 +226,34 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     EXPECT_GT(volume, 0.01);
     EXPECT_GT(safe, 100);
     EXPECT_GT(skirt, 100);
-    EXPECT_GT(skirt_angle, 25.0);   // Delaunay refinement guarantees ~20.7 deg
+    EXPECT_GT(skirt_angle, 20.5);   // Delaunay refinement guarantees ~20.7 deg
     EXPECT_GT(raised_angle, 12.0);  // the worst are the spine tips
-    std::cout << name << ": V " << mesh.n_vertices() << " F " << mesh.n_faces() << ", skirt min angle "
-              << skirt_angle << ", raised min angle " << raised_angle << ", height " << zmax << "\n";
+    std::cout << name << ": V " << mesh.n_vertices() << " F " << mesh.n_faces() << ", footprint [-" << half << ", "
+              << half << "]^2, skirt min angle " << skirt_angle << ", raised min angle " << raised_angle
+              << ", height " << zmax << "\n";
+
+    // A graded skirt: fine next to the raised part (edges at most 0.15 + 0.8 d
+    // at distance d from it; d is measured here up to one fine edge, 0.15, as
+    // the generator sizes the skirt by a first, unit-square pass's raised
+    // part), several times coarser at the rim of the footprint.
+    double outer_sum = 0, near_sum = 0;
+    int outer = 0, near = 0;
+    for (auto f : mesh.faces()) {
+      const auto p = corners(mesh, f);
+      if (std::max({p[0][2], p[1][2], p[2][2]}) != 0.0) continue;
+      const double longest = std::max({(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()});
+      const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
+      double d = 1e9;
+      for (const Vec2d& q : raised.points) d = std::min(d, (Vec2d(m[0], m[1]) - q).norm());
+      EXPECT_LE(longest, 0.15 + 0.8 * (d + 0.15) + 1e-9) << "skirt face " << f.idx() << " at distance " << d;
+      if (d < 0.1) near_sum += longest, ++near;
+      bool on_rim = false;
+      for (auto v : mesh.fv_range(f)) on_rim = on_rim || mesh.is_boundary(v);
+      if (on_rim) outer_sum += longest, ++outer;
+    }
+    ASSERT_GT(near, 0);
+    ASSERT_GT(outer, 0);
+    EXPECT_GT(outer_sum / outer, 3.0 * near_sum / near);
 
     // UVs: planar, the footprint onto [0, 1]^2, one per corner.
     ASSERT_TRUE(proxy.has_uv);
@@ -202,6 +273,80 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     const Proxy again = make_builtin_proxy(name);
     ASSERT_EQ(again.mesh.n_vertices(), mesh.n_vertices());
     for (auto v : mesh.vertices()) ASSERT_EQ(again.mesh.point(VertexHandle(v.idx())), mesh.point(v));
+  }
+}
+
+//! A zig-zag cell: the rhombus with half-diagonals a (x) and b (y), each side
+//! cut into `pieces`, its inner vertices pushed alternately out and in along
+//! the side's normal, as the boundary of a discrete Voronoi cell runs along
+//! the refined surface's edges.
+FlatRegion zigzag_region(double a, double b, int pieces, double amplitude) {
+  const Vec2d c[4] = {{0, -b}, {a, 0}, {0, b}, {-a, 0}};
+  FlatRegion r;
+  r.region_id = 3;
+  for (int s = 0; s < 4; ++s) {
+    const Vec2d e = c[(s + 1) % 4] - c[s];
+    const Vec2d n = Vec2d(e[1], -e[0]).normalized();
+    for (int i = 0; i < pieces; ++i) {
+      const double push = i == 0 ? 0.0 : (i % 2 ? amplitude : -0.3 * amplitude) * e.norm() / pieces;
+      r.boundary.push_back(static_cast<int>(r.uv.size()));
+      r.uv.push_back(c[s] + e * (static_cast<double>(i) / pieces) + n * push);
+    }
+  }
+  return r;
+}
+
+TEST(Proxies, FootprintFitsDiamondsAndZigZagCells) {
+  // The region shapes of paper Figs. 5-6 and 4.1: alpha > 0 diamonds up to 3:1
+  // (along y as the CVT makes them, and along x), a 3:1 hexagon, zig-zag cells.
+  // Each fit must succeed, and so must the whole chain on the 3:1 diamond.
+  const std::vector<std::pair<std::string, test::RegionCase>> cases = {
+      {"3:1 diamond along y", test::diamond_case(0.4, 1.2, 8)},
+      {"3:1 diamond along x", test::diamond_case(1.2, 0.4, 8)},
+      {"2:1 diamond", test::diamond_case(0.5, 1.0, 8)},
+      {"3:1 hexagon", test::hexagon_case(4, 1.0, Vec3d(0, 0, 0), 2.6)}};
+  const std::vector<std::pair<std::string, FlatRegion>> cells = {
+      {"3:1 zig-zag diamond", zigzag_region(0.3, 0.9, 6, 0.3)},
+      {"2:1 zig-zag diamond", zigzag_region(0.4, 0.8, 5, 0.4)}};
+  std::vector<std::pair<std::string, FlatRegion>> flats = cells;
+  for (const auto& [what, c] : cases) flats.emplace_back(what, flatten(c.surface, c.region));
+  for (const auto& name : builtin_proxy_names()) {
+    const Proxy proxy = make_builtin_proxy(name);
+    // The default safety height, and 0: the whole raised part must be enclosed.
+    for (const double safety : {kSafety, 0.0}) {
+      const PreparedProxy p = prepare_proxy(proxy, 0, safety);
+      for (const auto& [what, flat] : flats) {
+        SCOPED_TRACE(name + ", safety " + std::to_string(safety) + ", " + what);
+        FitResult f;
+        try {
+          f = fit(p, flat);
+        } catch (const RegionError& e) {
+          ADD_FAILURE() << e.what();
+          continue;
+        }
+        // The fitted boundary lies strictly inside the footprint.
+        double reach = 0;
+        for (int v : flat.boundary) {
+          const Vec2d q = f.similarity.apply(flat.uv[v]);
+          reach = std::max({reach, std::abs(q[0]), std::abs(q[1])});
+        }
+        EXPECT_LT(reach, p.bbox_max[0]);
+        EXPECT_GT(f.clearance, 0.0);
+      }
+    }
+    SCOPED_TRACE(name + ": the whole chain on the 3:1 diamond");
+    const test::RegionCase& c = cases[0].second;
+    const PreparedProxy p = prepare_proxy(proxy, 0, kSafety);
+    ScalePatch s;
+    try {
+      s = synthesize_region(c.surface, c.region, p);
+    } catch (const RegionError& e) {
+      ADD_FAILURE() << e.what();
+      continue;
+    }
+    const std::vector<int> loop = test::triangle_boundary_from(s.triangles, 0);
+    ASSERT_EQ(loop.size(), c.region.boundary.size());
+    for (std::size_t i = 0; i < loop.size(); ++i) EXPECT_EQ(s.global_id[loop[i]], c.region.boundary[i]);
   }
 }
 

@@ -51,7 +51,9 @@ using DirectionAt = std::function<Vec3d(const SurfacePoint&, const Vec3d& normal
 //! o_z = the surface normal there, o_x = direction_at(point, o_z) made tangent
 //! and unit (the old o_x, made tangent, when that is degenerate), o_y = o_z x o_x.
 //! Parallel over vertices and sites; sums run in a fixed order, so the result
-//! is the same for any thread count.
+//! is the same for any thread count. Work saved without changing the result:
+//! the recolouring after a step is incremental (IncrementalColoring), and a
+//! site whose region kept exactly its vertices reuses its last projection.
 //! \pre `query` is built on `surface` (or on a surface with the same geometry).
 //! \throw InvalidInput when sizes disagree, the region is empty or has no site.
 CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_region,

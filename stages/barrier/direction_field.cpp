@@ -5,6 +5,7 @@
 #include "stages/barrier/direction_field.h"
 
 #include "engine/errors.h"
+#include "engine/tangent.h"
 
 #include <Eigen/SparseCholesky>
 
@@ -20,21 +21,6 @@
 
 namespace scales {
 namespace {
-
-Vec3d tangent_unit(const Vec3d& v, const Vec3d& n) {
-  const Vec3d t = v - OpenMesh::dot(v, n) * n;
-  const double len = t.norm();
-  return len > 1e-12 ? t / len : Vec3d(0, 0, 0);
-}
-
-Vec3d any_tangent(const Vec3d& n) {
-  int k = 0;
-  for (int i = 1; i < 3; ++i)
-    if (std::abs(n[i]) < std::abs(n[k])) k = i;
-  Vec3d e(0, 0, 0);
-  e[k] = 1;
-  return tangent_unit(e, n);
-}
 
 //! cot of the angle at c in triangle (a, b, c); nullopt when degenerate.
 std::optional<double> cot_at(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
@@ -184,19 +170,19 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
 //! iteration whose limit is a critical point of the Dirichlet energy
 //! E = sum w_ij |d_i - d_j|^2 over unit tangent fields: there the mean is
 //! parallel to d_i, i.e. its component along t_i = n_i x d_i vanishes. Taken
-//! literally (Jacobi) it needs O(diameter^2) steps, thousands on the fish.
-//! Instead each step here is a Gauss-Newton step on the rotation angles:
-//! d_i(delta) = d_i + delta_i t_i linearises the rotation of d_i in its
-//! tangent plane, E(delta) is then quadratic with the SPD matrix
-//!   H_ii = W_i (1 + damping),  H_ij = -w_ij t_i . t_j   (free i, j),
-//! right-hand side r_i = sum_j w_ij d_j . t_i (= -dE/d delta_i / 2), solved
-//! exactly by a sparse Cholesky (SimplicialLDLT; the pattern, i.e. the
-//! ordering and symbolic factorisation, is analysed once). The new direction
-//! is d_i + s delta_i t_i, reprojected and renormalised; s halves until E does
-//! not rise beyond rounding noise. Held nodes never change. Converged when the
-//! largest rotation of a step is below the tolerance (radians). Every step is
-//! serial in the solve and element-wise or deterministically reduced
-//! elsewhere, so the result does not depend on the thread count.
+//! literally (Jacobi) it contracts by 1 - O(1/diameter^2) per step: thousands
+//! of steps on the fish, and a max-change-per-step test of 1e-6 is met long
+//! before (or never) the field is converged. Instead each step is a Newton
+//! step on the rotation angles theta_i (d_i -> d_i cos + t_i sin):
+//!   H_ii = sum_j w_ij d_i.d_j (+ lambda W_i),  H_ij = -w_ij t_i.t_j,
+//!   r_i = sum_j w_ij d_j.t_i  (= -dE/dtheta_i / 2),  H delta = r,
+//! with the Gauss-Newton diagonal W_i = sum_j w_ij (always positive definite)
+//! where Newton's is indefinite (near singularities) or its step fails; the
+//! step halves until E does not rise beyond rounding noise. Held nodes never
+//! change. `direct`: sparse Cholesky (ordering and symbolic factorisation
+//! once); `iterative`: Jacobi-preconditioned CG, Gauss-Newton only. Every
+//! reduction is deterministic, so the result does not depend on the thread
+//! count.
 SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<char>& held,
                      std::vector<Vec3d>& dir, const FieldParams& params, LinearSolve how) {
   using SpMat = Eigen::SparseMatrix<double>;

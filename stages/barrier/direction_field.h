@@ -16,16 +16,26 @@ namespace scales {
 struct FieldParams {
   int iterations = 500;      //!< step limit (config field.site_iterations / surface_iterations)
   double tolerance = 1e-6;   //!< converged when no direction turns more than this (radians) in a step
-  //! Levenberg-Marquardt damping of the Gauss-Newton step, relative to the
-  //! diagonal: keeps the step defined on parts with no held node (where
-  //! rotating the whole field costs nothing) and short near singularities.
+  //! Levenberg-Marquardt damping of the Newton step, relative to the diagonal:
+  //! keeps the step defined on parts with no held node (where turning the
+  //! whole field costs nothing).
   double damping = 1e-6;
-  //! Second level only: conjugate-gradient iterations per step at most, and
-  //! the relative residual at which a step's linear solve stops.
-  int cg_iterations = 50;
+  //! Second level only. Its first steps are damped more (initial_damping,
+  //! divided by 4 per accepted step down to `damping`): the piecewise-constant
+  //! start has jumps at every region boundary, and a damped step is a well-
+  //! conditioned, local smoothing that CG solves in a few iterations.
   double initial_damping = 0.1;
-  double energy_tolerance = 1e-3;
+  //! Second level only: conjugate-gradient iterations per step at most, and
+  //! the relative residual at which a step's linear solve stops (an inexact
+  //! Newton step: still a descent direction, checked by the energy).
+  int cg_iterations = 10;
   double cg_tolerance = 1e-3;
+  //! Second level only: also converged when a step lowers the energy by less
+  //! than this fraction of it. The surface problem has ~50x the unknowns of
+  //! the first and a condition number ~(diameter in edges)^2, so driving every
+  //! rotation below `tolerance` costs ~100 steps (measured on the fish: 137
+  //! steps for 939.66, against 13 steps for 950.2 with this test at 1e-3).
+  double energy_tolerance = 1e-3;
   //! Cotan weights below `min_weight` times the mean positive weight are raised
   //! to it: negative weights (obtuse triangles) make the averaging step
   //! non-convex, so it can overshoot and oscillate instead of smoothing.
@@ -40,13 +50,17 @@ struct FieldResult {
   int fallback_edges = 0;    //!< graph edges with no triangle (uniform weight: the mean weight)
 };
 
-//! Level 1: smooths the sites' o_x on their Delaunay graph. Each iteration is
-//! a Jacobi step (every site takes the cotan-weighted mean of its neighbours'
-//! previous directions, in parallel, so the result does not depend on the
-//! thread count), then reprojection into the tangent plane of o_z and
-//! renormalisation; lateral sites are held fixed. Stops when the largest
-//! change of a direction is below the tolerance or at the iteration limit,
-//! then sets o_y = o_z x o_x. A site with no neighbours keeps its direction.
+//! Level 1: smooths the sites' o_x on their Delaunay graph to the limit of
+//! paper 3.2's iteration (every free site takes the cotan-weighted mean of its
+//! neighbours' directions, reprojected into the tangent plane of o_z and
+//! renormalised; lateral sites held fixed). That limit is a critical point of
+//! the Dirichlet energy over unit tangent fields; it is reached by Newton steps
+//! on the sites' rotation angles (sparse Cholesky, Gauss-Newton where the
+//! Hessian is indefinite, energy-decreasing line search) instead of Jacobi
+//! steps, which need thousands of steps on the fish's ~3,300 sites. Stops when
+//! the largest rotation of a step is below the tolerance or at the step
+//! limit, then sets o_y = o_z x o_x. A site with no neighbours keeps its
+//! direction. The result does not depend on the thread count.
 //! Cotan weights [PP93] come from the site positions of the triangles; edges
 //! of no triangle get the mean weight.
 //! \pre site ids in graph are in [0, sites.size()); o_z are unit normals.
@@ -57,11 +71,14 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
 //! Level 2: the field on the surface vertices. Each vertex v with
 //! vertex_site[v] >= 0 starts from its site's o_x projected into its tangent
 //! plane (angle-weighted vertex normal); vertices with -1 (outside the growth
-//! region) take no part and get the zero vector. Cotan-weighted Jacobi
-//! smoothing on the surface edges between taking-part vertices, reprojected
-//! and renormalised each step. `held_vertices` are fixed: at
-//! held_directions[i] projected into their tangent plane when given (one per
-//! held vertex), else at their initial direction.
+//! region) take no part and get the zero vector. The same constrained cotan
+//! smoothing as level 1 on the surface edges between taking-part vertices,
+//! by damped Newton steps whose linear systems are solved by Jacobi-
+//! preconditioned conjugate gradients (parallel, deterministic reductions: the
+//! same result for any thread count). Converged by the rotation tolerance or
+//! by `energy_tolerance`. `held_vertices` are fixed: at held_directions[i]
+//! projected into their tangent plane when given (one per held vertex), else
+//! at their initial direction.
 //! \pre vertex_site has one entry per vertex of `surface`, values < sites.size().
 //! \throw InvalidInput when the sizes disagree or a held vertex is out of range.
 SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>& vertex_site,

@@ -4,6 +4,7 @@
 #include "stages/barrier/lateral_line.h"
 
 #include "engine/errors.h"
+#include "engine/tangent.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,23 +13,6 @@ namespace scales {
 namespace {
 
 Vec3d to_vec(const Vec3& v) { return {v[0], v[1], v[2]}; }
-
-//! v projected into the plane orthogonal to unit n, normalised; zero when degenerate.
-Vec3d tangent_unit(const Vec3d& v, const Vec3d& n) {
-  const Vec3d t = v - OpenMesh::dot(v, n) * n;
-  const double len = t.norm();
-  return len > 1e-12 * std::max(1.0, v.norm()) ? t / len : Vec3d(0, 0, 0);
-}
-
-//! A unit vector orthogonal to unit n, chosen deterministically.
-Vec3d any_tangent(const Vec3d& n) {
-  int k = 0;
-  for (int i = 1; i < 3; ++i)
-    if (std::abs(n[i]) < std::abs(n[k])) k = i;
-  Vec3d e(0, 0, 0);
-  e[k] = 1;
-  return tangent_unit(e, n);
-}
 
 //! Position on the dense polyline at arc length s (clamped to [0, L]).
 Vec3d position_at(const LateralLine& line, double s) {

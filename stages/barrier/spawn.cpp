@@ -4,6 +4,7 @@
 #include "stages/barrier/spawn.h"
 
 #include "engine/errors.h"
+#include "engine/tangent.h"
 
 #include <algorithm>
 #include <cmath>
@@ -19,22 +20,6 @@ namespace {
 
 //! Normals this opposed (cos below it) belong to the two sides of a thin part.
 constexpr double kOppositeCos = -0.5;
-
-Vec3d tangent_unit(const Vec3d& v, const Vec3d& n) {
-  const Vec3d t = v - OpenMesh::dot(v, n) * n;
-  const double len = t.norm();
-  return len > 1e-12 ? t / len : Vec3d(0, 0, 0);
-}
-
-//! A unit vector orthogonal to unit n: the least aligned axis, projected.
-Vec3d any_tangent(const Vec3d& n) {
-  int k = 0;
-  for (int i = 1; i < 3; ++i)
-    if (std::abs(n[i]) < std::abs(n[k])) k = i;
-  Vec3d e(0, 0, 0);
-  e[k] = 1;
-  return tangent_unit(e, n);
-}
 
 //! v rotated about unit axis k by the angle with cosine c and sine s (Rodrigues).
 Vec3d rotate(const Vec3d& v, const Vec3d& k, double c, double s) {

@@ -65,7 +65,8 @@ VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& 
 //! kept site is then the unique nearest, so the result is the full colouring's.
 class IncrementalColoring {
 public:
-  //! \pre face_in_region has one entry per face; alpha >= 0.
+  //! \pre face_in_region has one entry per face; alpha >= 0; `surface` and
+  //! `face_in_region` outlive this object and do not change.
   //! \throw InvalidInput when the sizes disagree.
   IncrementalColoring(const TriMesh& surface, const std::vector<char>& face_in_region, double alpha);
 

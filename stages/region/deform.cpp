@@ -54,6 +54,42 @@ Vec3d interpolate(const FlatRegion& region, const Tri& t, const Vec3d& l) {
   return l[0] * region.positions[t[0]] + l[1] * region.positions[t[1]] + l[2] * region.positions[t[2]];
 }
 
+//! Where a scale-space point lies in the flattened region: a triangle and
+//! barycentric coordinates in it. tri is -1 only for a region without triangles.
+struct Location {
+  int tri = -1;
+  Vec3d l{0, 0, 0};
+};
+
+//! The flattened triangle containing p (the most interior one where several
+//! do, up to rounding), or else the nearest one and the coordinates of its
+//! point closest to p. Linear in the triangle count.
+Location locate_linear(const FlatRegion& region, const Vec2d& p) {
+  Location best;
+  double best_min = -1e-12;
+  Vec3d l;
+  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
+    const Tri& t = region.triangles[f];
+    if (!barycentric(p, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l)) continue;
+    const double m = std::min({l[0], l[1], l[2]});
+    if (m > best_min) {
+      best_min = m;
+      best = {static_cast<int>(f), l};
+    }
+  }
+  if (best.tri >= 0) return best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
+    const Tri& t = region.triangles[f];
+    const double d = closest_barycentric(p, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l);
+    if (d < best_d) {
+      best_d = d;
+      best = {static_cast<int>(f), l};
+    }
+  }
+  return best;
+}
+
 //! Point location in the flattened triangles: a uniform grid of triangle
 //! bounding boxes (CSR), falling back to the nearest triangle.
 class Locator {
@@ -99,24 +135,30 @@ public:
     }
   }
 
-  Vec3d map(const Vec2d& p) const {
+  //! The flattened triangle containing p, as locate_linear finds it, in the
+  //! triangles of p's grid cell first.
+  Location locate(const Vec2d& p) const {
     const int x = cell(p[0], 0), y = cell(p[1], 1);
     const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
-    int best = -1;
+    Location best;
     double best_min = -1e-12;
-    Vec3d best_l(0, 0, 0), l;
+    Vec3d l;
     for (int i = start_[c]; i < start_[c + 1]; ++i) {
       const Tri& t = region_.triangles[items_[i]];
       if (!barycentric(p, region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) continue;
       const double m = std::min({l[0], l[1], l[2]});
       if (m > best_min) {
         best_min = m;
-        best = items_[i];
-        best_l = l;
+        best = {items_[i], l};
       }
     }
-    if (best >= 0) return interpolate(region_, region_.triangles[best], best_l);
-    return map_to_surface(region_, p);
+    if (best.tri >= 0) return best;
+    return locate_linear(region_, p);
+  }
+
+  Vec3d map(const Vec2d& p) const {
+    const Location at = locate(p);
+    return at.tri < 0 ? Vec3d(0, 0, 0) : interpolate(region_, region_.triangles[at.tri], at.l);
   }
 
 private:
@@ -151,36 +193,40 @@ Eigen::Matrix3d minimal_rotation(const Eigen::Vector3d& a, const Eigen::Vector3d
   return Eigen::Matrix3d::Identity() + vx + vx * vx / (1 + c);
 }
 
+//! Per point of `stitched`: the unit surface normal at its scale-space
+//! position, the region's area-weighted vertex normals interpolated in the
+//! flattened triangle holding it; `fallback` where that is degenerate.
+void surface_normals_under(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
+                           const Locator& locator, const Eigen::Vector3d& fallback,
+                           std::vector<Eigen::Vector3d>& out) {
+  std::vector<Vec3d> vn(region.positions.size(), Vec3d(0, 0, 0));
+  for (const Tri& t : region.triangles) {
+    const Vec3d& a = region.positions[t[0]];
+    const Vec3d fn = (region.positions[t[1]] - a) % (region.positions[t[2]] - a);
+    for (int k = 0; k < 3; ++k) vn[t[k]] += fn;
+  }
+  for (Vec3d& v : vn) {
+    const double len = v.norm();
+    if (len > 0) v /= len;
+  }
+  out.resize(stitched.points.size());
+  for (std::size_t i = 0; i < stitched.points.size(); ++i) {
+    const Vec3d& q = stitched.points[i];
+    const auto at = locator.locate(fit.invert(Vec2d(q[0], q[1])));
+    out[i] = fallback;
+    if (at.tri < 0) continue;
+    const Tri& t = region.triangles[at.tri];
+    const Vec3d m = at.l[0] * vn[t[0]] + at.l[1] * vn[t[1]] + at.l[2] * vn[t[2]];
+    const double len = m.norm();
+    if (len > 1e-12) out[i] = Eigen::Vector3d(m[0], m[1], m[2]) / len;
+  }
+}
+
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
-  int best = -1;
-  double best_min = -1e-12;
-  Vec3d best_l(0, 0, 0), l;
-  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
-    const Tri& t = region.triangles[f];
-    if (!barycentric(uv, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l)) continue;
-    const double m = std::min({l[0], l[1], l[2]});
-    if (m > best_min) {
-      best_min = m;
-      best = static_cast<int>(f);
-      best_l = l;
-    }
-  }
-  if (best < 0) {
-    double best_d = std::numeric_limits<double>::infinity();
-    for (std::size_t f = 0; f < region.triangles.size(); ++f) {
-      const Tri& t = region.triangles[f];
-      const double d = closest_barycentric(uv, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l);
-      if (d < best_d) {
-        best_d = d;
-        best = static_cast<int>(f);
-        best_l = l;
-      }
-    }
-  }
-  if (best < 0) return Vec3d(0, 0, 0);
-  return interpolate(region, region.triangles[best], best_l);
+  const Location at = locate_linear(region, uv);
+  return at.tri < 0 ? Vec3d(0, 0, 0) : interpolate(region, region.triangles[at.tri], at.l);
 }
 
 ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
@@ -220,17 +266,19 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   }
 
   // Hard constraints: ring 1 the surface vertices, ring 2 their barycentric images.
+  const Locator locator(region);
   for (int i = 0; i < nb; ++i) {
     const Vec3d& p = region.positions[region.boundary[i]];
     x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
   }
-  {
-    const Locator locator(region);
-    for (int v : stitched.ring2) {
-      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[v][0], stitched.points[v][1])));
-      x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
-    }
+  for (int v : stitched.ring2) {
+    const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[v][0], stitched.points[v][1])));
+    x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
   }
+
+  // The surface normal under each point (DeformParams::follow_surface).
+  std::vector<Eigen::Vector3d> surface_normal;
+  if (params.follow_surface) surface_normals_under(stitched, region, fit, locator, sr.col(2).normalized(), surface_normal);
 
   // Edges of the stitched mesh (undirected, unique) -> uniform Laplacian.
   std::vector<std::uint64_t> edges;
@@ -253,6 +301,11 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     ++degree[b];
     delta[a] += x0[a] - x0[b];
     delta[b] += x0[b] - x0[a];
+  }
+
+  if (params.follow_surface) {
+    const Eigen::Vector3d axis = sr.col(2).normalized();
+    for (int i = 0; i < n; ++i) delta[i] = minimal_rotation(axis, surface_normal[i]) * delta[i];
   }
 
   // Every part of the scale must reach a constraint, or L_ff is singular there.
@@ -362,13 +415,21 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     };
     solve(delta);
 
-    // Implicit optimisation: each Laplacian coordinate follows the rotation of
-    // its vertex normal from the mapped scale to the last solve (the minimal
-    // rotation between them), then the same factorisation solves again. No
-    // isotropic scale: estimated from one-ring lengths it feeds back and
-    // overshoots.
-    std::vector<Eigen::Vector3d> n0, n1, rotated(n);
-    vertex_normals(x0, stitched.triangles, n0);
+    // Implicit optimisation (opt-in, see DeformParams::rotation_rounds): each
+    // Laplacian coordinate follows the rotation of its vertex normal from the
+    // mapped scale to the last solve (the minimal rotation between them), then
+    // the same factorisation solves again. No isotropic scale: estimated from
+    // one-ring lengths it feeds back and overshoots.
+    std::vector<Eigen::Vector3d> n0, n1, rotated;
+    if (params.rotation_rounds > 0) {
+      // The normals the Laplacian coordinates are expressed about.
+      if (params.follow_surface) {
+        n0 = surface_normal;
+      } else {
+        vertex_normals(x0, stitched.triangles, n0);
+      }
+      rotated.resize(n);
+    }
     for (int round = 0; round < params.rotation_rounds; ++round) {
       vertex_normals(x, stitched.triangles, n1);
       for (int i = 0; i < n; ++i) {

@@ -252,6 +252,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
   // Ring 2 for an inset scaled by `scale`: the mitre point of each region
   // vertex, and the cut vertices between two of them on the segment joining
   // their mitre points, each at its own abscissa along the region edge.
+  // False when a chain would run backwards (which the caps rule out; rounding aside).
   auto place_ring2 = [&](double scale) {
     for (int i = 0; i < n; ++i) {
       const Corner& k = corner[i];
@@ -266,6 +267,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
       if (j1 - j0 < 2) continue;
       const Vec2d w0 = xy(out.points[inner(j0)]), w1 = xy(out.points[inner(j1)]);
       const double t0 = (w0 - k.b) | k.dir, t1 = (w1 - k.b) | k.dir;
+      if (!(t1 > t0)) return false;
       for (int j = j0 + 1; j < j1; ++j) {
         const double t = (xy(cut.points[cut.boundary[wrap(j)]]) - k.b) | k.dir;
         const Vec2d w = w0 + ((t - t0) / (t1 - t0)) * (w1 - w0);
@@ -274,6 +276,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
         p[1] = w[1];
       }
     }
+    return true;
   };
   auto cut_faces_ok = [&] {
     for (const int fc : faces) {
@@ -325,8 +328,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
   bool cut_ok = false;
   double scale = 1;
   for (int attempt = 0; attempt <= kHalvings; ++attempt, scale *= 0.5) {
-    place_ring2(scale);
-    cut_ok = cut_faces_ok();
+    cut_ok = place_ring2(scale) && cut_faces_ok();
     if (!cut_ok) continue;
     folded = triangulate_strips();
     if (folded < 0) break;
@@ -334,7 +336,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
     out.source_face.resize(cut.triangles.size());
     if (uv) out.face_uv.resize(cut.triangles.size());
   }
-  if (!cut_ok) fail("moving the cut boundary inward inverts a cut triangle however little it moves");
+  if (!cut_ok) fail("moving the cut boundary inward inverts a cut triangle (or reverses ring 2) however little it moves");
   if (folded >= 0) {
     fail("the ring between region boundary vertices " + std::to_string(folded) + " and " +
          std::to_string((folded + 1) % n) + " folds however little the cut boundary moves inward");
