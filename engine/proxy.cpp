@@ -280,7 +280,11 @@ std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
       const double w = static_cast<double>(i) / n;
       // Exact on the side: one coordinate is copied, not interpolated.
       Vec2d p = a * (1 - w) + b * w;
-      if (a[0] == b[0]) p[0] = a[0]; else p[1] = a[1];
+      if (a[0] == b[0]) {
+        p[0] = a[0];
+      } else {
+        p[1] = a[1];
+      }
       square.push_back(p);
     }
   }

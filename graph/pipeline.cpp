@@ -103,6 +103,17 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   report.set("threads", threads);
   for (auto& [key, value] : std::get<Json::Object>(state.report.raw())) report.set(key, value);
 
+  // The report is written at the end of a run, and also when the run fails
+  // because too many regions failed (so the farm can see which and why).
+  auto finish_report = [&](const char* status, const std::string& error) {
+    state.timings.set("total", seconds_since(run_start));
+    report.set("status", status);
+    if (!error.empty()) report.set("error", error);
+    report.set("stage_seconds", state.timings);
+    report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
+    if (options.report) write_file_atomically(*options.report, report.dump());
+  };
+
   if (assembler) {
     // Post stages on the assembled mesh.
     auto assemble_start = Clock::now();
@@ -130,10 +141,13 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                              .set("failures", std::move(failure_list)));
     spdlog::info("scales: {} placed, {} failed, region phase {:.3f} s", out.scales_placed, out.scales_failed,
                  figures.seconds);
-    if (n_regions > 0 && out.scales_failed > config.max_failed_fraction * n_regions)
-      throw InternalError(std::to_string(out.scales_failed) + " of " + std::to_string(n_regions) +
-                          " regions failed, more than max_failed_fraction = " +
-                          std::to_string(config.max_failed_fraction));
+    if (n_regions > 0 && out.scales_failed > config.max_failed_fraction * n_regions) {
+      const std::string error = std::to_string(out.scales_failed) + " of " + std::to_string(n_regions) +
+                                " regions failed, more than max_failed_fraction = " +
+                                std::to_string(config.max_failed_fraction) + "; no output written";
+      finish_report("failed", error);
+      throw InternalError(error);
+    }
 
     throw_if_interrupted("validation");
     auto validate_start = Clock::now();
@@ -177,10 +191,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                  out.mesh.n_faces());
   }
 
-  state.timings.set("total", seconds_since(run_start));
-  report.set("stage_seconds", state.timings);
-  report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
-  if (options.report) write_file_atomically(*options.report, report.dump());
+  finish_report("ok", "");
   state.progress.finish();  // 100% only once the run has completed
 }
 

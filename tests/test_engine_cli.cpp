@@ -28,8 +28,7 @@ fs::path write_sphere_config(const TempDir& dir, double gamma) {
                    "mesh: builtin:sphere\n"
                    "lateral_line:\n"
                    "  polyline: [[0, -1, 0], [0.7071, -0.7071, 0], [1, 0, 0], [0.7071, 0.7071, 0], [0, 1, 0]]\n"
-                   "scales: {gamma: " + std::to_string(gamma) + "}\n"
-                   "max_failed_fraction: 1\n");  // relaxed while stitch fails on ~15-20% of regions
+                   "scales: {gamma: " + std::to_string(gamma) + "}\n");
 }
 
 //! The percentages of the ALF_PROGRESS lines in `text`, in order.

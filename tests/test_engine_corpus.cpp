@@ -4,9 +4,6 @@
 // checked with CGAL against the input: closed and manifold where the input
 // is, same components, chi = chi_input - 2 * sum of scale genera, one scale id
 // per placed region, the same boundary loops.
-//
-// max_failed_fraction is relaxed to 1 while the stitch stage still fails on
-// ~15-20% of regions; DefaultFailureBudget checks the default (0.05).
 
 #include "engine_fixtures.h"
 
@@ -32,7 +29,7 @@ struct CorpusCase {
 //! A config on one of configs/meshes with a lateral line through surface points.
 Config mesh_config(const std::string& mesh, const std::string& polyline, double gamma) {
   return test::config_from_yaml("mesh: configs/meshes/" + mesh + "\nlateral_line:\n  polyline: " + polyline +
-                                "\nscales: {gamma: " + std::to_string(gamma) + "}\nmax_failed_fraction: 1\n");
+                                "\nscales: {gamma: " + std::to_string(gamma) + "}\n");
 }
 
 const CorpusCase& corpus_case(const std::string& name) {
@@ -41,7 +38,7 @@ const CorpusCase& corpus_case(const std::string& name) {
     // configs/fish.yaml as shipped (growth region = the painted body) at gamma 4
     // instead of 1.14: ~300 scales instead of ~3,300.
     c["fish"] = {"fish", load_config(test::source_path("configs/fish.yaml"),
-                                     {"scales.gamma=4", "max_failed_fraction=1"})};
+                                     {"scales.gamma=4"})};
     c["spot"] = {"spot", mesh_config("spot.obj",
                                      "[[0.348799, -0.334989, -0.0832331], [0.3, 0.0, -0.1], [0.209701, 0.569968, -0.0807895]]",
                                      0.16)};

@@ -3,9 +3,6 @@
 // proxy, zero self-intersections with `plate` on convex shapes, identical bytes
 // for 1 and 2 threads, forced region failures falling back to their surface
 // patch, the max_failed_fraction limit, Loop subdivision, and the report.
-//
-// max_failed_fraction is relaxed to 1 in most runs while the stitch stage still
-// fails on ~15-20% of regions; DefaultFailureBudget checks the default (0.05).
 
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
@@ -28,7 +25,6 @@ namespace fs = std::filesystem;
 using test::EngineRun;
 using test::TempDir;
 
-const char* const kRelaxed = "max_failed_fraction: 1\n";  // see the file comment
 
 //! The unit sphere (convex, genus 0) with a lateral line along a quarter of the equator.
 std::string sphere_yaml(double gamma, const std::string& proxies = "{lateral: builtin:plate, other: builtin:plate}") {
@@ -83,7 +79,7 @@ protected:
     auto it = runs.find(name);
     if (it == runs.end()) {
       Cached c;
-      c.config = test::config_from_yaml(yaml + kRelaxed);
+      c.config = test::config_from_yaml(yaml);
       c.input = input_topology(c.config);
       c.run = test::run_engine(c.config, dir(), name);
       it = runs.emplace(name, std::move(c)).first;
@@ -185,7 +181,7 @@ TEST(EngineFailures, ForcedFailuresFallBackToTheirSurfacePatch) {
       throw std::runtime_error("test: forced failure of region " + std::to_string(region));
   };
   TempDir dir;
-  const Config config = test::config_from_yaml(sphere_yaml(0.3) + kRelaxed);
+  const Config config = test::config_from_yaml(sphere_yaml(0.3));
   RunOptions options;
   options.dump_regions = dir / "regions.ply";
   const EngineRun run = test::run_engine(config, dir, "forced", 2, hooks, options);
@@ -220,7 +216,8 @@ TEST(EngineFailures, EveryRegionFailedGivesTheRefinedSurface) {
   PipelineHooks hooks;
   hooks.before_region_stage = [](int, const char*) { throw std::runtime_error("test: forced failure"); };
   TempDir dir;
-  const Config config = test::config_from_yaml(sphere_yaml(0.3) + kRelaxed);
+  // Every region fails here, so the failure budget must allow it.
+  const Config config = test::config_from_yaml(sphere_yaml(0.3) + "max_failed_fraction: 1\n");
   const EngineRun run = test::run_engine(config, dir, "all_failed", 2, hooks);
   const auto& scales = run.report["scales"];
   EXPECT_EQ(scales["placed"].integer(), 0);
@@ -263,7 +260,7 @@ TEST(EngineFailures, MoreFailuresThanTheFractionIsAnInternalError) {
 
 TEST(EngineSubdivision, OneLevelStaysWatertightWithFourTimesTheFaces) {
   TempDir dir;
-  const std::string yaml = sphere_yaml(0.4) + kRelaxed;
+  const std::string yaml = sphere_yaml(0.4);
   const EngineRun base = test::run_engine(test::config_from_yaml(yaml), dir, "base");
   const EngineRun sub = test::run_engine(test::config_from_yaml(yaml + "output: {subdivision_levels: 1}\n"), dir, "sub");
   const MeshData a = read_mesh(base.output), b = read_mesh(sub.output);

@@ -193,35 +193,6 @@ Eigen::Matrix3d minimal_rotation(const Eigen::Vector3d& a, const Eigen::Vector3d
   return Eigen::Matrix3d::Identity() + vx + vx * vx / (1 + c);
 }
 
-//! Per point of `stitched`: the unit surface normal at its scale-space
-//! position, the region's area-weighted vertex normals interpolated in the
-//! flattened triangle holding it; `fallback` where that is degenerate.
-void surface_normals_under(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
-                           const Locator& locator, const Eigen::Vector3d& fallback,
-                           std::vector<Eigen::Vector3d>& out) {
-  std::vector<Vec3d> vn(region.positions.size(), Vec3d(0, 0, 0));
-  for (const Tri& t : region.triangles) {
-    const Vec3d& a = region.positions[t[0]];
-    const Vec3d fn = (region.positions[t[1]] - a) % (region.positions[t[2]] - a);
-    for (int k = 0; k < 3; ++k) vn[t[k]] += fn;
-  }
-  for (Vec3d& v : vn) {
-    const double len = v.norm();
-    if (len > 0) v /= len;
-  }
-  out.resize(stitched.points.size());
-  for (std::size_t i = 0; i < stitched.points.size(); ++i) {
-    const Vec3d& q = stitched.points[i];
-    const auto at = locator.locate(fit.invert(Vec2d(q[0], q[1])));
-    out[i] = fallback;
-    if (at.tri < 0) continue;
-    const Tri& t = region.triangles[at.tri];
-    const Vec3d m = at.l[0] * vn[t[0]] + at.l[1] * vn[t[1]] + at.l[2] * vn[t[2]];
-    const double len = m.norm();
-    if (len > 1e-12) out[i] = Eigen::Vector3d(m[0], m[1], m[2]) / len;
-  }
-}
-
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
@@ -276,10 +247,6 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
   }
 
-  // The surface normal under each point (DeformParams::follow_surface).
-  std::vector<Eigen::Vector3d> surface_normal;
-  if (params.follow_surface) surface_normals_under(stitched, region, fit, locator, sr.col(2).normalized(), surface_normal);
-
   // Edges of the stitched mesh (undirected, unique) -> uniform Laplacian.
   std::vector<std::uint64_t> edges;
   edges.reserve(3 * stitched.triangles.size());
@@ -301,11 +268,6 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     ++degree[b];
     delta[a] += x0[a] - x0[b];
     delta[b] += x0[b] - x0[a];
-  }
-
-  if (params.follow_surface) {
-    const Eigen::Vector3d axis = sr.col(2).normalized();
-    for (int i = 0; i < n; ++i) delta[i] = minimal_rotation(axis, surface_normal[i]) * delta[i];
   }
 
   // Every part of the scale must reach a constraint, or L_ff is singular there.
@@ -422,12 +384,7 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     // one-ring lengths it feeds back and overshoots.
     std::vector<Eigen::Vector3d> n0, n1, rotated;
     if (params.rotation_rounds > 0) {
-      // The normals the Laplacian coordinates are expressed about.
-      if (params.follow_surface) {
-        n0 = surface_normal;
-      } else {
-        vertex_normals(x0, stitched.triangles, n0);
-      }
+      vertex_normals(x0, stitched.triangles, n0);
       rotated.resize(n);
     }
     for (int round = 0; round < params.rotation_rounds; ++round) {

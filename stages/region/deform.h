@@ -9,29 +9,20 @@
 namespace scales {
 
 struct DeformParams {
-  //! Each Laplacian coordinate of the similarity-mapped scale is turned by
-  //! the minimal rotation from the similarity's normal to the surface normal
-  //! under it (the region's area-weighted vertex normals, interpolated in the
-  //! flattened triangle that holds the point): SCOL*04's per-vertex
-  //! transformations taken from the surface the scale is merged onto, so that
-  //! the skirt follows the surface's tangent planes across the region. Known
-  //! before the solve, so one solve does it and nothing feeds back. On the
-  //! sphere of configs/example_sphere.yaml it leaves 0 inward-facing skirt
-  //! faces where plain Laplacian editing leaves 83 (cut slivers at ring 2) and
-  //! a normal-to-normal round (below) 201, and it keeps the mapped scale exact
-  //! on planar regions (every rotation is the identity there).
-  bool follow_surface = true;
   //! Rounds of the implicit optimisation: the Laplacian coordinates are
   //! rotated by the per-vertex rotation (normal to normal) estimated from the
   //! previous solve and re-solved with the same factorisation. 0 (default):
-  //! none. A round is not worth it:
-  //! the uniform Laplacian coordinates of the proxy's irregular skirt are
-  //! mostly tangential, and where ring 2 is pinned through the foot of the
-  //! raised part the first solve tilts the faces there, so the rotated
-  //! coordinates push the skirt out of its surface by |delta| sin(tilt): on
-  //! the sphere of configs/example_sphere.yaml one round gains 1 % of height
-  //! but makes 58 self-intersecting face pairs (none without), 145 on the
-  //! built-in cylinder (none without), and costs a second solve.
+  //! plain Laplacian editing of the similarity-mapped scale (the paper's
+  //! similarity keeps its rotations small). A round does not pay: the uniform
+  //! Laplacian coordinates of the proxy's irregular skirt are mostly
+  //! tangential, and where ring 2 is pinned through the foot of the raised
+  //! part the first solve tilts the faces there, so the rotated coordinates
+  //! push the skirt out of the surface by about |delta| sin(tilt), into the
+  //! ring strips of its own and the neighbouring scales. With one round the
+  //! assembled sphere of configs/example_sphere.yaml has 31 self-intersecting
+  //! face pairs (gamma 0.15 to 0.3: 40 to 69), the built-in cylinder (gamma
+  //! 0.25) 24 and the torus (0.3) 230; with none, 0 on all of them. It gains
+  //! 1 % of height there and costs a second solve.
   int rotation_rounds = 0;
   //! membrane (default): L_ff x_f = delta_f - L_fc x_c on the free vertices.
   //! Its correction to the mapped scale is discrete-harmonic, so it obeys the
