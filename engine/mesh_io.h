@@ -50,6 +50,11 @@ std::vector<std::vector<Vec3d>> read_obj_polylines(const std::filesystem::path& 
 struct FaceAttributes {
   std::vector<int> scale_id;            //!< PLY `int scale_id`; OBJ `g scale_<id>` groups
   std::vector<std::uint8_t> proxy_id;   //!< PLY `uchar proxy_id`
+  //! Per face, the texture coordinates of its corners in the face's vertex
+  //! order, or none (`has_uv` 0: e.g. the surface outside the scales). PLY:
+  //! `list uchar float texcoord` (6 or 0 values); OBJ: `vt` and `f v/vt`.
+  std::vector<std::array<Vec2d, 3>> face_uv;
+  std::vector<char> has_uv;
 };
 
 //! Writes a mesh, format by extension (.ply binary, .obj, .off; no or another

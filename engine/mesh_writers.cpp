@@ -68,6 +68,8 @@ std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
       "\nproperty list uchar int vertex_indices\n";
   if (!attributes.scale_id.empty()) out += std::string("property int ") + kScaleIdProperty + "\n";
   if (!attributes.proxy_id.empty()) out += std::string("property uchar ") + kProxyIdProperty + "\n";
+  const bool uv = !attributes.has_uv.empty();
+  if (uv) out += "property list uchar float texcoord\n";
   out += "end_header\n";
   out.reserve(out.size() + 24 * static_cast<std::size_t>(n_vertices) + 18 * mesh.n_faces());
   for (const VertexHandle vh : mesh.vertices()) {
@@ -81,6 +83,13 @@ std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
     for (const VertexHandle vh : mesh.fv_range(fh)) append_le<std::int32_t>(out, number[vh.idx()]);
     if (!attributes.scale_id.empty()) append_le<std::int32_t>(out, attributes.scale_id[fh.idx()]);
     if (!attributes.proxy_id.empty()) append_le<std::uint8_t>(out, attributes.proxy_id[fh.idx()]);
+    if (uv) {
+      const bool has = attributes.has_uv[fh.idx()] != 0;
+      append_le<std::uint8_t>(out, has ? 6 : 0);
+      if (has)
+        for (const Vec2d& t : attributes.face_uv[fh.idx()])
+          for (int k = 0; k < 2; ++k) append_le<float>(out, static_cast<float>(t[k]));
+    }
   }
   return out;
 }
@@ -100,6 +109,25 @@ std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
     append_number(out, p[2]);
     out += '\n';
   }
+  // Texture coordinates: one `vt` per corner of each face that has them.
+  const bool uv = !attributes.has_uv.empty();
+  std::vector<int> first_vt;
+  if (uv) {
+    first_vt.assign(mesh.n_faces(), 0);
+    int next = 1;
+    for (const FaceHandle fh : mesh.faces()) {
+      if (!attributes.has_uv[fh.idx()]) continue;
+      first_vt[fh.idx()] = next;
+      next += 3;
+      for (const Vec2d& t : attributes.face_uv[fh.idx()]) {
+        out += "vt ";
+        append_number(out, t[0]);
+        out += ' ';
+        append_number(out, t[1]);
+        out += '\n';
+      }
+    }
+  }
   // One `g` line wherever the scale changes: the faces keep their order.
   bool first = true;
   int current = 0;
@@ -113,9 +141,15 @@ std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
       }
     }
     out += 'f';
+    int corner = 0;
     for (const VertexHandle vh : mesh.fv_range(fh)) {
       out += ' ';
       out += std::to_string(number[vh.idx()] + 1);
+      if (uv && attributes.has_uv[fh.idx()]) {
+        out += '/';
+        out += std::to_string(first_vt[fh.idx()] + corner);
+      }
+      ++corner;
     }
     out += '\n';
   }
@@ -190,10 +224,13 @@ void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const Fa
   const std::string name = file.string();
   const std::string extension = lower(file.extension().string());
   for (const auto& [what, size] : {std::pair<const char*, std::size_t>{kScaleIdProperty, attributes.scale_id.size()},
-                                   {kProxyIdProperty, attributes.proxy_id.size()}})
+                                   {kProxyIdProperty, attributes.proxy_id.size()},
+                                   {"has_uv", attributes.has_uv.size()}})
     if (size != 0 && size != mesh.n_faces())
       throw CannotWrite(name + ": cannot write the file: " + what + " has " + std::to_string(size) +
                         " values for " + std::to_string(mesh.n_faces()) + " faces");
+  if (attributes.face_uv.size() != attributes.has_uv.size())
+    throw CannotWrite(name + ": cannot write the file: face_uv and has_uv differ in size");
   std::string bytes;
   if (extension == ".ply") bytes = ply_bytes(mesh, attributes);
   else if (extension == ".obj") bytes = obj_bytes(mesh, attributes);

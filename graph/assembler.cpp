@@ -86,12 +86,28 @@ AssembledMesh MeshAssembler::assemble() const {
       if (patch.global_id[i] < 0) handles[next++] = mesh.add_vertex(patch.points[i]);
   }
 
-  auto add_face = [&](VertexHandle a, VertexHandle b, VertexHandle c, int scale_id, std::uint8_t proxy) {
-    if (!mesh.add_face(a, b, c).is_valid())
+  // UVs are written only when some scale carries them.
+  bool any_uv = false;
+  for (const auto& patch : patches_) any_uv = any_uv || (patch && !patch->face_uv.empty());
+  const std::array<Vec2d, 3> no_uv{};
+  auto add_face = [&](VertexHandle a, VertexHandle b, VertexHandle c, int scale_id, std::uint8_t proxy,
+                      const std::array<Vec2d, 3>* uv) {
+    const FaceHandle f = mesh.add_face(a, b, c);
+    if (!f.is_valid())
       throw InternalError("assembler: the welded mesh is not manifold at a face of region " +
                           std::to_string(scale_id));
     out.attributes.scale_id.push_back(scale_id);
     out.attributes.proxy_id.push_back(proxy);
+    if (!any_uv) return;
+    // Store the corners in the order the writers walk the face's vertices.
+    std::array<Vec2d, 3> corners = no_uv;
+    if (uv) {
+      const VertexHandle start = *mesh.fv_range(f).begin();
+      const int shift = start == a ? 0 : start == b ? 1 : 2;
+      for (int k = 0; k < 3; ++k) corners[k] = (*uv)[(k + shift) % 3];
+    }
+    out.attributes.face_uv.push_back(corners);
+    out.attributes.has_uv.push_back(uv != nullptr);
   };
 
   // 4. Faces: kept surface first (surface order), then region by region.
@@ -100,7 +116,7 @@ AssembledMesh MeshAssembler::assemble() const {
     std::array<VertexHandle, 3> v;
     int i = 0;
     for (auto fv : surface.fv_range(f)) v[i++] = handles[surface_to_out[fv.idx()]];
-    add_face(v[0], v[1], v[2], -1, 0);
+    add_face(v[0], v[1], v[2], -1, 0, nullptr);
   }
   for (int r = 0; r < n_regions; ++r) {
     if (patches_[r]) {
@@ -109,7 +125,12 @@ AssembledMesh MeshAssembler::assemble() const {
       int next = n_shared + vertex_offset[r];
       for (size_t i = 0; i < patch.points.size(); ++i)
         local[i] = patch.global_id[i] >= 0 ? handles[surface_to_out[patch.global_id[i]]] : handles[next++];
-      for (const Tri& t : patch.triangles) add_face(local[t[0]], local[t[1]], local[t[2]], r, patch.proxy_id);
+      const bool has_uv = patch.face_uv.size() == patch.triangles.size();
+      for (size_t t = 0; t < patch.triangles.size(); ++t) {
+        const Tri& tri = patch.triangles[t];
+        add_face(local[tri[0]], local[tri[1]], local[tri[2]], r, patch.proxy_id,
+                 has_uv ? &patch.face_uv[t] : nullptr);
+      }
       ++out.scales_placed;
       out.genus_added += patch.genus;
     } else {
@@ -118,7 +139,7 @@ AssembledMesh MeshAssembler::assemble() const {
         std::array<VertexHandle, 3> v;
         int i = 0;
         for (auto fv : surface.fv_range(FaceHandle(f))) v[i++] = handles[surface_to_out[fv.idx()]];
-        add_face(v[0], v[1], v[2], -1, 0);
+        add_face(v[0], v[1], v[2], -1, 0, nullptr);
       }
       ++out.scales_failed;
     }

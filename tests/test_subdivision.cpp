@@ -72,3 +72,49 @@ TEST(Subdivision, FaceAttributesFollowTheirParents) {
 
 }  // namespace
 }  // namespace scales
+
+namespace scales {
+namespace {
+
+TEST(Subdivision, UvsFollowCornersAndEdgeMidpoints) {
+  TriMesh m = make_bicone(6);
+  std::vector<Vec3d> original;
+  for (auto v : m.vertices()) original.push_back(m.point(v));
+  // UV = the original xy of each corner, on the upper faces only.
+  FaceAttributes attributes;
+  for (auto f : m.faces()) {
+    std::array<Vec2d, 3> uv;
+    int i = 0;
+    for (auto v : m.fv_range(f)) uv[i++] = Vec2d(m.point(v)[0], m.point(v)[1]);
+    attributes.face_uv.push_back(uv);
+    attributes.has_uv.push_back(centroid(m, f)[2] > 0);
+  }
+  const int n_old_vertices = static_cast<int>(m.n_vertices());
+  const int n_old_edges = static_cast<int>(m.n_edges());
+  std::vector<std::array<int, 2>> edge_ends;
+  for (auto e : m.edges())
+    edge_ends.push_back({m.from_vertex_handle(m.halfedge_handle(e, 0)).idx(),
+                         m.to_vertex_handle(m.halfedge_handle(e, 0)).idx()});
+  loop_subdivide(m, attributes, 1);
+  ASSERT_EQ(attributes.face_uv.size(), m.n_faces());
+  ASSERT_EQ(static_cast<int>(m.n_vertices()), n_old_vertices + n_old_edges);
+  int checked = 0;
+  for (auto f : m.faces()) {
+    if (!attributes.has_uv[f.idx()]) continue;
+    int i = 0;
+    for (auto v : m.fv_range(f)) {
+      const int id = v.idx();
+      const Vec3d expected = id < n_old_vertices ? original[id]
+                                                 : (original[edge_ends[id - n_old_vertices][0]] +
+                                                    original[edge_ends[id - n_old_vertices][1]]) * 0.5;
+      EXPECT_NEAR(attributes.face_uv[f.idx()][i][0], expected[0], 1e-12);
+      EXPECT_NEAR(attributes.face_uv[f.idx()][i][1], expected[1], 1e-12);
+      ++i;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 3 * 4 * 6);  // the 6 upper faces, 4 children each
+}
+
+}  // namespace
+}  // namespace scales
