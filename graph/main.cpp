@@ -14,6 +14,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <cstdio>
 #include <malloc.h>
 #include <iomanip>
@@ -144,7 +145,17 @@ int cmd_info(const InfoArgs& args) {
 
 int cmd_proxy(const ProxyArgs& args) {
   const scales::Proxy proxy = scales::make_builtin_proxy(args.name);
-  scales::write_mesh(args.output, proxy.mesh);
+  // The proxy's corner UVs go with it (PLY texcoord lists, OBJ vt).
+  scales::FaceAttributes attributes;
+  if (proxy.has_uv)
+    for (auto f : proxy.mesh.faces()) {
+      std::array<scales::Vec2d, 3> uv;
+      int i = 0;
+      for (auto h : proxy.mesh.fh_range(f)) uv[i++] = proxy.mesh.texcoord2D(h);
+      attributes.face_uv.push_back(uv);
+      attributes.has_uv.push_back(1);
+    }
+  scales::write_mesh(args.output, proxy.mesh, attributes);
   std::cout << "wrote " << args.output << ": proxy " << proxy.name << ", " << proxy.mesh.n_vertices()
             << " vertices, " << proxy.mesh.n_faces() << " faces\n";
   return 0;

@@ -2,10 +2,12 @@
 // a scale carries its corners' UVs, the kept surface carries none, and the
 // UVs of the raised part are the proxy's own planar map.
 
+#include "engine/proxy.h"
 #include "engine_fixtures.h"
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -61,6 +63,32 @@ TEST(EngineUv, ScaleFacesCarryTheProxyUvsInObjOutput) {
     in_unit += uv[0] >= 0 && uv[0] <= 1 && uv[1] >= 0 && uv[1] <= 1;
   }
   EXPECT_GT(in_unit, static_cast<int>(uvs.size()) / 2);
+}
+
+}  // namespace
+}  // namespace scales
+
+namespace scales {
+namespace {
+
+TEST(EngineUv, ProxyCommandWritesTheProxyUvs) {
+  test::TempDir dir;
+  const auto file = dir / "plate.obj";
+  const std::string command = std::string(SCALES_BINARY) + " proxy plate -o " + file.string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  std::ifstream in(file);
+  std::string line;
+  int vt = 0, faces = 0, faces_with_uv = 0;
+  while (std::getline(in, line)) {
+    vt += line.rfind("vt ", 0) == 0;
+    if (line.rfind("f ", 0) == 0) {
+      ++faces;
+      faces_with_uv += line.find('/') != std::string::npos;
+    }
+  }
+  EXPECT_EQ(faces, static_cast<int>(make_builtin_proxy("plate").mesh.n_faces()));
+  EXPECT_EQ(faces_with_uv, faces);
+  EXPECT_EQ(vt, 3 * faces);
 }
 
 }  // namespace

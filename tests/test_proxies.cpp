@@ -7,6 +7,7 @@
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
 #include "engine/proxy.h"
+#include "engine/cgal_point_map.h"
 #include "helpers.h"
 #include "region_fixtures.h"
 #include "stages/region/fit.h"
@@ -32,18 +33,6 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 constexpr double kSafety = 0.05;
-
-struct PointMap {
-  using key_type = boost::graph_traits<TriMesh>::vertex_descriptor;
-  using value_type = Kernel::Point_3;
-  using reference = Kernel::Point_3;
-  using category = boost::readable_property_map_tag;
-  const TriMesh* mesh = nullptr;
-  friend Kernel::Point_3 get(const PointMap& map, key_type v) {
-    const Vec3d& p = map.mesh->point(v);
-    return {p[0], p[1], p[2]};
-  }
-};
 
 int boundary_loop_count(const TriMesh& mesh) {
   std::vector<char> seen(mesh.n_halfedges(), 0);
@@ -267,7 +256,7 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     }
 
     EXPECT_FALSE(CGAL::Polygon_mesh_processing::does_self_intersect(
-        mesh, CGAL::parameters::vertex_point_map(PointMap{&mesh}).geom_traits(Kernel())));
+        mesh, CGAL::parameters::vertex_point_map(CgalPointMap{&mesh}).geom_traits(Kernel())));
 
     // Deterministic.
     const Proxy again = make_builtin_proxy(name);
