@@ -187,6 +187,17 @@ void sites_stage(RunState& state) {
                                 .set("total", state.sites.size()));
 }
 
+HeldVertices lateral_held_vertices(const RunState& state) {
+  HeldVertices held;
+  for (const LateralLine& line : state.lines) {
+    std::vector<Vec3d> directions;
+    const std::vector<int> vertices = nearest_vertices(*state.query, line, &directions);
+    held.vertices.insert(held.vertices.end(), vertices.begin(), vertices.end());
+    held.directions.insert(held.directions.end(), directions.begin(), directions.end());
+  }
+  return held;
+}
+
 void field_stage(RunState& state) {
   const Config& config = state.config;
   // Level 1: on the Delaunay graph of the sites (dual of the restricted Voronoi diagram).
@@ -195,16 +206,9 @@ void field_stage(RunState& state) {
   const FieldResult level1 = smooth_site_directions(state.sites, graph, field_params(config, config.field.site_iterations));
 
   // Level 2: propagated to the surface vertices by region, lateral-line vertices held.
-  std::vector<int> held;
-  std::vector<Vec3d> held_directions;
-  for (const LateralLine& line : state.lines) {
-    std::vector<Vec3d> directions;
-    const std::vector<int> vertices = nearest_vertices(*state.query, line, &directions);
-    held.insert(held.end(), vertices.begin(), vertices.end());
-    held_directions.insert(held_directions.end(), directions.begin(), directions.end());
-  }
-  state.field = smooth_surface_field(state.surface, coloring.site, state.sites, held,
-                                     field_params(config, config.field.surface_iterations), held_directions);
+  const HeldVertices held = lateral_held_vertices(state);
+  state.field = smooth_surface_field(state.surface, coloring.site, state.sites, held.vertices,
+                                     field_params(config, config.field.surface_iterations), held.directions);
 
   // Every site's o_x now comes from the field (lateral sites keep theirs).
   for (Site& site : state.sites) {
@@ -225,7 +229,7 @@ void field_stage(RunState& state) {
                                 .set("surface_converged", state.field.converged)
                                 .set("surface_energy_before", state.field.energy_before)
                                 .set("surface_energy_after", state.field.energy_after)
-                                .set("held_vertices", held.size()));
+                                .set("held_vertices", held.vertices.size()));
 }
 
 void cvt_stage(RunState& state) {
@@ -274,6 +278,15 @@ void regions_stage(RunState& state) {
                                   .set("repaired_handles", result.bad_euler)
                                   .set("faces_reassigned", result.faces_reassigned)
                                   .set("empty_sites_dropped", result.empty_dropped));
+}
+
+void run_squamation(RunState& state) {
+  load_stage(state);
+  growth_stage(state);
+  sites_stage(state);
+  field_stage(state);
+  cvt_stage(state);
+  regions_stage(state);
 }
 
 }  // namespace scales

@@ -65,4 +65,16 @@ void field_stage(RunState& state);
 void cvt_stage(RunState& state);
 void regions_stage(RunState& state);
 
+//! The six barrier stages in order, outside the graph: the squamation of the
+//! config, for tests and benchmarks that inspect or time what they hand on.
+void run_squamation(RunState& state);
+
+//! The surface vertices held by the second level of the field (paper 3.2):
+//! those nearest to every lateral line, with the line's direction at each.
+struct HeldVertices {
+  std::vector<int> vertices;
+  std::vector<Vec3d> directions;
+};
+HeldVertices lateral_held_vertices(const RunState& state);
+
 }  // namespace scales

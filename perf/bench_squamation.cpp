@@ -132,19 +132,12 @@ void BM_FieldParts(benchmark::State& bench) {
     level1 = smooth_site_directions(sites, graph, site_params);
     level1_s += seconds_since(t);
     t = Clock::now();
-    std::vector<int> held;
-    std::vector<Vec3d> held_directions;
-    for (const LateralLine& line : state.lines) {
-      std::vector<Vec3d> directions;
-      const std::vector<int> vertices = nearest_vertices(*state.query, line, &directions);
-      held.insert(held.end(), vertices.begin(), vertices.end());
-      held_directions.insert(held_directions.end(), directions.begin(), directions.end());
-    }
+    const HeldVertices held = lateral_held_vertices(state);
     held_s += seconds_since(t);
     t = Clock::now();
     FieldParams surface_params = site_params;
     surface_params.iterations = config.field.surface_iterations;
-    level2 = smooth_surface_field(state.surface, coloring.site, sites, held, surface_params, held_directions);
+    level2 = smooth_surface_field(state.surface, coloring.site, sites, held.vertices, surface_params, held.directions);
     level2_s += seconds_since(t);
     bench.SetIterationTime(seconds_since(start));
   }

@@ -13,16 +13,6 @@
 namespace scales {
 namespace {
 
-RunState& squamate(RunState& state) {
-  load_stage(state);
-  growth_stage(state);
-  sites_stage(state);
-  field_stage(state);
-  cvt_stage(state);
-  regions_stage(state);
-  return state;
-}
-
 //! Mean distance from each site to its nearest other site (brute force: a check, not the engine's grid).
 double mean_nearest_neighbour(const std::vector<Site>& sites) {
   double sum = 0;
@@ -65,7 +55,7 @@ TEST_P(SquamationShapes, SitesAreGammaApartAndRegionsMostlyHexagons) {
   RunOptions options;
   PipelineHooks hooks;
   RunState state(config, options, hooks);
-  squamate(state);
+  run_squamation(state);
 
   const double mean = mean_nearest_neighbour(state.sites);
   EXPECT_NEAR(mean, c.gamma, 0.10 * c.gamma) << c.name << ": mean nearest-neighbour distance";

@@ -300,12 +300,7 @@ struct RealRun {
   explicit RealRun(const std::string& config_file) : config(load_config(test::source_path(config_file))) {
     options.progress = false;
     state = std::make_unique<RunState>(config, options, hooks);
-    load_stage(*state);
-    growth_stage(*state);
-    sites_stage(*state);
-    field_stage(*state);
-    cvt_stage(*state);
-    regions_stage(*state);
+    run_squamation(*state);
   }
 };
 

@@ -205,12 +205,7 @@ TEST(Synthesis, SphereSquamationIsFreeOfSelfIntersections) {
   options.progress = false;
   const PipelineHooks hooks;
   RunState state(config, options, hooks);
-  load_stage(state);
-  growth_stage(state);
-  sites_stage(state);
-  field_stage(state);
-  cvt_stage(state);
-  regions_stage(state);
+  run_squamation(state);
   const Regions& regions = state.regions;
   const int n = static_cast<int>(regions.regions.size());
   ASSERT_GT(n, 250);
