@@ -7,6 +7,10 @@
 #include "engine/errors.h"
 #include "engine/mesh_io.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -35,15 +39,6 @@ void append_number(std::string& out, double value) {
   out.append(buffer, result.ptr);
 }
 
-template <class T>
-void append_le(std::string& out, T value) {
-  char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big)
-    for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
-  out.append(bytes, sizeof(T));
-}
-
 //! Vertex numbers 0..n-1 over the live (not deleted) vertices.
 std::vector<int> vertex_numbers(const TriMesh& mesh, int& count) {
   std::vector<int> number(mesh.n_vertices(), -1);
@@ -58,39 +53,77 @@ int live_faces(const TriMesh& mesh) {
   return count;
 }
 
+//! Stores `value` little-endian at `out` (a fixed-size record field).
+template <class T>
+char* store_le(char* out, T value) {
+  std::memcpy(out, &value, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(out, out + sizeof(T));
+  return out + sizeof(T);
+}
+
+//! Binary PLY. Every vertex and face record has a size known in advance, so
+//! the records are stored at prefix-summed offsets in parallel: millions of
+//! scale faces are written in a fraction of the time of a serial append.
 std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
   int n_vertices = 0;
   const std::vector<int> number = vertex_numbers(mesh, n_vertices);
-  std::string out =
+  std::vector<VertexHandle> vertices;
+  vertices.reserve(n_vertices);
+  for (const VertexHandle vh : mesh.vertices()) vertices.push_back(vh);
+  std::vector<FaceHandle> faces;
+  faces.reserve(mesh.n_faces());
+  for (const FaceHandle fh : mesh.faces()) faces.push_back(fh);
+
+  std::string header =
       "ply\nformat binary_little_endian 1.0\ncomment written by scales\nelement vertex " +
       std::to_string(n_vertices) +
-      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(live_faces(mesh)) +
+      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(faces.size()) +
       "\nproperty list uchar int vertex_indices\n";
-  if (!attributes.scale_id.empty()) out += std::string("property int ") + kScaleIdProperty + "\n";
-  if (!attributes.proxy_id.empty()) out += std::string("property uchar ") + kProxyIdProperty + "\n";
+  const bool scale_ids = !attributes.scale_id.empty(), proxy_ids = !attributes.proxy_id.empty();
+  if (scale_ids) header += std::string("property int ") + kScaleIdProperty + "\n";
+  if (proxy_ids) header += std::string("property uchar ") + kProxyIdProperty + "\n";
   const bool uv = !attributes.has_uv.empty();
-  if (uv) out += "property list uchar float texcoord\n";
-  out += "end_header\n";
-  out.reserve(out.size() + 24 * static_cast<std::size_t>(n_vertices) + 18 * mesh.n_faces());
-  for (const VertexHandle vh : mesh.vertices()) {
-    const Vec3d& p = mesh.point(vh);
-    for (int k = 0; k < 3; ++k) append_le<double>(out, p[k]);
+  if (uv) header += "property list uchar float texcoord\n";
+  header += "end_header\n";
+
+  // Offsets of the face records (their size varies with valence and UVs).
+  std::vector<std::size_t> face_offset(faces.size() + 1, 0);
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    std::size_t size = 1 + 4 * mesh.valence(faces[i]) + (scale_ids ? 4 : 0) + (proxy_ids ? 1 : 0);
+    if (uv) size += 1 + (attributes.has_uv[faces[i].idx()] ? 6 * sizeof(float) : 0);
+    face_offset[i + 1] = face_offset[i] + size;
   }
-  for (const FaceHandle fh : mesh.faces()) {
-    int valence = 0;
-    for ([[maybe_unused]] const VertexHandle vh : mesh.fv_range(fh)) ++valence;
-    append_le<std::uint8_t>(out, static_cast<std::uint8_t>(valence));
-    for (const VertexHandle vh : mesh.fv_range(fh)) append_le<std::int32_t>(out, number[vh.idx()]);
-    if (!attributes.scale_id.empty()) append_le<std::int32_t>(out, attributes.scale_id[fh.idx()]);
-    if (!attributes.proxy_id.empty()) append_le<std::uint8_t>(out, attributes.proxy_id[fh.idx()]);
-    if (uv) {
-      const bool has = attributes.has_uv[fh.idx()] != 0;
-      append_le<std::uint8_t>(out, has ? 6 : 0);
-      if (has)
-        for (const Vec2d& t : attributes.face_uv[fh.idx()])
-          for (int k = 0; k < 2; ++k) append_le<float>(out, static_cast<float>(t[k]));
+  const std::size_t vertex_bytes = 3 * sizeof(double) * vertices.size();
+  std::string out(header.size() + vertex_bytes + face_offset.back(), '\0');
+  std::memcpy(out.data(), header.data(), header.size());
+  char* const vertex_block = out.data() + header.size();
+  char* const face_block = vertex_block + vertex_bytes;
+
+  constexpr std::size_t kGrain = 8192;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices.size(), kGrain), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const Vec3d& p = mesh.point(vertices[i]);
+      char* at = vertex_block + 3 * sizeof(double) * i;
+      for (int k = 0; k < 3; ++k) at = store_le<double>(at, p[k]);
     }
-  }
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faces.size(), kGrain), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const FaceHandle fh = faces[i];
+      char* at = face_block + face_offset[i];
+      at = store_le<std::uint8_t>(at, static_cast<std::uint8_t>(mesh.valence(fh)));
+      for (const VertexHandle vh : mesh.fv_range(fh)) at = store_le<std::int32_t>(at, number[vh.idx()]);
+      if (scale_ids) at = store_le<std::int32_t>(at, attributes.scale_id[fh.idx()]);
+      if (proxy_ids) at = store_le<std::uint8_t>(at, attributes.proxy_id[fh.idx()]);
+      if (uv) {
+        const bool has = attributes.has_uv[fh.idx()] != 0;
+        at = store_le<std::uint8_t>(at, has ? 6 : 0);
+        if (has)
+          for (const Vec2d& t : attributes.face_uv[fh.idx()])
+            for (int k = 0; k < 2; ++k) at = store_le<float>(at, static_cast<float>(t[k]));
+      }
+    }
+  });
   return out;
 }
 

@@ -1,7 +1,10 @@
 #include "graph/assembler.h"
 
 #include "engine/errors.h"
+#include "engine/mesh_builder.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <string>
 
@@ -33,6 +36,31 @@ std::vector<RegionFailure> MeshAssembler::failures() const {
   return out;
 }
 
+const ScalePatch* MeshAssembler::patch(int region) const {
+  if (region < 0 || region >= static_cast<int>(patches_.size()))
+    throw InternalError("assembler: no region " + std::to_string(region));
+  return patches_[region] ? &*patches_[region] : nullptr;
+}
+
+void MeshAssembler::replace(ScalePatch patch) {
+  const int id = patch.region_id;
+  if (id < 0 || id >= static_cast<int>(patches_.size()) || !patches_[id])
+    throw InternalError("assembler: no scale to replace in region " + std::to_string(id));
+  const ScalePatch& old = *patches_[id];
+  if (patch.triangles != old.triangles || patch.global_id != old.global_id || patch.points.size() != old.points.size())
+    throw InternalError("assembler: the replacement scale of region " + std::to_string(id) +
+                        " has another topology");
+  patches_[id] = std::move(patch);
+}
+
+void MeshAssembler::fall_back(RegionFailure failure) {
+  const int id = failure.region_id;
+  if (id < 0 || id >= static_cast<int>(patches_.size()) || !patches_[id])
+    throw InternalError("assembler: no scale to take back in region " + std::to_string(id));
+  patches_[id].reset();
+  failures_[id] = std::move(failure);
+}
+
 AssembledMesh MeshAssembler::assemble() const {
   const TriMesh& surface = regions_.surface;
   const int n_regions = static_cast<int>(regions_.regions.size());
@@ -62,86 +90,101 @@ AssembledMesh MeshAssembler::assemble() const {
     if (id == 0) id = n_out_vertices++;
   const int n_shared = n_out_vertices;
 
-  // 3. Offsets of each scale's own vertices, by a prefix sum in region order.
-  std::vector<int> vertex_offset(n_regions + 1, 0);
-  for (int r = 0; r < n_regions; ++r) {
-    int own = 0;
-    if (patches_[r])
-      for (int g : patches_[r]->global_id) own += g < 0;
-    vertex_offset[r + 1] = vertex_offset[r] + own;
-  }
-  n_out_vertices += vertex_offset[n_regions];
-
+  // 3. Where each region's own vertices and faces go: prefix sums in region
+  //    order, after the shared vertices and after the surface kept outside the
+  //    growth region. Every region then writes its own ranges, in parallel.
+  std::vector<int> outside_faces;
+  for (auto f : surface.faces())
+    if (regions_.face_region[f.idx()] < 0) outside_faces.push_back(f.idx());
+  std::vector<int> vertex_offset(n_regions + 1, n_shared);
+  std::vector<int> face_offset(n_regions + 1, static_cast<int>(outside_faces.size()));
   AssembledMesh out;
-  TriMesh& mesh = out.mesh;
-  mesh.reserve(n_out_vertices, 3 * n_out_vertices, 2 * n_out_vertices);
-  std::vector<VertexHandle> handles(n_out_vertices);
-  for (int v = 0; v < n_surface_vertices; ++v)
-    if (surface_to_out[v] >= 0) handles[surface_to_out[v]] = mesh.add_vertex(surface.point(VertexHandle(v)));
   for (int r = 0; r < n_regions; ++r) {
-    if (!patches_[r]) continue;
-    const ScalePatch& patch = *patches_[r];
-    int next = n_shared + vertex_offset[r];
-    for (size_t i = 0; i < patch.points.size(); ++i)
-      if (patch.global_id[i] < 0) handles[next++] = mesh.add_vertex(patch.points[i]);
+    int own = 0, faces = 0;
+    if (patches_[r]) {
+      for (int g : patches_[r]->global_id) own += g < 0;
+      faces = static_cast<int>(patches_[r]->triangles.size());
+      ++out.scales_placed;
+      out.genus_added += patches_[r]->genus;
+    } else {
+      faces = static_cast<int>(regions_.regions[r].faces.size());  // fallback: its surface patch
+      ++out.scales_failed;
+    }
+    vertex_offset[r + 1] = vertex_offset[r] + own;
+    face_offset[r + 1] = face_offset[r] + faces;
   }
+  n_out_vertices = vertex_offset[n_regions];
+  const int n_out_faces = face_offset[n_regions];
 
   // UVs are written only when some scale carries them.
   bool any_uv = false;
   for (const auto& patch : patches_) any_uv = any_uv || (patch && !patch->face_uv.empty());
-  const std::array<Vec2d, 3> no_uv{};
-  auto add_face = [&](VertexHandle a, VertexHandle b, VertexHandle c, int scale_id, std::uint8_t proxy,
-                      const std::array<Vec2d, 3>* uv) {
-    const FaceHandle f = mesh.add_face(a, b, c);
-    if (!f.is_valid())
-      throw InternalError("assembler: the welded mesh is not manifold at a face of region " +
-                          std::to_string(scale_id));
-    out.attributes.scale_id.push_back(scale_id);
-    out.attributes.proxy_id.push_back(proxy);
-    if (!any_uv) return;
-    // Store the corners in the order the writers walk the face's vertices.
-    std::array<Vec2d, 3> corners = no_uv;
-    if (uv) {
-      const VertexHandle start = *mesh.fv_range(f).begin();
-      const int shift = start == a ? 0 : start == b ? 1 : 2;
-      for (int k = 0; k < 3; ++k) corners[k] = (*uv)[(k + shift) % 3];
-    }
-    out.attributes.face_uv.push_back(corners);
-    out.attributes.has_uv.push_back(uv != nullptr);
-  };
-
-  // 4. Faces: kept surface first (surface order), then region by region.
-  for (auto f : surface.faces()) {
-    if (regions_.face_region[f.idx()] >= 0) continue;
-    std::array<VertexHandle, 3> v;
-    int i = 0;
-    for (auto fv : surface.fv_range(f)) v[i++] = handles[surface_to_out[fv.idx()]];
-    add_face(v[0], v[1], v[2], -1, 0, nullptr);
+  FaceAttributes& attributes = out.attributes;
+  attributes.scale_id.assign(n_out_faces, -1);
+  attributes.proxy_id.assign(n_out_faces, 0);
+  if (any_uv) {
+    attributes.face_uv.assign(n_out_faces, std::array<Vec2d, 3>{});
+    attributes.has_uv.assign(n_out_faces, 0);
   }
-  for (int r = 0; r < n_regions; ++r) {
-    if (patches_[r]) {
+
+  std::vector<Vec3d> points(n_out_vertices);
+  std::vector<std::array<int, 3>> triangles(n_out_faces);
+  for (int v = 0; v < n_surface_vertices; ++v)
+    if (surface_to_out[v] >= 0) points[surface_to_out[v]] = surface.point(VertexHandle(v));
+  auto surface_triangle = [&](int f) {
+    std::array<int, 3> t;
+    int i = 0;
+    for (auto fv : surface.fv_range(FaceHandle(f))) t[i++] = surface_to_out[fv.idx()];
+    return t;
+  };
+  // 4. Faces: kept surface first (surface order), then region by region.
+  for (size_t i = 0; i < outside_faces.size(); ++i) triangles[i] = surface_triangle(outside_faces[i]);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n_regions, 16), [&](const tbb::blocked_range<int>& range) {
+    std::vector<int> local;
+    for (int r = range.begin(); r != range.end(); ++r) {
+      int face = face_offset[r];
+      if (!patches_[r]) {
+        for (int f : regions_.regions[r].faces) triangles[face++] = surface_triangle(f);
+        continue;
+      }
       const ScalePatch& patch = *patches_[r];
-      std::vector<VertexHandle> local(patch.points.size());
-      int next = n_shared + vertex_offset[r];
-      for (size_t i = 0; i < patch.points.size(); ++i)
-        local[i] = patch.global_id[i] >= 0 ? handles[surface_to_out[patch.global_id[i]]] : handles[next++];
+      local.resize(patch.points.size());
+      int next = vertex_offset[r];
+      for (size_t i = 0; i < patch.points.size(); ++i) {
+        if (patch.global_id[i] >= 0) {
+          local[i] = surface_to_out[patch.global_id[i]];
+        } else {
+          points[next] = patch.points[i];
+          local[i] = next++;
+        }
+      }
       const bool has_uv = patch.face_uv.size() == patch.triangles.size();
-      for (size_t t = 0; t < patch.triangles.size(); ++t) {
+      for (size_t t = 0; t < patch.triangles.size(); ++t, ++face) {
         const Tri& tri = patch.triangles[t];
-        add_face(local[tri[0]], local[tri[1]], local[tri[2]], r, patch.proxy_id,
-                 has_uv ? &patch.face_uv[t] : nullptr);
+        triangles[face] = {local[tri[0]], local[tri[1]], local[tri[2]]};
+        attributes.scale_id[face] = r;
+        attributes.proxy_id[face] = patch.proxy_id;
+        if (any_uv && has_uv) {
+          attributes.face_uv[face] = patch.face_uv[t];  // the face circulates its corners in this order
+          attributes.has_uv[face] = 1;
+        }
       }
-      ++out.scales_placed;
-      out.genus_added += patch.genus;
-    } else {
-      // Fallback: the region keeps its surface patch, so the output stays watertight.
-      for (int f : regions_.regions[r].faces) {
-        std::array<VertexHandle, 3> v;
-        int i = 0;
-        for (auto fv : surface.fv_range(FaceHandle(f))) v[i++] = handles[surface_to_out[fv.idx()]];
-        add_face(v[0], v[1], v[2], -1, 0, nullptr);
-      }
-      ++out.scales_failed;
+    }
+  });
+
+  // 5. Connectivity. The direct builder declines what is not an oriented
+  //    2-manifold; add_face then either finds the first face it cannot add, or
+  //    builds what it can represent (a pinched vertex), which validation reports.
+  if (!build_trimesh(points, triangles, out.mesh)) {
+    TriMesh& mesh = out.mesh;
+    mesh.clear();
+    for (const Vec3d& p : points) mesh.add_vertex(p);
+    for (int f = 0; f < n_out_faces; ++f) {
+      const auto& t = triangles[f];
+      if (!mesh.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2])).is_valid())
+        throw InternalError("assembler: the welded mesh is not manifold at a face of " +
+                            (attributes.scale_id[f] >= 0 ? "the scale of region " + std::to_string(attributes.scale_id[f])
+                                                         : std::string("the kept surface")));
     }
   }
   return out;

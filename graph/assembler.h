@@ -43,6 +43,18 @@ public:
   //! The failures, ordered by region id.
   std::vector<RegionFailure> failures() const;
 
+  //! Region `region`'s scale, or nullptr when it keeps its surface patch.
+  const ScalePatch* patch(int region) const;
+  //! Replaces a placed scale by one of identical topology (same triangles and
+  //! weld ids, new positions): the resolution of intersections lowers scales
+  //! this way. Thread-safe for distinct region ids.
+  //! \throw InternalError when the region has no scale or the topology differs.
+  void replace(ScalePatch patch);
+  //! Takes a placed scale back: the region keeps its surface patch and is
+  //! listed among the failures with `failure`'s stage and reason.
+  //! Thread-safe for distinct region ids.
+  void fall_back(RegionFailure failure);
+
 private:
   const Regions& regions_;
   std::vector<std::optional<ScalePatch>> patches_;
