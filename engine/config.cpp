@@ -8,6 +8,7 @@
 
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
+#include "engine/expression.h"
 #include "engine/proxy.h"
 
 #include <yaml-cpp/yaml.h>
@@ -368,15 +369,17 @@ private:
 
   void parse_root(const YAML::Node& root, Config& config) const {
     check_keys(root, "", {"mesh", "mesh_params", "growth_region", "lateral_line", "lateral_lines", "scales",
-                          "proxies", "field", "cvt", "output", "max_failed_fraction", "threads", "seed"});
+                          "proxies", "field", "cvt", "output", "resolve", "validation", "max_failed_fraction", "threads",
+                          "seed"});
     parse_mesh(root, config.mesh);
     if (const auto node = find(root, "growth_region")) parse_growth_region(*node, config.mesh, config.growth_region);
     parse_lateral_lines(root, config.lateral_lines);
     if (const auto node = find(root, "scales")) {
       expect_map(*node, "scales");
-      check_keys(*node, "scales", {"gamma", "alpha"});
+      check_keys(*node, "scales", {"gamma", "alpha", "sizing"});
       config.gamma = number_in(*node, "scales", "gamma", config.gamma, [](double v) { return v > 0; }, "must be > 0");
       config.alpha = number_in(*node, "scales", "alpha", config.alpha, [](double v) { return v >= 0; }, "must be >= 0");
+      if (const auto sizing = find(*node, "sizing")) parse_sizing(*sizing, config.mesh, config.sizing);
     }
     if (const auto node = find(root, "proxies")) parse_proxies(*node, config.proxies);
     if (const auto node = find(root, "field")) {
@@ -396,6 +399,28 @@ private:
       c.edge_length = number_in(*node, "cvt", "edge_length", c.edge_length,
                                 [](double v) { return v > 0 && v <= 1; }, "must be in (0, 1]");
     }
+    if (const auto node = find(root, "resolve")) {
+      expect_map(*node, "resolve");
+      check_keys(*node, "resolve", {"enabled", "max_rounds", "height_factor"});
+      auto& r = config.resolve;
+      if (const auto enabled = find(*node, "enabled")) r.enabled = boolean(*enabled, "resolve.enabled");
+      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds, 0, 64);
+      r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor,
+                                  [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
+    }
+    if (const auto node = find(root, "validation")) {
+      expect_map(*node, "validation");
+      check_keys(*node, "validation", {"self_intersections"});
+      if (const auto mode = find(*node, "self_intersections")) {
+        using Mode = ValidationSpec::SelfIntersections;
+        const std::string name = string(*mode, "validation.self_intersections");
+        const std::vector<std::string> names{"neighbours", "full", "off"};
+        const auto it = std::find(names.begin(), names.end(), name);
+        if (it == names.end())
+          fail(*mode, "validation.self_intersections", "unknown mode '" + name + "'" + suggestion(name, names));
+        config.validation.self_intersections = static_cast<Mode>(it - names.begin());
+      }
+    }
     if (const auto node = find(root, "output")) parse_output(*node, config.output);
     else config.output.path = resolve(config.output.path.string());
     config.max_failed_fraction = number_in(root, "", "max_failed_fraction", config.max_failed_fraction,
@@ -406,6 +431,93 @@ private:
       if (!node->IsScalar() || !parse_integer(node->Scalar(), seed))
         fail(*node, "seed", "expected an integer in 0..2^64-1 (got " + describe(*node) + ")");
       config.seed = seed;
+    }
+  }
+
+  //! scales.sizing (paper section 6): kind-specific keys like growth_region.
+  void parse_sizing(const YAML::Node& node, const MeshSpec& mesh, SizingSpec& sizing) const {
+    using Kind = SizingSpec::Kind;
+    const std::string path = "scales.sizing";
+    expect_map(node, path);
+    check_keys(node, path, {"kind", "file", "property", "from", "to", "expression", "min", "max"});
+    struct KindInfo {
+      std::string name;
+      Kind kind;
+      std::vector<std::string> keys;
+    };
+    static const std::vector<KindInfo> kinds{
+        {"none", Kind::none, {}},
+        {"vertex_attribute", Kind::vertex_attribute, {"file", "property"}},
+        {"lateral_distance", Kind::lateral_distance, {"from", "to"}},
+        {"expression", Kind::expression, {"expression"}},
+    };
+    const KindInfo* info = &kinds.front();
+    if (const auto kind = find(node, "kind")) {
+      const std::string name = string(*kind, path + ".kind");
+      const auto it = std::find_if(kinds.begin(), kinds.end(), [&](const KindInfo& k) { return k.name == name; });
+      if (it == kinds.end()) {
+        std::vector<std::string> names;
+        for (const auto& k : kinds) names.push_back(k.name);
+        fail(*kind, path + ".kind", "unknown kind '" + name + "'" + suggestion(name, names));
+      }
+      info = &*it;
+    }
+    sizing.kind = info->kind;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (key == "kind" || key == "min" || key == "max" || it->second.IsNull()) continue;
+      if (std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
+        fail(it->first, key_path(path, key), "not used by kind " + info->name);
+    }
+    auto required = [&](const char* key) {
+      const auto value = find(node, key);
+      if (!value) fail(node, key_path(path, key), std::string("required with kind ") + info->name);
+      return *value;
+    };
+    auto positive = [](double v) { return v > 0; };
+    sizing.min = number_in(node, path, "min", sizing.min, positive, "must be > 0");
+    sizing.max = number_in(node, path, "max", sizing.max, positive, "must be > 0");
+    if (sizing.min > sizing.max) {
+      const auto hi = find(node, "max");
+      const auto lo = find(node, "min");
+      if (hi) require(false, *hi, path + ".max", "must be >= scales.sizing.min = " + (lo ? lo->Scalar() : "0.1"));
+      require(false, *lo, path + ".min", "must be <= scales.sizing.max = 10");
+    }
+    switch (sizing.kind) {
+      case Kind::none: break;
+      case Kind::vertex_attribute: {
+        if (const auto property = find(node, "property")) sizing.property = string(*property, path + ".property");
+        if (const auto file = find(node, "file")) {
+          sizing.file = input_file(*file, path + ".file");
+        } else if (mesh.is_builtin()) {
+          fail(node, path + ".file", "required with kind vertex_attribute and a built-in mesh");
+        }
+        const fs::path& source = sizing.file.empty() ? mesh.path : sizing.file;
+        if (lower(source.extension().string()) != ".ply") {
+          const auto file = find(node, "file");
+          fail(file ? *file : node, path + ".file",
+               "kind vertex_attribute needs a PLY file with vertex properties (got " + source.string() + ")");
+        }
+        break;
+      }
+      case Kind::lateral_distance: {
+        const YAML::Node from = required("from"), to = required("to");
+        sizing.from = number(from, path + ".from");
+        require(sizing.from > 0, from, path + ".from", "must be > 0");
+        sizing.to = number(to, path + ".to");
+        require(sizing.to > 0, to, path + ".to", "must be > 0");
+        break;
+      }
+      case Kind::expression: {
+        const YAML::Node text = required("expression");
+        sizing.expression = string(text, path + ".expression");
+        try {
+          Expression compiled(sizing.expression);
+        } catch (const ExpressionError& e) {
+          fail(text, path + ".expression", std::string(e.what()) + " in '" + sizing.expression + "'");
+        }
+        break;
+      }
     }
   }
 

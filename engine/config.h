@@ -82,6 +82,20 @@ struct FieldSpec {
   double tolerance = 1e-6;       //!< max change of a direction per step
 };
 
+//! The sizing field of paper section 6 (`scales.sizing`): a factor f(p) > 0
+//! of the local scale spacing gamma * f(p), which grades the spawning and
+//! weights the CVT so that scales change size over the surface.
+struct SizingSpec {
+  enum class Kind { none, vertex_attribute, lateral_distance, expression };
+  Kind kind = Kind::none;
+  std::filesystem::path file;       //!< vertex_attribute: a PLY; empty = the mesh file itself
+  std::string property = "size";    //!< vertex_attribute: the PLY vertex property
+  double from = 1, to = 1;          //!< lateral_distance: the factor at the line's start and end
+  std::string expression;           //!< expression: in x, y, z, t (engine/expression.h)
+  double min = 0.1, max = 10;       //!< the factor is clamped to [min, max]
+  bool active() const { return kind != Kind::none; }
+};
+
 struct CvtSpec {
   int iterations = 30;
   double tolerance = 1e-4;       //!< relative energy change that stops Lloyd
@@ -93,6 +107,24 @@ struct OutputSpec {
   int subdivision_levels = 0;                 //!< Loop subdivision of the result (paper Fig. 1)
 };
 
+//! Resolution of intersections between scales (paper section 5's limit,
+//! graph/resolve_intersections.h): rounds that lower every scale in an
+//! intersecting pair and synthesise it again.
+struct ResolveSpec {
+  bool enabled = true;
+  int max_rounds = 8;          //!< lowering rounds; scales still intersecting then keep their surface patch
+  double height_factor = 0.75; //!< a lowered scale's height is multiplied by this each round
+};
+
+//! What the run's validation checks (the report's validation section).
+struct ValidationSpec {
+  //! neighbours: the per-scale detection's count after resolution (each scale
+  //! against itself, the scales near it and the kept surface); full: CGAL's
+  //! self_intersections on the whole assembled mesh; off: not checked (-1).
+  enum class SelfIntersections { neighbours, full, off };
+  SelfIntersections self_intersections = SelfIntersections::neighbours;
+};
+
 struct Config {
   std::filesystem::path file;         //!< the config file itself (empty when built in code)
   MeshSpec mesh;
@@ -100,10 +132,13 @@ struct Config {
   std::vector<LateralLineSpec> lateral_lines;
   double gamma = 0.1;                 //!< scale spacing, model units (3.1)
   double alpha = 0.0;                 //!< anisotropy, model units (3.3)
+  SizingSpec sizing;                  //!< scale size over the surface (section 6)
   ProxiesSpec proxies;
   FieldSpec field;
   CvtSpec cvt;
   OutputSpec output;
+  ResolveSpec resolve;
+  ValidationSpec validation;
   double max_failed_fraction = 0.05;  //!< the run fails when more regions fail than this
   int threads = 0;                    //!< 0 = all cores
   std::uint64_t seed = 1;

@@ -24,6 +24,10 @@ struct Site {
   Frame frame;
   bool lateral = false;   //!< on a lateral line: never moves, direction held fixed
   int line = -1;          //!< index of the lateral line that seeded it (-1: other seed)
+  //! The sizing factor f at the site (paper section 6; 1 without a sizing
+  //! field): its anisotropic segment is p -/+ alpha * size * o_y, so that a
+  //! small scale keeps the aspect ratio of a large one.
+  double size = 1;
 };
 
 //! A lateral line resolved onto the surface (paper 3.1): a dense polyline of

@@ -15,6 +15,7 @@
 #include "stages/barrier/lateral_line.h"
 #include "stages/barrier/refine.h"
 #include "stages/barrier/regions.h"
+#include "stages/barrier/sizing.h"
 #include "stages/barrier/spawn.h"
 #include "stages/barrier/voronoi.h"
 #include "stages/region/prepare_proxy.h"
@@ -83,6 +84,51 @@ Frame frame_from_field(const RunState& state, const SurfacePoint& at, const Vec3
   return frame;
 }
 
+//! The model-space polylines of lateral line `i` of the config (a stroke is
+//! projected through `query`); `dropped` receives the stroke points that missed.
+std::vector<std::vector<Vec3d>> lateral_polylines(const Config& config, std::size_t i, const SurfaceQuery& query,
+                                                  int* dropped) {
+  const LateralLineSpec& spec = config.lateral_lines[i];
+  std::vector<std::vector<Vec3d>> polylines;
+  *dropped = 0;
+  if (spec.kind == LateralLineSpec::Kind::polyline) {
+    std::vector<Vec3d> points;
+    for (const auto& p : spec.points) points.emplace_back(p[0], p[1], p[2]);
+    polylines.push_back(std::move(points));
+  } else if (spec.kind == LateralLineSpec::Kind::obj_file) {
+    polylines = read_obj_polylines(spec.file);
+  } else {
+    polylines.push_back(project_stroke(query, spec, dropped));
+  }
+  return polylines;
+}
+
+//! The sizing factor per INPUT vertex (paper section 6), for the graded
+//! refinement: the attribute itself, or the field evaluated on the input mesh
+//! with the lateral lines traced on it (the refined surface has the same
+//! geometry, so the lines and their parameter agree up to rounding).
+std::vector<double> input_sizing(const RunState& state, const std::vector<char>& selected) {
+  const Config& config = state.config;
+  const SizingSpec& spec = config.sizing;
+  const TriMesh& mesh = state.input.mesh;
+  std::vector<double> values;
+  std::vector<LateralLine> lines;
+  SizingInputs inputs;
+  if (spec.kind == SizingSpec::Kind::vertex_attribute) {
+    values = read_sizing_attribute(state.input, spec, config.mesh.path);
+    inputs.vertex_values = &values;
+  } else {
+    const SurfaceQuery query(mesh);
+    for (std::size_t i = 0; i < config.lateral_lines.size(); ++i) {
+      int dropped = 0;
+      for (const auto& polyline : lateral_polylines(config, i, query, &dropped))
+        lines.push_back(trace_lateral_line(query, polyline, config.gamma / 8));
+    }
+    inputs.lines = &lines;
+  }
+  return build_sizing_field(mesh, selected, spec, inputs).factor;
+}
+
 FieldParams field_params(const Config& config, int iterations) {
   FieldParams params;
   params.iterations = iterations;
@@ -126,8 +172,13 @@ void growth_stage(RunState& state) {
   const std::vector<char> selected = select_growth_faces(state.input, config.growth_region, config.mesh.path);
   const int selected_faces = static_cast<int>(std::count(selected.begin(), selected.end(), 1));
 
-  // Refine so that every region has enough resolution for a clean boundary.
-  RefineResult refined = refine_surface(state.input.mesh, selected, config.cvt.edge_length * config.gamma);
+  // Refine so that every region has enough resolution for a clean boundary;
+  // with a sizing field, graded: the target edge follows the local spacing.
+  std::vector<double> input_factor;
+  if (config.sizing.active()) input_factor = input_sizing(state, selected);
+  RefineResult refined = refine_surface(state.input.mesh, selected, config.cvt.edge_length * config.gamma,
+                                        config.sizing.active() ? &input_factor : nullptr);
+  state.refined_scale = std::move(refined.vertex_scale);
   state.surface = std::move(refined.mesh);
   state.growth_faces = std::move(refined.face_in_region);
   state.query = std::make_unique<SurfaceQuery>(state.surface);
@@ -144,35 +195,37 @@ void growth_stage(RunState& state) {
 
 void sites_stage(RunState& state) {
   const Config& config = state.config;
-  std::vector<Site> seeds;
   for (size_t i = 0; i < config.lateral_lines.size(); ++i) {
-    const LateralLineSpec& spec = config.lateral_lines[i];
-    std::vector<std::vector<Vec3d>> polylines;
-    if (spec.kind == LateralLineSpec::Kind::polyline) {
-      std::vector<Vec3d> points;
-      for (const auto& p : spec.points) points.emplace_back(p[0], p[1], p[2]);
-      polylines.push_back(std::move(points));
-    } else if (spec.kind == LateralLineSpec::Kind::obj_file) {
-      polylines = read_obj_polylines(spec.file);
-    } else {
-      int dropped = 0;
-      polylines.push_back(project_stroke(*state.query, spec, &dropped));
-      if (dropped > 0) spdlog::warn("lateral line {}: {} stroke points miss the mesh and were dropped", i, dropped);
-    }
-    for (const auto& polyline : polylines) {
-      LateralLine line = trace_lateral_line(*state.query, polyline, config.gamma / 8);
-      const int index = static_cast<int>(state.lines.size());
-      std::vector<Site> sites = place_lateral_sites(*state.query, line, state.growth_faces, config.gamma, index);
-      spdlog::info("lateral line {}: length {:.4g}, {} sites", index, line.length(), sites.size());
-      seeds.insert(seeds.end(), sites.begin(), sites.end());
-      state.lines.push_back(std::move(line));
-    }
+    int dropped = 0;
+    const std::vector<std::vector<Vec3d>> polylines = lateral_polylines(config, i, *state.query, &dropped);
+    if (dropped > 0) spdlog::warn("lateral line {}: {} stroke points miss the mesh and were dropped", i, dropped);
+    for (const auto& polyline : polylines)
+      state.lines.push_back(trace_lateral_line(*state.query, polyline, config.gamma / 8));
+  }
+
+  // The sizing field (section 6) on the refined surface, from the traced lines.
+  if (config.sizing.active()) {
+    SizingInputs inputs;
+    inputs.vertex_values = &state.refined_scale;  // vertex_attribute: carried through the refinement
+    inputs.lines = &state.lines;
+    state.sizing = build_sizing_field(state.surface, state.growth_faces, config.sizing, inputs);
+  }
+  const std::vector<double>* factor = state.sizing.active() ? &state.sizing.factor : nullptr;
+
+  std::vector<Site> seeds;
+  for (size_t index = 0; index < state.lines.size(); ++index) {
+    const LateralLine& line = state.lines[index];
+    std::vector<Site> sites =
+        place_lateral_sites(*state.query, line, state.growth_faces, config.gamma, static_cast<int>(index), factor);
+    spdlog::info("lateral line {}: length {:.4g}, {} sites", index, line.length(), sites.size());
+    seeds.insert(seeds.end(), sites.begin(), sites.end());
   }
   if (seeds.empty())
     throw ConfigError("lateral_line: no point of the lateral line lies in the growth region");
 
   SpawnParams params;
   params.gamma = config.gamma;
+  params.factor = factor;
   SpawnResult spawned = spawn_sites(*state.query, state.growth_faces, std::move(seeds), params);
   state.sites = std::move(spawned.sites);
   spdlog::info("sites: {} lateral, {} spawned, {} re-seeded ({} of {} growth components re-seeded)",
@@ -185,6 +238,19 @@ void sites_stage(RunState& state) {
                                 .set("growth_components", spawned.components)
                                 .set("reseeded_components", spawned.reseeded_components)
                                 .set("total", state.sites.size()));
+  if (state.sizing.active()) {
+    static const char* kKinds[] = {"none", "vertex_attribute", "lateral_distance", "expression"};
+    const double expected = hexagonal_site_count(state.surface, state.growth_faces, state.sizing, config.gamma);
+    spdlog::info("sizing: {}, factor {:.4g} .. {:.4g} over the growth region, {} sites (hexagonal packing {:.0f})",
+                 kKinds[static_cast<int>(config.sizing.kind)], state.sizing.min_factor, state.sizing.max_factor,
+                 state.sites.size(), expected);
+    state.report.set("sizing", Json::object()
+                                   .set("kind", kKinds[static_cast<int>(config.sizing.kind)])
+                                   .set("min_factor", state.sizing.min_factor)
+                                   .set("max_factor", state.sizing.max_factor)
+                                   .set("sites", state.sites.size())
+                                   .set("hexagonal_sites", expected));
+  }
 }
 
 HeldVertices lateral_held_vertices(const RunState& state) {
@@ -238,6 +304,7 @@ void cvt_stage(RunState& state) {
   params.max_iterations = config.cvt.iterations;
   params.tolerance = config.cvt.tolerance;
   params.alpha = config.alpha;
+  if (state.sizing.active()) params.factor = &state.sizing.factor;  // the weighted CVT of section 6
   const DirectionAt direction_at = [&state](const SurfacePoint& at, const Vec3d& normal) {
     return sample_field(state.surface, state.field, at, normal);
   };

@@ -12,6 +12,7 @@
 #include "graph/json.h"
 #include "graph/pipeline.h"
 #include "graph/progress.h"
+#include "stages/barrier/sizing.h"
 #include "stages/barrier/voronoi.h"
 
 #include <chrono>
@@ -42,9 +43,12 @@ struct RunState {
   TriMesh surface;                     //!< the refined surface the squamation runs on
   std::vector<char> growth_faces;      //!< per face of `surface`
   std::unique_ptr<SurfaceQuery> query; //!< over `surface`
+  std::vector<double> refined_scale;   //!< sizing (section 6): the factor the refinement used, per
+                                       //!< vertex of `surface`; empty without a sizing field
   // sites
   std::vector<LateralLine> lines;
   std::vector<Site> sites;
+  SizingField sizing;                  //!< per vertex of `surface`; inactive with kind none
   // field
   SurfaceField field;
   // cvt

@@ -10,6 +10,7 @@
 #include "engine/mesh_io.h"
 #include "engine/proxy.h"
 #include "stages/barrier/growth_region.h"
+#include "stages/barrier/sizing.h"
 
 #include <unistd.h>
 
@@ -80,6 +81,9 @@ void validate_inputs(const Config& config) {
     data = read_mesh(config.mesh.path);
   // The growth region must select something on this mesh (throws otherwise).
   select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
+  // A sizing attribute must be present, of the right length and > 0 (throws otherwise).
+  if (config.sizing.kind == SizingSpec::Kind::vertex_attribute)
+    read_sizing_attribute(data, config.sizing, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
 
   for (const auto& line : config.lateral_lines)
     if (line.kind == LateralLineSpec::Kind::obj_file) read_obj_polylines(line.file);

@@ -71,7 +71,15 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
                        std::to_string(surface.n_faces()) + " faces");
   if (sites.empty()) throw InvalidInput("run_cvt: no scale-sites");
   if (!(params.alpha >= 0)) throw InvalidInput("run_cvt: alpha must be >= 0");
-  const std::vector<double> mass = vertex_masses(surface, face_in_region);
+  if (params.factor && params.factor->size() != surface.n_vertices())
+    throw InvalidInput("run_cvt: the sizing field has " + std::to_string(params.factor->size()) +
+                       " values for a mesh of " + std::to_string(surface.n_vertices()) + " vertices");
+  std::vector<double> mass = vertex_masses(surface, face_in_region);
+  if (params.factor)  // the weighted CVT of section 6: density f^-4
+    for (std::size_t v = 0; v < mass.size(); ++v) {
+      const double f2 = (*params.factor)[v] * (*params.factor)[v];
+      mass[v] /= f2 * f2;
+    }
   const int nv = static_cast<int>(surface.n_vertices());
   const int ns = static_cast<int>(sites.size());
 
@@ -132,6 +140,12 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
           next.frame.ox = tangent_unit(direction_at(q, next.frame.oz), sites[s].frame.ox,
                                        next.frame.oz, from_field);
           next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
+          if (params.factor) {
+            double f = 0;
+            int k = 0;
+            for (auto v : surface.fv_range(q.face)) f += q.barycentric[k++] * (*params.factor)[v.idx()];
+            next.size = f;
+          }
           cached[s] = from_field;
         }
         const Site& next = projected[s];

@@ -27,6 +27,14 @@ struct CvtParams {
   int max_iterations = 30;   //!< Lloyd steps at most (config cvt.iterations)
   double tolerance = 1e-4;   //!< stop when |E_k - E_k-1| / E_k falls below (config cvt.tolerance)
   double alpha = 0;          //!< anisotropy: half-length of the site segments (config alpha)
+  //! The sizing field (paper section 6), per vertex of the surface, or null
+  //! (uniform). With it the CVT is weighted: each vertex's mass is multiplied
+  //! by the density rho = f^-4, so that cells grade like f (a 2D CVT's cell
+  //! diameter goes as rho^(-1/4)); a moved site's size becomes f at its new
+  //! point, which scales its segment (alpha * size). The energy and the
+  //! rejection of raising moves use the weighted masses, so the energy still
+  //! never rises.
+  const std::vector<double>* factor = nullptr;
 };
 
 struct CvtResult {

@@ -129,18 +129,53 @@ LateralLine trace_lateral_line(const SurfaceQuery& surface, const std::vector<Ve
 
 std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const LateralLine& line,
                                       const std::vector<char>& face_in_region, double gamma,
-                                      int line_index) {
+                                      int line_index, const std::vector<double>* factor) {
   if (!(gamma > 0)) throw ConfigError("gamma must be > 0");
   std::vector<Site> sites;
   if (line.points.empty()) return sites;
+  const TriMesh& mesh = surface.mesh();
+  if (factor && factor->size() != mesh.n_vertices())
+    throw InvalidInput("place_lateral_sites: the sizing field has " + std::to_string(factor->size()) +
+                       " values for a mesh of " + std::to_string(mesh.n_vertices()) + " vertices");
+  auto factor_at = [&](const SurfacePoint& p) {
+    double f = 0;
+    int k = 0;
+    for (auto v : mesh.fv_range(p.face)) f += p.barycentric[k++] * (*factor)[v.idx()];
+    return f;
+  };
   const double length = line.length();
-  const int count = static_cast<int>(std::floor(length / gamma + 1e-9)) + 1;
-  const double first = 0.5 * (length - (count - 1) * gamma);
-  const double h = 0.25 * gamma;  // half-width of the difference quotient for the derivative
-  sites.reserve(count);
-  for (int k = 0; k < count; ++k) {
-    const double s = first + k * gamma;
+  // Arc-length positions of the sites: every gamma, or (graded) at equal steps
+  // of N(s) = integral of ds / (gamma f), so that the spacing is gamma f locally.
+  std::vector<double> at;
+  if (!factor) {
+    const int count = static_cast<int>(std::floor(length / gamma + 1e-9)) + 1;
+    const double first = 0.5 * (length - (count - 1) * gamma);
+    for (int k = 0; k < count; ++k) at.push_back(first + k * gamma);
+  } else {
+    const auto& a = line.arc_length;
+    std::vector<double> inv(a.size()), n(a.size(), 0.0);
+    for (size_t i = 0; i < a.size(); ++i)
+      inv[i] = 1.0 / (gamma * factor_at(surface.closest_point(line.points[i])));
+    for (size_t i = 1; i < a.size(); ++i) n[i] = n[i - 1] + 0.5 * (inv[i - 1] + inv[i]) * (a[i] - a[i - 1]);
+    const double total = n.back();
+    const int count = static_cast<int>(std::floor(total + 1e-9)) + 1;
+    const double first = 0.5 * (total - (count - 1));
+    for (int k = 0; k < count; ++k) {
+      const double target = first + k;
+      const size_t i = std::upper_bound(n.begin(), n.end(), target) - n.begin();  // n[i-1] <= target < n[i]
+      if (i == 0) at.push_back(0.0);
+      else if (i >= n.size()) at.push_back(length);
+      else {
+        const double dn = n[i] - n[i - 1];
+        at.push_back(a[i - 1] + (dn > 0 ? (target - n[i - 1]) / dn : 0.0) * (a[i] - a[i - 1]));
+      }
+    }
+  }
+  sites.reserve(at.size());
+  for (const double s : at) {
     const SurfacePoint sp = surface.closest_point(position_at(line, s));
+    const double size = factor ? factor_at(sp) : 1.0;
+    const double h = 0.25 * gamma * size;  // half-width of the difference quotient for the derivative
     if (!face_in_region[sp.face.idx()]) continue;
     const Vec3d n = surface.normal_at(sp);
     const double s0 = std::max(0.0, s - h), s1 = std::min(length, s + h);
@@ -153,6 +188,7 @@ std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const Lateral
     site.frame.oy = OpenMesh::cross(n, ox);
     site.lateral = true;
     site.line = line_index;
+    site.size = size;
     sites.push_back(site);
   }
   return sites;

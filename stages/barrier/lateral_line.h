@@ -42,11 +42,15 @@ LateralLine trace_lateral_line(const SurfaceQuery& surface, const std::vector<Ve
 //! in the growth region. Frame: o_z the surface normal, o_x the curve
 //! derivative projected into the tangent plane and renormalised, o_y = o_z x o_x;
 //! `lateral = true`, `line = line_index`.
+//! With a sizing field (`factor`, per vertex of surface.mesh(), paper section 6)
+//! the sites are spaced gamma * f along the line: at equal steps of
+//! N(s) = integral of ds / (gamma f(s)) (trapezoids over the line's points),
+//! centred like the uniform ones; each site's `size` is f there.
 //! \pre face_in_region has one entry per face of surface.mesh().
 //! \throw ConfigError naming `gamma` when gamma <= 0.
 std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const LateralLine& line,
                                       const std::vector<char>& face_in_region, double gamma,
-                                      int line_index);
+                                      int line_index, const std::vector<double>* factor = nullptr);
 
 //! The surface vertices held by the second level of the direction field
 //! (paper 3.2): for each point of the line, the vertex of the face of its

@@ -15,6 +15,11 @@ namespace scales {
 
 RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
                             double max_edge_length) {
+  return refine_surface(input, face_in_region, max_edge_length, nullptr);
+}
+
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+                            double max_edge_length, const std::vector<double>* vertex_scale) {
   if (face_in_region.size() != input.n_faces())
     throw InvalidInput("refine_surface: the growth-region flags have " +
                        std::to_string(face_in_region.size()) + " entries for a mesh of " +
@@ -23,9 +28,19 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
     throw InvalidInput("refine_surface: the target edge length must be > 0 (got " +
                        std::to_string(max_edge_length) + ")");
 
+  if (vertex_scale) {
+    if (vertex_scale->size() != input.n_vertices())
+      throw InvalidInput("refine_surface: the vertex scale has " + std::to_string(vertex_scale->size()) +
+                         " entries for a mesh of " + std::to_string(input.n_vertices()) + " vertices");
+    for (double v : *vertex_scale)
+      if (!(v > 0) || !std::isfinite(v)) throw InvalidInput("refine_surface: vertex scales must be > 0");
+  }
+
   RefineResult out;
   TriMesh& m = out.mesh;
   m = input;
+  std::vector<double>& scale = out.vertex_scale;
+  if (vertex_scale) scale = *vertex_scale;
 
   // Input faces to refine: the growth faces and those sharing a vertex with one,
   // so that the region's boundary edges and their neighbourhood are fine too.
@@ -56,9 +71,16 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
     return a.first < b.first || (a.first == b.first && a.second > b.second);
   };
   std::priority_queue<Entry, std::vector<Entry>, decltype(cmp)> heap(cmp);
+  //! The squared length limit of an edge: uniform, or graded by its ends' scale.
+  auto limit_of = [&](EdgeHandle e) {
+    if (!vertex_scale) return limit2;
+    const auto h = m.halfedge_handle(e, 0);
+    const double s = std::min(scale[m.from_vertex_handle(h).idx()], scale[m.to_vertex_handle(h).idx()]);
+    return limit2 * s * s;
+  };
   auto push = [&](EdgeHandle e) {
     const double l2 = m.calc_edge_sqr_length(e);
-    if (l2 > limit2 && eligible(e)) heap.push({l2, e.idx()});
+    if (l2 > limit_of(e) && eligible(e)) heap.push({l2, e.idx()});
   };
   for (auto e : m.edges()) push(e);
 
@@ -85,6 +107,8 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
   auto bisect = [&](EdgeHandle e) {
     const auto h = m.halfedge_handle(e, 0);
     const Vec3d mid = 0.5 * (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h)));
+    if (vertex_scale)
+      scale.push_back(0.5 * (scale[m.from_vertex_handle(h).idx()] + scale[m.to_vertex_handle(h).idx()]));
     const auto v = m.add_vertex(mid);
     m.split_copy(e, v);
     ++out.splits;

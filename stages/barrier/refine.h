@@ -19,6 +19,9 @@ struct RefineResult {
   std::vector<char> face_in_region;    //!< per refined face: the growth flag of its origin
   int splits = 0;                      //!< edges bisected
   double max_edge_in_region = 0;       //!< longest edge of a refined growth face afterwards
+  //! Per refined vertex: the input's vertex_scale, linear along every split
+  //! (a midpoint gets the mean of its edge's ends); empty without one.
+  std::vector<double> vertex_scale;
 };
 
 //! Bisects, longest first, every edge longer than `max_edge_length` that
@@ -30,5 +33,14 @@ struct RefineResult {
 //! \throw InvalidInput when sizes disagree or max_edge_length is not > 0.
 RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
                             double max_edge_length);
+
+//! The same, graded (paper section 6): an edge is split while longer than
+//! max_edge_length * min(scale(a), scale(b)) of its ends, where `vertex_scale`
+//! (one value > 0 per input vertex, the sizing factor) is carried to the new
+//! vertices linearly (RefineResult::vertex_scale). A null `vertex_scale` is
+//! the uniform refinement above, bit for bit.
+//! \throw InvalidInput also when vertex_scale has the wrong size or a value <= 0.
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+                            double max_edge_length, const std::vector<double>* vertex_scale);
 
 }  // namespace scales

@@ -123,10 +123,19 @@ std::vector<int> growth_components(const TriMesh& mesh, const std::vector<char>&
 class Spawner {
 public:
   Spawner(const SurfaceQuery& surface, const std::vector<char>& in, const SpawnParams& params,
-          SpawnResult& result)
-      : surface_(surface), in_(in), gamma_(params.gamma),
+          double max_factor, SpawnResult& result)
+      : surface_(surface), in_(in), factor_(params.factor), gamma_(params.gamma),
         min_dist_(params.gamma * (1 - params.epsilon)), max_sites_(params.max_sites),
-        result_(result), grid_(params.gamma, result.sites) {}
+        result_(result), grid_(params.gamma * max_factor, result.sites) {}
+
+  //! The sizing factor at a surface point (1 without a field).
+  double factor_at(const SurfacePoint& p) const {
+    if (!factor_) return 1.0;
+    double f = 0;
+    int k = 0;
+    for (auto v : surface_.mesh().fv_range(p.face)) f += p.barycentric[k++] * (*factor_)[v.idx()];
+    return f;
+  }
 
   //! Adds a site (already accepted) and queues it for expansion.
   void add(const Site& site) {
@@ -145,31 +154,34 @@ public:
       const int id = queue_.front();
       queue_.pop_front();
       const Site parent = result_.sites[id];  // copy: add() may reallocate
+      const double spacing = gamma_ * parent.size;  // the local spacing (size 1: gamma)
       for (int k = 0; k < 6; ++k) {
         const double a = k * M_PI / 3.0;
         const Vec3d c = parent.position +
-                        gamma_ * (std::cos(a) * parent.frame.ox + std::sin(a) * parent.frame.oy);
-        const std::optional<SurfacePoint> projected = project(c, parent.frame.oz);
+                        spacing * (std::cos(a) * parent.frame.ox + std::sin(a) * parent.frame.oy);
+        const std::optional<SurfacePoint> projected = project(c, parent.frame.oz, spacing);
         if (!projected || !in_[projected->face.idx()]) {
           ++result_.rejected_outside;
           continue;
         }
         const SurfacePoint& q = *projected;
         const Vec3d n = surface_.normal_at(q);
-        if (grid_.blocked(q.point, n, min_dist_)) {
+        const double size = factor_at(q);
+        if (grid_.blocked(q.point, n, min_dist_ * size)) {
           ++result_.rejected_close;
           continue;
         }
         Site child;
         child.position = q.point;
         child.frame = carry_frame(parent.frame, n);
+        child.size = size;
         add(child);
         ++result_.spawned;
       }
     }
   }
 
-  bool covered(const Vec3d& p, const Vec3d& n) const { return grid_.blocked(p, n, gamma_); }
+  bool covered(const Vec3d& p, const Vec3d& n, double size) const { return grid_.blocked(p, n, gamma_ * size); }
 
 private:
   //! The candidate's surface point: along the parent's normal both ways,
@@ -178,11 +190,11 @@ private:
   //! None when that closest point lies on a boundary edge of an open mesh
   //! away from the candidate: the candidate fell off the surface's edge, and
   //! clamping it onto the border would break the lattice there.
-  std::optional<SurfacePoint> project(const Vec3d& c, const Vec3d& oz) const {
+  std::optional<SurfacePoint> project(const Vec3d& c, const Vec3d& oz, double spacing) const {
     std::optional<SurfacePoint> best;
     for (const Vec3d& dir : {oz, -oz}) {
       auto hit = surface_.ray_hit(c, dir);
-      if (!hit || hit->distance > gamma_) continue;
+      if (!hit || hit->distance > spacing) continue;
       if (OpenMesh::dot(surface_.normal_at(*hit), oz) <= 0) continue;
       if (!best || hit->distance < best->distance) best = hit;
     }
@@ -210,6 +222,7 @@ private:
 
   const SurfaceQuery& surface_;
   const std::vector<char>& in_;
+  const std::vector<double>* factor_;
   double gamma_, min_dist_;
   int max_sites_;
   SpawnResult& result_;
@@ -224,10 +237,34 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
   if (!(params.gamma > 0)) throw ConfigError("gamma must be > 0");
   const TriMesh& mesh = surface.mesh();
 
+  if (params.factor && params.factor->size() != mesh.n_vertices())
+    throw InvalidInput("spawn_sites: the sizing field has " + std::to_string(params.factor->size()) +
+                       " values for a mesh of " + std::to_string(mesh.n_vertices()) + " vertices");
   SpawnResult result;
+  double weighted_area = 0, max_factor = 1;  // area / f^2 (corner mean), and the largest f
   for (auto f : mesh.faces())
-    if (face_in_region[f.idx()]) result.region_area += mesh.calc_face_area(f);
-  const double estimate = result.region_area / (std::sqrt(3.0) / 2 * params.gamma * params.gamma);
+    if (face_in_region[f.idx()]) {
+      const double area = mesh.calc_face_area(f);
+      result.region_area += area;
+      if (params.factor) {
+        double inv2 = 0;
+        for (auto v : mesh.fv_range(f)) {
+          const double x = (*params.factor)[v.idx()];
+          inv2 += 1.0 / (3 * x * x);
+        }
+        weighted_area += area * inv2;
+      }
+    }
+  if (params.factor) {
+    max_factor = 0;
+    for (double x : *params.factor) {
+      if (!(x > 0) || !std::isfinite(x)) throw InvalidInput("spawn_sites: sizing factors must be > 0");
+      max_factor = std::max(max_factor, x);
+    }
+  } else {
+    weighted_area = result.region_area;
+  }
+  const double estimate = weighted_area / (std::sqrt(3.0) / 2 * params.gamma * params.gamma);
   if (estimate > params.max_sites)
     throw ConfigError("gamma: " + std::to_string(params.gamma) + " would need about " +
                       std::to_string(static_cast<long long>(estimate)) + " sites (limit " +
@@ -240,10 +277,12 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
 
   result.sites.reserve(seeds.size() + static_cast<size_t>(estimate * 1.2) + 16);
   result.lateral_seeds = static_cast<int>(seeds.size());
-  Spawner spawner(surface, face_in_region, params, result);
-  for (const Site& s : seeds) {
-    const int f = surface.closest_point(s.position).face.idx();
+  Spawner spawner(surface, face_in_region, params, max_factor, result);
+  for (Site& s : seeds) {
+    const SurfacePoint at = surface.closest_point(s.position);
+    const int f = at.face.idx();
     if (comp[f] >= 0) comp_has_site[comp[f]] = 1;
+    if (params.factor) s.size = spawner.factor_at(at);  // a seed spawns at its own local spacing
     spawner.add(s);
   }
   spawner.expand();
@@ -256,7 +295,8 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
     at.barycentric = Vec3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
     for (auto v : mesh.fv_range(f)) at.point += mesh.point(v) / 3.0;
     const Vec3d n = surface.normal_at(at);
-    if (spawner.covered(at.point, n)) continue;
+    const double size = spawner.factor_at(at);
+    if (spawner.covered(at.point, n, size)) continue;
     if (!comp_has_site[comp[f.idx()]]) {
       comp_has_site[comp[f.idx()]] = 1;
       ++result.reseeded_components;
@@ -266,6 +306,7 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
     s.frame.oz = n;
     s.frame.ox = any_tangent(n);
     s.frame.oy = OpenMesh::cross(n, s.frame.ox);
+    s.size = size;
     spawner.add(s);
     ++result.reseeds;
     spawner.expand();

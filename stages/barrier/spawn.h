@@ -26,6 +26,13 @@ struct SpawnParams {
   //! Upper bound on the number of sites (the estimate area / (sqrt(3)/2 gamma^2)
   //! is checked against it before spawning: a gamma far too small is a config error).
   int max_sites = 2'000'000;
+  //! The sizing field (paper section 6), per vertex of the surface, or null
+  //! (uniform). With it every spacing above is local: a parent at factor f
+  //! spawns at gamma f, a candidate at q is discarded closer than
+  //! gamma f(q) (1 - epsilon), re-seeding tests gamma f, and each site's
+  //! `size` is f at its point, so that the sites per area follow
+  //! 1 / (gamma f)^2 (the estimate checked against max_sites integrates it).
+  const std::vector<double>* factor = nullptr;
 };
 
 struct SpawnResult {

@@ -19,7 +19,8 @@ namespace scales {
 
 double site_distance(const Vec3d& x, const Site& site, double alpha) {
   const Vec3d d = x - site.position;
-  const double t = std::clamp(OpenMesh::dot(d, site.frame.oy), -alpha, alpha);
+  const double a = alpha * site.size;  // size 1 (no sizing field): exactly alpha
+  const double t = std::clamp(OpenMesh::dot(d, site.frame.oy), -a, a);
   return (d - t * site.frame.oy).norm();
 }
 
@@ -40,8 +41,8 @@ public:
       hi.maximize(p);
     };
     for (const auto& s : sites) {
-      grow(s.position - alpha * s.frame.oy);
-      grow(s.position + alpha * s.frame.oy);
+      grow(s.position - alpha * s.size * s.frame.oy);
+      grow(s.position + alpha * s.size * s.frame.oy);
     }
     // Every query point must lie inside the grid for the ring bound to hold.
     for (auto v : surface.vertices()) grow(surface.point(v));
@@ -66,8 +67,8 @@ public:
         fill.assign(start_.begin(), start_.end() - 1);
       }
       for (int s = 0; s < static_cast<int>(sites.size()); ++s) {
-        const auto a = cell_of(sites[s].position - alpha * sites[s].frame.oy);
-        const auto b = cell_of(sites[s].position + alpha * sites[s].frame.oy);
+        const auto a = cell_of(sites[s].position - alpha * sites[s].size * sites[s].frame.oy);
+        const auto b = cell_of(sites[s].position + alpha * sites[s].size * sites[s].frame.oy);
         for (int z = std::min(a[2], b[2]); z <= std::max(a[2], b[2]); ++z)
           for (int y = std::min(a[1], b[1]); y <= std::max(a[1], b[1]); ++y)
             for (int x = std::min(a[0], b[0]); x <= std::max(a[0], b[0]); ++x) {
@@ -250,8 +251,9 @@ const VoronoiColoring& IncrementalColoring::update(const std::vector<Site>& site
     std::vector<double> delta(sites.size());
     for (std::size_t s = 0; s < sites.size(); ++s) {
       const Site &a = previous_[s], &b = sites[s];
-      delta[s] = std::max((b.position - alpha_ * b.frame.oy - (a.position - alpha_ * a.frame.oy)).norm(),
-                          (b.position + alpha_ * b.frame.oy - (a.position + alpha_ * a.frame.oy)).norm());
+      const double la = alpha_ * a.size, lb = alpha_ * b.size;  // half-lengths (a size change moves the ends too)
+      delta[s] = std::max((b.position - lb * b.frame.oy - (a.position - la * a.frame.oy)).norm(),
+                          (b.position + lb * b.frame.oy - (a.position + la * a.frame.oy)).norm());
     }
     grid.set_moves(delta);
   }

@@ -6,8 +6,11 @@
 //! vertices disagree so that every region boundary runs along mesh edges.
 //!
 //! Distance. A site with position p and frame (o_x, o_y, o_z) is the segment
-//! p - alpha o_y .. p + alpha o_y (3.3); alpha = 0 gives the ordinary Voronoi
-//! diagram. Distances are Euclidean in 3D, the standard discrete approximation
+//! p - alpha o_y .. p + alpha o_y (3.3), alpha scaled by the site's sizing
+//! factor (Site::size, section 6); alpha = 0 gives the ordinary Voronoi
+//! diagram. The distance itself is not divided by the local spacing: the
+//! weighted CVT grades the cells through its density (cvt.h), and a
+//! multiplicatively weighted diagram would give curved, disconnected cells. Distances are Euclidean in 3D, the standard discrete approximation
 //! of the surface distance (TT97). On thin parts (fins, a thin tail) a vertex
 //! may be closer in 3D to a site on the far side than to any site on its own
 //! side, so sites whose normal opposes the vertex normal
@@ -29,7 +32,7 @@ namespace scales {
 inline constexpr double kOpposingNormal = -0.2;
 
 //! The anisotropic distance of 3.3: from `x` to the segment
-//! site.position -/+ alpha * site.frame.oy.
+//! site.position -/+ alpha * site.size * site.frame.oy.
 double site_distance(const Vec3d& x, const Site& site, double alpha);
 
 //! Per vertex, the nearest site and its distance.
