@@ -23,6 +23,10 @@ find_package(OpenMesh CONFIG REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+# `scales render`: Mesa's off-screen software OpenGL and libpng.
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 include(cmake/Warnings.cmake)
 

@@ -1,6 +1,8 @@
 # engine/: the mesh type, IO, config, errors, surface queries, built-in shapes
 # and proxies, and the plain types handed from stage to stage.
 file(GLOB SCALES_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# render.cpp is its own library: only `scales render` and its test link OpenGL.
+list(REMOVE_ITEM SCALES_ENGINE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/render.cpp)
 add_library(scales_engine STATIC ${SCALES_ENGINE_SOURCES})
 target_include_directories(scales_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(scales_engine PUBLIC SCALES_VERSION="${PROJECT_VERSION}" _USE_MATH_DEFINES)
@@ -8,3 +10,8 @@ target_link_libraries(scales_engine
   PUBLIC OpenMeshCore OpenMeshTools Eigen3::Eigen TBB::tbb spdlog::spdlog
   PRIVATE CGAL::CGAL yaml-cpp)
 scales_warnings(scales_engine)
+
+# Pictures of meshes (OSMesa, libpng): `scales render`.
+add_library(scales_render STATIC ${CMAKE_CURRENT_SOURCE_DIR}/render.cpp)
+target_link_libraries(scales_render PUBLIC scales_engine PRIVATE PkgConfig::OSMESA PNG::PNG TBB::tbb)
+scales_warnings(scales_render)

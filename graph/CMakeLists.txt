@@ -6,6 +6,6 @@ target_link_libraries(scales_graph PUBLIC scales_barrier scales_region scales_en
 scales_warnings(scales_graph)
 
 add_executable(scales main.cpp)
-target_link_libraries(scales PRIVATE scales_graph CLI11::CLI11)
+target_link_libraries(scales PRIVATE scales_graph scales_render CLI11::CLI11)
 set_target_properties(scales PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 scales_warnings(scales)

@@ -1,4 +1,4 @@
-// The `scales` command line (CLI11): run, validate, info, proxy.
+// The `scales` command line (CLI11): run, validate, info, proxy, render.
 // Exit codes (README): 0 ok, 64 usage, 65 bad input data, 66 missing input,
 // 70 internal error, 73 cannot write, 75 interrupted, 78 bad config.
 
@@ -6,6 +6,7 @@
 #include "engine/errors.h"
 #include "engine/mesh_io.h"
 #include "engine/proxy.h"
+#include "engine/render.h"
 #include "engine/topology.h"
 #include "graph/pipeline.h"
 
@@ -14,8 +15,12 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <malloc.h>
 #include <iomanip>
 #include <iostream>
@@ -44,6 +49,11 @@ struct InfoArgs {
 
 struct ProxyArgs {
   std::string name, output;
+};
+
+struct RenderArgs {
+  std::string mesh, output, color_by = "auto", shading = "smooth", view, up = "y", look_at, background;
+  scales::RenderOptions options;
 };
 
 //! Logs go to stderr; SPDLOG_LEVEL first, then -v / -q on top.
@@ -161,6 +171,63 @@ int cmd_proxy(const ProxyArgs& args) {
   return 0;
 }
 
+//! Comma-separated numbers, exactly `count` of them. \throw UsageError naming `option`.
+std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& option) {
+  std::vector<double> values;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v))
+      throw scales::UsageError(option + " " + text + ": '" + item + "' is not a number");
+    values.push_back(v);
+    start = comma + 1;
+  }
+  if (values.size() != count)
+    throw scales::UsageError(option + " " + text + ": expected " + std::to_string(count) +
+                             " comma-separated numbers, got " + std::to_string(values.size()));
+  return values;
+}
+
+int cmd_render(RenderArgs& args) {
+  scales::RenderOptions& o = args.options;
+  std::string extension = fs::path(args.output).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".png") throw scales::UsageError("render: the output " + args.output + " must end in .png");
+  o.color_by = args.color_by == "scale"   ? scales::ColorBy::scale
+               : args.color_by == "proxy" ? scales::ColorBy::proxy
+               : args.color_by == "none"  ? scales::ColorBy::none
+                                          : scales::ColorBy::automatic;
+  o.shading = args.shading == "flat" ? scales::Shading::flat : scales::Shading::smooth;
+  o.up_axis = args.up == "x" ? 0 : args.up == "y" ? 1 : 2;
+  if (!args.view.empty()) {
+    const auto v = parse_numbers(args.view, 2, "--view");
+    o.azimuth_degrees = v[0];
+    o.elevation_degrees = v[1];
+  }
+  if (!args.look_at.empty()) {
+    const auto v = parse_numbers(args.look_at, 3, "--look-at");
+    o.look_at = scales::Vec3d(v[0], v[1], v[2]);
+  }
+  if (!args.background.empty()) {
+    std::string hex = args.background[0] == '#' ? args.background.substr(1) : args.background;
+    char* end = nullptr;
+    const unsigned long rgb = std::strtoul(hex.c_str(), &end, 16);
+    if (hex.size() != 6 || end != hex.c_str() + hex.size())
+      throw scales::UsageError("--background " + args.background + ": expected six hex digits RRGGBB");
+    o.background = {static_cast<std::uint8_t>(rgb >> 16), static_cast<std::uint8_t>(rgb >> 8),
+                    static_cast<std::uint8_t>(rgb)};
+  }
+  const scales::MeshData data = scales::read_mesh(args.mesh);
+  const scales::Image image = scales::render_mesh(data, o, args.mesh);
+  scales::write_png(args.output, image);
+  std::cout << "wrote " << args.output << ": " << image.width << "x" << image.height << ", "
+            << data.mesh.n_faces() << " triangles\n";
+  return 0;
+}
+
 void add_config_options(CLI::App& sub, RunArgs& args) {
   sub.add_option("config", args.config, "the YAML run configuration (configs/README.md)")->required();
   sub.add_option("--set", args.sets, "override a config key, e.g. --set scales.gamma=0.1 (value in YAML; repeatable)")
@@ -187,6 +254,7 @@ int main(int argc, char** argv) {
   RunArgs run_args, validate_args;
   InfoArgs info_args;
   ProxyArgs proxy_args;
+  RenderArgs render_args;
 
   auto* run = app.add_subcommand("run", "run the whole pipeline on a config");
   add_config_options(*run, run_args);
@@ -214,7 +282,46 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember(scales::builtin_proxy_names()));
   proxy->add_option("-o,--output", proxy_args.output, "output mesh (.ply, .obj, .off)")->required();
 
-  for (auto* sub : {run, validate, info, proxy}) sub->fallthrough();  // -v / -q after the command too
+  auto* render = app.add_subcommand(
+      "render", "draw a mesh to a PNG (OSMesa software OpenGL), coloured by scale, proxy or uniformly");
+  {
+    RenderArgs& r = render_args;
+    render->add_option("mesh", r.mesh, "mesh file (.obj, .ply, .off, .stl)")->required();
+    render->add_option("-o,--output", r.output, "output picture (.png; replaced only on success)")->required();
+    render->add_option("--width", r.options.width, "picture width in pixels")->capture_default_str()->check(CLI::Range(1, 16384));
+    render->add_option("--height", r.options.height, "picture height in pixels")->capture_default_str()->check(CLI::Range(1, 16384));
+    render->add_option("--supersample", r.options.supersample, "render at N times the size and box-filter down (smooth edges)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 8));
+    render->add_option("--color-by", r.color_by,
+                       "auto (scale if the mesh has scale ids, else none), scale (pastel colour per scale_id, "
+                       "kept surface skin-coloured), proxy (colour per proxy_id), none (uniform)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"auto", "scale", "proxy", "none"}));
+    render->add_option("--shading", r.shading, "smooth (normals averaged within the crease angle) or flat")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"smooth", "flat"}));
+    render->add_option("--crease", r.options.crease_degrees, "smooth shading keeps edges sharper than this (degrees)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 180.0));
+    render->add_flag("--wireframe", r.options.wireframe, "thin dark lines on the triangle edges");
+    render->add_option("--view", r.view,
+                       "azimuth around the up axis and elevation, degrees (default 30,20; azimuth 0 looks from +z "
+                       "for up y, +x for up z, +y for up x)")
+        ->type_name("AZ,EL");
+    render->add_option("--up", r.up, "the axis that points up in the picture")->capture_default_str()->check(CLI::IsMember({"x", "y", "z"}));
+    render->add_option("--zoom", r.options.zoom, "magnification about the picture centre (> 1 closer)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.001, 1000.0));
+    render->add_option("--fov", r.options.fov_degrees, "vertical field of view at zoom 1, degrees")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 150.0));
+    render->add_option("--look-at", r.look_at, "point at the picture centre (default: the mesh is centred)")
+        ->type_name("X,Y,Z");
+    render->add_option("--background", r.background, "background colour (default ffffff)")->type_name("RRGGBB");
+  }
+
+  for (auto* sub : {run, validate, info, proxy, render}) sub->fallthrough();  // -v / -q after the command too
   app.require_subcommand(0, 1);
 
   try {
@@ -239,6 +346,7 @@ int main(int argc, char** argv) {
     if (run->parsed()) return cmd_run(run_args);
     if (validate->parsed()) return cmd_validate(validate_args);
     if (info->parsed()) return cmd_info(info_args);
+    if (render->parsed()) return cmd_render(render_args);
     return cmd_proxy(proxy_args);
   } catch (const scales::Error& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -13,3 +13,7 @@ foreach(src ${SCALES_TEST_SOURCES})
   scales_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+# test_render reads the PNGs back with libpng and calls the renderer directly.
+if(TARGET test_render)
+  target_link_libraries(test_render PRIVATE scales_render PNG::PNG)
+endif()
