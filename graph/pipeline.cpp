@@ -9,6 +9,7 @@
 #include "engine/validation.h"
 #include "graph/flow_graph.h"
 #include "graph/interrupt.h"
+#include "graph/resolve_intersections.h"
 
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
@@ -115,6 +116,13 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   };
 
   if (assembler) {
+    // Intersections between scales (paper section 5): detected per scale and
+    // resolved by lowering, before the assembly.
+    throw_if_interrupted("intersections");
+    const ResolveOutcome resolved = resolve_intersections(state, *assembler);
+    state.timings.set("intersections", resolved.seconds);
+    report.set("intersections", resolved.report);
+
     // Post stages on the assembled mesh.
     auto assemble_start = Clock::now();
     AssembledMesh out = assembler->assemble();
@@ -133,6 +141,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                              .set("regions", n_regions)
                              .set("placed", out.scales_placed)
                              .set("failed", out.scales_failed)
+                             .set("failed_by_resolve", resolved.flattened)
                              .set("genus_added", out.genus_added)
                              .set("fallback_flattenings", figures.fallback_flattenings)
                              .set("region_phase_seconds", figures.seconds)
@@ -141,8 +150,10 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                              .set("failures", std::move(failure_list)));
     spdlog::info("scales: {} placed, {} failed, region phase {:.3f} s", out.scales_placed, out.scales_failed,
                  figures.seconds);
-    if (n_regions > 0 && out.scales_failed > config.max_failed_fraction * n_regions) {
-      const std::string error = std::to_string(out.scales_failed) + " of " + std::to_string(n_regions) +
+    // Scales the resolution took back are its decision, not synthesis failures.
+    if (n_regions > 0 && out.scales_failed - resolved.flattened > config.max_failed_fraction * n_regions) {
+      const std::string error = std::to_string(out.scales_failed - resolved.flattened) + " of " +
+                                std::to_string(n_regions) +
                                 " regions failed, more than max_failed_fraction = " +
                                 std::to_string(config.max_failed_fraction) + "; no output written";
       finish_report("failed", error);
@@ -151,7 +162,10 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
 
     throw_if_interrupted("validation");
     auto validate_start = Clock::now();
-    const MeshValidation validation = validate_mesh(out.mesh);
+    using SelfIntersections = ValidationSpec::SelfIntersections;
+    const SelfIntersections self_check = config.validation.self_intersections;
+    MeshValidation validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
+    if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved.face_pairs_left;
     state.timings.set("validate", seconds_since(validate_start));
     const std::vector<std::string> defects = validation_defects(validation, state.input_topology, out.genus_added);
     Json defect_list = Json::array();
@@ -159,7 +173,12 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
       spdlog::warn("validation: {}", d);
       defect_list.push(d);
     }
-    report.set("validation", validation_json(validation).set("defects", std::move(defect_list)));
+    report.set("validation", validation_json(validation)
+                                 .set("self_intersections_check", self_check == SelfIntersections::full ? "full"
+                                                                  : self_check == SelfIntersections::off
+                                                                      ? "off"
+                                                                      : "neighbours")
+                                 .set("defects", std::move(defect_list)));
     state.progress.update(0.95);
     if (options.strict && !defects.empty())
       throw InternalError("--strict: the output has defects: " + defects.front());

@@ -208,6 +208,7 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   if (nb < 3 || region.positions.size() < 3) fail("the region has fewer than 3 vertices");
   if (n < nb) fail("the stitched scale has fewer points than the region boundary");
   if (!(fit.scale > 0) || !std::isfinite(fit.scale)) fail("the fit's scale is not positive and finite");
+  if (!(params.height_scale >= 0) || !std::isfinite(params.height_scale)) fail("the height scale is not finite and >= 0");
 
   // Constrained points: ring 1 (the first nb), ring 2.
   std::vector<char> fixed(n, 0);
@@ -233,7 +234,7 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   for (int i = 0; i < n; ++i) {
     const Vec3d& q = stitched.points[i];
     const Vec2d uv = fit.invert(Vec2d(q[0], q[1]));
-    x0[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] / fit.scale) + st;
+    x0[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] * params.height_scale / fit.scale) + st;
   }
 
   // Hard constraints: ring 1 the surface vertices, ring 2 their barycentric images.

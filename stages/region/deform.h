@@ -38,6 +38,12 @@ struct DeformParams {
   //! the built-in plate and four_prong), and costs about 3 times more.
   enum class Energy { membrane, least_squares };
   Energy energy = Energy::membrane;
+  //! Factor on the stitched scale's height (its proxy z) before the mapping:
+  //! 1 keeps the proxy's proportions. The resolution of intersections between
+  //! scales (graph/resolve_intersections.h) lowers a scale that intersects its
+  //! neighbours by re-synthesising it with a smaller factor; the two fixed
+  //! rings do not move, so the topology and the welds stay the same.
+  double height_scale = 1.0;
 };
 
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region

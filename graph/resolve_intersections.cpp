@@ -1,0 +1,330 @@
+// Intersections between scales: per-scale detection, then rounds of lowering
+// and re-synthesis, then the surface fallback (see resolve_intersections.h).
+
+#include "graph/resolve_intersections.h"
+
+#include "stages/region/intersections.h"
+#include "stages/region/region_error.h"
+#include "stages/region/synthesize.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace scales {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+//! Summary figures of a record set, for the report.
+Json records_json(const std::vector<IntersectionRecord>& records) {
+  std::int64_t face_pairs = 0, within = 0, surface = 0;
+  int scale_pairs = 0, surface_pairs = 0, self_scales = 0;
+  std::vector<int> scales;
+  for (const auto& r : records) {
+    face_pairs += r.face_pairs;
+    scales.push_back(r.scale);
+    if (r.other == r.scale) {
+      within += r.face_pairs;
+      ++self_scales;
+    } else if (r.other == kKeptSurface) {
+      surface += r.face_pairs;
+      ++surface_pairs;
+    } else {
+      ++scale_pairs;
+      scales.push_back(r.other);
+    }
+  }
+  std::sort(scales.begin(), scales.end());
+  scales.erase(std::unique(scales.begin(), scales.end()), scales.end());
+  return Json::object()
+      .set("face_pairs", face_pairs)
+      .set("scales", static_cast<int>(scales.size()))
+      .set("scale_pairs", scale_pairs)
+      .set("scales_self_intersecting", self_scales)
+      .set("face_pairs_within_scales", within)
+      .set("scales_against_surface", surface_pairs)
+      .set("face_pairs_with_surface", surface);
+}
+
+//! The scales in some record, ascending.
+std::vector<int> involved_scales(const std::vector<IntersectionRecord>& records) {
+  std::vector<int> out;
+  for (const auto& r : records) {
+    out.push_back(r.scale);
+    if (r.other >= 0) out.push_back(r.other);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
+  std::int64_t n = 0;
+  for (const auto& r : records) n += r.face_pairs;
+  return n;
+}
+
+//! An axis-aligned box (closed) for the "which scales are near" test.
+struct Aabb {
+  Vec3d lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+  void add(const Vec3d& p) {
+    lo.minimize(p);
+    hi.maximize(p);
+  }
+  bool overlaps(const Aabb& o) const {
+    for (int k = 0; k < 3; ++k)
+      if (hi[k] < o.lo[k] || o.hi[k] < lo[k]) return false;
+    return true;
+  }
+};
+
+//! The run's state during the resolution: the scales (through the assembler),
+//! the current intersecting pairs, and the figures of the report.
+class Resolver {
+public:
+  Resolver(const RunState& state, MeshAssembler& assembler)
+      : state_(state), regions_(state.regions), assembler_(assembler),
+        n_(static_cast<int>(state.regions.regions.size())), patches_(n_), height_(n_, 1.0) {
+    for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
+    params_.fit.iterations = state.config.proxies.fit_iterations;
+    params_.stitch.shrink = state.config.proxies.stitch_shrink;
+  }
+
+  //! Detection over every scale.
+  void detect_all() {
+    const auto start = Clock::now();
+    const IntersectionResult result = detect_intersections(regions_, patches_);
+    detect_seconds_ += seconds_since(start);
+    face_tests_ += result.face_tests;
+    records_ = result.records;
+  }
+
+  const std::vector<IntersectionRecord>& records() const { return records_; }
+
+  //! One lowering round: every scale in a pair synthesised again, lower.
+  //! Returns its report line.
+  Json lower_round(int round, double factor) {
+    const std::vector<int> involved = involved_scales(records_);
+    const auto start = Clock::now();
+    std::vector<std::optional<ScalePatch>> lowered(involved.size());
+    std::vector<std::string> errors(involved.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          const int r = involved[i];
+                          try {
+                            lowered[i] = synthesize(r, height_[r] * factor);
+                          } catch (const std::exception& e) {
+                            errors[i] = e.what();
+                          }
+                        }
+                      });
+    synthesize_seconds_ += seconds_since(start);
+
+    std::vector<char> changed(n_, 0);
+    std::vector<int> gone;
+    int failed = 0;
+    for (std::size_t i = 0; i < involved.size(); ++i) {
+      const int r = involved[i];
+      if (lowered[i]) {
+        height_[r] *= factor;
+        assembler_.replace(std::move(*lowered[i]));
+        changed[r] = 1;
+      } else {
+        take_back(r, "synthesis at height factor " + std::to_string(height_[r] * factor) + " failed: " + errors[i]);
+        gone.push_back(r);
+        ++failed;
+      }
+    }
+    for (int r : involved) patches_[r] = assembler_.patch(r);
+    update(changed, gone);
+    return Json::object()
+        .set("round", round)
+        .set("height_factor", std::pow(factor, round))
+        .set("lowered", static_cast<int>(involved.size()) - failed)
+        .set("failed", failed)
+        .set("face_pairs_left", face_pairs_of(records_))
+        .set("scales_left", static_cast<int>(involved_scales(records_).size()));
+  }
+
+  //! One pass of the final fallback: every scale still in a pair keeps its
+  //! surface patch. Returns how many were taken back.
+  int fallback_pass(int rounds) {
+    const std::vector<int> involved = involved_scales(records_);
+    std::map<int, std::string> partner;  // what each one still intersects, for the failure reason
+    for (const auto& r : records_) {
+      auto name = [](int other, int self) {
+        return other == kKeptSurface ? std::string("the kept surface")
+               : other == self       ? std::string("itself")
+                                     : "scale " + std::to_string(other);
+      };
+      partner.emplace(r.scale, name(r.other, r.scale) + " (" + std::to_string(r.face_pairs) + " face pairs)");
+      if (r.other >= 0 && r.other != r.scale)
+        partner.emplace(r.other, "scale " + std::to_string(r.scale) + " (" + std::to_string(r.face_pairs) + " face pairs)");
+    }
+    for (int r : involved)
+      take_back(r, "still intersects " + partner[r] + " after " + std::to_string(rounds) + " lowering rounds");
+    update(std::vector<char>(n_, 0), involved);
+    return static_cast<int>(involved.size());
+  }
+
+  //! Fills the outcome's figures and report.
+  void finish(ResolveOutcome& out, Json rounds, const Json& found, int fallback_passes) const {
+    out.detected = true;
+    out.face_pairs_left = face_pairs_of(records_);
+    out.flattened = static_cast<int>(flattened_.size());
+    std::map<int, int> by_rounds;  // times lowered -> kept scales
+    double min_factor = 1.0;
+    for (int r = 0; r < n_; ++r) {
+      if (!patches_[r] || height_[r] == 1.0) continue;
+      ++out.lowered;
+      ++by_rounds[static_cast<int>(std::lround(std::log(height_[r]) / std::log(state_.config.resolve.height_factor)))];
+      min_factor = std::min(min_factor, height_[r]);
+    }
+    Json factors = Json::array();
+    for (const auto& [k, count] : by_rounds)
+      factors.push(Json::object()
+                       .set("height_factor", std::pow(state_.config.resolve.height_factor, k))
+                       .set("scales", count));
+    Json flattened = Json::array();
+    for (int r : flattened_) flattened.push(r);
+    out.report.set("detection", "per scale: itself, the scales whose boxes overlap it, the kept surface near it")
+        .set("resolve", state_.config.resolve.enabled)
+        .set("found", found)
+        .set("rounds", std::move(rounds))
+        .set("adjusted", out.lowered)
+        .set("min_height_factor", min_factor)
+        .set("height_factors", std::move(factors))
+        .set("fallback_passes", fallback_passes)
+        .set("flattened", out.flattened)
+        .set("flattened_regions", std::move(flattened))
+        .set("face_pairs_left", out.face_pairs_left)
+        .set("face_tests", face_tests_)
+        .set("detect_seconds", detect_seconds_)
+        .set("synthesize_seconds", synthesize_seconds_);
+  }
+
+private:
+  const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_.regions[r].proxy)]; }
+
+  //! Region r's chain again, with the scale's height multiplied by `height`.
+  ScalePatch synthesize(int r, double height) const {
+    SynthesisParams params = params_;
+    params.deform.height_scale = height;
+    ScalePatch patch = synthesize_region(regions_.surface, regions_.regions[r], proxy_of(r), params);
+    patch.region_id = r;
+    patch.proxy_id = static_cast<std::uint8_t>(proxy_of(r).id);
+    return patch;
+  }
+
+  void take_back(int r, const std::string& reason) {
+    assembler_.fall_back(RegionFailure{r, "resolve", reason});
+    patches_[r] = nullptr;
+    flattened_.push_back(r);
+  }
+
+  //! The record set after the scales in `changed` moved and those in `gone`
+  //! took their surface patch back: their records are dropped and found
+  //! again by a detection of the changed scales and of the scales near the
+  //! surface that came back (the only pairs that can differ).
+  void update(std::vector<char> dirty, const std::vector<int>& gone) {
+    if (!gone.empty()) {
+      std::vector<Aabb> back(gone.size());
+      for (std::size_t i = 0; i < gone.size(); ++i)
+        for (int f : regions_.regions[gone[i]].faces)
+          for (auto v : regions_.surface.fv_range(FaceHandle(f))) back[i].add(regions_.surface.point(v));
+      for (int r = 0; r < n_; ++r) {
+        if (!patches_[r] || dirty[r]) continue;
+        Aabb box;
+        for (const Vec3d& p : patches_[r]->points) box.add(p);
+        for (const Aabb& b : back)
+          if (box.overlaps(b)) {
+            dirty[r] = 1;
+            break;
+          }
+      }
+    }
+    std::vector<char> drop(dirty);
+    for (int r : gone) drop[r] = 1;
+    records_.erase(std::remove_if(records_.begin(), records_.end(),
+                                  [&](const IntersectionRecord& rec) {
+                                    return drop[rec.scale] || (rec.other >= 0 && drop[rec.other]);
+                                  }),
+                   records_.end());
+    if (std::find(dirty.begin(), dirty.end(), 1) != dirty.end()) {
+      const auto start = Clock::now();
+      const IntersectionResult result = detect_intersections(regions_, patches_, dirty);
+      detect_seconds_ += seconds_since(start);
+      face_tests_ += result.face_tests;
+      records_.insert(records_.end(), result.records.begin(), result.records.end());
+    }
+    std::sort(records_.begin(), records_.end(), [](const IntersectionRecord& a, const IntersectionRecord& b) {
+      return a.scale != b.scale ? a.scale < b.scale : a.other < b.other;
+    });
+  }
+
+  const RunState& state_;
+  const Regions& regions_;
+  MeshAssembler& assembler_;
+  const int n_;
+  std::vector<const ScalePatch*> patches_;
+  std::vector<double> height_;
+  SynthesisParams params_;
+  std::vector<IntersectionRecord> records_;
+  std::vector<int> flattened_;
+  std::int64_t face_tests_ = 0;
+  double detect_seconds_ = 0, synthesize_seconds_ = 0;
+};
+
+}  // namespace
+
+ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assembler) {
+  const auto start = Clock::now();
+  ResolveOutcome out;
+  const ResolveSpec& spec = state.config.resolve;
+  const bool count = state.config.validation.self_intersections == ValidationSpec::SelfIntersections::neighbours;
+  if (!spec.enabled && !count) {
+    out.report.set("resolve", false).set("detection", "off");
+    return out;
+  }
+
+  Resolver resolver(state, assembler);
+  resolver.detect_all();
+  out.face_pairs_found = face_pairs_of(resolver.records());
+  const Json found = records_json(resolver.records());
+  spdlog::info("intersections: {} face pairs between or within {} scales", out.face_pairs_found,
+               static_cast<int>(involved_scales(resolver.records()).size()));
+
+  Json rounds = Json::array();
+  int fallback_passes = 0;
+  if (spec.enabled) {
+    for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
+      rounds.push(resolver.lower_round(round, spec.height_factor));
+    while (!resolver.records().empty()) {
+      resolver.fallback_pass(spec.max_rounds);
+      ++fallback_passes;
+    }
+  }
+  resolver.finish(out, std::move(rounds), found, fallback_passes);
+  out.seconds = seconds_since(start);
+  out.report.set("seconds", out.seconds);
+  if (spec.enabled)
+    spdlog::info("intersections: {} scales lowered, {} kept their surface patch, {} face pairs left ({:.3f} s)",
+                 out.lowered, out.flattened, out.face_pairs_left, out.seconds);
+  return out;
+}
+
+}  // namespace scales

@@ -1,0 +1,94 @@
+#pragma once
+//! Intersections between scales, detected per scale (the limit of paper
+//! section 5: "we do not explicitly detect intersections between scales ...
+//! some scales may protrude into adjacent regions", Fig. 12). Each scale is
+//! tested against itself (a folded deformation), against the scales whose
+//! bounding boxes overlap its own, and against the kept surface faces near it,
+//! never against the whole mesh: CGAL's Box_intersection_d for the broad phase
+//! and the exact EPICK predicates for the narrow phase, with CGAL
+//! self_intersections' rules for faces that share vertices, so the counts equal
+//! those of PMP::self_intersections on the assembled mesh restricted to pairs
+//! that involve a scale face.
+
+#include "engine/mesh.h"
+#include "engine/scale_types.h"
+#include "engine/squamation.h"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace scales {
+
+//! The `other` of a record against the surface kept outside the growth region
+//! or in a region that keeps its surface patch.
+inline constexpr int kKeptSurface = -1;
+
+//! Intersecting face pairs between scale `scale` and `other`: a scale id
+//! (`other == scale`: within the scale), or kKeptSurface.
+struct IntersectionRecord {
+  int scale = -1;
+  int other = kKeptSurface;
+  std::int64_t face_pairs = 0;
+  bool operator==(const IntersectionRecord& o) const {
+    return scale == o.scale && other == o.other && face_pairs == o.face_pairs;
+  }
+};
+
+struct IntersectionResult {
+  //! Sorted by (scale, other); one record per intersecting (scale, other)
+  //! pair with face_pairs > 0. A pair of two scales is listed once, under the
+  //! scale that was checked (under the smaller id when both were).
+  std::vector<IntersectionRecord> records;
+  int scales_checked = 0;
+  std::int64_t face_tests = 0;   //!< narrow-phase tests run (box pairs)
+  std::int64_t face_pairs() const;
+};
+
+//! The vertex identity the assembler welds by: a refined-surface vertex
+//! (global id g >= 0) is g, vertex i new to the scale of region r is negative
+//! and unique to (r, i). Faces that share an identity share that vertex.
+inline std::int64_t weld_key(int region, int local, int global_id) {
+  return global_id >= 0 ? static_cast<std::int64_t>(global_id)
+                        : -1 - ((static_cast<std::int64_t>(region) << 32) | static_cast<std::uint32_t>(local));
+}
+
+//! Whether two non-degenerate faces of one mesh intersect, by the rules of
+//! CGAL's PMP::self_intersections (EPICK, exact predicates):
+//!  - sharing an edge (two ids): only if the four points are coplanar and the
+//!    two opposite vertices lie on the same side of the edge (a fold);
+//!  - sharing one vertex: only if the edge of either face opposite the shared
+//!    vertex meets the other face;
+//!  - sharing none: if the closed triangles meet.
+//! `ids` are the weld identities of the corners (see weld_key).
+bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_t, 3>& a_ids,
+                     const std::array<Vec3d, 3>& b, const std::array<std::int64_t, 3>& b_ids);
+
+//! Whether a face is degenerate (collinear corners): PMP::self_intersections
+//! reports such a face as intersecting itself and tests it no further; so does
+//! detect_intersections (one face pair of the scale with itself).
+bool face_degenerate(const std::array<Vec3d, 3>& p);
+
+//! Detects the intersecting face pairs that involve the scales marked in
+//! `check` (all scales when `check` is empty).
+//!
+//! `patches[r]` is region r's scale, or nullptr when the region keeps its
+//! surface patch: its faces of `regions.surface` then belong to the kept
+//! surface, as do the faces outside the growth region (face_region < 0). The
+//! scale of region s (when checked) is tested against
+//!  - itself (every pair of its faces, and its degenerate faces),
+//!  - every scale t whose bounding box overlaps its own, except a checked t < s
+//!    (that pair is found from t): this includes every region adjacent to s,
+//!    which shares boundary vertices with it, and whatever a tall scale reaches
+//!    beyond its neighbours,
+//!  - every kept surface face whose box overlaps its bounding box.
+//! So the records hold every intersecting pair that involves a checked scale,
+//! exactly once; pairs of two unchecked scales are not looked at.
+//! Parallel over the checked scales (TBB), each into its own slot: the result
+//! does not depend on the thread count.
+//! \pre patches.size() == regions.regions.size(); every scale is welded to
+//!      the surface by global id as the assembler does.
+IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                                        const std::vector<char>& check = {});
+
+}  // namespace scales

@@ -1,0 +1,406 @@
+// Intersections between scales (paper section 5, Fig. 12): the per-scale
+// detection (stages/region/intersections.h) and its resolution
+// (graph/resolve_intersections.h). The independent check is CGAL's
+// PMP::self_intersections on the whole assembled mesh (validate_mesh).
+
+#include "engine/builtin_shapes.h"
+#include "engine/config.h"
+#include "engine/errors.h"
+#include "engine/validation.h"
+#include "engine_fixtures.h"
+#include "graph/flow_graph.h"
+#include "graph/resolve_intersections.h"
+#include "graph/run_state.h"
+#include "stages/region/intersections.h"
+#include "stages/region/synthesize.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+namespace scales {
+namespace {
+
+using Corners = std::array<Vec3d, 3>;
+using Ids = std::array<std::int64_t, 3>;
+
+// ------------------------------------------------------------------ config
+
+const std::string kMinimal = "mesh: builtin:sphere\nlateral_line:\n  polyline: [[0, 0, 1], [0, 1, 1]]\n";
+
+std::string config_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    parse_config(text, "/nonexistent-base", overrides, "t.yaml");
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.exit_code(), 78);
+    return e.what();
+  }
+  ADD_FAILURE() << "parsed fine:\n" << text;
+  return {};
+}
+
+TEST(IntersectionConfig, DefaultsAndValues) {
+  const Config d = parse_config(kMinimal, "/nonexistent-base");
+  EXPECT_TRUE(d.resolve.enabled);
+  EXPECT_EQ(d.resolve.max_rounds, 8);
+  EXPECT_DOUBLE_EQ(d.resolve.height_factor, 0.75);
+  EXPECT_EQ(d.validation.self_intersections, ValidationSpec::SelfIntersections::neighbours);
+  const Config c = parse_config(kMinimal +
+                                    "resolve: {enabled: false, max_rounds: 3, height_factor: 0.5}\n"
+                                    "validation: {self_intersections: full}\n",
+                                "/nonexistent-base");
+  EXPECT_FALSE(c.resolve.enabled);
+  EXPECT_EQ(c.resolve.max_rounds, 3);
+  EXPECT_DOUBLE_EQ(c.resolve.height_factor, 0.5);
+  EXPECT_EQ(c.validation.self_intersections, ValidationSpec::SelfIntersections::full);
+  const Config off = parse_config(kMinimal, "/nonexistent-base", {"validation.self_intersections=off"});
+  EXPECT_EQ(off.validation.self_intersections, ValidationSpec::SelfIntersections::off);
+}
+
+TEST(IntersectionConfig, ErrorsNameKeyLineAndColumn) {
+  EXPECT_EQ(config_error(kMinimal + "resolve: {height_factor: 1}\n"),
+            "t.yaml:4:26: resolve.height_factor: must be in (0, 1) (got 1)");
+  EXPECT_EQ(config_error(kMinimal + "resolve: {max_rounds: -1}\n"),
+            "t.yaml:4:23: resolve.max_rounds: must be in 0..64 (got -1)");
+  EXPECT_EQ(config_error(kMinimal + "resolve: {enabled: maybe}\n"),
+            "t.yaml:4:20: resolve.enabled: expected true or false (got 'maybe')");
+  EXPECT_EQ(config_error(kMinimal + "validation: {self_intersections: ful}\n"),
+            "t.yaml:4:34: validation.self_intersections: unknown mode 'ful' (did you mean 'full'?)");
+  EXPECT_EQ(config_error(kMinimal + "resolve: {rounds: 2}\n"),
+            "t.yaml:4:11: resolve.rounds: unknown key (valid: enabled, max_rounds, height_factor)");
+}
+
+// ---------------------------------------------------------------- face pairs
+
+TEST(FacesIntersect, CrossingTrianglesIntersect) {
+  const Corners a{Vec3d(0, 0, 0), Vec3d(2, 0, 0), Vec3d(0, 2, 0)};
+  const Corners b{Vec3d(0.5, 0.5, -1), Vec3d(0.5, 0.5, 1), Vec3d(3, 3, 0.5)};
+  EXPECT_TRUE(faces_intersect(a, {0, 1, 2}, b, {3, 4, 5}));
+  EXPECT_TRUE(faces_intersect(b, {3, 4, 5}, a, {0, 1, 2}));
+}
+
+TEST(FacesIntersect, DisjointTrianglesDoNotIntersect) {
+  const Corners a{Vec3d(0, 0, 0), Vec3d(2, 0, 0), Vec3d(0, 2, 0)};
+  const Corners b{Vec3d(0, 0, 0.1), Vec3d(2, 0, 0.1), Vec3d(0, 2, 0.1)};  // parallel, above
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, b, {3, 4, 5}));
+  const Corners c{Vec3d(3, 3, -1), Vec3d(3, 3, 1), Vec3d(4, 4, 0)};  // crosses the plane outside a
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, c, {3, 4, 5}));
+}
+
+TEST(FacesIntersect, TouchingAtASharedVertexOnlyIsNoIntersection) {
+  // Two faces of a fan around vertex 0 (one id): they meet at that point only.
+  const Corners a{Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0, 1, 0)};
+  const Corners b{Vec3d(0, 0, 0), Vec3d(-1, 0, 0.3), Vec3d(0, -1, 0.2)};
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, b, {0, 3, 4}));
+  // The same corner, but a different vertex (no shared id): the triangles touch, which counts.
+  EXPECT_TRUE(faces_intersect(a, {0, 1, 2}, b, {5, 3, 4}));
+}
+
+TEST(FacesIntersect, SharedVertexWithTheOppositeEdgePiercingIntersects) {
+  // b shares vertex 0 with a and its opposite edge passes through a's interior.
+  const Corners a{Vec3d(0, 0, 0), Vec3d(2, 0, 0), Vec3d(0, 2, 0)};
+  const Corners b{Vec3d(0, 0, 0), Vec3d(0.5, 0.5, -1), Vec3d(0.5, 0.5, 1)};
+  EXPECT_TRUE(faces_intersect(a, {0, 1, 2}, b, {0, 3, 4}));
+  EXPECT_TRUE(faces_intersect(b, {0, 3, 4}, a, {0, 1, 2}));
+}
+
+TEST(FacesIntersect, SharedEdgeIntersectsOnlyWhenFolded) {
+  const Corners a{Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0.5, 1, 0)};
+  // Flat continuation across the edge 0-1: coplanar, opposite sides.
+  const Corners flat{Vec3d(1, 0, 0), Vec3d(0, 0, 0), Vec3d(0.5, -1, 0)};
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, flat, {1, 0, 3}));
+  // A dihedral angle: not coplanar.
+  const Corners bent{Vec3d(1, 0, 0), Vec3d(0, 0, 0), Vec3d(0.5, 0.5, 0.5)};
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, bent, {1, 0, 3}));
+  // Folded flat onto a: coplanar, the same side of the edge: they overlap.
+  const Corners fold{Vec3d(1, 0, 0), Vec3d(0, 0, 0), Vec3d(0.3, 0.5, 0)};
+  EXPECT_TRUE(faces_intersect(a, {0, 1, 2}, fold, {1, 0, 3}));
+  EXPECT_TRUE(faces_intersect(fold, {1, 0, 3}, a, {0, 1, 2}));
+}
+
+TEST(FacesIntersect, CoplanarOverlapIntersects) {
+  const Corners a{Vec3d(0, 0, 0), Vec3d(2, 0, 0), Vec3d(0, 2, 0)};
+  const Corners b{Vec3d(0.5, 0.5, 0), Vec3d(3, 0.5, 0), Vec3d(0.5, 3, 0)};
+  EXPECT_TRUE(faces_intersect(a, {0, 1, 2}, b, {3, 4, 5}));
+  const Corners apart{Vec3d(3, 3, 0), Vec3d(4, 3, 0), Vec3d(3, 4, 0)};
+  EXPECT_FALSE(faces_intersect(a, {0, 1, 2}, apart, {3, 4, 5}));
+}
+
+TEST(FacesIntersect, DegenerateFaces) {
+  EXPECT_TRUE(face_degenerate({Vec3d(0, 0, 0), Vec3d(1, 1, 1), Vec3d(2, 2, 2)}));
+  EXPECT_FALSE(face_degenerate({Vec3d(0, 0, 0), Vec3d(1, 1, 1), Vec3d(2, 2, 2.000001)}));
+}
+
+// ------------------------------------------------- detection on a tiny mesh
+
+//! A 2 x 1 strip of unit squares in z = 0 (vertices 0 1 2 / 3 4 5), two
+//! triangles per square; `left` and `right` say which squares are regions
+//! (region 0 the left square, then the right one), the others stay surface.
+Regions strip(bool left, bool right) {
+  Regions regions;
+  TriMesh& m = regions.surface;
+  std::vector<VertexHandle> v;
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 3; ++x) v.push_back(m.add_vertex(Vec3d(x, y, 0)));
+  m.add_face(v[0], v[1], v[4]);
+  m.add_face(v[0], v[4], v[3]);
+  m.add_face(v[1], v[2], v[5]);
+  m.add_face(v[1], v[5], v[4]);
+  regions.face_region = {-1, -1, -1, -1};
+  auto add = [&](std::vector<int> faces, std::vector<int> boundary) {
+    Region r;
+    r.id = static_cast<int>(regions.regions.size());
+    for (int f : faces) regions.face_region[f] = r.id;
+    r.faces = std::move(faces);
+    r.boundary = std::move(boundary);
+    regions.regions.push_back(std::move(r));
+  };
+  if (left) add({0, 1}, {0, 1, 4, 3});
+  if (right) add({2, 3}, {1, 2, 5, 4});
+  return regions;
+}
+
+//! A pyramid over region `id`'s boundary loop (welded by id) with its apex at `apex`.
+ScalePatch pyramid(const Regions& regions, int id, const Vec3d& apex) {
+  ScalePatch p;
+  p.region_id = id;
+  const std::vector<int>& loop = regions.regions[id].boundary;
+  for (int g : loop) {
+    p.points.push_back(regions.surface.point(VertexHandle(g)));
+    p.global_id.push_back(g);
+  }
+  p.points.push_back(apex);
+  p.global_id.push_back(-1);
+  const int n = static_cast<int>(loop.size());
+  for (int i = 0; i < n; ++i) p.triangles.push_back({i, (i + 1) % n, n});
+  return p;
+}
+
+//! The whole-mesh CGAL count on the assembled mesh of these scales.
+std::int64_t whole_mesh_count(const Regions& regions, const std::vector<ScalePatch>& patches) {
+  MeshAssembler assembler(regions);
+  for (const auto& p : patches) assembler.add(p);
+  return validate_mesh(assembler.assemble().mesh).self_intersections;
+}
+
+TEST(DetectIntersections, PyramidOnTheSurfaceIsClean) {
+  const Regions regions = strip(true, false);
+  const std::vector<ScalePatch> patches{pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5))};
+  const IntersectionResult result = detect_intersections(regions, {&patches[0]});
+  EXPECT_EQ(result.scales_checked, 1);
+  EXPECT_TRUE(result.records.empty());
+  EXPECT_EQ(whole_mesh_count(regions, patches), 0);
+}
+
+TEST(DetectIntersections, ScaleAgainstTheKeptSurface) {
+  const Regions regions = strip(true, false);
+  // The face over edge 1-4 split by a point B under the kept right square:
+  // faces (4, A, B) and (A, 1, B) pass through the kept square.
+  std::vector<ScalePatch> dive{pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5))};
+  {
+    ScalePatch& p = dive[0];
+    p.points.push_back(Vec3d(1.6, 0.5, -0.3));
+    p.global_id.push_back(-1);
+    const int a = 4, b = 5;
+    p.triangles[1] = {1, 2, b};  // was (1, 4, A): corners 1 and 2 are the surface vertices 1 and 4
+    p.triangles.push_back({2, a, b});
+    p.triangles.push_back({a, 1, b});
+  }
+  const IntersectionResult result = detect_intersections(regions, {&dive[0]});
+  ASSERT_EQ(result.records.size(), 1u);
+  EXPECT_EQ(result.records[0].scale, 0);
+  EXPECT_EQ(result.records[0].other, kKeptSurface);
+  EXPECT_GT(result.records[0].face_pairs, 0);
+  EXPECT_EQ(result.face_pairs(), whole_mesh_count(regions, dive));
+
+  // The apex lies in the kept square itself: the face over edge 1-4 folds
+  // flat onto the kept faces (a shared edge, coplanar, the same side), and
+  // the flattened pyramid folds over itself.
+  const std::vector<ScalePatch> fold{pyramid(regions, 0, Vec3d(1.5, 0.5, 0))};
+  const IntersectionResult folded = detect_intersections(regions, {&fold[0]});
+  ASSERT_EQ(folded.records.size(), 2u);
+  EXPECT_EQ(folded.records[0].other, kKeptSurface);
+  EXPECT_EQ(folded.records[1].other, 0);
+  EXPECT_EQ(folded.face_pairs(), whole_mesh_count(regions, fold));
+}
+
+TEST(DetectIntersections, ScaleAgainstScaleCountedOnce) {
+  const Regions regions = strip(true, true);
+  // The left apex leans over into the right pyramid.
+  const std::vector<ScalePatch> patches{pyramid(regions, 0, Vec3d(1.6, 0.5, 0.3)),
+                                        pyramid(regions, 1, Vec3d(1.5, 0.5, 0.8))};
+  const std::vector<const ScalePatch*> ptr{&patches[0], &patches[1]};
+  const IntersectionResult all = detect_intersections(regions, ptr);
+  ASSERT_EQ(all.records.size(), 1u);
+  EXPECT_EQ(all.records[0].scale, 0);
+  EXPECT_EQ(all.records[0].other, 1);
+  EXPECT_EQ(all.face_pairs(), whole_mesh_count(regions, patches));
+  EXPECT_GT(all.face_pairs(), 0);
+  // Checking either scale alone finds the same pair, once.
+  for (int only = 0; only < 2; ++only) {
+    std::vector<char> check{only == 0, only == 1};
+    const IntersectionResult one = detect_intersections(regions, ptr, check);
+    ASSERT_EQ(one.records.size(), 1u) << only;
+    EXPECT_EQ(one.records[0].scale, only);
+    EXPECT_EQ(one.records[0].other, 1 - only);
+    EXPECT_EQ(one.records[0].face_pairs, all.records[0].face_pairs);
+  }
+  // Once region 1 keeps its surface, the left scale meets the kept surface only.
+  const IntersectionResult kept = detect_intersections(regions, {&patches[0], nullptr});
+  for (const auto& r : kept.records) EXPECT_EQ(r.other, kKeptSurface);
+}
+
+TEST(DetectIntersections, FoldedScaleIntersectsItself) {
+  const Regions regions = strip(true, false);
+  ScalePatch p = pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5));
+  // A second apex layer: a face through the pyramid (own vertices only).
+  p.points.push_back(Vec3d(0.5, -0.5, 0.25));
+  p.points.push_back(Vec3d(0.5, 1.5, 0.25));
+  p.points.push_back(Vec3d(0.6, 0.5, 0.9));
+  p.global_id.insert(p.global_id.end(), {-1, -1, -1});
+  p.triangles.push_back({5, 6, 7});
+  const IntersectionResult result = detect_intersections(regions, {&p});
+  ASSERT_FALSE(result.records.empty());
+  EXPECT_EQ(result.records[0].other, 0);
+  std::int64_t whole = 0;
+  {
+    // The extra face is a separate component; CGAL's count is still the oracle.
+    MeshAssembler assembler(regions);
+    assembler.add(p);
+    whole = validate_mesh(assembler.assemble().mesh).self_intersections;
+  }
+  EXPECT_EQ(result.face_pairs(), whole);
+}
+
+// ------------------------------------------------------------- real runs
+
+//! The built-in saddle with spike proxies, gamma large against the curvature
+//! (configs/saddle.yaml, paper Fig. 12).
+std::string saddle_yaml() {
+  return test::read_bytes(test::source_path("configs/saddle.yaml"));
+}
+
+//! A run's state up to the end of the region phase, kept for inspection.
+struct Squamated {
+  Config config;
+  RunOptions options;
+  PipelineHooks hooks;
+  std::unique_ptr<RunState> state;
+  std::unique_ptr<MeshAssembler> assembler;
+};
+
+std::unique_ptr<Squamated> squamate(const Config& config) {
+  auto s = std::make_unique<Squamated>();
+  s->config = config;
+  s->options.progress = false;
+  s->state = std::make_unique<RunState>(s->config, s->options, s->hooks);
+  spdlog::set_level(spdlog::level::err);
+  run_squamation(*s->state);
+  build_and_run_graph(*s->state, s->assembler, GraphStart::regions);
+  return s;
+}
+
+std::vector<const ScalePatch*> patches_of(const Squamated& s) {
+  std::vector<const ScalePatch*> out;
+  for (int r = 0; r < static_cast<int>(s.state->regions.regions.size()); ++r) out.push_back(s.assembler->patch(r));
+  return out;
+}
+
+TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
+  auto s = squamate(test::config_from_yaml(saddle_yaml()));
+  const Regions& regions = s->state->regions;
+  const std::vector<const ScalePatch*> patches = patches_of(*s);
+  for (const auto* p : patches) ASSERT_NE(p, nullptr);  // no region failed: no kept surface at all
+
+  // Before resolution: the per-scale count is CGAL's on the whole mesh.
+  const IntersectionResult found = detect_intersections(regions, patches);
+  EXPECT_EQ(found.scales_checked, static_cast<int>(regions.regions.size()));
+  EXPECT_GT(found.face_pairs(), 100);
+  const AssembledMesh before = s->assembler->assemble();
+  EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
+
+  // Re-synthesis at full height is the region phase's scale, bit for bit.
+  SynthesisParams params;
+  params.fit.iterations = s->config.proxies.fit_iterations;
+  params.stitch.shrink = s->config.proxies.stitch_shrink;
+  const int r0 = found.records.front().scale;
+  const ScalePatch again = synthesize_region(regions.surface, regions.regions[r0],
+                                             s->state->proxies[static_cast<int>(regions.regions[r0].proxy)], params);
+  EXPECT_EQ(again.points, patches[r0]->points);
+  EXPECT_EQ(again.triangles, patches[r0]->triangles);
+
+  // After: none, by the per-scale count and by CGAL's.
+  const ResolveOutcome resolved = resolve_intersections(*s->state, *s->assembler);
+  EXPECT_EQ(resolved.face_pairs_found, found.face_pairs());
+  EXPECT_EQ(resolved.face_pairs_left, 0);
+  EXPECT_GT(resolved.lowered, 0);
+  EXPECT_EQ(resolved.flattened, 0);
+  EXPECT_TRUE(detect_intersections(regions, patches_of(*s)).records.empty());
+  const AssembledMesh after = s->assembler->assemble();
+  const MeshValidation v = validate_mesh(after.mesh);
+  EXPECT_EQ(v.self_intersections, 0);
+  EXPECT_TRUE(v.manifold);
+  EXPECT_EQ(v.components, 1);
+  EXPECT_EQ(v.euler, 1);  // an open disk, like the input
+  EXPECT_EQ(after.mesh.n_faces(), before.mesh.n_faces());  // same topology: scales lowered, none taken back
+}
+
+TEST(IntersectionsOnRuns, SaddleRunReportsAndIsThreadIndependent) {
+  const Config config = test::config_from_yaml(saddle_yaml());
+  test::TempDir dir;
+  const test::EngineRun one = test::run_engine(config, dir, "one", 1);
+  const test::EngineRun two = test::run_engine(config, dir, "two", 2);
+  EXPECT_EQ(test::read_bytes(one.output), test::read_bytes(two.output));
+  const Topology input = compute_topology(make_builtin_shape("saddle", config.mesh.params));
+  test::expect_sound_output(two, input);
+  const test::JsonValue& x = two.report["intersections"];
+  EXPECT_GT(x["found"]["face_pairs"].integer(), 100);
+  EXPECT_EQ(x["face_pairs_left"].integer(), 0);
+  EXPECT_GT(x["adjusted"].integer(), 0);
+  EXPECT_FALSE(x["rounds"].array().empty());
+  EXPECT_EQ(two.report["validation"]["self_intersections"].integer(), 0);
+  EXPECT_EQ(two.report["validation"]["self_intersections_check"].string(), "neighbours");
+  EXPECT_EQ(one.report["intersections"]["found"]["face_pairs"].integer(), x["found"]["face_pairs"].integer());
+
+  // The whole-mesh check on the written mesh agrees.
+  EXPECT_EQ(validate_mesh(read_mesh(two.output).mesh).self_intersections, 0);
+}
+
+TEST(IntersectionsOnRuns, ResolutionOffKeepsThePairsAndFullValidationCountsThem) {
+  const Config config =
+      test::config_from_yaml(saddle_yaml(), {"resolve.enabled=false", "validation.self_intersections=full"});
+  test::TempDir dir;
+  const test::EngineRun run = test::run_engine(config, dir, "off", 2);
+  const std::int64_t whole = run.report["validation"]["self_intersections"].integer();
+  EXPECT_GT(whole, 100);
+  EXPECT_EQ(run.report["validation"]["self_intersections_check"].string(), "full");
+  EXPECT_FALSE(run.report["intersections"].has("found"));  // nothing asked for the per-scale count
+  // neighbours without resolution: the same count, from the per-scale detection.
+  const Config counted = test::config_from_yaml(saddle_yaml(), {"resolve.enabled=false"});
+  const test::EngineRun n = test::run_engine(counted, dir, "n", 2);
+  EXPECT_EQ(n.report["validation"]["self_intersections"].integer(), whole);
+  EXPECT_EQ(n.report["intersections"]["found"]["face_pairs"].integer(), whole);
+}
+
+TEST(IntersectionsOnRuns, ExampleSphereHasNoPairsAfterResolution) {
+  const Config config = load_config(test::source_path("configs/example_sphere.yaml"), {"validation.self_intersections=full"});
+  test::TempDir dir;
+  const test::EngineRun run = test::run_engine(config, dir, "sphere", 2);
+  EXPECT_EQ(run.report["validation"]["self_intersections"].integer(), 0);
+  EXPECT_EQ(run.report["intersections"]["face_pairs_left"].integer(), 0);
+}
+
+TEST(IntersectionsOnRuns, SpikesOnTheSphereMatchTheWholeMeshCheck) {
+  // A second shape and proxy: spine_long on the sphere at a coarse spacing.
+  const Config config = load_config(test::source_path("configs/example_sphere.yaml"),
+                                    {"proxies.other=builtin:spine_long", "proxies.lateral=builtin:spine_long",
+                                     "scales.gamma=0.35"});
+  auto s = squamate(config);
+  const IntersectionResult found = detect_intersections(s->state->regions, patches_of(*s));
+  EXPECT_EQ(found.face_pairs(), validate_mesh(s->assembler->assemble().mesh).self_intersections);
+  resolve_intersections(*s->state, *s->assembler);
+  EXPECT_EQ(validate_mesh(s->assembler->assemble().mesh).self_intersections, 0);
+}
+
+}  // namespace
+}  // namespace scales
