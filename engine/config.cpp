@@ -466,7 +466,8 @@ private:
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
       if (key == "kind" || key == "min" || key == "max" || it->second.IsNull()) continue;
-      if (std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
+      // Kind none switches a graded config off (--set scales.sizing.kind=none): the others' keys are ignored.
+      if (info->kind != Kind::none && std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
         fail(it->first, key_path(path, key), "not used by kind " + info->name);
     }
     auto required = [&](const char* key) {

@@ -138,6 +138,11 @@ TEST(SizingConfig, ParsesEveryKind) {
 
   c = config_from_yaml(std::string(kSphereHead), {"scales.sizing.kind=expression", "scales.sizing.expression=2*t"});
   EXPECT_EQ(c.sizing.expression, "2*t");
+
+  // Kind none ignores the other kinds' keys: an override switches a graded config off.
+  c = config_from_yaml(std::string(kSphereHead) + "  sizing: {kind: lateral_distance, from: 1, to: 0.35}\n",
+                       {"scales.sizing.kind=none"});
+  EXPECT_FALSE(c.sizing.active());
 }
 
 TEST(SizingConfig, ErrorsNameTheKeyLineAndColumn) {
@@ -292,6 +297,71 @@ TEST(SizingAttribute, CliValidateFailsWithExitCode78OnAMissingProperty) {
       << result.stderr_text;
 }
 
+// ------------------------------------------------------------ lateral and expression kinds
+
+TEST(SizingField, LateralDistanceAndExpressionPerVertex) {
+  const TriMesh patch = make_builtin_shape("flat_patch", {{"size", 2.0}, {"resolution", 8}});
+  const std::vector<char> all(patch.n_faces(), 1);
+  // A straight line along x from -0.5 to 0.5 (two segments).
+  LateralLine line;
+  line.points = {Vec3d(-0.5, 0, 0), Vec3d(0, 0, 0), Vec3d(0.5, 0, 0)};
+  line.arc_length = {0, 0.5, 1};
+  line.tangents.assign(3, Vec3d(1, 0, 0));
+  const std::vector<LateralLine> lines{line};
+  const std::vector<double> t = lateral_parameter(patch, lines);
+  for (auto v : patch.vertices())
+    ASSERT_NEAR(t[v.idx()], std::clamp(patch.point(v)[0] + 0.5, 0.0, 1.0), 1e-12) << patch.point(v);
+
+  SizingSpec spec;
+  spec.kind = SizingSpec::Kind::lateral_distance;
+  spec.from = 2;
+  spec.to = 0.5;
+  spec.min = 0.75;
+  SizingInputs inputs;
+  inputs.lines = &lines;
+  SizingField field = build_sizing_field(patch, all, spec, inputs);
+  for (auto v : patch.vertices())
+    ASSERT_NEAR(field.factor[v.idx()], std::max(0.75, 2 - 1.5 * t[v.idx()]), 1e-12);
+  EXPECT_DOUBLE_EQ(field.min_factor, 0.75);
+  EXPECT_DOUBLE_EQ(field.max_factor, 2.0);
+  // At a point: barycentric interpolation of the corners.
+  const SurfaceQuery query(patch);
+  const SurfacePoint p = query.closest_point(Vec3d(-0.6, 0.3, 0));
+  EXPECT_NEAR(field.at(patch, p), 2.0, 1e-12);  // t = 0 at all corners around x = -0.6 ... -0.5
+  // Without the line the kind cannot be evaluated.
+  EXPECT_THROW(build_sizing_field(patch, all, spec, SizingInputs{}), InvalidInput);
+
+  spec.kind = SizingSpec::Kind::expression;
+  spec.expression = "1 + x*x + t";
+  spec.min = 0.1;
+  field = build_sizing_field(patch, all, spec, inputs);
+  for (auto v : patch.vertices()) {
+    const Vec3d q = patch.point(v);
+    ASSERT_NEAR(field.factor[v.idx()], std::min(10.0, 1 + q[0] * q[0] + t[v.idx()]), 1e-12);
+  }
+  // Not finite: a config error naming the first such vertex.
+  spec.expression = "1 / (x + 1)";
+  try {
+    build_sizing_field(patch, all, spec, inputs);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).find("scales.sizing.expression: '1 / (x + 1)' is not a finite number at vertex "),
+              0u)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("(-1, "), std::string::npos) << e.what();
+  }
+  // Values <= 0 are clamped to min.
+  spec.expression = "x";
+  field = build_sizing_field(patch, all, spec, inputs);
+  EXPECT_DOUBLE_EQ(field.min_factor, 0.1);
+  EXPECT_DOUBLE_EQ(field.max_factor, 1.0);
+  // Kind none: inactive, f = 1.
+  spec.kind = SizingSpec::Kind::none;
+  field = build_sizing_field(patch, all, spec, inputs);
+  EXPECT_FALSE(field.active());
+  EXPECT_EQ(field.at(patch, p), 1.0);
+}
+
 // ------------------------------------------------------------ spawning
 
 //! Sites per unit area in the box |x - cx| <= hx, |y| <= hy.
@@ -421,7 +491,8 @@ TEST(SizingCvt, WeightedEnergyNeverRisesAndCellsGradeLikeTheFactor) {
 
 //! The weighted Lloyd step as cvt.h states it, with nothing saved: full
 //! colouring every step, weighted masses, every non-lateral site projected.
-std::vector<double> plain_weighted_lloyd(const Scene& s, std::vector<Site>& sites, const CvtParams& params) {
+std::vector<double> plain_weighted_lloyd(const Scene& s, std::vector<Site>& sites, const CvtParams& params,
+                                         bool scale_alpha = true) {
   const int nv = static_cast<int>(s.surface.n_vertices());
   std::vector<double> mass(nv, 0.0);
   for (auto f : s.surface.faces()) {
@@ -467,7 +538,7 @@ std::vector<double> plain_weighted_lloyd(const Scene& s, std::vector<Site>& site
       double f = 0;
       int k = 0;
       for (auto v : s.surface.fv_range(q.face)) f += q.barycentric[k++] * s.factor[v.idx()];
-      next.size = f;
+      next.size = scale_alpha ? f : 1.0;
       double e_new = 0;
       for (int v = 0; v < nv; ++v)
         if (col.site[v] == i) {
@@ -506,6 +577,59 @@ TEST(SizingCvt, IncrementalWeightedStepsGiveExactlyThePlainWeightedLloyd) {
     }
     EXPECT_LT(r.searched_vertices, r.recolored_vertices);  // the incremental path was taken
   }
+}
+
+//! Mean M_yy / M_xx (second moments in the site's frame, vertex-lumped) of
+//! the regions whose site has x in [lo, hi], away from the patch's rim.
+double moment_ratio(const Scene& s, const VoronoiColoring& c, double lo, double hi) {
+  const std::size_t ns = s.sites.size();
+  std::vector<double> mxx(ns, 0), myy(ns, 0);
+  for (auto f : s.surface.faces()) {
+    const double a = s.surface.calc_face_area(f) / 3;
+    for (auto v : s.surface.fv_range(f)) {
+      const int site = c.site[v.idx()];
+      const Vec3d d = s.surface.point(v) - s.sites[site].position;
+      mxx[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.ox), 2);
+      myy[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.oy), 2);
+    }
+  }
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < ns; ++i) {
+    const Vec3d& p = s.sites[i].position;
+    if (p[0] < lo || p[0] > hi || std::abs(p[1]) > 1.5) continue;
+    sum += myy[i] / mxx[i];
+    ++n;
+  }
+  EXPECT_GT(n, 5);
+  return sum / n;
+}
+
+// Why the segments are alpha * f long: with a fixed alpha the small cells of
+// a graded CVT are far more elongated than the large ones (alpha is a larger
+// fraction of their size); scaled, both keep about the same aspect ratio.
+TEST(SizingCvt, ScaledSegmentsKeepTheAspectRatioAcrossSizes) {
+  double big[2], small[2];
+  for (int scaled = 0; scaled < 2; ++scaled) {
+    Scene s;
+    make_graded_patch(s, 0.3, 0.2);
+    if (!scaled)
+      for (Site& site : s.sites) site.size = 1;
+    CvtParams params;
+    params.alpha = 0.09;
+    params.max_iterations = 15;
+    params.tolerance = 1e-6;
+    params.factor = &s.factor;
+    const std::vector<double> energy = plain_weighted_lloyd(s, s.sites, params, scaled == 1);
+    const VoronoiColoring c = color_vertices(s.surface, s.in_region, s.sites, params.alpha);
+    big[scaled] = moment_ratio(s, c, -1.8, -0.9);    // f 0.84 .. 0.97
+    small[scaled] = moment_ratio(s, c, 0.9, 1.8);    // f 0.43 .. 0.57
+    std::cout << (scaled ? "alpha * f" : "fixed alpha") << ": M_yy / M_xx large cells " << big[scaled]
+              << ", small cells " << small[scaled] << " (" << energy.size() - 1 << " steps)\n";
+  }
+  EXPECT_GT(big[1], 1.2);                            // anisotropic at all
+  EXPECT_NEAR(small[1] / big[1], 1.0, 0.3);          // scaled: about the same shape (measured 0.82)
+  EXPECT_GT(small[0] / big[0], 2.0);                 // fixed: small cells far more elongated (measured 2.9)
 }
 
 // ------------------------------------------------------------ graded alligator
@@ -591,6 +715,17 @@ TEST(SizingGradedLizard, RegionAreaFallsAlongTheLateralLine) {
   EXPECT_EQ(sizing["sites"].integer(), report["sites"]["total"].integer());
   // The spawning fills ~the hexagonal packing of the local spacing.
   EXPECT_NEAR(sizing["sites"].number() / sizing["hexagonal_sites"].number(), 1.0, 0.1);
+}
+
+TEST(SizingGradedLizard, WholeRunWritesASoundMesh) {
+  const TempDir dir;
+  const Config config = load_config(test::source_path("configs/graded_lizard.yaml"), {"scales.gamma=30"});
+  const test::EngineRun run = test::run_engine(config, dir, "graded");
+  const Topology input = compute_topology(read_mesh(config.mesh.path).mesh);
+  test::expect_sound_output(run, input);
+  EXPECT_EQ(run.report["sizing"]["kind"].string(), "lateral_distance");
+  EXPECT_EQ(run.report["sizing"]["sites"].integer(), run.report["regions"]["count"].integer());
+  EXPECT_EQ(run.report["scales"]["failed"].integer(), 0);
 }
 
 TEST(SizingGradedLizard, SameSitesAndRegionsForOneAndTwoThreads) {
