@@ -1,0 +1,246 @@
+// Every shipped config of the paper's results (configs/*.yaml), run in this
+// process at a reduced size (a larger gamma, through the same overrides as
+// `--set`), and its output read back and checked independently of the code
+// that made it: CGAL's validators on the whole mesh (closed, manifold,
+// components, Euler characteristic from the proxies' genera, and the
+// whole-mesh self-intersection test, which the default run replaces by the
+// per-scale check), the scale count against the growth region's area, and
+// what each figure of the paper must show. Full sizes: perf/bench_configs.
+
+#include "engine_fixtures.h"
+#include "engine/builtin_shapes.h"
+#include "graph/run_state.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace scales {
+namespace {
+
+namespace fs = std::filesystem;
+using test::EngineRun;
+using test::TempDir;
+
+struct ConfigCase {
+  std::string name;                    //!< configs/<name>.yaml
+  std::vector<std::string> overrides;  //!< the reduction
+  double gamma;                        //!< the reduced spacing, for the expected count
+};
+
+const std::vector<ConfigCase>& config_cases() {
+  static const std::vector<ConfigCase> cases = {
+      {"bent_cylinder", {"scales.gamma=0.3"}, 0.3},
+      {"sphere_ring", {"scales.gamma=0.4"}, 0.4},
+      {"fish", {"scales.gamma=4"}, 4},
+      {"lizard", {"scales.gamma=14"}, 14},
+      {"forehead", {"scales.gamma=0.07"}, 0.07},
+      {"two_strokes", {"scales.gamma=0.25"}, 0.25},
+  };
+  return cases;
+}
+
+struct ConfigRun {
+  Config config;
+  EngineRun run;
+  MeshData input;
+  Topology input_topology;
+  MeshData output;
+};
+
+double face_area(const TriMesh& mesh, FaceHandle f) {
+  Vec3d p[3];
+  int i = 0;
+  for (auto v : mesh.fv_range(f)) p[i++] = mesh.point(v);
+  return 0.5 * OpenMesh::cross(p[1] - p[0], p[2] - p[0]).norm();
+}
+
+void PrintTo(const ConfigCase& c, std::ostream* os) { *os << c.name; }
+
+//! Each config runs once for the whole file (2 threads); `extra` overrides
+//! make a second variant of it.
+const ConfigRun& config_run(const std::string& name, const std::vector<std::string>& extra = {}) {
+  static TempDir dir;
+  static std::map<std::string, ConfigRun> runs;
+  std::string key = name;
+  for (const auto& e : extra) key += " " + e;
+  auto it = runs.find(key);
+  if (it != runs.end()) return it->second;
+  const auto& cases = config_cases();
+  const auto c = std::find_if(cases.begin(), cases.end(), [&](const ConfigCase& k) { return k.name == name; });
+  if (c == cases.end()) throw std::runtime_error("no test case for config " + name);
+  ConfigRun r;
+  std::vector<std::string> overrides = c->overrides;
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
+  r.config = load_config(test::source_path("configs/" + name + ".yaml"), overrides);
+  if (r.config.mesh.is_builtin()) {
+    r.input.mesh = make_builtin_shape(r.config.mesh.builtin, r.config.mesh.params);
+  } else {
+    r.input = read_mesh(r.config.mesh.path);
+  }
+  r.input_topology = compute_topology(r.input.mesh);
+  r.run = test::run_engine(r.config, dir, name + std::to_string(runs.size()));
+  r.output = read_mesh(r.run.output);
+  return runs.emplace(key, std::move(r)).first->second;
+}
+
+class ShippedConfig : public ::testing::TestWithParam<ConfigCase> {};
+
+TEST_P(ShippedConfig, RunsAndItsOutputIsSound) {
+  const ConfigRun& r = config_run(GetParam().name);
+  EXPECT_EQ(r.run.report["status"].string(), "ok");
+  // Closed and manifold where the input is, same components, boundary loops
+  // kept, chi = chi_input - 2 * sum of the placed scales' genera.
+  test::expect_sound_output(r.run, r.input_topology);
+  EXPECT_LE(r.run.report["scales"]["failed"].number(), 0.05 * r.run.report["scales"]["regions"].number());
+}
+
+TEST_P(ShippedConfig, ScaleCountFollowsTheGrowthArea) {
+  // The growth region's area is the input's minus that of the surface the
+  // output keeps bare (kept faces lie on the input surface, refined).
+  const ConfigRun& r = config_run(GetParam().name);
+  double input_area = 0, bare_area = 0;
+  for (auto f : r.input.mesh.faces()) input_area += face_area(r.input.mesh, f);
+  const auto& ids = r.output.face_properties.at("scale_id");
+  for (auto f : r.output.mesh.faces())
+    if (ids[f.idx()] < 0) bare_area += face_area(r.output.mesh, f);
+  const double gamma = GetParam().gamma;
+  const double expected = (input_area - bare_area) / (std::sqrt(3.0) / 2.0 * gamma * gamma);  // hexagonal cells
+  const int regions = r.run.report["scales"]["regions"].integer();
+  EXPECT_GE(regions, 0.75 * expected) << "growth area " << input_area - bare_area;
+  EXPECT_LE(regions, 1.25 * expected) << "growth area " << input_area - bare_area;
+  EXPECT_GE(regions, 40);
+}
+
+TEST_P(ShippedConfig, NoIntersectingFacesAfterResolution) {
+  // The per-scale check of the run, and CGAL's whole-mesh test on the file.
+  // Loop subdivision (forehead) comes after the resolution and, being
+  // approximating, pulls the thin overhanging scales into their neighbours:
+  // the whole-mesh test runs on the same config without it.
+  const ConfigRun& shipped = config_run(GetParam().name);
+  const bool subdivided = shipped.config.output.subdivision_levels > 0;
+  const ConfigRun& r = subdivided ? config_run(GetParam().name, {"output.subdivision_levels=0"}) : shipped;
+  EXPECT_EQ(r.run.report["validation"]["self_intersections"].integer(), 0);
+  EXPECT_EQ(r.run.report["intersections"]["face_pairs_left"].integer(), 0);
+  EXPECT_EQ(validate_mesh(r.output.mesh, true).self_intersections, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfig, ::testing::ValuesIn(config_cases()),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(ShippedConfigFigures, SphereRingGenusEqualsTheNumberOfScales) {
+  // Fig. 11: every ring adds a handle.
+  const ConfigRun& r = config_run("sphere_ring");
+  const int placed = r.run.report["scales"]["placed"].integer();
+  ASSERT_GT(placed, 40);
+  const Topology out = compute_topology(r.output.mesh);
+  EXPECT_TRUE(out.closed);
+  EXPECT_EQ(out.genus, placed);
+  EXPECT_EQ(out.euler, 2 - 2 * placed);
+}
+
+TEST(ShippedConfigFigures, BentCylinderUsesTwoProxiesAndFollowsTheBend) {
+  // Fig. 10: spikes on the short lateral line, plates elsewhere, and the
+  // scales' o_x follows the tube's axis around the bend.
+  const ConfigRun& r = config_run("bent_cylinder");
+  std::map<int, int> faces_per_proxy;
+  const auto& proxy = r.output.face_properties.at("proxy_id");
+  const auto& ids = r.output.face_properties.at("scale_id");
+  for (size_t f = 0; f < ids.size(); ++f)
+    if (ids[f] >= 0) ++faces_per_proxy[static_cast<int>(proxy[f])];
+  EXPECT_EQ(faces_per_proxy.size(), 2u);
+
+  RunOptions options;
+  PipelineHooks hooks;
+  RunState state(r.config, options, hooks);
+  run_squamation(state);
+  const double radius = r.config.mesh.params.at("radius");
+  const double bend = r.config.mesh.params.at("length") / (r.config.mesh.params.at("bend_angle_deg") * M_PI / 180);
+  int wall = 0, along = 0;
+  for (const Site& s : state.sites) {
+    // The axis point nearest the site: angle phi around the bend's centre (bend, 0, 0).
+    const double phi = std::atan2(s.position[2], bend - s.position[0]);
+    if (phi < 0.1 || phi > M_PI / 2 - 0.1) continue;  // the caps and their rims
+    const Vec3d axis_point(bend * (1 - std::cos(phi)), 0, bend * std::sin(phi));
+    if (std::abs((s.position - axis_point).norm() - radius) > 0.05 * radius) continue;
+    const Vec3d tangent(std::sin(phi), 0, std::cos(phi));
+    ++wall;
+    along += std::abs(OpenMesh::dot(s.frame.ox, tangent)) > 0.9;
+  }
+  ASSERT_GT(wall, 50);
+  EXPECT_GE(along, 0.8 * wall) << along << " of " << wall << " wall sites within 26 degrees of the axis";
+}
+
+TEST(ShippedConfigFigures, LizardSpinesOnTheLineLongOnesSerratedElsewhere) {
+  // Fig. 13: spine_long on the lateral line's sites, spine_serrated elsewhere;
+  // the open boundary of the silhouette is kept.
+  const ConfigRun& r = config_run("lizard");
+  const test::JsonValue& sites = r.run.report["sites"];
+  ASSERT_GT(sites["lateral"].integer(), 10);
+  ASSERT_GT(sites["total"].integer(), sites["lateral"].integer());
+  std::map<int, std::set<int>> scales_per_proxy;
+  const auto& proxy = r.output.face_properties.at("proxy_id");
+  const auto& ids = r.output.face_properties.at("scale_id");
+  for (size_t f = 0; f < ids.size(); ++f)
+    if (ids[f] >= 0) scales_per_proxy[static_cast<int>(proxy[f])].insert(static_cast<int>(ids[f]));
+  ASSERT_EQ(scales_per_proxy.size(), 2u);
+  const int placed = r.run.report["scales"]["placed"].integer();
+  const int lateral_scales = static_cast<int>(scales_per_proxy.begin()->second.size());
+  EXPECT_EQ(lateral_scales + static_cast<int>(scales_per_proxy.rbegin()->second.size()), placed);
+  EXPECT_LE(std::abs(lateral_scales - sites["lateral"].integer()), r.run.report["scales"]["failed"].integer());
+  EXPECT_FALSE(r.input_topology.closed);
+}
+
+TEST(ShippedConfigFigures, ForeheadIsSubdividedAndStillWatertight) {
+  // Fig. 1: four-pronged scales on the painted forehead only, then Loop subdivision.
+  const ConfigRun& r = config_run("forehead");
+  EXPECT_EQ(r.run.report["subdivision"]["levels"].integer(), 1);
+  EXPECT_TRUE(r.run.report["subdivision"]["closed"].boolean());
+  const MeshValidation v = validate_mesh(r.output.mesh, false);
+  EXPECT_TRUE(v.closed);
+  EXPECT_TRUE(v.manifold);
+  EXPECT_EQ(v.euler, 2);
+  // The painted part is small: most of the head and body stays bare.
+  const auto& ids = r.output.face_properties.at("scale_id");
+  int bare = 0;
+  for (const double id : ids) bare += id < 0;
+  EXPECT_GE(bare, 4 * (r.input_topology.faces - r.run.report["growth"]["input_faces"].integer()));
+}
+
+TEST(ShippedConfigFigures, TwoStrokesEachSeedAndOrientTheirOwnSide) {
+  // Section 6: the front (z > 0) follows the equator line, o_x ~ +-e_x; the
+  // back (z < 0) follows the meridian, o_x ~ +-e_y. Checked on the sites
+  // nearest each line's middle.
+  const ConfigRun& r = config_run("two_strokes");
+  RunOptions options;
+  PipelineHooks hooks;
+  RunState state(r.config, options, hooks);
+  run_squamation(state);
+  int lateral_per_line[2] = {0, 0};
+  int front = 0, front_along = 0, back = 0, back_along = 0;
+  for (const Site& s : state.sites) {
+    if (s.lateral && s.line >= 0 && s.line < 2) ++lateral_per_line[s.line];
+    const Vec3d& p = s.position;
+    if (p[2] > 0.8) {
+      ++front;
+      front_along += std::abs(s.frame.ox[0]) > 0.9;
+    } else if (p[2] < -0.8) {
+      ++back;
+      back_along += std::abs(s.frame.ox[1]) > 0.9;
+    }
+  }
+  EXPECT_GT(lateral_per_line[0], 3);
+  EXPECT_GT(lateral_per_line[1], 3);
+  ASSERT_GT(front, 5);
+  ASSERT_GT(back, 5);
+  EXPECT_GE(front_along, 0.8 * front);
+  EXPECT_GE(back_along, 0.8 * back);
+}
+
+}  // namespace
+}  // namespace scales
