@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -44,20 +45,25 @@ Frame carry_frame(const Frame& parent, const Vec3d& n) {
   return f;
 }
 
-//! Uniform hash grid of site positions, cell size gamma.
+//! Uniform hash grid of site positions, cell size gamma (with a sizing field:
+//! gamma times the geometric mean of the smallest and largest factor, which
+//! bounds both the sites per cell where f is small and the cells searched
+//! where f is large by the square root of the factor range).
 class SiteGrid {
 public:
   SiteGrid(double cell, const std::vector<Site>& sites) : inv_(1.0 / cell), sites_(sites) {}
 
   void insert(int id) { cells_[key(cell_of(sites_[id].position))].push_back(id); }
 
-  //! True when a site within `radius` (<= cell) of p has a normal not opposite to n.
+  //! True when a site within `radius` of p has a normal not opposite to n.
   bool blocked(const Vec3d& p, const Vec3d& n, double radius) const {
     const auto c = cell_of(p);
     const double r2 = radius * radius;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
+    // Cells within `radius`: one ring when radius <= cell (always without a sizing field).
+    const int k = std::max(1, static_cast<int>(std::ceil(radius * inv_ - 1e-9)));
+    for (int dx = -k; dx <= k; ++dx)
+      for (int dy = -k; dy <= k; ++dy)
+        for (int dz = -k; dz <= k; ++dz) {
           const auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
           if (it == cells_.end()) continue;
           for (int id : it->second) {
@@ -123,10 +129,10 @@ std::vector<int> growth_components(const TriMesh& mesh, const std::vector<char>&
 class Spawner {
 public:
   Spawner(const SurfaceQuery& surface, const std::vector<char>& in, const SpawnParams& params,
-          double max_factor, SpawnResult& result)
+          double grid_factor, SpawnResult& result)
       : surface_(surface), in_(in), factor_(params.factor), gamma_(params.gamma),
         min_dist_(params.gamma * (1 - params.epsilon)), max_sites_(params.max_sites),
-        result_(result), grid_(params.gamma * max_factor, result.sites) {}
+        result_(result), grid_(params.gamma * grid_factor, result.sites) {}
 
   //! The sizing factor at a surface point (1 without a field).
   double factor_at(const SurfacePoint& p) const {
@@ -241,7 +247,7 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
     throw InvalidInput("spawn_sites: the sizing field has " + std::to_string(params.factor->size()) +
                        " values for a mesh of " + std::to_string(mesh.n_vertices()) + " vertices");
   SpawnResult result;
-  double weighted_area = 0, max_factor = 1;  // area / f^2 (corner mean), and the largest f
+  double weighted_area = 0, grid_factor = 1;  // area / f^2 (corner mean); the grid cell / gamma
   for (auto f : mesh.faces())
     if (face_in_region[f.idx()]) {
       const double area = mesh.calc_face_area(f);
@@ -256,11 +262,13 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
       }
     }
   if (params.factor) {
-    max_factor = 0;
+    double lo = std::numeric_limits<double>::infinity(), hi = 0;
     for (double x : *params.factor) {
       if (!(x > 0) || !std::isfinite(x)) throw InvalidInput("spawn_sites: sizing factors must be > 0");
-      max_factor = std::max(max_factor, x);
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
     }
+    if (hi > 0) grid_factor = std::sqrt(lo * hi);
   } else {
     weighted_area = result.region_area;
   }
@@ -277,7 +285,7 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
 
   result.sites.reserve(seeds.size() + static_cast<size_t>(estimate * 1.2) + 16);
   result.lateral_seeds = static_cast<int>(seeds.size());
-  Spawner spawner(surface, face_in_region, params, max_factor, result);
+  Spawner spawner(surface, face_in_region, params, grid_factor, result);
   for (Site& s : seeds) {
     const SurfacePoint at = surface.closest_point(s.position);
     const int f = at.face.idx();
