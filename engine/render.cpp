@@ -205,21 +205,24 @@ std::array<GLdouble, 16> view_matrix(const Camera& camera, const Vec3d& origin) 
           -OpenMesh::dot(r, eye), -OpenMesh::dot(u, eye), -OpenMesh::dot(b, eye), 1};
 }
 
-//! Two directional lights fixed to the camera (a key light from the upper
-//! left, a weaker fill from the right) and an ambient term, white, with no
-//! specular: a face's hue stays its id colour, only its brightness changes.
-//! The sum stays at or below 1 so no colour saturates.
+//! Three directional lights fixed to the camera (a key light from the upper
+//! left, a weaker fill from the right, a faint headlight so any surface that
+//! faces the eye reads, e.g. the underside of an open mesh) and an ambient
+//! term, white, with no specular: a face's hue stays its id colour, only its
+//! brightness changes. The sum stays below 1 (0.97 at most) so no colour saturates.
 void set_lights() {
   glMatrixMode(GL_MODELVIEW);
   glLoadIdentity();
   const GLfloat no_light[4] = {0, 0, 0, 1};
-  const GLfloat ambient[4] = {0.36f, 0.36f, 0.36f, 1};
+  const GLfloat ambient[4] = {0.32f, 0.32f, 0.32f, 1};
   glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
   glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE);
   const GLfloat key_dir[4] = {-0.45f, 0.60f, 0.66f, 0};
-  const GLfloat key[4] = {0.58f, 0.58f, 0.58f, 1};
+  const GLfloat key[4] = {0.50f, 0.50f, 0.50f, 1};
   const GLfloat fill_dir[4] = {0.75f, -0.20f, 0.63f, 0};
-  const GLfloat fill[4] = {0.22f, 0.22f, 0.22f, 1};
+  const GLfloat fill[4] = {0.18f, 0.18f, 0.18f, 1};
+  const GLfloat head_dir[4] = {0, 0, 1, 0};
+  const GLfloat head[4] = {0.14f, 0.14f, 0.14f, 1};
   glLightfv(GL_LIGHT0, GL_POSITION, key_dir);
   glLightfv(GL_LIGHT0, GL_DIFFUSE, key);
   glLightfv(GL_LIGHT0, GL_AMBIENT, no_light);
@@ -228,8 +231,13 @@ void set_lights() {
   glLightfv(GL_LIGHT1, GL_DIFFUSE, fill);
   glLightfv(GL_LIGHT1, GL_AMBIENT, no_light);
   glLightfv(GL_LIGHT1, GL_SPECULAR, no_light);
+  glLightfv(GL_LIGHT2, GL_POSITION, head_dir);
+  glLightfv(GL_LIGHT2, GL_DIFFUSE, head);
+  glLightfv(GL_LIGHT2, GL_AMBIENT, no_light);
+  glLightfv(GL_LIGHT2, GL_SPECULAR, no_light);
   glEnable(GL_LIGHT0);
   glEnable(GL_LIGHT1);
+  glEnable(GL_LIGHT2);
   glEnable(GL_LIGHTING);
   const GLfloat black[4] = {0, 0, 0, 1};
   glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, black);
@@ -550,7 +558,11 @@ std::string encode_png(const Image& image) {
 }
 
 void write_png(const std::filesystem::path& file, const Image& image) {
-  write_file_atomically(file, encode_png(image));
+  const auto start = std::chrono::steady_clock::now();
+  const std::string bytes = encode_png(image);
+  spdlog::debug("render: PNG of {} bytes encoded in {:.2f} s", bytes.size(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  write_file_atomically(file, bytes);
 }
 
 }  // namespace scales

@@ -5,8 +5,9 @@
 //! as an 8-bit RGB PNG with libpng. No GL header leaves render.cpp.
 //!
 //! Faces are coloured by scale (a pastel colour per `scale_id`, the kept
-//! surface a skin colour), by proxy, or uniformly; lighting is two directional
-//! lights plus ambient, two-sided so the inside of open meshes reads too.
+//! surface a skin colour), by proxy, or uniformly; lighting is a key, a fill
+//! and a faint head light plus ambient, two-sided so the inside of open
+//! meshes reads too.
 
 #include "engine/mesh_io.h"
 

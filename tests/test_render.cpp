@@ -6,6 +6,7 @@
 
 #include "engine/builtin_shapes.h"
 #include "engine/mesh_io.h"
+#include "engine/proxy.h"
 #include "engine/render.h"
 #include "helpers.h"
 
@@ -272,6 +273,32 @@ TEST(Render, ViewDirectionsFollowTheUpAxis) {
     EXPECT_GT(count.count(seen) ? count.at(seen) : 0, 5000) << k.up << " " << k.az << "," << k.el;
     EXPECT_EQ(count.count(hidden) ? count.at(hidden) : 0, 0) << k.up << " " << k.az << "," << k.el;
   }
+}
+
+TEST(Render, OpenMeshesAreLitOnBothSides) {
+  // The plate proxy is open, its skirt flat at z = 0: seen straight from
+  // above (front faces) and from below (back faces) it must be equally bright,
+  // far above the ambient-only level a one-sided light model gives the back.
+  MeshData data;
+  data.mesh = make_builtin_proxy("plate").mesh;
+  double mean[2] = {0, 0};
+  for (const int side : {0, 1}) {
+    RenderOptions o = small(200, 150);
+    o.up_axis = 2;
+    o.elevation_degrees = side == 0 ? 90 : -90;
+    const Png png = from_image(render_mesh(data, o));
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < png.height; ++y)
+      for (int x = 0; x < png.width; ++x)
+        if (const auto c = png.at(x, y); !is_background(c, o.background)) sum += c[2], ++n;
+    ASSERT_GT(n, 5000);
+    mean[side] = sum / n;
+  }
+  const double lit_full = uniform_color()[2];  // the blue channel, fully lit
+  EXPECT_GT(mean[0], 0.75 * lit_full);
+  EXPECT_GT(mean[1], 0.75 * lit_full);
+  EXPECT_NEAR(mean[0], mean[1], 0.03 * lit_full);
 }
 
 TEST(Render, ObjScaleGroupsAreScaleIds) {
