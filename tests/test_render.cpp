@@ -385,6 +385,7 @@ TEST(Render, BadInputsKeepTheOldPicture) {
   EXPECT_EQ(no_ids.code, 65) << no_ids.output;
   EXPECT_NE(no_ids.output.find("scale ids"), std::string::npos) << no_ids.output;
   EXPECT_EQ(scales_cli("render " + quoted(mesh) + " -o " + quoted(out) + " --color-by proxy").code, 65);
+  EXPECT_EQ(scales_cli("render " + quoted(mesh) + " -o " + quoted(dir / "no" / "such" / "dir.png")).code, 73);
   // No usable OSMesa driver: exit 70 with a message naming OSMesa.
   const auto no_gl = scales_cli("render " + quoted(mesh) + " -o " + quoted(out), "GALLIUM_DRIVER=none");
   EXPECT_EQ(no_gl.code, 70) << no_gl.output;
