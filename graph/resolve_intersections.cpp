@@ -108,6 +108,7 @@ public:
     const auto start = Clock::now();
     const IntersectionResult result = detect_intersections(regions_, patches_);
     detect_seconds_ += seconds_since(start);
+    first_detect_seconds_ = detect_seconds_;
     face_tests_ += result.face_tests;
     records_ = result.records;
   }
@@ -118,6 +119,7 @@ public:
   //! Returns its report line.
   Json lower_round(int round, double factor) {
     const std::vector<int> involved = involved_scales(records_);
+    const double detect_before = detect_seconds_;
     const auto start = Clock::now();
     std::vector<std::optional<ScalePatch>> lowered(involved.size());
     std::vector<std::string> errors(involved.size());
@@ -132,7 +134,8 @@ public:
                           }
                         }
                       });
-    synthesize_seconds_ += seconds_since(start);
+    const double synthesize = seconds_since(start);
+    synthesize_seconds_ += synthesize;
 
     std::vector<char> changed(n_, 0);
     std::vector<int> gone;
@@ -157,28 +160,46 @@ public:
         .set("lowered", static_cast<int>(involved.size()) - failed)
         .set("failed", failed)
         .set("face_pairs_left", face_pairs_of(records_))
-        .set("scales_left", static_cast<int>(involved_scales(records_).size()));
+        .set("scales_left", static_cast<int>(involved_scales(records_).size()))
+        .set("synthesize_seconds", synthesize)
+        .set("detect_seconds", detect_seconds_ - detect_before);
   }
 
-  //! One pass of the final fallback: every scale still in a pair keeps its
-  //! surface patch. Returns how many were taken back.
+  //! One pass of the final fallback: a scale that intersects itself or the
+  //! kept surface keeps its surface patch; of two intersecting scales, only
+  //! the one in more intersecting face pairs (the larger id on a tie), since
+  //! that alone may clear the pair (the next pass sees). Returns how many
+  //! were taken back.
   int fallback_pass(int rounds) {
-    const std::vector<int> involved = involved_scales(records_);
-    std::map<int, std::string> partner;  // what each one still intersects, for the failure reason
+    std::map<int, std::int64_t> weight;  // face pairs per scale, over all its records
     for (const auto& r : records_) {
-      auto name = [](int other, int self) {
-        return other == kKeptSurface ? std::string("the kept surface")
-               : other == self       ? std::string("itself")
-                                     : "scale " + std::to_string(other);
-      };
-      partner.emplace(r.scale, name(r.other, r.scale) + " (" + std::to_string(r.face_pairs) + " face pairs)");
-      if (r.other >= 0 && r.other != r.scale)
-        partner.emplace(r.other, "scale " + std::to_string(r.scale) + " (" + std::to_string(r.face_pairs) + " face pairs)");
+      weight[r.scale] += r.face_pairs;
+      if (r.other >= 0 && r.other != r.scale) weight[r.other] += r.face_pairs;
     }
-    for (int r : involved)
-      take_back(r, "still intersects " + partner[r] + " after " + std::to_string(rounds) + " lowering rounds");
-    update(std::vector<char>(n_, 0), involved);
-    return static_cast<int>(involved.size());
+    std::map<int, std::string> chosen;  // scale -> what it still intersects
+    auto what = [](int other, std::int64_t pairs) {
+      return (other == kKeptSurface ? std::string("the kept surface") : "scale " + std::to_string(other)) + " (" +
+             std::to_string(pairs) + " face pairs)";
+    };
+    for (const auto& r : records_) {
+      if (r.other == r.scale) {
+        chosen.emplace(r.scale, "itself (" + std::to_string(r.face_pairs) + " face pairs)");
+      } else if (r.other == kKeptSurface) {
+        chosen.emplace(r.scale, what(r.other, r.face_pairs));
+      }
+    }
+    for (const auto& r : records_) {
+      if (r.other < 0 || r.other == r.scale || chosen.count(r.scale) || chosen.count(r.other)) continue;
+      const bool first = weight[r.scale] > weight[r.other] || (weight[r.scale] == weight[r.other] && r.scale > r.other);
+      chosen.emplace(first ? r.scale : r.other, what(first ? r.other : r.scale, r.face_pairs));
+    }
+    std::vector<int> gone;
+    for (const auto& [r, reason] : chosen) {
+      take_back(r, "still intersects " + reason + " after " + std::to_string(rounds) + " lowering rounds");
+      gone.push_back(r);
+    }
+    update(std::vector<char>(n_, 0), gone);
+    return static_cast<int>(gone.size());
   }
 
   //! Fills the outcome's figures and report.
@@ -213,6 +234,7 @@ public:
         .set("flattened_regions", std::move(flattened))
         .set("face_pairs_left", out.face_pairs_left)
         .set("face_tests", face_tests_)
+        .set("first_detect_seconds", first_detect_seconds_)
         .set("detect_seconds", detect_seconds_)
         .set("synthesize_seconds", synthesize_seconds_);
   }
@@ -286,7 +308,7 @@ private:
   std::vector<IntersectionRecord> records_;
   std::vector<int> flattened_;
   std::int64_t face_tests_ = 0;
-  double detect_seconds_ = 0, synthesize_seconds_ = 0;
+  double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
 };
 
 }  // namespace

@@ -33,10 +33,12 @@ struct ResolveOutcome {
 //!     the welds stay and the assembler's slot is replaced), in parallel;
 //!  2. only the changed scales are detected again (against everything near
 //!     them): the pairs of two unchanged scales cannot have changed;
-//!  3. after resolve.max_rounds rounds, every scale still in a pair keeps its
-//!     surface patch (MeshAssembler::fall_back, stage "resolve"), and the
-//!     scales near the newly kept surface are detected again, until no pair
-//!     is left. Each such pass removes at least one scale: the loop ends.
+//!  3. after resolve.max_rounds rounds, scales still in a pair keep their
+//!     surface patch (MeshAssembler::fall_back, stage "resolve"): one that
+//!     intersects itself or the kept surface, and of two intersecting scales
+//!     the one in more face pairs; the scales near the newly kept surface
+//!     are detected again, until no pair is left. Each such pass removes at
+//!     least one scale: the loop ends.
 //!
 //! A scale whose re-synthesis throws also keeps its surface patch. The
 //! regions taken back (`flattened`) are listed among the failures with stage

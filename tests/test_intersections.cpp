@@ -16,7 +16,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <memory>
+#include <random>
 
 namespace scales {
 namespace {
@@ -129,6 +131,37 @@ TEST(FacesIntersect, CoplanarOverlapIntersects) {
 TEST(FacesIntersect, DegenerateFaces) {
   EXPECT_TRUE(face_degenerate({Vec3d(0, 0, 0), Vec3d(1, 1, 1), Vec3d(2, 2, 2)}));
   EXPECT_FALSE(face_degenerate({Vec3d(0, 0, 0), Vec3d(1, 1, 1), Vec3d(2, 2, 2.000001)}));
+}
+
+TEST(FacesIntersect, FilterAgreesWithTheExactPredicates) {
+  // Near-coplanar pairs, the filter's hard case: neighbours on a gently bent
+  // sheet (shared edge, shared vertex, none), some folded or crossing, with
+  // coordinates far from the origin. The filtered answer must be the exact one.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int intersecting = 0, shared_kinds[3] = {0, 0, 0};
+  for (int i = 0; i < 20000; ++i) {
+    const double bend = (i % 4 == 0) ? 0 : std::pow(10.0, -1 - (i % 13));
+    const Vec3d offset(100 + u(rng), -50 + u(rng), 25 * u(rng));
+    auto sheet = [&](double x, double y) { return offset + Vec3d(x, y, bend * (x * x - 0.5 * y * y)); };
+    std::array<Vec3d, 6> q;
+    for (auto& p : q) p = sheet(u(rng), u(rng));
+    const int kind = i % 3;  // corners shared: 2 - kind
+    Corners a{q[0], q[1], q[2]}, b{q[3], q[4], q[5]};
+    Ids ia{0, 1, 2}, ib{3, 4, 5};
+    if (kind == 0) {  // shared edge 0-1
+      b[0] = a[1], b[1] = a[0], ib[0] = 1, ib[1] = 0;
+    } else if (kind == 1) {  // shared vertex 0
+      b[0] = a[0], ib[0] = 0;
+    }
+    ++shared_kinds[kind];
+    const bool exact = faces_intersect(a, ia, b, ib, false);
+    EXPECT_EQ(faces_intersect(a, ia, b, ib), exact) << i;
+    EXPECT_EQ(faces_intersect(b, ib, a, ia), exact) << i;
+    intersecting += exact;
+  }
+  EXPECT_GT(intersecting, 1000);  // both answers are well represented
+  EXPECT_LT(intersecting, 19000);
 }
 
 // ------------------------------------------------- detection on a tiny mesh

@@ -31,21 +31,102 @@ using Segment = Kernel::Segment_3;
 //! reorders pointers to them.
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, int, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
 
-//! One face with its corners and their weld identities; owner is the scale's
-//! region id or kKeptSurface.
-struct Face {
-  std::array<Point, 3> p;
-  std::array<std::int64_t, 3> id;
-  int owner = kKeptSurface;
-};
+using Corners = std::array<Vec3d, 3>;
+using Ids = std::array<std::int64_t, 3>;
 
 Point point(const Vec3d& v) { return Point(v[0], v[1], v[2]); }
 
-CGAL::Bbox_3 bbox(const std::array<Point, 3>& p) { return p[0].bbox() + p[1].bbox() + p[2].bbox(); }
+CGAL::Bbox_3 bbox(const Corners& p) {
+  return CGAL::Bbox_3(std::min({p[0][0], p[1][0], p[2][0]}), std::min({p[0][1], p[1][1], p[2][1]}),
+                      std::min({p[0][2], p[1][2], p[2][2]}), std::max({p[0][0], p[1][0], p[2][0]}),
+                      std::max({p[0][1], p[1][1], p[2][1]}), std::max({p[0][2], p[1][2], p[2][2]}));
+}
 
-//! CGAL 5.5 internal::do_faces_intersect on explicit corners and identities.
-bool intersect(const std::array<Point, 3>& h, const std::array<std::int64_t, 3>& hv, const std::array<Point, 3>& g,
-               const std::array<std::int64_t, 3>& gv) {
+bool collinear(const Corners& p) { return CGAL::collinear(point(p[0]), point(p[1]), point(p[2])); }
+
+// ---- a floating-point filter in front of the exact predicates -------------
+//
+// Most box pairs of a surface-like mesh are neighbours on a smooth sheet,
+// nearly coplanar: the exact predicates then often leave their static filters
+// for interval or exact arithmetic. The tests below decide only "certainly
+// disjoint", each from a sign computed in doubles whose magnitude exceeds
+// 1e-12 times the product of the operands' L1 norms (the rounding error of
+// the products and of the input differences is below 20 ulps of that), so
+// they never contradict the exact predicates; everything else goes to them.
+
+inline double l1(const Vec3d& v) { return std::abs(v[0]) + std::abs(v[1]) + std::abs(v[2]); }
+constexpr double kRelative = 1e-12;
+
+//! +1 / -1 when the sign of `value` is certain given its error scale, else 0.
+inline int certain_sign(double value, double scale) {
+  const double bound = kRelative * scale;
+  return value > bound ? 1 : value < -bound ? -1 : 0;
+}
+
+//! One face with its corners and their weld identities (owner: the scale's
+//! region id or kKeptSurface), and what the filter needs of its plane.
+struct Face {
+  Corners p;
+  Ids id;
+  int owner = kKeptSurface;
+  Vec3d n;                        //!< (p1 - p0) x (p2 - p0)
+  double n_scale = 0;             //!< |p1 - p0|_1 |p2 - p0|_1: the error scale of n . w, over |w|_1
+  std::array<Vec3d, 3> m;         //!< n x (p[k+1] - p[k]): in the plane, normal to edge k, inward
+  std::array<double, 3> m_scale;  //!< |n|_1 |p[k+1] - p[k]|_1
+  std::array<bool, 3> m_ok;       //!< the opposite corner is certainly inside edge k's line
+
+  void prepare() {
+    const Vec3d u = p[1] - p[0], v = p[2] - p[0];
+    n = u % v;
+    n_scale = l1(u) * l1(v);
+    const double nl = l1(n);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d e = p[(k + 1) % 3] - p[k];
+      m[k] = n % e;
+      m_scale[k] = nl * l1(e);
+    }
+    for (int k = 0; k < 3; ++k) m_ok[k] = edge_side(k, p[(k + 2) % 3]) > 0;
+  }
+  //! Certain sign of x against the plane (the orientation of p0, p1, p2, x).
+  int plane_side(const Vec3d& x) const {
+    const Vec3d w = x - p[0];
+    return certain_sign(n | w, n_scale * l1(w));
+  }
+  //! Certain sign of x against edge k's line, seen along n (+: inside).
+  int edge_side(int k, const Vec3d& x) const {
+    const Vec3d w = x - p[k];
+    return certain_sign(m[k] | w, m_scale[k] * l1(w));
+  }
+};
+
+//! True when the points `x` lie certainly strictly on one side of the plane
+//! of face t, or (seen along t's normal) strictly outside one of its edge
+//! lines: then t and the convex hull of x are disjoint.
+template <std::size_t N>
+bool certainly_apart(const Face& t, const std::array<const Vec3d*, N>& x) {
+  const int s0 = t.plane_side(*x[0]);
+  if (s0 != 0) {
+    bool all = true;
+    for (std::size_t i = 1; i < N && all; ++i) all = t.plane_side(*x[i]) == s0;
+    if (all) return true;
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (!t.m_ok[k]) continue;
+    bool all = true;
+    for (std::size_t i = 0; i < N && all; ++i) all = t.edge_side(k, *x[i]) < 0;
+    if (all) return true;
+  }
+  return false;
+}
+
+//! CGAL 5.5 internal::do_faces_intersect on explicit corners and identities,
+//! each case behind the filter above.
+//! \pre both faces prepared and not degenerate.
+bool intersect(const Face& hf, const Face& gf, bool filter = true) {
+  const Corners& hc = hf.p;
+  const Corners& gc = gf.p;
+  const Ids& hv = hf.id;
+  const Ids& gv = gf.id;
   int shared = 0, hi = -1, gj = -1;
   bool h_shared[3] = {false, false, false}, g_shared[3] = {false, false, false};
   for (int i = 0; i < 3; ++i)
@@ -61,13 +142,35 @@ bool intersect(const std::array<Point, 3>& h, const std::array<std::int64_t, 3>&
     // four points coplanar and both opposite vertices on one side of pq.
     const int r = !h_shared[0] ? 0 : !h_shared[1] ? 1 : 2;
     const int s = !g_shared[0] ? 0 : !g_shared[1] ? 1 : 2;
+    if (filter) {
+      // Filter: s on the other side of pq than r, within the plane through pq
+      // that contains r (when the four are coplanar this is the exact test's
+      // side; when not, they do not intersect either).
+      const Vec3d e = hc[(r + 2) % 3] - hc[(r + 1) % 3];
+      const Vec3d u = hc[r] - hc[(r + 1) % 3], w = gc[s] - hc[(r + 1) % 3];
+      const double value = (w | u) * (e | e) - (w | e) * (e | u);
+      if (certain_sign(value, l1(w) * l1(u) * l1(e) * l1(e)) < 0) return false;
+    }
+    const Point h[3] = {point(hc[0]), point(hc[1]), point(hc[2])};
+    const Point g[3] = {point(gc[0]), point(gc[1]), point(gc[2])};
     const Point& p = h[(r + 1) % 3];
     const Point& q = h[(r + 2) % 3];
     return CGAL::coplanar(p, q, h[r], g[s]) && CGAL::coplanar_orientation(p, q, h[r], g[s]) == CGAL::POSITIVE;
   }
+  if (!filter) {
+  } else if (shared == 1) {
+    // A shared vertex: the opposite edge of either face must meet the other face.
+    const std::array<const Vec3d*, 2> h_edge{&hc[(hi + 1) % 3], &hc[(hi + 2) % 3]};
+    const std::array<const Vec3d*, 2> g_edge{&gc[(gj + 1) % 3], &gc[(gj + 2) % 3]};
+    if (certainly_apart(hf, g_edge) && certainly_apart(gf, h_edge)) return false;
+  } else if (certainly_apart(hf, std::array<const Vec3d*, 3>{&gc[0], &gc[1], &gc[2]}) ||
+             certainly_apart(gf, std::array<const Vec3d*, 3>{&hc[0], &hc[1], &hc[2]})) {
+    return false;
+  }
+  const Point h[3] = {point(hc[0]), point(hc[1]), point(hc[2])};
+  const Point g[3] = {point(gc[0]), point(gc[1]), point(gc[2])};
   const Triangle th(h[0], h[1], h[2]), tg(g[0], g[1], g[2]);
   if (shared == 1) {
-    // A shared vertex: the opposite edge of either face must meet the other face.
     const Segment sh(h[(hi + 1) % 3], h[(hi + 2) % 3]);
     const Segment sg(g[(gj + 1) % 3], g[(gj + 2) % 3]);
     return CGAL::do_intersect(th, sg) || CGAL::do_intersect(tg, sh);
@@ -101,7 +204,7 @@ Face scale_face(const ScalePatch& patch, int region, const Tri& t) {
   Face f;
   f.owner = region;
   for (int k = 0; k < 3; ++k) {
-    f.p[k] = point(patch.points[t[k]]);
+    f.p[k] = patch.points[t[k]];
     f.id[k] = weld_key(region, t[k], patch.global_id[t[k]]);
   }
   return f;
@@ -111,19 +214,30 @@ Face surface_face(const TriMesh& surface, int face) {
   Face f;
   int k = 0;
   for (auto v : surface.fv_range(FaceHandle(face))) {
-    f.p[k] = point(surface.point(v));
+    f.p[k] = surface.point(v);
     f.id[k] = v.idx();
     ++k;
   }
   return f;
 }
 
+void pointers(const std::vector<Box>& boxes, std::vector<const Box*>& out) {
+  out.clear();
+  for (const Box& b : boxes) out.push_back(&b);
+}
+
 std::vector<const Box*> pointers(const std::vector<Box>& boxes) {
   std::vector<const Box*> out;
-  out.reserve(boxes.size());
-  for (const Box& b : boxes) out.push_back(&b);
+  pointers(boxes, out);
   return out;
 }
+
+//! Per-thread buffers of ScaleCheck::run.
+struct Scratch {
+  std::vector<Face> own, other;
+  std::vector<Box> own_boxes, other_boxes;
+  std::vector<const Box*> own_ptr, other_ptr;
+};
 
 //! Small point sets are compared pairwise below this size (CGAL's cutoff).
 constexpr std::ptrdiff_t kCutoff = 64;
@@ -140,53 +254,64 @@ public:
     const ScalePatch& patch = *patches_[s];
     const CGAL::Bbox_3& box_s = scale_box_[s];
 
+    // Buffers reused by the scales that run on this thread (no allocation,
+    // no fresh pages per scale); their contents do not outlive the call.
+    static thread_local Scratch scratch;
+    std::vector<Face>& own = scratch.own;
+    std::vector<Face>& other = scratch.other;
+    own.clear();
+    other.clear();
+
     // (a) The scale against itself. A degenerate face counts once, like PMP.
-    std::vector<Face> own;
-    own.reserve(patch.triangles.size());
     std::int64_t self = 0;
     for (const Tri& t : patch.triangles) {
       Face f = scale_face(patch, s, t);
-      if (CGAL::collinear(f.p[0], f.p[1], f.p[2])) {
+      if (collinear(f.p)) {
         ++self;
       } else {
+        f.prepare();
         own.push_back(std::move(f));
       }
     }
-    std::vector<Box> own_boxes;
-    own_boxes.reserve(own.size());
+    std::vector<Box>& own_boxes = scratch.own_boxes;
+    own_boxes.clear();
     for (std::size_t i = 0; i < own.size(); ++i) own_boxes.emplace_back(bbox(own[i].p), static_cast<int>(i));
-    std::vector<const Box*> own_ptr = pointers(own_boxes);
+    std::vector<const Box*>& own_ptr = scratch.own_ptr;
+    pointers(own_boxes, own_ptr);
     CGAL::box_self_intersection_d(
         own_ptr.begin(), own_ptr.end(),
         [&](const Box* a, const Box* b) {
           ++tests;
           const Face& fa = own[a->info()];
           const Face& fb = own[b->info()];
-          if (intersect(fa.p, fa.id, fb.p, fb.id)) ++self;
+          if (intersect(fa, fb)) ++self;
         },
         kCutoff);
     if (self > 0) records.push_back({s, s, self});
 
     // (b) The overlapping scales, each pair once; (c) the kept surface near it.
-    std::vector<Face> other;
     scale_neighbours_.for_each(s, [&](int t) {
       if (t == s || (check_[t] && t < s)) return;
       const ScalePatch& pt = *patches_[t];
       for (const Tri& tri : pt.triangles) {
         Face f = scale_face(pt, t, tri);
-        if (!CGAL::do_overlap(bbox(f.p), box_s) || CGAL::collinear(f.p[0], f.p[1], f.p[2])) continue;
+        if (!CGAL::do_overlap(bbox(f.p), box_s) || collinear(f.p)) continue;
+        f.prepare();
         other.push_back(std::move(f));
       }
     });
     near_kept_.for_each(s, [&](int face) {
       Face f = surface_face(regions_.surface, face);
-      if (!CGAL::collinear(f.p[0], f.p[1], f.p[2])) other.push_back(std::move(f));
+      if (collinear(f.p)) return;
+      f.prepare();
+      other.push_back(std::move(f));
     });
     if (other.empty() || own.empty()) return;
-    std::vector<Box> other_boxes;
-    other_boxes.reserve(other.size());
+    std::vector<Box>& other_boxes = scratch.other_boxes;
+    other_boxes.clear();
     for (std::size_t i = 0; i < other.size(); ++i) other_boxes.emplace_back(bbox(other[i].p), static_cast<int>(i));
-    std::vector<const Box*> other_ptr = pointers(other_boxes);
+    std::vector<const Box*>& other_ptr = scratch.other_ptr;
+    pointers(other_boxes, other_ptr);
     std::vector<std::pair<int, std::int64_t>> counts;  // (owner, face pairs)
     CGAL::box_intersection_d(
         own_ptr.begin(), own_ptr.end(), other_ptr.begin(), other_ptr.end(),
@@ -194,7 +319,7 @@ public:
           ++tests;
           const Face& fa = own[a->info()];
           const Face& fb = other[b->info()];
-          if (!intersect(fa.p, fa.id, fb.p, fb.id)) return;
+          if (!intersect(fa, fb)) return;
           for (auto& c : counts)
             if (c.first == fb.owner) {
               ++c.second;
@@ -224,13 +349,19 @@ std::int64_t IntersectionResult::face_pairs() const {
 }
 
 bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_t, 3>& a_ids,
-                     const std::array<Vec3d, 3>& b, const std::array<std::int64_t, 3>& b_ids) {
-  const std::array<Point, 3> pa{point(a[0]), point(a[1]), point(a[2])};
-  const std::array<Point, 3> pb{point(b[0]), point(b[1]), point(b[2])};
-  return intersect(pa, a_ids, pb, b_ids);
+                     const std::array<Vec3d, 3>& b, const std::array<std::int64_t, 3>& b_ids, bool filter) {
+  Face fa, fb;
+  fa.p = a;
+  fa.id = a_ids;
+  fb.p = b;
+  fb.id = b_ids;
+  if (collinear(a) || collinear(b)) return false;  // PMP gives degenerate faces no box
+  fa.prepare();
+  fb.prepare();
+  return intersect(fa, fb, filter);
 }
 
-bool face_degenerate(const std::array<Vec3d, 3>& p) { return CGAL::collinear(point(p[0]), point(p[1]), point(p[2])); }
+bool face_degenerate(const std::array<Vec3d, 3>& p) { return collinear(p); }
 
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
                                         const std::vector<char>& check_in) {

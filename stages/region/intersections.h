@@ -60,9 +60,13 @@ inline std::int64_t weld_key(int region, int local, int global_id) {
 //!  - sharing one vertex: only if the edge of either face opposite the shared
 //!    vertex meets the other face;
 //!  - sharing none: if the closed triangles meet.
-//! `ids` are the weld identities of the corners (see weld_key).
+//! `ids` are the weld identities of the corners (see weld_key). False when
+//! either face is degenerate (PMP gives such a face no box, see below).
+//! A floating-point filter decides the certainly disjoint pairs first (it
+//! only ever answers "disjoint" where the exact predicates would); `filter`
+//! false runs the exact predicates alone, for the tests that check this.
 bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_t, 3>& a_ids,
-                     const std::array<Vec3d, 3>& b, const std::array<std::int64_t, 3>& b_ids);
+                     const std::array<Vec3d, 3>& b, const std::array<std::int64_t, 3>& b_ids, bool filter = true);
 
 //! Whether a face is degenerate (collinear corners): PMP::self_intersections
 //! reports such a face as intersecting itself and tests it no further; so does
