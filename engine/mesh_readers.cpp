@@ -157,6 +157,7 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
   };
   std::vector<std::array<double, 3>> colors;
   std::size_t colored = 0;
+  std::vector<long long> corners;  // of the current face or polyline
   static const char* const kIgnored[] = {"vt", "vn", "vp", "s", "usemtl", "mtllib", "p", "curv", "curv2", "surf",
                                          "cstype", "deg", "bmat", "step", "parm", "trim", "hole", "scrv", "sp",
                                          "end", "con", "mg", "lod", "usemap", "maplib", "shadow_obj", "trace_obj",
@@ -198,8 +199,7 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
         colors.push_back({0, 0, 0});
       }
     } else if (keyword == "f" || keyword == "fo" || keyword == "l") {
-      std::vector<long long> corners;
-      corners.reserve(tokens.size() - 1);
+      corners.clear();
       for (std::size_t i = 1; i < tokens.size(); ++i) {
         const std::string_view token = tokens[i];
         long long index = 0;
@@ -218,10 +218,10 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
         }
       }
       if (keyword == "l") {
-        obj.polylines.push_back(std::move(corners));
+        obj.polylines.push_back(corners);
         obj.polyline_lines.push_back(number);
       } else {
-        soup.polygons.push_back(std::move(corners));
+        soup.polygons.add_polygon(corners);
         soup.polygon_lines.push_back(number);
         soup.polygon_group.push_back(group);
       }
@@ -340,8 +340,9 @@ PolygonSoup parse_off(const std::string& name, std::string_view text) {
   }
   (void)texture;
 
-  soup.polygons.reserve(static_cast<std::size_t>(std::min(n_faces, cap)));
-  soup.polygon_lines.reserve(soup.polygons.capacity());
+  const auto face_cap = static_cast<std::size_t>(std::min(n_faces, cap));
+  soup.polygons.reserve(face_cap, 3 * face_cap);
+  soup.polygon_lines.reserve(face_cap);
   for (long long f = 0; f < n_faces; ++f) {
     if (!next_tokens())
       throw InvalidInput(name + ": the file ends after " + std::to_string(f) + " of " + std::to_string(n_faces) +
@@ -351,10 +352,12 @@ PolygonSoup parse_off(const std::string& name, std::string_view text) {
     if (static_cast<long long>(tokens.size()) - 1 < n)
       fail("face " + std::to_string(f) + " announces " + std::to_string(n) + " corners but lists " +
            std::to_string(tokens.size() - 1));
-    std::vector<long long> corners(static_cast<std::size_t>(n));
-    for (long long k = 0; k < n; ++k)
-      if (!parse_integer(tokens[k + 1], corners[k])) fail(quoted(tokens[k + 1]) + " is not a vertex index");
-    soup.polygons.push_back(std::move(corners));
+    for (long long k = 0; k < n; ++k) {
+      long long index = 0;
+      if (!parse_integer(tokens[k + 1], index)) fail(quoted(tokens[k + 1]) + " is not a vertex index");
+      soup.polygons.add_corner(index);
+    }
+    soup.polygons.end_polygon();
     soup.polygon_lines.push_back(lines.number());
   }
   return soup;
@@ -542,11 +545,15 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
     const auto cap = static_cast<std::size_t>(std::min<long long>(element.count, static_cast<long long>(budget)));
     if (is_vertex) {
       soup.points.reserve(cap);
+      detail::advise_huge_pages(soup.points);
       if (colored) soup.colors.reserve(cap);
     }
-    if (is_face) soup.polygons.reserve(cap);
+    if (is_face) soup.polygons.reserve(cap, 3 * cap);  // triangles, as a rule
     for (auto* e : extras)
-      if (e != nullptr) e->reserve(cap);
+      if (e != nullptr) {
+        e->reserve(cap);
+        detail::advise_huge_pages(*e);
+      }
 
     for (long long row = 0; row < element.count; ++row) {
       auto fail = [&](const std::string& what) -> void {
@@ -555,7 +562,6 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
       };
       Vec3d point(0, 0, 0);
       std::array<std::uint8_t, 3> rgb{0, 0, 0};
-      std::vector<long long> corners;
       for (std::size_t k = 0; k < element.properties.size(); ++k) {
         const PlyProperty& p = element.properties[k];
         double value = 0;
@@ -581,13 +587,12 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
         if (!source.has(count, p.type))
           fail("list '" + p.name + "' announces " + std::to_string(n) +
                " values but the file ends early (truncated binary data)");
-        if (roles[k] == indices) corners.reserve(static_cast<std::size_t>(std::min<long long>(n, 1024)));
         for (long long i = 0; i < n; ++i) {
           if (!source.next(p.type, value)) fail(source.problem());
           if (roles[k] != indices) continue;
           if (value != std::floor(value) || std::abs(value) > 9e18)
             fail("vertex index " + detail::format_double(value) + " is not an integer");
-          corners.push_back(static_cast<long long>(value));
+          soup.polygons.add_corner(static_cast<long long>(value));
         }
       }
       if (is_vertex) {
@@ -596,7 +601,7 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
         if (colored) soup.colors.push_back(rgb);
       }
       if (is_face) {
-        soup.polygons.push_back(std::move(corners));
+        soup.polygons.end_polygon();
         if (text) soup.polygon_lines.push_back(source.line());
       }
     }
@@ -711,10 +716,9 @@ PolygonSoup parse_stl_binary(const std::string& name, std::string_view bytes, st
   soup.index_base = 1;
   soup.numbered_vertices = false;
   PositionMerger merger(soup);
-  soup.polygons.reserve(n_facets);
+  soup.polygons.reserve(n_facets, 3 * static_cast<std::size_t>(n_facets));
   for (std::uint32_t f = 0; f < n_facets; ++f) {
     const char* facet = bytes.data() + 84 + 50 * static_cast<std::size_t>(f);
-    std::vector<long long> corners;
     for (int c = 0; c < 3; ++c) {
       float xyz[3];
       for (int k = 0; k < 3; ++k) {
@@ -727,9 +731,9 @@ PolygonSoup parse_stl_binary(const std::string& name, std::string_view bytes, st
       if (!finite(p))
         throw InvalidInput(name + ": facet " + std::to_string(f + 1) + ", corner " + std::to_string(c + 1) +
                            " has a non-finite coordinate (NaN or Inf): " + detail::format_point(p));
-      corners.push_back(merger.add(p));
+      soup.polygons.add_corner(merger.add(p));
     }
-    soup.polygons.push_back(std::move(corners));
+    soup.polygons.end_polygon();
   }
   return soup;
 }
@@ -772,9 +776,8 @@ PolygonSoup parse_stl_ascii(const std::string& name, std::string_view text) {
     } else if (keyword == "endfacet") {
       if (!in_facet) fail("'endfacet' without 'facet'");
       in_facet = false;
-      soup.polygons.push_back(std::move(corners));
+      soup.polygons.add_polygon(corners);
       soup.polygon_lines.push_back(facet_line);
-      corners = {};
     } else {
       fail("unexpected " + quoted(tokens[0]) + " in an ASCII STL file");
     }
@@ -817,7 +820,19 @@ std::string read_file(const fs::path& file) {
     throw MissingFile(file.string() + ": cannot open the file: " +
                       (error != 0 ? std::string(std::strerror(error)) : std::string("unknown reason")));
   }
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // One read of the size the file has (in huge pages where the kernel allows),
+  // then whatever a growing file has added since.
+  std::string bytes;
+  const std::uintmax_t size = fs::is_regular_file(file, ec) ? fs::file_size(file, ec) : 0;
+  if (!ec && size > 0 && size < std::uintmax_t(1) << 40) {
+    bytes.reserve(static_cast<std::size_t>(size));
+    detail::advise_huge_pages(bytes.data(), bytes.capacity());
+    bytes.resize(static_cast<std::size_t>(size));
+    in.read(bytes.data(), static_cast<std::streamsize>(size));
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+    if (in.bad()) throw MissingFile(file.string() + ": cannot read the file");
+  }
+  if (in) bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (in.bad()) throw MissingFile(file.string() + ": cannot read the file");
   return bytes;
 }
@@ -828,7 +843,9 @@ bool blank(std::string_view bytes) {
 
 }  // namespace
 
-MeshData read_mesh(const std::filesystem::path& file) {
+namespace detail {
+
+PolygonSoup read_soup(const std::filesystem::path& file) {
   const std::string name = file.string();
   const std::string extension = lower(file.extension().string());
   static const char* const kSupported = "supported: .obj, .ply, .off, .stl";
@@ -844,8 +861,12 @@ MeshData read_mesh(const std::filesystem::path& file) {
   else if (extension == ".ply") soup = parse_ply(name, bytes);
   else if (extension == ".off") soup = parse_off(name, bytes);
   else soup = parse_stl(name, bytes);
-  return detail::build_mesh(std::move(soup));
+  return soup;
 }
+
+}  // namespace detail
+
+MeshData read_mesh(const std::filesystem::path& file) { return detail::build_mesh(detail::read_soup(file)); }
 
 std::vector<std::vector<Vec3d>> read_obj_polylines(const std::filesystem::path& file) {
   const std::string name = file.string();

@@ -9,6 +9,7 @@
 #include "engine/polygon_soup.h"
 
 #include "engine/errors.h"
+#include "engine/mesh_builder.h"
 
 #include <algorithm>
 #include <charconv>
@@ -18,6 +19,10 @@
 #include <string>
 #include <tuple>
 #include <utility>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace scales::detail {
 
@@ -31,14 +36,59 @@ std::string format_point(const Vec3d& p) {
   return "(" + format_double(p[0]) + ", " + format_double(p[1]) + ", " + format_double(p[2]) + ")";
 }
 
+void advise_huge_pages(const void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  if (bytes < 2 * kHuge) return;
+  const auto at = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t begin = (at + kHuge - 1) & ~(kHuge - 1), end = (at + bytes) & ~(kHuge - 1);
+  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data, (void)bytes;
+#endif
+}
+
+long long PolygonList::corner_value(std::size_t i) const {
+  if (corners_[i] != kWide) return corners_[i];
+  const auto it = std::lower_bound(wide_.begin(), wide_.end(), std::make_pair(i, LLONG_MIN));
+  return it->second;
+}
+
+void PolygonList::reserve(std::size_t polygons, std::size_t corners) {
+  corners_.reserve(corners);
+  advise_huge_pages(corners_);
+  if (corners != 3 * polygons) starts_.reserve(polygons + 1);
+}
+
+void PolygonList::materialize_starts() {
+  // Called at the first polygon that is not a triangle: the ones before were.
+  starts_.reserve(count_ + 2);
+  for (std::size_t f = 0; f <= count_; ++f) starts_.push_back(3 * f);
+}
+
 namespace {
 
 //! How many offending elements a message lists by name.
 constexpr std::size_t kListed = 5;
 
-struct Triangle {
-  std::array<int, 3> v;
-  int polygon;  //!< index of the soup polygon it comes from
+//! The triangles of a soup: corners, and the soup polygon each comes from.
+//! While triangle t comes from polygon t (`identity`), `polygon` stays empty,
+//! which spares a copy per face of meshes that are clean triangle meshes.
+struct Triangles {
+  std::vector<std::array<int, 3>> v;
+  std::vector<int> polygon;
+  bool identity = true;
+  std::size_t size() const { return v.size(); }
+  int source(std::size_t t) const { return identity ? static_cast<int>(t) : polygon[t]; }
+  void push(const std::array<int, 3>& corners, std::size_t from) {
+    if (identity && from != v.size()) {
+      identity = false;
+      polygon.resize(v.size());
+      std::iota(polygon.begin(), polygon.end(), 0);
+    }
+    if (!identity) polygon.push_back(static_cast<int>(from));
+    v.push_back(corners);
+  }
 };
 
 //! Builds the messages of one soup: file prefix, vertex and face names.
@@ -90,14 +140,21 @@ void check_indices(const PolygonSoup& soup, const Reporter& report) {
   const auto n = static_cast<long long>(soup.points.size());
   std::size_t bad = 0;
   std::string listed;
-  for (std::size_t f = 0; f < soup.polygons.size(); ++f)
-    for (const long long index : soup.polygons[f]) {
+  const PolygonList& polygons = soup.polygons;
+  const int* corners = polygons.corners();
+  const std::size_t n_corners = polygons.corner_count();
+  // The common case, no bad index, in one pass over the flat corners.
+  std::size_t i = 0;
+  while (i < n_corners && corners[i] >= 0 && corners[i] < n) ++i;
+  if (i == n_corners) return;
+  for (std::size_t f = 0; f < polygons.size(); ++f)
+    for (std::size_t c = polygons.begin_of(f); c < polygons.end_of(f); ++c) {
+      const long long index = polygons.corner_value(c);
       if (index >= 0 && index < n) continue;
       if (bad++ < kListed)
         listed += (listed.empty() ? "" : "; ") + report.face(f) + " refers to vertex " +
                   std::to_string(index + soup.index_base);
     }
-  if (bad == 0) return;
   std::string range = n == 0 ? "the file has no vertices"
                              : "the file has " + Reporter::plural(n, "vertex", "vertices") + ", numbered " +
                                    std::to_string(soup.index_base) + " to " +
@@ -124,16 +181,37 @@ bool is_degenerate(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 }
 
 //! Triangulates every polygon; counts and drops the degenerate pieces.
-std::vector<Triangle> triangulate(const PolygonSoup& soup, int& degenerate) {
-  std::vector<Triangle> triangles;
-  triangles.reserve(soup.polygons.size());
+//! Indices are in range (check_indices ran).
+Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
+  const PolygonList& polygons = soup.polygons;
+  const int* flat = polygons.corners();
+  Triangles triangles;
+  triangles.v.reserve(polygons.all_triangles() ? polygons.size() : polygons.corner_count());
+  advise_huge_pages(triangles.v);
+  auto degenerate_triangle = [&](const std::array<int, 3>& t) {
+    return t[0] == t[1] || t[1] == t[2] || t[2] == t[0] ||
+           is_degenerate(soup.points[t[0]], soup.points[t[1]], soup.points[t[2]]);
+  };
+  if (polygons.all_triangles()) {
+    // A triangle with a repeated corner has fewer than three distinct corners
+    // (counted once, as below); otherwise it is its own triangulation.
+    for (std::size_t f = 0; f < polygons.size(); ++f) {
+      const std::array<int, 3> t{flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]};
+      if (degenerate_triangle(t)) {
+        ++degenerate;
+        continue;
+      }
+      triangles.push(t, f);
+    }
+    return triangles;
+  }
   std::vector<int> corners;
   std::vector<Vec3d> positions;
-  for (std::size_t f = 0; f < soup.polygons.size(); ++f) {
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
     // Corners without consecutive repeats (cyclically): "f 1 2 2 3" is a triangle.
     corners.clear();
-    for (const long long index : soup.polygons[f])
-      if (corners.empty() || corners.back() != static_cast<int>(index)) corners.push_back(static_cast<int>(index));
+    for (std::size_t c = polygons.begin_of(f); c < polygons.end_of(f); ++c)
+      if (corners.empty() || corners.back() != flat[c]) corners.push_back(flat[c]);
     while (corners.size() > 1 && corners.back() == corners.front()) corners.pop_back();
     if (corners.size() < 3) {
       ++degenerate;
@@ -142,21 +220,23 @@ std::vector<Triangle> triangulate(const PolygonSoup& soup, int& degenerate) {
     positions.clear();
     for (const int c : corners) positions.push_back(soup.points[c]);
     for (const auto& t : triangulate_polygon(positions)) {
-      const Triangle tri{{corners[t[0]], corners[t[1]], corners[t[2]]}, static_cast<int>(f)};
-      if (tri.v[0] == tri.v[1] || tri.v[1] == tri.v[2] || tri.v[2] == tri.v[0] ||
-          is_degenerate(soup.points[tri.v[0]], soup.points[tri.v[1]], soup.points[tri.v[2]])) {
+      const std::array<int, 3> tri{corners[t[0]], corners[t[1]], corners[t[2]]};
+      if (degenerate_triangle(tri)) {
         ++degenerate;
         continue;
       }
-      triangles.push_back(tri);
+      triangles.push(tri, f);
     }
   }
   return triangles;
 }
 
 //! Every undirected edge must have at most two faces, and two faces on an
-//! edge must traverse it in opposite directions.
-void check_edges(const std::vector<Triangle>& triangles, const Reporter& report) {
+//! edge must traverse it in opposite directions. `triangles` are numbered
+//! after the dropping of unreferenced points: soup point kept[v] (or v when
+//! `kept` is empty), which keeps the order of the points.
+void check_edges(const Triangles& triangles, const std::vector<int>& kept, const Reporter& report) {
+  auto original = [&](int v) { return kept.empty() ? v : kept[v]; };
   struct Use {
     int lo, hi, triangle;
     bool forward;  // traversed lo -> hi
@@ -165,7 +245,7 @@ void check_edges(const std::vector<Triangle>& triangles, const Reporter& report)
   uses.reserve(3 * triangles.size());
   for (std::size_t t = 0; t < triangles.size(); ++t)
     for (int k = 0; k < 3; ++k) {
-      const int a = triangles[t].v[k], b = triangles[t].v[(k + 1) % 3];
+      const int a = triangles.v[t][k], b = triangles.v[t][(k + 1) % 3];
       uses.push_back({std::min(a, b), std::max(a, b), static_cast<int>(t), a < b});
     }
   std::sort(uses.begin(), uses.end(), [](const Use& x, const Use& y) {
@@ -182,14 +262,14 @@ void check_edges(const std::vector<Triangle>& triangles, const Reporter& report)
     if (count > 2 || same_direction) {
       if (bad++ < kListed) {
         std::vector<int> faces;
-        for (std::size_t k = i; k < j; ++k) faces.push_back(triangles[uses[k].triangle].polygon);
+        for (std::size_t k = i; k < j; ++k) faces.push_back(triangles.source(uses[k].triangle));
         faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
         std::string names;
         for (std::size_t k = 0; k < faces.size() && k < kListed; ++k)
           names += (k == 0 ? "" : ", ") + report.face(faces[k]);
         if (faces.size() > kListed) names += ", ...";
-        listed += (listed.empty() ? "" : "; ") + std::string("the edge between ") + report.vertex(uses[i].lo) +
-                  " and " + report.vertex(uses[i].hi) +
+        listed += (listed.empty() ? "" : "; ") + std::string("the edge between ") + report.vertex(original(uses[i].lo)) +
+                  " and " + report.vertex(original(uses[i].hi)) +
                   (same_direction ? " is traversed in the same direction by two faces (inconsistent orientation): "
                                   : " is shared by " + std::to_string(count) + " faces: ") +
                   names;
@@ -206,14 +286,15 @@ void check_edges(const std::vector<Triangle>& triangles, const Reporter& report)
 
 //! The faces around every vertex must form a single fan (edges are manifold
 //! by now, so the link of a vertex is a set of paths and cycles).
-void check_vertices(const std::vector<Triangle>& triangles, const Reporter& report) {
+void check_vertices(const Triangles& triangles, const std::vector<int>& kept, const Reporter& report) {
+  auto original = [&](int v) { return kept.empty() ? v : kept[v]; };
   struct Corner {
     int vertex, a, b;  // the triangle's other two vertices: an edge of the link
   };
   std::vector<Corner> corners;
   corners.reserve(3 * triangles.size());
-  for (const Triangle& t : triangles)
-    for (int k = 0; k < 3; ++k) corners.push_back({t.v[k], t.v[(k + 1) % 3], t.v[(k + 2) % 3]});
+  for (const auto& t : triangles.v)
+    for (int k = 0; k < 3; ++k) corners.push_back({t[k], t[(k + 1) % 3], t[(k + 2) % 3]});
   std::sort(corners.begin(), corners.end(), [](const Corner& x, const Corner& y) { return x.vertex < y.vertex; });
 
   std::size_t bad = 0;
@@ -246,7 +327,7 @@ void check_vertices(const std::vector<Triangle>& triangles, const Reporter& repo
       }
     }
     if (fans > 1 && bad++ < kListed)
-      listed += (listed.empty() ? "" : "; ") + report.vertex(corners[i].vertex) + " joins " + std::to_string(fans) +
+      listed += (listed.empty() ? "" : "; ") + report.vertex(original(corners[i].vertex)) + " joins " + std::to_string(fans) +
                 " separate fans of faces";
     i = j;
   }
@@ -324,7 +405,34 @@ std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3d>& co
   return out;
 }
 
-MeshData build_mesh(PolygonSoup&& soup) {
+namespace {
+
+//! The values of the kept elements (all when `kept` is empty: moved, not copied).
+template <class T>
+std::vector<T> select(std::vector<T>&& values, const std::vector<int>& kept) {
+  if (kept.empty()) return std::move(values);
+  std::vector<T> out;
+  out.reserve(kept.size());
+  for (const int i : kept) out.push_back(values[i]);
+  return out;
+}
+
+//! build_trimesh gives an interior vertex the outgoing half-edge of its
+//! first face; add_face leaves it at the one of its last face (the face that
+//! closed the fan; a boundary vertex keeps its boundary half-edge either
+//! way). The start of every vertex circulation depends on it, so match it:
+//! faces in order, the last write wins.
+void match_add_face_outgoing(TriMesh& mesh) {
+  for (const FaceHandle f : mesh.faces())
+    for (const HalfedgeHandle h : mesh.fh_range(f)) {
+      const VertexHandle v = mesh.from_vertex_handle(h);
+      if (!mesh.is_boundary(mesh.halfedge_handle(v))) mesh.set_halfedge_handle(v, h);
+    }
+}
+
+}  // namespace
+
+MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
   const Reporter report(soup);
   if (soup.points.size() > static_cast<std::size_t>(INT_MAX / 2)) report.fail("too many vertices");
   check_coordinates(soup, report);
@@ -332,57 +440,86 @@ MeshData build_mesh(PolygonSoup&& soup) {
     report.fail("the file has no faces (" + Reporter::plural(soup.points.size(), "vertex", "vertices") +
                 ", 0 faces)");
   check_indices(soup, report);
-
   MeshData data;
-  std::vector<Triangle> triangles = triangulate(soup, data.removed_degenerate_faces);
-  if (triangles.empty())
+  Triangles triangles = triangulate(soup, data.removed_degenerate_faces);
+  if (triangles.v.empty())
     report.fail("no faces left: all " + Reporter::plural(soup.polygons.size(), "face is", "faces are") +
                 " degenerate (zero area or repeated vertices)");
-  check_edges(triangles, report);
-  check_vertices(triangles, report);
 
-  // Keep the referenced points, in file order.
-  std::vector<int> new_index(soup.points.size(), -1);
-  for (const Triangle& t : triangles)
-    for (const int v : t.v) new_index[v] = 0;
+  // Keep the referenced points, in file order, and number the triangles'
+  // corners by them. `kept` stays empty when every point is used (the usual
+  // case), and the soup's arrays are then taken over as they are.
   std::vector<int> kept;
-  for (std::size_t i = 0; i < soup.points.size(); ++i)
-    if (new_index[i] == 0) {
-      new_index[i] = static_cast<int>(kept.size());
-      kept.push_back(static_cast<int>(i));
+  {
+    std::vector<int> new_index;
+    new_index.reserve(soup.points.size());
+    advise_huge_pages(new_index);
+    new_index.assign(soup.points.size(), -1);
+    for (const auto& t : triangles.v)
+      for (const int v : t) new_index[v] = 0;
+    int n = 0;
+    for (int& x : new_index)
+      if (x == 0) x = n++;
+    if (static_cast<std::size_t>(n) != soup.points.size()) {
+      kept.resize(n);
+      for (std::size_t i = 0; i < new_index.size(); ++i)
+        if (new_index[i] >= 0) kept[new_index[i]] = static_cast<int>(i);
+      for (auto& t : triangles.v)
+        for (int& v : t) v = new_index[v];
     }
+  }
+  const std::size_t n_kept = kept.empty() ? soup.points.size() : kept.size();
 
   TriMesh& mesh = data.mesh;
-  mesh.reserve(kept.size(), kept.size() + triangles.size(), triangles.size());
-  for (const int i : kept) mesh.add_vertex(soup.points[i]);
-  if (soup.colors.size() == soup.points.size()) {
-    data.vertex_colors.reserve(kept.size());
-    for (const int i : kept) data.vertex_colors.push_back(soup.colors[i]);
+  bool built = false;
+  if (path == BuildPath::fast) {
+    if (kept.empty()) {
+      built = build_trimesh(soup.points, triangles.v, mesh);
+    } else {
+      std::vector<Vec3d> points;
+      points.reserve(kept.size());
+      advise_huge_pages(points);
+      for (const int i : kept) points.push_back(soup.points[i]);
+      built = build_trimesh(points, triangles.v, mesh);
+    }
   }
-  for (const auto& [name, values] : soup.point_properties) {
+  if (built) match_add_face_outgoing(mesh);
+  if (!built) {
+    // Not an oriented 2-manifold (or the general path asked for): the checks
+    // name the defect; should they find none, add_face builds the mesh.
+    check_edges(triangles, kept, report);
+    check_vertices(triangles, kept, report);
+    mesh.clear();
+    mesh.reserve(n_kept, n_kept + triangles.size(), triangles.size());
+    for (std::size_t i = 0; i < n_kept; ++i) mesh.add_vertex(soup.points[kept.empty() ? i : kept[i]]);
+    for (std::size_t f = 0; f < triangles.size(); ++f) {
+      const auto& t = triangles.v[f];
+      const FaceHandle fh = mesh.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2]));
+      // The checks above rule this out; keep the promise of an error over a hole.
+      if (!fh.is_valid())
+        report.fail(report.face(triangles.source(f)) + " cannot be added to the mesh (non-manifold configuration)");
+    }
+  }
+
+  if (soup.colors.size() == soup.points.size()) data.vertex_colors = select(std::move(soup.colors), kept);
+  for (auto& [name, values] : soup.point_properties) {
     if (values.size() != soup.points.size()) continue;
-    auto& out = data.vertex_properties[name];
-    out.reserve(kept.size());
-    for (const int i : kept) out.push_back(values[i]);
+    data.vertex_properties[name] = select(std::move(values), kept);
   }
-
-  for (const Triangle& t : triangles) {
-    const FaceHandle fh = mesh.add_face(VertexHandle(new_index[t.v[0]]), VertexHandle(new_index[t.v[1]]),
-                                        VertexHandle(new_index[t.v[2]]));
-    // The checks above rule this out; keep the promise of an error over a hole.
-    if (!fh.is_valid())
-      report.fail(report.face(t.polygon) + " cannot be added to the mesh (non-manifold configuration)");
-  }
-
-  for (const auto& [name, values] : soup.polygon_properties) {
+  for (auto& [name, values] : soup.polygon_properties) {
     if (values.size() != soup.polygons.size()) continue;
     auto& out = data.face_properties[name];
+    if (triangles.identity) {  // triangle t is polygon t: the first values are the triangles'
+      values.resize(triangles.size());
+      out = std::move(values);
+      continue;
+    }
     out.reserve(triangles.size());
-    for (const Triangle& t : triangles) out.push_back(values[t.polygon]);
+    for (const int polygon : triangles.polygon) out.push_back(values[polygon]);
   }
   if (soup.polygon_group.size() == soup.polygons.size())
     for (std::size_t f = 0; f < triangles.size(); ++f) {
-      const int group = soup.polygon_group[triangles[f].polygon];
+      const int group = soup.polygon_group[triangles.source(f)];
       if (group < 0) continue;
       for (const std::string& name : soup.group_sets[group]) data.face_groups[name].push_back(static_cast<int>(f));
     }
