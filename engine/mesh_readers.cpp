@@ -581,16 +581,20 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
         }
         double count = 0;
         if (!source.next(p.count_type, count)) fail(source.problem());
-        if (!(count >= 0) || count != std::floor(count) || count > 1e12)
+        // Binary integers are integers: std::floor (a libm call per value) only
+        // for text and binary floats.
+        const bool count_whole = !text && is_integer(p.count_type);
+        if (!(count >= 0) || (!count_whole && count != std::floor(count)) || count > 1e12)
           fail("list '" + p.name + "' has an invalid length " + detail::format_double(count));
         const auto n = static_cast<long long>(count);
         if (!source.has(count, p.type))
           fail("list '" + p.name + "' announces " + std::to_string(n) +
                " values but the file ends early (truncated binary data)");
+        const bool items_whole = !text && is_integer(p.type);
         for (long long i = 0; i < n; ++i) {
           if (!source.next(p.type, value)) fail(source.problem());
           if (roles[k] != indices) continue;
-          if (value != std::floor(value) || std::abs(value) > 9e18)
+          if (!items_whole && (value != std::floor(value) || std::abs(value) > 9e18))
             fail("vertex index " + detail::format_double(value) + " is not an integer");
           soup.polygons.add_corner(static_cast<long long>(value));
         }

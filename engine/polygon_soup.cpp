@@ -11,6 +11,9 @@
 #include "engine/errors.h"
 #include "engine/mesh_builder.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <charconv>
 #include <climits>
@@ -194,14 +197,20 @@ Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
   };
   if (polygons.all_triangles()) {
     // A triangle with a repeated corner has fewer than three distinct corners
-    // (counted once, as below); otherwise it is its own triangulation.
-    for (std::size_t f = 0; f < polygons.size(); ++f) {
-      const std::array<int, 3> t{flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]};
-      if (degenerate_triangle(t)) {
+    // (counted once, as below); otherwise it is its own triangulation. The
+    // tests run in parallel, one flag per face; the triangles follow in order.
+    const std::size_t n = polygons.size();
+    std::vector<char> dropped(n, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const auto& range) {
+      for (std::size_t f = range.begin(); f != range.end(); ++f)
+        dropped[f] = degenerate_triangle({flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]});
+    });
+    for (std::size_t f = 0; f < n; ++f) {
+      if (dropped[f]) {
         ++degenerate;
         continue;
       }
-      triangles.push(t, f);
+      triangles.push({flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]}, f);
     }
     return triangles;
   }

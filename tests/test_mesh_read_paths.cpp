@@ -252,6 +252,21 @@ TEST(MeshReadPaths, IndicesBeyondIntAreNamedExactly) {
                 "-9000000000000000000");
 }
 
+//! Binary integer lists skip the integer check; text values do not, whatever
+//! type the header declares.
+TEST(MeshReadPaths, TextValuesOfIntegerListsAreChecked) {
+  TempDir dir;
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  const auto index = dir.write("index.ply", head + "3 0 1 1.5\n");
+  EXPECT_EQ(error_of([&] { read_mesh(index); }),
+            index.string() + ": element 'face' 0 (of 1): vertex index 1.5 is not an integer");
+  const auto count = dir.write("count.ply", head + "2.5 0 1 2\n");
+  EXPECT_EQ(error_of([&] { read_mesh(count); }),
+            count.string() + ": element 'face' 0 (of 1): list 'vertex_indices' has an invalid length 2.5");
+}
+
 //! The flat polygon list: no offsets while all are triangles, exact ones after.
 TEST(MeshReadPaths, PolygonListStoresOffsetsOnlyWhenNeeded) {
   detail::PolygonList list;
