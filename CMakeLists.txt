@@ -33,6 +33,7 @@ include(cmake/Warnings.cmake)
 add_subdirectory(engine)
 add_subdirectory(stages)
 add_subdirectory(graph)
+include(cmake/Pictures.cmake)
 
 if(SCALES_BUILD_TESTS)
   enable_testing()

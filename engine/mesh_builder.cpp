@@ -1,5 +1,7 @@
 #include "engine/mesh_builder.h"
 
+#include "engine/memory.h"
+
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -43,10 +45,10 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
 
   // 2. Outgoing half-edges per vertex (a counting sort: each list in
   //    half-edge order, so everything below is independent of scheduling).
-  std::vector<int> out_start(n_vertices + 1, 0);
+  std::vector<int> out_start = huge_vector<int>(n_vertices + 1, 0);
   for (int h = 0; h < nh; ++h) ++out_start[from(h) + 1];
   for (int v = 0; v < nv; ++v) out_start[v + 1] += out_start[v];
-  std::vector<int> out_list(nh), out_to(nh);  // the half-edge, and where it goes (searched below)
+  std::vector<int> out_list = huge_vector<int>(nh), out_to = huge_vector<int>(nh);  // the half-edge, and where it goes (searched below)
   {
     std::vector<int> fill(out_start.begin(), out_start.end() - 1);
     for (int h = 0; h < nh; ++h) {
@@ -58,7 +60,7 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
 
   // 3. Opposite of every face half-edge: the one half-edge b -> a of a -> b.
   //    An edge used twice in one direction, or by three faces, is not manifold.
-  std::vector<int> opposite(nh, -1);
+  std::vector<int> opposite = huge_vector<int>(nh, -1);
   tbb::parallel_for(tbb::blocked_range<int>(0, nh, kGrain), [&](const auto& range) {
     for (int h = range.begin(); h != range.end(); ++h) {
       const int a = from(h), b = to(h);
@@ -77,7 +79,7 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
 
   // 4. Per vertex: the unpaired face half-edge that ends at it (a boundary
   //    vertex has exactly one, an interior vertex none), and one fan only.
-  std::vector<int> boundary_in(n_vertices, -1);
+  std::vector<int> boundary_in = huge_vector<int>(n_vertices, -1);
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, kGrain), [&](const auto& range) {
     for (int v = range.begin(); v != range.end(); ++v) {
       const int begin = out_start[v], end = out_start[v + 1];
@@ -108,7 +110,7 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
 
   // 5. Edges in half-edge order: h owns its edge when it has no opposite or
   //    comes first; its OpenMesh half-edge is 2e, the opposite one 2e + 1.
-  std::vector<int> edge_of(nh, -1);
+  std::vector<int> edge_of = huge_vector<int>(nh, -1);
   int n_edges = 0;
   for (int h = 0; h < nh; ++h)
     if (opposite[h] < 0 || h < opposite[h]) edge_of[h] = n_edges++;
@@ -126,7 +128,8 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
       if (boundary_in[v] >= 0) {
         mesh.set_halfedge_handle(vh, boundary_halfedge(boundary_in[v]));  // OpenMesh: boundary first
       } else if (out_start[v] < out_start[v + 1]) {
-        mesh.set_halfedge_handle(vh, mesh_halfedge(out_list[out_start[v]]));
+        // Its last face's, as add_face leaves it: circulators start in the same place.
+        mesh.set_halfedge_handle(vh, mesh_halfedge(out_list[out_start[v + 1] - 1]));
       }
     }
   });

@@ -7,6 +7,7 @@
 // the place (line for text, element and row for binary), never a crash.
 
 #include "engine/errors.h"
+#include "engine/memory.h"
 #include "engine/mesh_io.h"
 #include "engine/polygon_soup.h"
 
@@ -545,14 +546,14 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
     const auto cap = static_cast<std::size_t>(std::min<long long>(element.count, static_cast<long long>(budget)));
     if (is_vertex) {
       soup.points.reserve(cap);
-      detail::advise_huge_pages(soup.points);
+      advise_huge_pages(soup.points);
       if (colored) soup.colors.reserve(cap);
     }
     if (is_face) soup.polygons.reserve(cap, 3 * cap);  // triangles, as a rule
     for (auto* e : extras)
       if (e != nullptr) {
         e->reserve(cap);
-        detail::advise_huge_pages(*e);
+        advise_huge_pages(*e);
       }
 
     for (long long row = 0; row < element.count; ++row) {
@@ -830,7 +831,7 @@ std::string read_file(const fs::path& file) {
   const std::uintmax_t size = fs::is_regular_file(file, ec) ? fs::file_size(file, ec) : 0;
   if (!ec && size > 0 && size < std::uintmax_t(1) << 40) {
     bytes.reserve(static_cast<std::size_t>(size));
-    detail::advise_huge_pages(bytes.data(), bytes.capacity());
+    advise_huge_pages(bytes.data(), bytes.capacity());
     bytes.resize(static_cast<std::size_t>(size));
     in.read(bytes.data(), static_cast<std::streamsize>(size));
     bytes.resize(static_cast<std::size_t>(in.gcount()));

@@ -5,6 +5,7 @@
 // Output is deterministic: the same mesh gives the same bytes.
 
 #include "engine/errors.h"
+#include "engine/memory.h"
 #include "engine/mesh_io.h"
 
 #include <tbb/blocked_range.h>
@@ -94,7 +95,10 @@ std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
     face_offset[i + 1] = face_offset[i] + size;
   }
   const std::size_t vertex_bytes = 3 * sizeof(double) * vertices.size();
-  std::string out(header.size() + vertex_bytes + face_offset.back(), '\0');
+  std::string out;
+  out.reserve(header.size() + vertex_bytes + face_offset.back());
+  advise_huge_pages(out.data(), out.capacity());
+  out.resize(header.size() + vertex_bytes + face_offset.back());
   std::memcpy(out.data(), header.data(), header.size());
   char* const vertex_block = out.data() + header.size();
   char* const face_block = vertex_block + vertex_bytes;

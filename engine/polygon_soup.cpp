@@ -9,6 +9,7 @@
 #include "engine/polygon_soup.h"
 
 #include "engine/errors.h"
+#include "engine/memory.h"
 #include "engine/mesh_builder.h"
 
 #include <tbb/blocked_range.h>
@@ -23,10 +24,6 @@
 #include <tuple>
 #include <utility>
 
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
-
 namespace scales::detail {
 
 std::string format_double(double value) {
@@ -37,18 +34,6 @@ std::string format_double(double value) {
 
 std::string format_point(const Vec3d& p) {
   return "(" + format_double(p[0]) + ", " + format_double(p[1]) + ", " + format_double(p[2]) + ")";
-}
-
-void advise_huge_pages(const void* data, std::size_t bytes) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
-  if (bytes < 2 * kHuge) return;
-  const auto at = reinterpret_cast<std::uintptr_t>(data);
-  const std::uintptr_t begin = (at + kHuge - 1) & ~(kHuge - 1), end = (at + bytes) & ~(kHuge - 1);
-  if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-  (void)data, (void)bytes;
-#endif
 }
 
 long long PolygonList::corner_value(std::size_t i) const {
@@ -426,19 +411,6 @@ std::vector<T> select(std::vector<T>&& values, const std::vector<int>& kept) {
   return out;
 }
 
-//! build_trimesh gives an interior vertex the outgoing half-edge of its
-//! first face; add_face leaves it at the one of its last face (the face that
-//! closed the fan; a boundary vertex keeps its boundary half-edge either
-//! way). The start of every vertex circulation depends on it, so match it:
-//! faces in order, the last write wins.
-void match_add_face_outgoing(TriMesh& mesh) {
-  for (const FaceHandle f : mesh.faces())
-    for (const HalfedgeHandle h : mesh.fh_range(f)) {
-      const VertexHandle v = mesh.from_vertex_handle(h);
-      if (!mesh.is_boundary(mesh.halfedge_handle(v))) mesh.set_halfedge_handle(v, h);
-    }
-}
-
 }  // namespace
 
 MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
@@ -492,7 +464,6 @@ MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
       built = build_trimesh(points, triangles.v, mesh);
     }
   }
-  if (built) match_add_face_outgoing(mesh);
   if (!built) {
     // Not an oriented 2-manifold (or the general path asked for): the checks
     // name the defect; should they find none, add_face builds the mesh.

@@ -112,18 +112,6 @@ PolygonSoup read_soup(const std::filesystem::path& file);
 //! positions (indices into `polygon`), in the polygon's orientation.
 std::vector<std::array<int, 3>> triangulate_polygon(const std::vector<Vec3d>& corners);
 
-//! Asks the kernel to back the whole 2 MiB pages of [data, data + bytes) with
-//! transparent huge pages, before they are first written. Reading a mesh of
-//! millions of faces fills hundreds of MB of fresh memory, and with 4 KiB
-//! pages the page faults cost more than the parsing (a few ms per MB on a
-//! VM). A hint only: without THP (or off Linux) nothing changes.
-void advise_huge_pages(const void* data, std::size_t bytes);
-//! advise_huge_pages for the capacity of a vector (call after reserve).
-template <class T>
-void advise_huge_pages(const std::vector<T>& v) {
-  advise_huge_pages(v.data(), v.capacity() * sizeof(T));
-}
-
 //! Shortest text that reads back as exactly `value` (locale independent).
 std::string format_double(double value);
 //! "(x, y, z)" with format_double.

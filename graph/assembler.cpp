@@ -1,6 +1,7 @@
 #include "graph/assembler.h"
 
 #include "engine/errors.h"
+#include "engine/memory.h"
 #include "engine/mesh_builder.h"
 
 #include <tbb/blocked_range.h>
@@ -127,8 +128,8 @@ AssembledMesh MeshAssembler::assemble() const {
     attributes.has_uv.assign(n_out_faces, 0);
   }
 
-  std::vector<Vec3d> points(n_out_vertices);
-  std::vector<std::array<int, 3>> triangles(n_out_faces);
+  std::vector<Vec3d> points = huge_vector<Vec3d>(n_out_vertices);
+  std::vector<std::array<int, 3>> triangles = huge_vector<std::array<int, 3>>(n_out_faces);
   for (int v = 0; v < n_surface_vertices; ++v)
     if (surface_to_out[v] >= 0) points[surface_to_out[v]] = surface.point(VertexHandle(v));
   auto surface_triangle = [&](int f) {

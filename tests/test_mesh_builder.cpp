@@ -49,6 +49,11 @@ void expect_same_mesh(const TriMesh& built, const TriMesh& reference) {
     const VertexHandle w(v.idx());
     EXPECT_EQ(built.is_boundary(w), reference.is_boundary(v)) << "vertex " << v.idx();
     EXPECT_EQ(built.valence(w), reference.valence(v)) << "vertex " << v.idx();
+    // Circulators start where add_face's do (a boundary vertex: its boundary half-edge).
+    if (!reference.is_isolated(v)) {
+      EXPECT_EQ(built.to_vertex_handle(built.halfedge_handle(w)).idx(),
+              reference.to_vertex_handle(reference.halfedge_handle(v)).idx()) << "vertex " << v.idx();
+    }
   }
   std::ostringstream log;
   OpenMesh::Utils::MeshCheckerT<TriMesh> checker(built);

@@ -1,0 +1,32 @@
+#pragma once
+//! Large fresh arrays on this engine's hot paths (a mesh of millions of
+//! faces fills hundreds of MB): with 4 KiB pages their first-touch page
+//! faults cost more than filling them (a few ms per MB on a virtual machine).
+
+#include <cstddef>
+#include <vector>
+
+namespace scales {
+
+//! Asks the kernel to back the whole 2 MiB pages of [data, data + bytes) with
+//! transparent huge pages, before they are first written. A hint only:
+//! without THP in `madvise` or `always` mode (or off Linux) nothing changes.
+void advise_huge_pages(const void* data, std::size_t bytes);
+
+//! advise_huge_pages for the capacity of a vector (call after reserve).
+template <class T>
+void advise_huge_pages(const std::vector<T>& v) {
+  advise_huge_pages(v.data(), v.capacity() * sizeof(T));
+}
+
+//! A vector of `n` copies of `value` whose memory was advised before it was filled.
+template <class T>
+std::vector<T> huge_vector(std::size_t n, const T& value = T()) {
+  std::vector<T> v;
+  v.reserve(n);
+  advise_huge_pages(v);
+  v.assign(n, value);
+  return v;
+}
+
+}  // namespace scales
