@@ -67,6 +67,15 @@ std::string closest(const std::string& word, const std::vector<std::string>& can
 }
 
 //! " (did you mean 'x'?)" or " (valid: a, b, c)".
+//! A `kind` of a section with kind-specific keys: its name, its enumerator and
+//! the keys it uses (growth_region, scales.sizing).
+template <class Kind>
+struct KindInfo {
+  std::string name;
+  Kind kind;
+  std::vector<std::string> keys;
+};
+
 std::string suggestion(const std::string& word, const std::vector<std::string>& valid) {
   const std::string near = closest(word, valid);
   if (!near.empty()) return " (did you mean '" + near + "'?)";
@@ -434,34 +443,36 @@ private:
     }
   }
 
+  //! The entry of `kinds` that `path.kind` names (the first one when the key
+  //! is absent); an unknown name fails with a suggestion.
+  template <class Kind>
+  const KindInfo<Kind>& select_kind(const YAML::Node& node, const std::string& path,
+                                    const std::vector<KindInfo<Kind>>& kinds) const {
+    const auto kind = find(node, "kind");
+    if (!kind) return kinds.front();
+    const std::string name = string(*kind, path + ".kind");
+    const auto it = std::find_if(kinds.begin(), kinds.end(), [&](const KindInfo<Kind>& k) { return k.name == name; });
+    if (it == kinds.end()) {
+      std::vector<std::string> names;
+      for (const auto& k : kinds) names.push_back(k.name);
+      fail(*kind, path + ".kind", "unknown kind '" + name + "'" + suggestion(name, names));
+    }
+    return *it;
+  }
+
   //! scales.sizing (paper section 6): kind-specific keys like growth_region.
   void parse_sizing(const YAML::Node& node, const MeshSpec& mesh, SizingSpec& sizing) const {
     using Kind = SizingSpec::Kind;
     const std::string path = "scales.sizing";
     expect_map(node, path);
     check_keys(node, path, {"kind", "file", "property", "from", "to", "expression", "min", "max"});
-    struct KindInfo {
-      std::string name;
-      Kind kind;
-      std::vector<std::string> keys;
-    };
-    static const std::vector<KindInfo> kinds{
+    static const std::vector<KindInfo<Kind>> kinds{
         {"none", Kind::none, {}},
         {"vertex_attribute", Kind::vertex_attribute, {"file", "property"}},
         {"lateral_distance", Kind::lateral_distance, {"from", "to"}},
         {"expression", Kind::expression, {"expression"}},
     };
-    const KindInfo* info = &kinds.front();
-    if (const auto kind = find(node, "kind")) {
-      const std::string name = string(*kind, path + ".kind");
-      const auto it = std::find_if(kinds.begin(), kinds.end(), [&](const KindInfo& k) { return k.name == name; });
-      if (it == kinds.end()) {
-        std::vector<std::string> names;
-        for (const auto& k : kinds) names.push_back(k.name);
-        fail(*kind, path + ".kind", "unknown kind '" + name + "'" + suggestion(name, names));
-      }
-      info = &*it;
-    }
+    const KindInfo<Kind>* info = &select_kind(node, path, kinds);
     sizing.kind = info->kind;
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
@@ -574,12 +585,7 @@ private:
     check_keys(node, path, {"kind", "file", "color", "tolerance", "property", "threshold", "groups", "min", "max",
                             "center", "radius", "point", "normal", "invert"});
     // kind name, its enumerator and the keys it uses besides kind and invert.
-    struct KindInfo {
-      std::string name;
-      Kind kind;
-      std::vector<std::string> keys;
-    };
-    static const std::vector<KindInfo> kinds{
+    static const std::vector<KindInfo<Kind>> kinds{
         {"all", Kind::all, {}},
         {"vertex_color", Kind::vertex_color, {"file", "color", "tolerance"}},
         {"vertex_mask", Kind::vertex_mask, {"file", "property", "threshold"}},
@@ -589,17 +595,7 @@ private:
         {"sphere", Kind::sphere, {"center", "radius"}},
         {"half_space", Kind::half_space, {"point", "normal"}},
     };
-    const KindInfo* info = &kinds.front();
-    if (const auto kind = find(node, "kind")) {
-      const std::string name = string(*kind, path + ".kind");
-      const auto it = std::find_if(kinds.begin(), kinds.end(), [&](const KindInfo& k) { return k.name == name; });
-      if (it == kinds.end()) {
-        std::vector<std::string> names;
-        for (const auto& k : kinds) names.push_back(k.name);
-        fail(*kind, path + ".kind", "unknown kind '" + name + "'" + suggestion(name, names));
-      }
-      info = &*it;
-    }
+    const KindInfo<Kind>* info = &select_kind(node, path, kinds);
     region.kind = info->kind;
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
