@@ -19,13 +19,20 @@ void advise_huge_pages(const std::vector<T>& v) {
   advise_huge_pages(v.data(), v.capacity() * sizeof(T));
 }
 
+//! Sets `v` to `n` copies of `value` in fresh memory advised before it is filled.
+template <class T>
+void assign_huge(std::vector<T>& v, std::size_t n, const T& value = T()) {
+  std::vector<T>().swap(v);
+  v.reserve(n);
+  advise_huge_pages(v);
+  v.assign(n, value);
+}
+
 //! A vector of `n` copies of `value` whose memory was advised before it was filled.
 template <class T>
 std::vector<T> huge_vector(std::size_t n, const T& value = T()) {
   std::vector<T> v;
-  v.reserve(n);
-  advise_huge_pages(v);
-  v.assign(n, value);
+  assign_huge(v, n, value);
   return v;
 }
 

@@ -121,11 +121,11 @@ AssembledMesh MeshAssembler::assemble() const {
   bool any_uv = false;
   for (const auto& patch : patches_) any_uv = any_uv || (patch && !patch->face_uv.empty());
   FaceAttributes& attributes = out.attributes;
-  attributes.scale_id.assign(n_out_faces, -1);
-  attributes.proxy_id.assign(n_out_faces, 0);
+  assign_huge(attributes.scale_id, n_out_faces, -1);
+  assign_huge<std::uint8_t>(attributes.proxy_id, n_out_faces, 0);
   if (any_uv) {
-    attributes.face_uv.assign(n_out_faces, std::array<Vec2d, 3>{});
-    attributes.has_uv.assign(n_out_faces, 0);
+    assign_huge(attributes.face_uv, n_out_faces, std::array<Vec2d, 3>{});
+    assign_huge<char>(attributes.has_uv, n_out_faces, 0);
   }
 
   std::vector<Vec3d> points = huge_vector<Vec3d>(n_out_vertices);
