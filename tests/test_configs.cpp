@@ -31,6 +31,7 @@ struct ConfigCase {
   std::string name;                    //!< configs/<name>.yaml
   std::vector<std::string> overrides;  //!< the reduction
   double gamma;                        //!< the reduced spacing, for the expected count
+  bool uniform_size = true;            //!< hexagonal cells of spacing gamma (not graded)
 };
 
 const std::vector<ConfigCase>& config_cases() {
@@ -41,6 +42,9 @@ const std::vector<ConfigCase>& config_cases() {
       {"lizard", {"scales.gamma=14"}, 14},
       {"forehead", {"scales.gamma=0.07"}, 0.07},
       {"two_strokes", {"scales.gamma=0.25"}, 0.25},
+      {"saddle", {}, 0.4},  // as shipped: 124 scales
+      // Graded: its counts and areas are tested in test_sizing.
+      {"graded_lizard", {"scales.gamma=22"}, 22, false},
   };
   return cases;
 }
@@ -103,6 +107,7 @@ TEST_P(ShippedConfig, RunsAndItsOutputIsSound) {
 TEST_P(ShippedConfig, ScaleCountFollowsTheGrowthArea) {
   // The growth region's area is the input's minus that of the surface the
   // output keeps bare (kept faces lie on the input surface, refined).
+  if (!GetParam().uniform_size) GTEST_SKIP() << "graded sizes: see test_sizing";
   const ConfigRun& r = config_run(GetParam().name);
   double input_area = 0, bare_area = 0;
   for (auto f : r.input.mesh.faces()) input_area += face_area(r.input.mesh, f);
@@ -132,6 +137,17 @@ TEST_P(ShippedConfig, NoIntersectingFacesAfterResolution) {
 
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfig, ::testing::ValuesIn(config_cases()),
                          [](const auto& info) { return info.param.name; });
+
+TEST(ShippedConfigFigures, SaddleIntersectionsAreFoundAndResolved) {
+  // Fig. 12, the paper's failure case: the spikes lean into each other where
+  // the saddle bends up; the per-scale check finds it and lowering resolves it
+  // (the whole-mesh CGAL test on the output, above, agrees: none left).
+  const ConfigRun& r = config_run("saddle");
+  const test::JsonValue& found = r.run.report["intersections"]["found"];
+  EXPECT_GT(found["face_pairs"].integer(), 100);
+  EXPECT_GT(r.run.report["intersections"]["adjusted"].integer(), 0);
+  EXPECT_EQ(r.run.report["intersections"]["face_pairs_left"].integer(), 0);
+}
 
 TEST(ShippedConfigFigures, SphereRingGenusEqualsTheNumberOfScales) {
   // Fig. 11: every ring adds a handle.
