@@ -47,6 +47,44 @@ std::vector<Vec2d> regular_polygon(int n, double radius, double phase = 0) {
   return p;
 }
 
+//! Per cut point: its distance in edges from the cut boundary (-1: not connected to it).
+std::vector<int> edge_depth(const ScaleMesh& c) {
+  std::vector<std::vector<int>> adj(c.points.size());
+  for (const Tri& t : c.triangles) {
+    for (int k = 0; k < 3; ++k) adj[t[k]].push_back(t[(k + 1) % 3]), adj[t[(k + 1) % 3]].push_back(t[k]);
+  }
+  std::vector<int> depth(c.points.size(), -1), queue(c.boundary.begin(), c.boundary.end());
+  for (const int v : c.boundary) depth[v] = 0;
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    for (const int u : adj[queue[q]]) {
+      if (depth[u] < 0) depth[u] = depth[queue[q]] + 1, queue.push_back(u);
+    }
+  }
+  return depth;
+}
+
+//! The distance of q from the polygon b.
+double distance_to(const std::vector<Vec2d>& b, const Vec2d& q) {
+  double d = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    const Vec2d a = b[k], e = b[(k + 1) % b.size()] - b[k];
+    const double t = std::clamp(((q - a) | e) / e.sqrnorm(), 0.0, 1.0);
+    d = std::min(d, (q - (a + t * e)).norm());
+  }
+  return d;
+}
+
+//! The strip's width at region vertex i: the distance of its copy on ring 2
+//! from the region polygon B (from its nearest edge, not only its own two).
+double strip_width_at(const ScaleMesh& c, const ScaleMesh& s, const std::vector<Vec2d>& b, int i) {
+  const int n = static_cast<int>(b.size());
+  int copy = -1;
+  for (std::size_t j = 0; j < c.boundary.size(); ++j) {
+    if (c.boundary_region_index[j] == i) copy = c.boundary[j] + n;
+  }
+  return distance_to(b, xy_of(s.points[copy]));
+}
+
 //! Cuts, stitches and checks everything the stitched scale must be.
 void stitch_and_check(const std::vector<Vec2d>& uv, const Similarity2& fit, bool handle = false,
                       const StitchParams& params = {}) {
@@ -65,36 +103,29 @@ void stitch_and_check(const std::vector<Vec2d>& uv, const Similarity2& fit, bool
     const Vec2d q = fit.apply(region.uv[region.boundary[i]]);
     EXPECT_EQ(s.points[i], Vec3d(q[0], q[1], 0));
   }
-  // The cut follows: interior points as they are; ring 2, its boundary, moved
-  // in xy only, strictly into B, by at most feature_fraction of each vertex's
-  // smallest height over the cut triangles around it.
+  // The cut follows: ring 2, its boundary, moved inward, and the band of cut
+  // vertices within band_rings edges of it relaxed; all in xy only and
+  // strictly into B; the points beyond the band as they are.
   ASSERT_EQ(s.points.size(), c.points.size() + n);
   ASSERT_EQ(s.ring2.size(), c.boundary.size());
   for (int j = 0; j < m; ++j) EXPECT_EQ(s.ring2[j], c.boundary[j] + n);
   const std::vector<Vec2d> b = test::fitted_polygon(region, fit);
-  std::vector<double> feature(c.points.size(), std::numeric_limits<double>::infinity());
-  for (const Tri& t : c.triangles) {
-    const double area2 = 2 * test::xy_area(c, t);
-    if (area2 <= 0) continue;
-    for (int k = 0; k < 3; ++k) {
-      const double opposite = (xy_of(c.points[t[(k + 2) % 3]]) - xy_of(c.points[t[(k + 1) % 3]])).norm();
-      feature[t[k]] = std::min(feature[t[k]], area2 / opposite);
-    }
-  }
-  std::vector<char> on_boundary(c.points.size(), 0);
-  for (const int v : c.boundary) on_boundary[v] = 1;
+  const std::vector<int> depth = edge_depth(c);
+  double radius = 0;
+  for (const Vec2d& q : b) radius += (q - fit.apply(Vec2d(0, 0))).norm();
+  const double reach = params.band_width * (1 - params.shrink) * radius / static_cast<double>(b.size());
   for (std::size_t v = 0; v < c.points.size(); ++v) {
     const Vec3d& p = c.points[v];
     const Vec3d& q = s.points[n + v];
     EXPECT_EQ(q[2], p[2]);
-    if (!on_boundary[v]) {
-      EXPECT_EQ(q, p) << "interior cut point " << v << " moved";
+    if (depth[v] < 0 || (depth[v] > params.band_rings && distance_to(b, xy_of(p)) >= reach)) {
+      EXPECT_EQ(q, p) << "cut point " << v << " beyond the band moved";
       continue;
     }
-    const double moved = (xy_of(q) - xy_of(p)).norm();
-    EXPECT_GT(moved, 0) << "cut-boundary point " << v;
-    EXPECT_LE(moved, params.feature_fraction * feature[v] + 1e-9) << "cut-boundary point " << v;
-    EXPECT_TRUE(test::strictly_inside(b, xy_of(q))) << "cut-boundary point " << v;
+    if (depth[v] == 0) {
+      EXPECT_GT((xy_of(q) - xy_of(p)).norm(), 0) << "cut-boundary point " << v;
+    }
+    EXPECT_TRUE(test::strictly_inside(b, xy_of(q))) << "cut point " << v;
   }
 
   // One ring face per ring-1 and per ring-2 edge; cut faces unchanged.
@@ -304,11 +335,17 @@ struct RealRun {
   }
 };
 
+//! configs/example_sphere.yaml's barrier stages, run once for the tests below.
+const RealRun& sphere_run() {
+  static const RealRun run("configs/example_sphere.yaml");
+  return run;
+}
+
 TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
   // configs/example_sphere.yaml: builtin:sphere, gamma 0.2, the plate proxy.
   // Its restricted-Voronoi boundaries zig-zag and are often not star-shaped
   // about the site; every region must still flatten, fit, cut and stitch.
-  const RealRun run("configs/example_sphere.yaml");
+  const RealRun& run = sphere_run();
   const Regions& regions = run.state->regions;
   ASSERT_GT(regions.regions.size(), 300u);
   FitParams fit_params;
@@ -364,6 +401,57 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
                 stitch_seconds.size(), 1e6 * stitch_seconds[stitch_seconds.size() / 2],
                 1e6 * sum / stitch_seconds.size(), 1e6 * stitch_seconds.back());
   }
+}
+
+TEST(StitchRealRegions, TheStripIsWideAtEveryCorner) {
+  // The strip between ring 1 and ring 2 is the paper's (1 - shrink) R wide,
+  // not the height of the slivers the cut leaves at its boundary (crossings
+  // next to proxy vertices): at every region vertex of every sphere region,
+  // its copy lies at least kFloor of w = (1 - shrink) R from the region
+  // polygon (R the mean distance of ring 1 from the site), and at 97 % of
+  // them at least w / 4 (where the strip folds at the full width it is
+  // halved locally; short zig-zag edges cap it too). The inset used to be
+  // capped by the slivers: down to 3e-6 w, w / 4 reached at few corners.
+  constexpr double kFloor = 1e-3, kQuarter = 0.25, kShare = 0.97;
+  const RealRun& run = sphere_run();
+  const Regions& regions = run.state->regions;
+  FitParams fit_params;
+  fit_params.iterations = run.config.proxies.fit_iterations;
+  StitchParams stitch_params;
+  stitch_params.shrink = run.config.proxies.stitch_shrink;
+  std::vector<double> smallest;  // per region: min over corners of width / w
+  int corners = 0, narrow = 0, below_floor = 0;
+  for (const Region& r : regions.regions) {
+    const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
+    const FlatRegion flat = flatten(regions.surface, r);
+    const Similarity2 sim = fit(proxy, flat, fit_params).similarity;
+    const ScaleMesh c = cut(proxy, flat, sim, {});
+    const ScaleMesh s = stitch(c, flat, sim, stitch_params);
+    const std::vector<Vec2d> b = test::fitted_polygon(flat, sim);
+    const Vec2d site = sim.apply(Vec2d(0, 0));
+    double radius = 0;
+    for (const Vec2d& q : b) radius += (q - site).norm();
+    radius /= static_cast<double>(b.size());
+    const double target = (1 - stitch_params.shrink) * radius;
+    double low = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < static_cast<int>(b.size()); ++i) {
+      const double w = strip_width_at(c, s, b, i) / target;
+      low = std::min(low, w);
+      ++corners;
+      narrow += w < kQuarter * (1 - 1e-9) ? 1 : 0;
+      if (w < kFloor && below_floor++ < 5) {
+        ADD_FAILURE() << "region " << r.id << ", corner " << i << ": strip " << w << " of (1 - shrink) R";
+      }
+    }
+    smallest.push_back(low);
+  }
+  ASSERT_FALSE(smallest.empty());
+  std::sort(smallest.begin(), smallest.end());
+  std::printf("[ strip    ] %zu regions: smallest width per region min %.3g, median %.3g of (1 - shrink) R; "
+              "%d of %d corners below %.2f\n",
+              smallest.size(), smallest.front(), smallest[smallest.size() / 2], narrow, corners, kQuarter);
+  EXPECT_EQ(below_floor, 0);
+  EXPECT_LE(narrow, (1 - kShare) * corners);
 }
 
 }  // namespace

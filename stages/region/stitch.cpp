@@ -54,6 +54,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 //! Halvings of the inset tried when the exact checks reject it (never needed
 //! on the regions of the shipped configs; a safety net for rounding).
 constexpr int kHalvings = 12;
+//! Rounds of local narrowing tried for the wide strip before falling back
+//! to the inset capped by the cut's triangles.
+constexpr int kWideRounds = 10;
 
 //! Region boundary vertex k of ring 1: its outgoing edge and interior angle.
 struct Corner {
@@ -74,6 +77,11 @@ struct Workspace {
   std::vector<Vec2d> ring2;     // per cut-boundary entry: moved position
   std::vector<Vec2d> ring_uv;
   std::vector<char> seen;
+  // The band relaxation: vertex -> faces (CSR), BFS depth, band vertices in
+  // BFS order, the faces whose orientation is checked, the capped offsets.
+  std::vector<int> vf_start, vf, depth, band, moved_faces;
+  std::vector<char> face_mark;
+  std::vector<double> capped;
 };
 
 }  // namespace
@@ -242,6 +250,23 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
     k.offset = d;
   }
 
+  // The offsets of the wide strip: the paper's width, limited only by the
+  // region polygon itself (the cot cap that keeps both region vertices of an
+  // edge outside the inner chain), not by the cut's triangles, whose
+  // boundary slivers (crossings next to proxy vertices) are relaxed away below.
+  std::vector<double>& capped = ws.capped;
+  capped.resize(n);
+  for (int i = 0; i < n; ++i) capped[i] = corner[i].offset;
+  std::vector<double> wide(n);
+  for (int i = 0; i < n; ++i) {
+    double d = (1 - params.shrink) * radius;
+    for (const int e : {(i + n - 1) % n, i}) {
+      const double s = corner[e].cot_half + corner[(e + 1) % n].cot_half;
+      if (s > 0) d = std::min(d, 0.5 * corner[e].length / s);
+    }
+    wide[i] = d;
+  }
+
   auto inner = [&](int j) { return n + cut.boundary[wrap(j)]; };
   auto add_face = [&](int a, int b, int d, int ja, int jb, int jd) {
     out.triangles.push_back({a, b, d});
@@ -253,7 +278,7 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
   // vertex, and the cut vertices between two of them on the segment joining
   // their mitre points, each at its own abscissa along the region edge.
   // False when a chain would run backwards (which the caps rule out; rounding aside).
-  auto place_ring2 = [&](double scale) {
+  auto place_ring2 = [&](double scale, bool proportional) {
     for (int i = 0; i < n; ++i) {
       const Corner& k = corner[i];
       const Vec2d w = k.b + scale * k.offset * (k.cot_half * k.dir + perp(k.dir));
@@ -267,10 +292,13 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
       if (j1 - j0 < 2) continue;
       const Vec2d w0 = xy(out.points[inner(j0)]), w1 = xy(out.points[inner(j1)]);
       const double t0 = (w0 - k.b) | k.dir, t1 = (w1 - k.b) | k.dir;
-      if (!(t1 > t0)) return false;
+      if (!proportional && !(t1 > t0)) return false;
       for (int j = j0 + 1; j < j1; ++j) {
         const double t = (xy(cut.points[cut.boundary[wrap(j)]]) - k.b) | k.dir;
-        const Vec2d w = w0 + ((t - t0) / (t1 - t0)) * (w1 - w0);
+        // Wide: the split's fraction of the region edge, so that the chain
+        // keeps its order however far the mitre points slide along the edge.
+        const double u = proportional ? t / k.length : (t - t0) / (t1 - t0);
+        const Vec2d w = w0 + u * (w1 - w0);
         Vec3d& p = out.points[inner(j)];
         p[0] = w[0];
         p[1] = w[1];
@@ -324,11 +352,215 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
     return -1;
   };
 
+  // The band: cut vertices within params.band_rings edges of the cut
+  // boundary or band_width insets of it, whose faces are all positive (a raised part that is not a height
+  // field is never moved), in BFS order; and every cut face with a moved
+  // vertex, whose orientation is checked exactly after the move.
+  const int np = static_cast<int>(cut.points.size());
+  std::vector<int>& vf_start = ws.vf_start;
+  std::vector<int>& vf = ws.vf;
+  vf_start.assign(np + 1, 0);
+  for (const Tri& t : cut.triangles) {
+    for (const int v : t) ++vf_start[v + 1];
+  }
+  for (int v = 0; v < np; ++v) vf_start[v + 1] += vf_start[v];
+  vf.resize(vf_start[np]);
+  {
+    std::vector<int>& fill = ws.depth;  // reused as the insertion cursor
+    fill.assign(vf_start.begin(), vf_start.end() - 1);
+    for (std::size_t fc = 0; fc < cut.triangles.size(); ++fc) {
+      for (const int v : cut.triangles[fc]) vf[fill[v]++] = static_cast<int>(fc);
+    }
+  }
+  std::vector<int>& depth = ws.depth;
+  std::vector<int>& band = ws.band;
+  depth.assign(np, -1);
+  band.clear();
+  // source: the cut-boundary vertex each band vertex was reached from; a
+  // vertex joins when it is within band_rings edges of the boundary or
+  // closer to its source than band_width times the inset.
+  std::vector<int> source(np, -1);
+  for (const int v : cut.boundary) depth[v] = 0, source[v] = v;
+  const double reach2 = std::pow(params.band_width * (1 - params.shrink) * radius, 2);
+  std::vector<int> frontier(cut.boundary.begin(), cut.boundary.end()), next;
+  for (int d = 1; !frontier.empty(); ++d) {
+    next.clear();
+    for (const int v : frontier) {
+      for (int k = vf_start[v]; k < vf_start[v + 1]; ++k) {
+        for (const int u : cut.triangles[vf[k]]) {
+          if (depth[u] >= 0) continue;
+          if (d > params.band_rings && dist2_xy(cut.points[u], cut.points[source[v]]) >= reach2) continue;
+          depth[u] = d;
+          source[u] = source[v];
+          next.push_back(u);
+        }
+      }
+    }
+    band.insert(band.end(), next.begin(), next.end());
+    frontier.swap(next);
+  }
+  std::vector<char>& face_mark = ws.face_mark;  // 0 unseen, 1 positive, 2 not
+  face_mark.assign(cut.triangles.size(), 0);
+  std::vector<int>& moved_faces = ws.moved_faces;
+  moved_faces.clear();
+  auto mark_faces = [&](int v) {
+    for (int k = vf_start[v]; k < vf_start[v + 1]; ++k) {
+      const int fc = vf[k];
+      if (face_mark[fc]) continue;
+      const Tri& t = cut.triangles[fc];
+      face_mark[fc] = ccw(cut.points[t[0]], cut.points[t[1]], cut.points[t[2]]) ? 1 : 2;
+      if (face_mark[fc] == 1) moved_faces.push_back(fc);
+    }
+  };
+  for (const int v : cut.boundary) mark_faces(v);
+  for (const int v : band) mark_faces(v);
+  // A band vertex on a face that is not positive stays where it is.
+  band.erase(std::remove_if(band.begin(), band.end(),
+                            [&](int v) {
+                              for (int k = vf_start[v]; k < vf_start[v + 1]; ++k) {
+                                if (face_mark[vf[k]] != 1) return true;
+                              }
+                              return false;
+                            }),
+             band.end());
+
+  // Relaxing the band: Gauss-Seidel sweeps of the uniform Laplacian in xy,
+  // ring 2 where place_ring2 put it and the vertices beyond the band fixed,
+  // from the cut's own positions, in BFS order (deterministic). Relaxing a
+  // vertex's displacement keeps the cut's shape and follows ring 2; relaxing
+  // its position (Tutte) re-spaces it, so that a vertex a sliver's height
+  // from the boundary moves ahead of ring 2 instead of being overtaken, but
+  // pulls vertices towards a densely split boundary.
+  std::vector<int> edge_of(m);
+  for (int i = 0; i < n; ++i) {
+    for (int j = first(i); j < last(i); ++j) edge_of[wrap(j)] = i;
+  }
+  // Each band vertex's neighbours (its faces' next corners: once each, its
+  // fan being closed and positive), and the mean of their cut positions.
+  std::vector<int> nb_start(band.size() + 1, 0), nb;
+  std::vector<Vec2d> nb_mean(band.size(), Vec2d(0, 0));
+  for (std::size_t b = 0; b < band.size(); ++b) {
+    const int v = band[b];
+    for (int k = vf_start[v]; k < vf_start[v + 1]; ++k) {
+      const Tri& t = cut.triangles[vf[k]];
+      const int u = t[0] == v ? t[1] : t[1] == v ? t[2] : t[0];
+      nb.push_back(u);
+      nb_mean[b] += xy(cut.points[u]);
+    }
+    nb_start[b + 1] = static_cast<int>(nb.size());
+    nb_mean[b] /= static_cast<double>(nb_start[b + 1] - nb_start[b]);
+  }
+  // Mode 0 (mixed): a vertex closer to its source than twice the inset there
+  // (one ring 2 could overtake) relaxes its position, the others their
+  // displacement; mode 1 displacements only; mode 2 positions only. Mode 0
+  // alone narrows the strip where it folds; 1 and 2 are second chances.
+  std::vector<char> by_position(np, 0);
+  auto relax_band = [&](int mode) {
+    for (const int v : band) {
+      const Vec2d d = xy(cut.points[v]) - xy(cut.points[source[v]]);
+      const int i = edge_of[pos[source[v]]];
+      const double reach_v = 2 * std::max(corner[i].offset, corner[(i + 1) % n].offset);
+      by_position[v] = mode == 2 || (mode == 0 && d.sqrnorm() < reach_v * reach_v);
+    }
+    for (const int v : band) {
+      Vec3d& p = out.points[n + v];
+      p[0] = cut.points[v][0];
+      p[1] = cut.points[v][1];
+    }
+    for (int sweep = 0; sweep < params.band_sweeps; ++sweep) {
+      for (std::size_t b = 0; b < band.size(); ++b) {
+        const int v = band[b];
+        double sx = 0, sy = 0;
+        for (int k = nb_start[b]; k < nb_start[b + 1]; ++k) {
+          const Vec3d& q = out.points[n + nb[k]];
+          sx += q[0];
+          sy += q[1];
+        }
+        const double inv = 1.0 / (nb_start[b + 1] - nb_start[b]);
+        Vec3d& p = out.points[n + v];
+        if (by_position[v]) {
+          p[0] = sx * inv;
+          p[1] = sy * inv;
+        } else {  // the displacement: the mean of the neighbours' less the mean of their cut positions
+          p[0] = cut.points[v][0] + sx * inv - nb_mean[b][0];
+          p[1] = cut.points[v][1] + sy * inv - nb_mean[b][1];
+        }
+      }
+    }
+  };
+  auto drop_ring = [&] {
+    out.triangles.resize(cut.triangles.size());
+    out.source_face.resize(cut.triangles.size());
+    if (uv) out.face_uv.resize(cut.triangles.size());
+  };
+  auto restore_band = [&] {
+    for (const int v : band) {
+      Vec3d& p = out.points[n + v];
+      p[0] = cut.points[v][0];
+      p[1] = cut.points[v][1];
+    }
+  };
+
+  // The wide strip. Each region vertex has its own share of the full inset;
+  // a round places ring 2, relaxes the band (displacements, then positions)
+  // and checks every moved cut face and the strip exactly; where something
+  // folds, the shares of the region vertices of the edges involved (through
+  // the cut-boundary vertex each band vertex came from) are halved, so that a
+  // tight spot narrows the strip there only. The capped inset of the cut as
+  // it is when that does not settle within kWideRounds rounds.
+  std::vector<double> share(n, 1.0);
+  std::vector<char> hit(n, 0);
+  auto hit_edge = [&](int i) { hit[i] = hit[(i + 1) % n] = 1; };
+  auto collect_faces = [&](bool blame) {
+    bool ok = true;
+    for (const int fc : moved_faces) {
+      const Tri& t = out.triangles[fc];
+      if (ccw(out.points[t[0]], out.points[t[1]], out.points[t[2]])) continue;
+      ok = false;
+      if (!blame) return false;
+      // Blame the region edges of every moved vertex around the face: a
+      // band vertex moves with all its neighbours, not only its own source.
+      for (const int v : t) {
+        for (int k = vf_start[v - n]; k < vf_start[v - n + 1]; ++k) {
+          for (const int u : cut.triangles[vf[k]]) {
+            if (source[u] >= 0) hit_edge(edge_of[pos[source[u]]]);
+          }
+        }
+      }
+    }
+    return ok;
+  };
+  bool done = false;
+  for (int round = 0; round < kWideRounds && !done; ++round) {
+    for (int i = 0; i < n; ++i) corner[i].offset = share[i] * wide[i];
+    place_ring2(1.0, true);
+    std::fill(hit.begin(), hit.end(), 0);
+    for (const int mode : {0, 1, 2}) {
+      relax_band(mode);
+      if (!collect_faces(mode == 0)) continue;
+      const int folded_edge = triangulate_strips();
+      if (folded_edge < 0) {
+        done = true;
+        break;
+      }
+      drop_ring();
+      if (mode != 0) continue;
+      hit_edge(folded_edge);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (hit[i]) share[i] *= 0.5;
+    }
+  }
+  if (!done) {
+    restore_band();
+    for (int i = 0; i < n; ++i) corner[i].offset = capped[i];
+  }
+
   int folded = -1;
-  bool cut_ok = false;
+  bool cut_ok = done;
   double scale = 1;
-  for (int attempt = 0; attempt <= kHalvings; ++attempt, scale *= 0.5) {
-    cut_ok = place_ring2(scale) && cut_faces_ok();
+  for (int attempt = 0; attempt <= kHalvings && !done; ++attempt, scale *= 0.5) {
+    cut_ok = place_ring2(scale, false) && cut_faces_ok();
     if (!cut_ok) continue;
     folded = triangulate_strips();
     if (folded < 0) break;

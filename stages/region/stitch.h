@@ -9,8 +9,8 @@
 //! copy. A uniform scaling about the site folds the ring wherever the boundary
 //! is not star-shaped about the site, and restricted-Voronoi boundaries (a
 //! zig-zag through a refined mesh) often are not: 15-20 % of the regions of a
-//! run. Here the cut's interior stays as it is and only its boundary (ring 2)
-//! moves: an inward offset of the region polygon, mitred at the region
+//! run. Here only the cut's boundary (ring 2) and a thin band of cut
+//! vertices next to it move: an inward offset of the region polygon, mitred at the region
 //! vertices (each region vertex's copy moves along the inward angle bisector)
 //! and linear along each region edge (the edge splits between two region
 //! vertices stay on the segment joining their copies). The offset distance is
@@ -18,6 +18,19 @@
 //! the boundary from the site, capped by a fraction of the local feature size,
 //! so that it holds for every simple polygon. The strip between ring 1 and
 //! ring 2 is then triangulated as in the paper.
+//!
+//! Wide strip first. Capping the inset by the cut's own triangles bounds it
+//! by the slivers the cut leaves where the boundary crosses proxy edges next
+//! to proxy vertices (down to 1e-7 R), and a strip that thin makes faces
+//! intersect near the welded boundary after deform and subdivision. So ring 2
+//! first goes to the full (1 - shrink) R inset, capped only by the polygon
+//! (the cot cap below), the splits at their fraction of the region edge, and
+//! the cut vertices within band_rings edges or band_width insets of the
+//! boundary are relaxed with it (uniform Laplacian of displacement or
+//! position, Gauss-Seidel); every moved cut face and ring face is checked
+//! exactly and, where one folds, the inset is halved at the region vertices
+//! involved only (up to 10 rounds). The feature-capped inset described next
+//! is the fallback when that does not settle (a safety net).
 
 #include "engine/scale_types.h"
 
@@ -33,6 +46,15 @@ struct StitchParams {
   //! triangles around it, which also bounds its distance to the rest of the
   //! boundary).
   double feature_fraction = 0.25;
+  //! >= 0: the cut vertices within this many edges of the cut boundary are
+  //! relaxed (uniform Laplacian in xy) after ring 2 moves to the full inset,
+  //! so that boundary slivers do not bound the strip's width.
+  int band_rings = 3;
+  //! >= 0: and those closer to the boundary than band_width times the inset
+  //! (1 - shrink) R, so that a fine proxy's band is wider than the inset.
+  double band_width = 3;
+  //! >= 0: Gauss-Seidel sweeps of that relaxation.
+  int band_sweeps = 5;
 };
 
 //! Returns a mesh whose first n = region.boundary.size() points are ring 1,
