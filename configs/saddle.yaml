@@ -9,11 +9,11 @@
 #   build/scales run configs/saddle.yaml --report build/saddle.json
 # The report's "intersections" section shows what the per-scale detection found
 # before resolution and how it was resolved (graph/resolve_intersections.h):
-# 319 intersecting face pairs in 5 pairs of neighbouring scales (8 scales), all
+# 317 intersecting face pairs in 5 pairs of neighbouring scales (8 scales), all
 # scale against scale; 3 rounds of lowering (heights x 0.75 per round, the lowest scales at
 # 0.42 of their height) leave none, with no scale taken back to the surface.
 # The whole-mesh CGAL check (--set validation.self_intersections=full) agrees:
-# 319 with --set resolve.enabled=false, 0 with the default.
+# 317 with --set resolve.enabled=false, 0 with the default.
 mesh: builtin:saddle
 mesh_params: {size: 2.0, curvature: 3.0, resolution: 64}
 lateral_line:
