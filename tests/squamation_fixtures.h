@@ -6,6 +6,8 @@
 #include "engine/builtin_shapes.h"
 #include "engine/mesh.h"
 #include "engine/squamation.h"
+#include "engine/surface_query.h"
+#include "stages/barrier/cvt.h"
 #include "stages/barrier/voronoi.h"
 
 #include <cmath>
@@ -115,6 +117,81 @@ inline std::vector<int> neighbour_counts(const SiteGraph& g, int n_sites) {
     ++count[e[1]];
   }
   return count;
+}
+
+//! Lloyd's algorithm as cvt.h states it, with nothing saved: every step a
+//! full colouring and a projection of every non-lateral site. run_cvt must
+//! give the same sites and energies, bit for bit. With `factor` (per vertex of
+//! `surface`), the weighted CVT of a sizing field: vertex masses times f^-4,
+//! and each moved site's size is f at its point (1 when `scale_alpha` is false).
+inline std::vector<double> reference_lloyd(const TriMesh& surface, const std::vector<char>& in_region,
+                                           const SurfaceQuery& query, std::vector<Site>& sites,
+                                           const DirectionAt& dir, const CvtParams& params,
+                                           const std::vector<double>* factor = nullptr, bool scale_alpha = true) {
+  const int nv = static_cast<int>(surface.n_vertices());
+  std::vector<double> mass(nv, 0.0);
+  for (auto f : surface.faces()) {
+    if (!in_region[f.idx()]) continue;
+    auto h = surface.halfedge_handle(f);
+    const Vec3d a = surface.point(surface.from_vertex_handle(h));
+    const Vec3d b = surface.point(surface.to_vertex_handle(h));
+    const Vec3d c = surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h)));
+    const double third = OpenMesh::cross(b - a, c - a).norm() / 6.0;
+    for (auto v : surface.fv_range(f)) mass[v.idx()] += third;
+  }
+  if (factor)
+    for (int v = 0; v < nv; ++v) {
+      const double f2 = (*factor)[v] * (*factor)[v];
+      mass[v] /= f2 * f2;
+    }
+  auto energy = [&](const VoronoiColoring& c) {
+    double e = 0;
+    for (int v = 0; v < nv; ++v)
+      if (c.site[v] >= 0) e += mass[v] * c.distance[v] * c.distance[v];
+    return e;
+  };
+  VoronoiColoring col = color_vertices(surface, in_region, sites, params.alpha);
+  std::vector<double> out{energy(col)};
+  for (int it = 1; it <= params.max_iterations; ++it) {
+    std::vector<Site> next_sites = sites;
+    for (int i = 0; i < static_cast<int>(sites.size()); ++i) {
+      if (sites[i].lateral) continue;
+      double m = 0, e_old = 0;
+      Vec3d c(0, 0, 0);
+      for (int v = 0; v < nv; ++v)
+        if (col.site[v] == i) {
+          m += mass[v];
+          c += mass[v] * surface.point(VertexHandle(v));
+          e_old += mass[v] * col.distance[v] * col.distance[v];
+        }
+      if (!(m > 0)) continue;
+      const SurfacePoint q = query.closest_point(c / m);
+      Site next = sites[i];
+      next.position = q.point;
+      next.frame.oz = query.normal_at(q);
+      const Vec3d d = dir(q, next.frame.oz);
+      next.frame.ox = (d - OpenMesh::dot(d, next.frame.oz) * next.frame.oz).normalized();
+      next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
+      if (factor) {
+        double f = 0;
+        int k = 0;
+        for (auto v : surface.fv_range(q.face)) f += q.barycentric[k++] * (*factor)[v.idx()];
+        next.size = scale_alpha ? f : 1.0;
+      }
+      double e_new = 0;
+      for (int v = 0; v < nv; ++v)
+        if (col.site[v] == i) {
+          const double dist = site_distance(surface.point(VertexHandle(v)), next, params.alpha);
+          e_new += mass[v] * dist * dist;
+        }
+      if (!(e_new > e_old)) next_sites[i] = next;
+    }
+    sites = next_sites;
+    col = color_vertices(surface, in_region, sites, params.alpha);
+    out.push_back(energy(col));
+    if (std::abs(out[out.size() - 2] - out.back()) / out.back() < params.tolerance) break;
+  }
+  return out;
 }
 
 }  // namespace scales::test

@@ -178,66 +178,6 @@ TEST(Cvt, SameResultForOneAndTwoThreads) {
   }
 }
 
-//! Lloyd's algorithm as the header states it, with nothing saved: every step a
-//! full colouring and a projection of every non-lateral site. run_cvt must
-//! give the same sites and energies, bit for bit.
-std::vector<double> plain_lloyd(const Scene& s, std::vector<Site>& sites, const DirectionAt& dir,
-                                const CvtParams& params) {
-  const int nv = static_cast<int>(s.surface.n_vertices());
-  std::vector<double> mass(nv, 0.0);
-  for (auto f : s.surface.faces()) {
-    if (!s.in_region[f.idx()]) continue;
-    auto h = s.surface.halfedge_handle(f);
-    const Vec3d a = s.surface.point(s.surface.from_vertex_handle(h));
-    const Vec3d b = s.surface.point(s.surface.to_vertex_handle(h));
-    const Vec3d c = s.surface.point(s.surface.to_vertex_handle(s.surface.next_halfedge_handle(h)));
-    const double third = OpenMesh::cross(b - a, c - a).norm() / 6.0;
-    for (auto v : s.surface.fv_range(f)) mass[v.idx()] += third;
-  }
-  auto energy = [&](const VoronoiColoring& c) {
-    double e = 0;
-    for (int v = 0; v < nv; ++v)
-      if (c.site[v] >= 0) e += mass[v] * c.distance[v] * c.distance[v];
-    return e;
-  };
-  VoronoiColoring col = color_vertices(s.surface, s.in_region, sites, params.alpha);
-  std::vector<double> out{energy(col)};
-  for (int it = 1; it <= params.max_iterations; ++it) {
-    std::vector<Site> next_sites = sites;
-    for (int i = 0; i < static_cast<int>(sites.size()); ++i) {
-      if (sites[i].lateral) continue;
-      double m = 0, e_old = 0;
-      Vec3d c(0, 0, 0);
-      for (int v = 0; v < nv; ++v)
-        if (col.site[v] == i) {
-          m += mass[v];
-          c += mass[v] * s.surface.point(VertexHandle(v));
-          e_old += mass[v] * col.distance[v] * col.distance[v];
-        }
-      if (!(m > 0)) continue;
-      const SurfacePoint q = s.query->closest_point(c / m);
-      Site next = sites[i];
-      next.position = q.point;
-      next.frame.oz = s.query->normal_at(q);
-      const Vec3d d = dir(q, next.frame.oz);
-      next.frame.ox = (d - OpenMesh::dot(d, next.frame.oz) * next.frame.oz).normalized();
-      next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
-      double e_new = 0;
-      for (int v = 0; v < nv; ++v)
-        if (col.site[v] == i) {
-          const double dist = site_distance(s.surface.point(VertexHandle(v)), next, params.alpha);
-          e_new += mass[v] * dist * dist;
-        }
-      if (!(e_new > e_old)) next_sites[i] = next;
-    }
-    sites = next_sites;
-    col = color_vertices(s.surface, s.in_region, sites, params.alpha);
-    out.push_back(energy(col));
-    if (std::abs(out[out.size() - 2] - out.back()) / out.back() < params.tolerance) break;
-  }
-  return out;
-}
-
 TEST(Cvt, IncrementalStepsGiveExactlyThePlainLloydResult) {
   for (double alpha : {0.0, 0.08}) {
     Scene s;
@@ -249,7 +189,7 @@ TEST(Cvt, IncrementalStepsGiveExactlyThePlainLloydResult) {
     params.max_iterations = 25;
     params.tolerance = 1e-9;
     const CvtResult r = run_cvt(s.surface, s.in_region, s.sites, *s.query, kLatitude, params);
-    const std::vector<double> e = plain_lloyd(s, reference, kLatitude, params);
+    const std::vector<double> e = test::reference_lloyd(s.surface, s.in_region, *s.query, reference, kLatitude, params);
     ASSERT_EQ(r.energy, e) << "alpha " << alpha;
     for (std::size_t i = 0; i < reference.size(); ++i) {
       ASSERT_EQ(s.sites[i].position, reference[i].position) << "site " << i;

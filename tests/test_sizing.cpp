@@ -489,72 +489,6 @@ TEST(SizingCvt, WeightedEnergyNeverRisesAndCellsGradeLikeTheFactor) {
   }
 }
 
-//! The weighted Lloyd step as cvt.h states it, with nothing saved: full
-//! colouring every step, weighted masses, every non-lateral site projected.
-std::vector<double> plain_weighted_lloyd(const Scene& s, std::vector<Site>& sites, const CvtParams& params,
-                                         bool scale_alpha = true) {
-  const int nv = static_cast<int>(s.surface.n_vertices());
-  std::vector<double> mass(nv, 0.0);
-  for (auto f : s.surface.faces()) {
-    auto h = s.surface.halfedge_handle(f);
-    const Vec3d a = s.surface.point(s.surface.from_vertex_handle(h));
-    const Vec3d b = s.surface.point(s.surface.to_vertex_handle(h));
-    const Vec3d c = s.surface.point(s.surface.to_vertex_handle(s.surface.next_halfedge_handle(h)));
-    const double third = OpenMesh::cross(b - a, c - a).norm() / 6.0;
-    for (auto v : s.surface.fv_range(f)) mass[v.idx()] += third;
-  }
-  for (int v = 0; v < nv; ++v) {
-    const double f2 = s.factor[v] * s.factor[v];
-    mass[v] /= f2 * f2;
-  }
-  auto energy = [&](const VoronoiColoring& c) {
-    double e = 0;
-    for (int v = 0; v < nv; ++v)
-      if (c.site[v] >= 0) e += mass[v] * c.distance[v] * c.distance[v];
-    return e;
-  };
-  VoronoiColoring col = color_vertices(s.surface, s.in_region, sites, params.alpha);
-  std::vector<double> out{energy(col)};
-  for (int it = 1; it <= params.max_iterations; ++it) {
-    std::vector<Site> next_sites = sites;
-    for (int i = 0; i < static_cast<int>(sites.size()); ++i) {
-      if (sites[i].lateral) continue;
-      double m = 0, e_old = 0;
-      Vec3d c(0, 0, 0);
-      for (int v = 0; v < nv; ++v)
-        if (col.site[v] == i) {
-          m += mass[v];
-          c += mass[v] * s.surface.point(VertexHandle(v));
-          e_old += mass[v] * col.distance[v] * col.distance[v];
-        }
-      if (!(m > 0)) continue;
-      const SurfacePoint q = s.query->closest_point(c / m);
-      Site next = sites[i];
-      next.position = q.point;
-      next.frame.oz = s.query->normal_at(q);
-      next.frame.ox = Vec3d(1, 0, 0) - OpenMesh::dot(Vec3d(1, 0, 0), next.frame.oz) * next.frame.oz;
-      next.frame.ox = next.frame.ox / next.frame.ox.norm();
-      next.frame.oy = OpenMesh::cross(next.frame.oz, next.frame.ox);
-      double f = 0;
-      int k = 0;
-      for (auto v : s.surface.fv_range(q.face)) f += q.barycentric[k++] * s.factor[v.idx()];
-      next.size = scale_alpha ? f : 1.0;
-      double e_new = 0;
-      for (int v = 0; v < nv; ++v)
-        if (col.site[v] == i) {
-          const double d = site_distance(s.surface.point(VertexHandle(v)), next, params.alpha);
-          e_new += mass[v] * d * d;
-        }
-      if (!(e_new > e_old)) next_sites[i] = next;
-    }
-    sites = next_sites;
-    col = color_vertices(s.surface, s.in_region, sites, params.alpha);
-    out.push_back(energy(col));
-    if (std::abs(out[out.size() - 2] - out.back()) / out.back() < params.tolerance) break;
-  }
-  return out;
-}
-
 TEST(SizingCvt, IncrementalWeightedStepsGiveExactlyThePlainWeightedLloyd) {
   for (double alpha : {0.0, 0.08}) {
     Scene s;
@@ -566,7 +500,7 @@ TEST(SizingCvt, IncrementalWeightedStepsGiveExactlyThePlainWeightedLloyd) {
     params.max_iterations = 12;
     params.tolerance = 1e-12;
     params.factor = &s.factor;
-    const std::vector<double> expected = plain_weighted_lloyd(s, reference, params);
+    const std::vector<double> expected = test::reference_lloyd(s.surface, s.in_region, *s.query, reference, kAlongX, params, &s.factor);
     const CvtResult r = run_cvt(s.surface, s.in_region, s.sites, *s.query, kAlongX, params);
     ASSERT_EQ(r.energy, expected) << "alpha " << alpha;
     ASSERT_EQ(s.sites.size(), reference.size());
@@ -620,7 +554,7 @@ TEST(SizingCvt, ScaledSegmentsKeepTheAspectRatioAcrossSizes) {
     params.max_iterations = 15;
     params.tolerance = 1e-6;
     params.factor = &s.factor;
-    const std::vector<double> energy = plain_weighted_lloyd(s, s.sites, params, scaled == 1);
+    const std::vector<double> energy = test::reference_lloyd(s.surface, s.in_region, *s.query, s.sites, kAlongX, params, &s.factor, scaled == 1);
     const VoronoiColoring c = color_vertices(s.surface, s.in_region, s.sites, params.alpha);
     big[scaled] = moment_ratio(s, c, -1.8, -0.9);    // f 0.84 .. 0.97
     small[scaled] = moment_ratio(s, c, 0.9, 1.8);    // f 0.43 .. 0.57
