@@ -119,6 +119,38 @@ inline std::vector<int> neighbour_counts(const SiteGraph& g, int n_sites) {
   return count;
 }
 
+//! The mean, over the sites with x in [x_lo, x_hi] and |y| <= y_half, of
+//! M_yy / M_xx: each region's second moments (vertex-lumped areas) in its
+//! site's frame; > 1 means elongated along o_y. `count`: how many sites.
+struct MomentRatio {
+  double mean = 0;
+  int count = 0;
+};
+inline MomentRatio mean_moment_ratio(const TriMesh& surface, const VoronoiColoring& coloring,
+                                     const std::vector<Site>& sites, double x_lo, double x_hi, double y_half) {
+  const std::size_t ns = sites.size();
+  std::vector<double> mxx(ns, 0), myy(ns, 0);
+  for (auto f : surface.faces()) {
+    const double a = surface.calc_face_area(f) / 3;
+    for (auto v : surface.fv_range(f)) {
+      const int site = coloring.site[v.idx()];
+      const Vec3d d = surface.point(v) - sites[site].position;
+      mxx[site] += a * std::pow(OpenMesh::dot(d, sites[site].frame.ox), 2);
+      myy[site] += a * std::pow(OpenMesh::dot(d, sites[site].frame.oy), 2);
+    }
+  }
+  MomentRatio out;
+  double sum = 0;
+  for (std::size_t i = 0; i < ns; ++i) {
+    const Vec3d& p = sites[i].position;
+    if (p[0] < x_lo || p[0] > x_hi || std::abs(p[1]) > y_half) continue;  // away from the patch's rim
+    sum += myy[i] / mxx[i];
+    ++out.count;
+  }
+  out.mean = out.count > 0 ? sum / out.count : 0.0;
+  return out;
+}
+
 //! Lloyd's algorithm as cvt.h states it, with nothing saved: every step a
 //! full colouring and a projection of every non-lateral site. run_cvt must
 //! give the same sites and energies, bit for bit. With `factor` (per vertex of

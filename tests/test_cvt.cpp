@@ -103,35 +103,6 @@ TEST(Cvt, SphereEnergyFallsAndRegionsAreMostlyHexagonal) {
   EXPECT_GE(six, static_cast<int>(0.7 * n));
 }
 
-//! Second moments of each region (vertex-lumped areas) in its site's frame.
-double mean_moment_ratio(const Scene& s, const VoronoiColoring& c, double half) {
-  const int ns = static_cast<int>(s.sites.size());
-  std::vector<double> mxx(ns, 0), myy(ns, 0);
-  for (auto f : s.surface.faces()) {
-    auto h = s.surface.halfedge_handle(f);
-    const Vec3d p0 = s.surface.point(s.surface.from_vertex_handle(h));
-    const Vec3d p1 = s.surface.point(s.surface.to_vertex_handle(h));
-    const Vec3d p2 = s.surface.point(s.surface.to_vertex_handle(s.surface.next_halfedge_handle(h)));
-    const double a = OpenMesh::cross(p1 - p0, p2 - p0).norm() / 6;
-    for (auto v : s.surface.fv_range(f)) {
-      const int site = c.site[v.idx()];
-      const Vec3d d = s.surface.point(v) - s.sites[site].position;
-      mxx[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.ox), 2);
-      myy[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.oy), 2);
-    }
-  }
-  double sum = 0;
-  int n = 0;
-  for (int i = 0; i < ns; ++i) {
-    const Vec3d p = s.sites[i].position;
-    if (std::abs(p[0]) > half || std::abs(p[1]) > half) continue;  // away from the patch's rim
-    sum += myy[i] / mxx[i];
-    ++n;
-  }
-  EXPECT_GT(n, 20);
-  return sum / n;
-}
-
 TEST(Cvt, AnisotropyElongatesRegionsAlongOy) {
   const TriMesh patch = make_builtin_shape("flat_patch", {{"size", 4.0}, {"resolution", 40}});
   const DirectionAt along_x = [](const SurfacePoint&, const Vec3d&) { return Vec3d(1, 0, 0); };
@@ -148,7 +119,9 @@ TEST(Cvt, AnisotropyElongatesRegionsAlongOy) {
     const CvtResult r = run_cvt(s.surface, s.in_region, s.sites, *s.query, along_x, params);
     expect_non_increasing(r.energy);
     for (const Site& site : s.sites) ASSERT_NEAR((site.frame.oy - Vec3d(0, 1, 0)).norm(), 0.0, 1e-9);
-    ratio[k] = mean_moment_ratio(s, r.coloring, 1.2);
+    const test::MomentRatio m = test::mean_moment_ratio(s.surface, r.coloring, s.sites, -1.2, 1.2, 1.2);
+    EXPECT_GT(m.count, 20);
+    ratio[k] = m.mean;
     std::cout << "alpha " << alpha << ": mean M_yy / M_xx " << ratio[k] << ", " << r.iterations
               << " steps, rejected " << r.rejected_moves << "\n";
   }

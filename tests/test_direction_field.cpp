@@ -52,6 +52,20 @@ SiteGraph graph_of(const TriMesh& mesh) {
   return g;
 }
 
+//! The site nearest to `p` (brute force; the first on ties).
+int nearest_site(const std::vector<Site>& sites, const Vec3d& p) {
+  double best = 1e300;
+  int nearest = 0;
+  for (size_t s = 0; s < sites.size(); ++s) {
+    const double d = (sites[s].position - p).sqrnorm();
+    if (d < best) {
+      best = d;
+      nearest = static_cast<int>(s);
+    }
+  }
+  return nearest;
+}
+
 //! Sites on a coarse unit sphere: the equator band is lateral, o_x along it.
 std::vector<Site> sphere_sites(const TriMesh& mesh, std::mt19937& rng) {
   std::vector<Site> sites;
@@ -265,14 +279,7 @@ TEST(SurfaceFieldTest, SmoothsOnTheSurfaceWithHeldLateralVertices) {
   for (auto v : surface.vertices()) {
     const Vec3d& p = surface.point(v);
     if (p[2] < -0.6) continue;
-    double best = 1e300;
-    for (size_t s = 0; s < sites.size(); ++s) {
-      const double d = (sites[s].position - p).sqrnorm();
-      if (d < best) {
-        best = d;
-        vertex_site[v.idx()] = static_cast<int>(s);
-      }
-    }
+    vertex_site[v.idx()] = nearest_site(sites, p);
   }
   const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
   std::vector<Vec3d> held_dirs;
@@ -346,16 +353,7 @@ TEST(SurfaceFieldTest, SameResultForOneAndManyThreads) {
   const TriMesh surface = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 5.0}});
   const SurfaceQuery query(surface);
   std::vector<int> vertex_site(surface.n_vertices());
-  for (auto v : surface.vertices()) {
-    double best = 1e300;
-    for (size_t s = 0; s < sites.size(); ++s) {
-      const double d = (sites[s].position - surface.point(v)).sqrnorm();
-      if (d < best) {
-        best = d;
-        vertex_site[v.idx()] = static_cast<int>(s);
-      }
-    }
-  }
+  for (auto v : surface.vertices()) vertex_site[v.idx()] = nearest_site(sites, surface.point(v));
   const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
   std::vector<Vec3d> held_dirs;
   const std::vector<int> held = nearest_vertices(query, line, &held_dirs);

@@ -513,32 +513,6 @@ TEST(SizingCvt, IncrementalWeightedStepsGiveExactlyThePlainWeightedLloyd) {
   }
 }
 
-//! Mean M_yy / M_xx (second moments in the site's frame, vertex-lumped) of
-//! the regions whose site has x in [lo, hi], away from the patch's rim.
-double moment_ratio(const Scene& s, const VoronoiColoring& c, double lo, double hi) {
-  const std::size_t ns = s.sites.size();
-  std::vector<double> mxx(ns, 0), myy(ns, 0);
-  for (auto f : s.surface.faces()) {
-    const double a = s.surface.calc_face_area(f) / 3;
-    for (auto v : s.surface.fv_range(f)) {
-      const int site = c.site[v.idx()];
-      const Vec3d d = s.surface.point(v) - s.sites[site].position;
-      mxx[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.ox), 2);
-      myy[site] += a * std::pow(OpenMesh::dot(d, s.sites[site].frame.oy), 2);
-    }
-  }
-  double sum = 0;
-  int n = 0;
-  for (std::size_t i = 0; i < ns; ++i) {
-    const Vec3d& p = s.sites[i].position;
-    if (p[0] < lo || p[0] > hi || std::abs(p[1]) > 1.5) continue;
-    sum += myy[i] / mxx[i];
-    ++n;
-  }
-  EXPECT_GT(n, 5);
-  return sum / n;
-}
-
 // Why the segments are alpha * f long: with a fixed alpha the small cells of
 // a graded CVT are far more elongated than the large ones (alpha is a larger
 // fraction of their size); scaled, both keep about the same aspect ratio.
@@ -556,8 +530,12 @@ TEST(SizingCvt, ScaledSegmentsKeepTheAspectRatioAcrossSizes) {
     params.factor = &s.factor;
     const std::vector<double> energy = test::reference_lloyd(s.surface, s.in_region, *s.query, s.sites, kAlongX, params, &s.factor, scaled == 1);
     const VoronoiColoring c = color_vertices(s.surface, s.in_region, s.sites, params.alpha);
-    big[scaled] = moment_ratio(s, c, -1.8, -0.9);    // f 0.84 .. 0.97
-    small[scaled] = moment_ratio(s, c, 0.9, 1.8);    // f 0.43 .. 0.57
+    const test::MomentRatio large = test::mean_moment_ratio(s.surface, c, s.sites, -1.8, -0.9, 1.5);  // f 0.84 .. 0.97
+    const test::MomentRatio little = test::mean_moment_ratio(s.surface, c, s.sites, 0.9, 1.8, 1.5);   // f 0.43 .. 0.57
+    EXPECT_GT(large.count, 5);
+    EXPECT_GT(little.count, 5);
+    big[scaled] = large.mean;
+    small[scaled] = little.mean;
     std::cout << (scaled ? "alpha * f" : "fixed alpha") << ": M_yy / M_xx large cells " << big[scaled]
               << ", small cells " << small[scaled] << " (" << energy.size() - 1 << " steps)\n";
   }

@@ -172,25 +172,33 @@ TEST(Voronoi, AnisotropyChangesTheColoring) {
   EXPECT_GT(differ, static_cast<int>(mesh.n_vertices() / 20));
 }
 
-TEST(Voronoi, NormalGuardKeepsThinSheetSidesApart) {
-  // A sphere squashed to a sheet 0.06 thick; sites on the top face up, sites on
-  // the bottom (offset by half a spacing) face down.
-  TriMesh sheet = sphere_mesh(4);
+//! A sphere squashed to a sheet 0.06 thick; lattice sites on the top face up,
+//! sites on the bottom (offset by half a spacing) face down. The top sites
+//! come first, half of `sites`.
+void make_thin_sheet(TriMesh& sheet, std::vector<Site>& sites) {
+  sheet = sphere_mesh(4);
   for (auto v : sheet.vertices()) {
     auto p = sheet.point(v);
     p[2] *= 0.03;
     sheet.set_point(v, p);
   }
-  std::vector<Site> sites;
+  sites.clear();
   for (int side = 0; side < 2; ++side)
     for (const Site& s : test::lattice_sites(0.3, 0.6)) {
       Site t = s;
-      const double off = side ? 0.15 : 0.0;
-      t.position = Vec3d(s.position[0] + off, s.position[1], side ? -0.03 : 0.03);
+      t.position = Vec3d(s.position[0] + (side ? 0.15 : 0.0), s.position[1], side ? -0.03 : 0.03);
       t.frame.oz = Vec3d(0, 0, side ? -1 : 1);
       t.frame.oy = OpenMesh::cross(t.frame.oz, t.frame.ox);
       sites.push_back(t);
     }
+}
+
+TEST(Voronoi, NormalGuardKeepsThinSheetSidesApart) {
+  // A sphere squashed to a sheet 0.06 thick; sites on the top face up, sites on
+  // the bottom (offset by half a spacing) face down.
+  TriMesh sheet;
+  std::vector<Site> sites;
+  make_thin_sheet(sheet, sites);
   const int n_top = static_cast<int>(sites.size() / 2);
   const std::vector<char> all(sheet.n_faces(), 1);
   const VoronoiColoring c = color_vertices(sheet, all, sites, 0.0);
@@ -458,21 +466,9 @@ TEST(IncrementalColoring, EqualsTheFullColoringOnExactTiesOfAFlatLattice) {
 TEST(IncrementalColoring, FollowsTheNormalGuardWhenSitesFlip) {
   // The thin sheet of NormalGuardKeepsThinSheetSidesApart: the top sites turn
   // to face down (every site then opposes the top: the fallback), and back.
-  TriMesh sheet = sphere_mesh(4);
-  for (auto v : sheet.vertices()) {
-    auto p = sheet.point(v);
-    p[2] *= 0.03;
-    sheet.set_point(v, p);
-  }
+  TriMesh sheet;
   std::vector<Site> sites;
-  for (int side = 0; side < 2; ++side)
-    for (const Site& s : test::lattice_sites(0.3, 0.6)) {
-      Site t = s;
-      t.position = Vec3d(s.position[0] + (side ? 0.15 : 0.0), s.position[1], side ? -0.03 : 0.03);
-      t.frame.oz = Vec3d(0, 0, side ? -1 : 1);
-      t.frame.oy = OpenMesh::cross(t.frame.oz, t.frame.ox);
-      sites.push_back(t);
-    }
+  make_thin_sheet(sheet, sites);
   const int n_top = static_cast<int>(sites.size() / 2);
   const std::vector<char> all(sheet.n_faces(), 1);
   IncrementalColoring inc(sheet, all, 0.0);
