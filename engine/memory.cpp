@@ -1,9 +1,13 @@
 #include "engine/memory.h"
 
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <string>
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 namespace scales {
@@ -17,6 +21,20 @@ void advise_huge_pages(const void* data, std::size_t bytes) {
   if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #else
   (void)data, (void)bytes;
+#endif
+}
+
+void reexec_with_huge_page_heap(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 35))
+  const char* current = std::getenv("GLIBC_TUNABLES");
+  if (current && std::strstr(current, "glibc.malloc.hugetlb=")) return;  // set (by us or the user): keep it
+  const std::string tunables =
+      current && *current ? std::string(current) + ":" + kHugePageTunable : std::string(kHugePageTunable);
+  if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure
+  if (current) setenv("GLIBC_TUNABLES", current, 1); else unsetenv("GLIBC_TUNABLES");
+#else
+  (void)argv;
 #endif
 }
 

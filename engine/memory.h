@@ -8,6 +8,21 @@
 
 namespace scales {
 
+//! The glibc tunable that has malloc advise all the heap memory it obtains
+//! for transparent huge pages (glibc 2.35+).
+inline constexpr const char* kHugePageTunable = "glibc.malloc.hugetlb=1";
+
+//! Makes the process run with kHugePageTunable: when GLIBC_TUNABLES lacks it,
+//! adds it and re-executes the program in place (same pid, arguments and
+//! environment otherwise), since glibc reads tunables only at start-up.
+//! Returns when the tunable is already set, or when the re-execution is not
+//! possible (then the run goes on with 4 KiB pages). Call first in main.
+//! Why: with THP in `madvise` mode (Debian's default) every first touch of
+//! the heap costs a page fault per 4 KiB, which on virtual machines cost
+//! more than the work on the memory; the whole fish run spends about a
+//! second in them.
+void reexec_with_huge_page_heap(char** argv);
+
 //! Asks the kernel to back the whole 2 MiB pages of [data, data + bytes) with
 //! transparent huge pages, before they are first written. A hint only:
 //! without THP in `madvise` or `always` mode (or off Linux) nothing changes.

@@ -4,6 +4,7 @@
 
 #include "engine/config.h"
 #include "engine/errors.h"
+#include "engine/memory.h"
 #include "engine/mesh_io.h"
 #include "engine/proxy.h"
 #include "engine/render.h"
@@ -238,6 +239,7 @@ void add_config_options(CLI::App& sub, RunArgs& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  scales::reexec_with_huge_page_heap(argv);
   // The region phase allocates and frees small per-region buffers thousands of
   // times; glibc would hand freed memory back to the kernel after each region
   // (about a third of a region's time in profiles). Keep it in the process.

@@ -110,6 +110,7 @@ public:
     detect_seconds_ += seconds_since(start);
     first_detect_seconds_ = detect_seconds_;
     face_tests_ += result.face_tests;
+    scales_embedded_ = result.scales_embedded;
     records_ = result.records;
   }
 
@@ -234,6 +235,7 @@ public:
         .set("flattened_regions", std::move(flattened))
         .set("face_pairs_left", out.face_pairs_left)
         .set("face_tests", face_tests_)
+        .set("scales_certified_embedded", scales_embedded_)
         .set("first_detect_seconds", first_detect_seconds_)
         .set("detect_seconds", detect_seconds_)
         .set("synthesize_seconds", synthesize_seconds_);
@@ -308,6 +310,7 @@ private:
   std::vector<IntersectionRecord> records_;
   std::vector<int> flattened_;
   std::int64_t face_tests_ = 0;
+  int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
 };
 

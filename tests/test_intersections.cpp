@@ -305,6 +305,100 @@ TEST(DetectIntersections, FoldedScaleIntersectsItself) {
   EXPECT_EQ(result.face_pairs(), whole);
 }
 
+// ------------------------------------------- the embedded-scale certificate
+
+//! A patch of own vertices only (no weld): a grid strip of `n` quads along
+//! the curve c(s), s in [0, 1], of width w across it (in the xy-plane), lifted
+//! by z(s); triangles oriented counter-clockwise seen from +z.
+template <class Curve>
+ScalePatch ribbon(int n, double w, Curve c) {
+  ScalePatch p;
+  for (int i = 0; i <= n; ++i) {
+    const double s = static_cast<double>(i) / n;
+    const Vec3d at = c(s), ahead = c(std::min(1.0, s + 1e-4)) - c(std::max(0.0, s - 1e-4));
+    Vec3d side(-ahead[1], ahead[0], 0);
+    side /= side.norm();
+    p.points.push_back(at - 0.5 * w * side);
+    p.points.push_back(at + 0.5 * w * side);
+  }
+  p.global_id.assign(p.points.size(), -1);
+  for (int i = 0; i < n; ++i) {
+    const int a = 2 * i, b = 2 * i + 1, c2 = 2 * i + 2, d = 2 * i + 3;
+    p.triangles.push_back({a, c2, d});
+    p.triangles.push_back({a, d, b});
+  }
+  return p;
+}
+
+//! A straight ribbon with one more vertex on a long side, between two others
+//! and fanned from the far corner: that face is degenerate (collinear).
+ScalePatch straight_with_degenerate() {
+  ScalePatch p = ribbon(2, 0.2, [](double s) { return Vec3d(4 * s, 0, 0); });
+  // Quad 0 is (0, 2, 3) + (0, 3, 1); split edge 0-2 at its midpoint m: (0, m, 3) + (m, 2, 3) + (m, 0, ... ).
+  const int m = static_cast<int>(p.points.size());
+  p.points.push_back(0.5 * (p.points[0] + p.points[2]));
+  p.global_id.push_back(-1);
+  p.triangles[0] = {0, m, 3};
+  p.triangles.push_back({m, 2, 3});
+  p.triangles.push_back({0, 2, m});  // collinear: 0, m and 2 lie on one line
+  return p;
+}
+
+//! CGAL's count on the patch alone, as its own mesh.
+std::int64_t patch_self_intersections(const ScalePatch& p) {
+  TriMesh m;
+  for (const Vec3d& x : p.points) m.add_vertex(x);
+  for (const Tri& t : p.triangles) m.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2]));
+  return validate_mesh(m).self_intersections;
+}
+
+TEST(EmbeddedCertificate, PyramidAndStraightRibbonAreCertified) {
+  const Regions regions = strip(true, false);
+  EXPECT_TRUE(scale_certainly_embedded(pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5))));
+  // A leaning apex still projects one to one along the mean normal.
+  EXPECT_TRUE(scale_certainly_embedded(pyramid(regions, 0, Vec3d(0.9, 0.5, 0.3))));
+  // Collinear boundary runs (every vertex of the long sides is on a line): the
+  // turn at each is straight ahead, not back.
+  const ScalePatch straight = ribbon(20, 0.2, [](double s) { return Vec3d(4 * s, 0, 0); });
+  EXPECT_TRUE(scale_certainly_embedded(straight));
+  EXPECT_EQ(patch_self_intersections(straight), 0);
+}
+
+TEST(EmbeddedCertificate, DeclinesWhatItCannotProve) {
+  const Regions regions = strip(true, false);
+  // The apex pulled through the base: faces flip.
+  EXPECT_FALSE(scale_certainly_embedded(pyramid(regions, 0, Vec3d(1.5, 0.5, 0))));
+  // A flat spiral of 1.5 turns overlaps itself: the projected boundary crosses
+  // itself, and the faces really intersect (coplanar overlaps).
+  auto spiral = [](double rise) {
+    return [rise](double s) {
+      const double a = 3 * M_PI * s, r = 1.0 + 0.1 * s;
+      return Vec3d(r * std::cos(a), r * std::sin(a), rise * s);
+    };
+  };
+  const ScalePatch flat = ribbon(60, 0.3, spiral(0.0));
+  EXPECT_FALSE(scale_certainly_embedded(flat));
+  EXPECT_GT(patch_self_intersections(flat), 0);
+  // The same spiral rising as it turns is embedded, but its projection is
+  // not one to one: the certificate declines and the full test finds nothing.
+  const ScalePatch ramp = ribbon(60, 0.3, spiral(1.0));
+  EXPECT_FALSE(scale_certainly_embedded(ramp));
+  EXPECT_EQ(patch_self_intersections(ramp), 0);
+  // Two boundary loops (a second, separate face) are not a disk.
+  ScalePatch two = pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5));
+  two.points.insert(two.points.end(), {Vec3d(3, 0, 0), Vec3d(4, 0, 0), Vec3d(3, 1, 0)});
+  two.global_id.insert(two.global_id.end(), {-1, -1, -1});
+  two.triangles.push_back({5, 6, 7});
+  EXPECT_FALSE(scale_certainly_embedded(two));
+  // One face reversed: its edges are used twice in one direction.
+  ScalePatch reversed = pyramid(regions, 0, Vec3d(0.5, 0.5, 0.5));
+  std::swap(reversed.triangles[0][1], reversed.triangles[0][2]);
+  EXPECT_FALSE(scale_certainly_embedded(reversed));
+  // A degenerate face (a corner on the opposite edge) is never certified.
+  ScalePatch degenerate = straight_with_degenerate();
+  EXPECT_FALSE(scale_certainly_embedded(degenerate));
+}
+
 // ------------------------------------------------------------- real runs
 
 //! The built-in saddle with spike proxies, gamma large against the curvature
@@ -339,6 +433,23 @@ std::vector<const ScalePatch*> patches_of(const Squamated& s) {
   return out;
 }
 
+//! On a real run: every certified scale is clean by CGAL's test on it alone,
+//! every scale found intersecting itself was not certified, and the
+//! certificate spared at least `min_certified` scales their own test.
+void expect_certificates_sound(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                               const IntersectionResult& found, int min_certified) {
+  int certified = 0;
+  for (int r = 0; r < static_cast<int>(patches.size()); ++r) {
+    if (!patches[r] || !scale_certainly_embedded(*patches[r])) continue;
+    ++certified;
+    EXPECT_EQ(patch_self_intersections(*patches[r]), 0) << "region " << r;
+    for (const auto& rec : found.records) EXPECT_FALSE(rec.scale == r && rec.other == r) << "region " << r;
+  }
+  EXPECT_EQ(found.scales_embedded, certified);
+  EXPECT_GE(certified, min_certified);
+  EXPECT_LE(certified, static_cast<int>(regions.regions.size()));
+}
+
 TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   auto s = squamate(test::config_from_yaml(saddle_yaml()));
   const Regions& regions = s->state->regions;
@@ -349,6 +460,8 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   const IntersectionResult found = detect_intersections(regions, patches);
   EXPECT_EQ(found.scales_checked, static_cast<int>(regions.regions.size()));
   EXPECT_GT(found.face_pairs(), 100);
+  // The saddle's spikes: most are certified; those that meet themselves are not.
+  expect_certificates_sound(regions, patches, found, static_cast<int>(regions.regions.size()) / 2);
   const AssembledMesh before = s->assembler->assemble();
   EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
 
@@ -415,6 +528,15 @@ TEST(IntersectionsOnRuns, ResolutionOffKeepsThePairsAndFullValidationCountsThem)
   EXPECT_EQ(n.report["intersections"]["found"]["face_pairs"].integer(), whole);
 }
 
+TEST(IntersectionsOnRuns, PlatesOnTheSphereAreCertifiedAndMatchTheWholeMeshCheck) {
+  auto s = squamate(load_config(test::source_path("configs/example_sphere.yaml")));
+  const IntersectionResult found = detect_intersections(s->state->regions, patches_of(*s));
+  EXPECT_EQ(found.face_pairs(), validate_mesh(s->assembler->assemble().mesh).self_intersections);
+  // Plates on a smooth sphere: nearly all of them.
+  const int n = static_cast<int>(s->state->regions.regions.size());
+  expect_certificates_sound(s->state->regions, patches_of(*s), found, n * 9 / 10);
+}
+
 TEST(IntersectionsOnRuns, ExampleSphereHasNoPairsAfterResolution) {
   const Config config = load_config(test::source_path("configs/example_sphere.yaml"), {"validation.self_intersections=full"});
   test::TempDir dir;
@@ -431,6 +553,8 @@ TEST(IntersectionsOnRuns, SpikesOnTheSphereMatchTheWholeMeshCheck) {
   auto s = squamate(config);
   const IntersectionResult found = detect_intersections(s->state->regions, patches_of(*s));
   EXPECT_EQ(found.face_pairs(), validate_mesh(s->assembler->assemble().mesh).self_intersections);
+  // Long spines lean far past their base: the full test runs for them.
+  expect_certificates_sound(s->state->regions, patches_of(*s), found, 0);
   resolve_intersections(*s->state, *s->assembler);
   EXPECT_EQ(validate_mesh(s->assembler->assemble().mesh).self_intersections, 0);
 }

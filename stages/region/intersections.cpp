@@ -74,8 +74,14 @@ struct Face {
   std::array<Vec3d, 3> m;         //!< n x (p[k+1] - p[k]): in the plane, normal to edge k, inward
   std::array<double, 3> m_scale;  //!< |n|_1 |p[k+1] - p[k]|_1
   std::array<bool, 3> m_ok;       //!< the opposite corner is certainly inside edge k's line
+  bool prepared = false;
 
+  //! Prepares the filter's data on first use (most faces are never tested).
+  void ready() {
+    if (!prepared) prepare();
+  }
   void prepare() {
+    prepared = true;
     const Vec3d u = p[1] - p[0], v = p[2] - p[0];
     n = u % v;
     n_scale = l1(u) * l1(v);
@@ -178,6 +184,131 @@ bool intersect(const Face& hf, const Face& gf, bool filter = true) {
   return CGAL::do_intersect(th, tg);
 }
 
+// ---- an embedded scale needs no test against itself -----------------------
+//
+// The scale is a disk with one boundary loop. When every face projects with a
+// certainly positive orientation along one direction d, and its boundary
+// projects to a simple closed polygon, the projection is injective (the
+// number of preimages of a point is the winding number of the projected
+// boundary around it, 0 or 1), so no two faces meet except in the corners and
+// edges they share, and no face is degenerate: PMP::self_intersections would
+// count no pair within it. Every sign below is a certain one (see above);
+// anything uncertain declines, and the scale gets the full test.
+
+//! Certain sign of ((b - a) x (c - a)) . d: the orientation of a, b, c seen along d.
+inline int oriented_along(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
+  const Vec3d u = b - a, v = c - a;
+  return certain_sign((u % v) | d, l1(u) * l1(v) * l1(d));
+}
+
+//! Whether the projected segments (a, b) and (c, e) are certainly disjoint.
+inline bool segments_apart(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& e, const Vec3d& d) {
+  const int c_side = oriented_along(a, b, c, d), e_side = oriented_along(a, b, e, d);
+  if (c_side != 0 && c_side == e_side) return true;
+  const int a_side = oriented_along(c, e, a, d), b_side = oriented_along(c, e, b, d);
+  return a_side != 0 && a_side == b_side;
+}
+
+//! Whether the projected segments (a, b) and (b, c) certainly share b only:
+//! c off the line ab, or the turn at b certainly less than a right angle (the
+//! projected (c - b) . (b - a) > 0; `d` has L1 norm 1, so |d|^2 >= 1/3 and
+//! the error of the projected product stays below 4x the bound used).
+inline bool turn_apart(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
+  if (oriented_along(a, b, c, d) != 0) return true;
+  const Vec3d x = c - b, y = b - a;
+  const double projected = (x | y) - (x | d) * (y | d) / (d | d);
+  return certain_sign(projected, 4 * l1(x) * l1(y)) > 0;
+}
+
+//! Per-thread buffers of the certificate (no allocation per scale).
+struct EmbeddingScratch {
+  std::vector<int> out_start, out_to, fill, boundary_next, loop;
+  std::vector<std::array<double, 4>> loop_box;  // projected boxes of the loop's edges
+};
+
+bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
+  const std::vector<Vec3d>& p = patch.points;
+  const int nv = static_cast<int>(p.size());
+  if (patch.triangles.empty()) return false;
+
+  // 1. The direction: the area-weighted normal. All faces certainly positive along it.
+  Vec3d d(0, 0, 0);
+  for (const Tri& t : patch.triangles) d += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+  if (!(l1(d) > 0)) return false;
+  d /= l1(d);
+  for (const Tri& t : patch.triangles)
+    if (oriented_along(p[t[0]], p[t[1]], p[t[2]], d) <= 0) return false;
+
+  // 2. Consistently oriented edges: each directed edge once; boundary edges
+  //    (those without their opposite) form one loop through distinct vertices.
+  s.out_start.assign(nv + 1, 0);
+  for (const Tri& t : patch.triangles)
+    for (int k = 0; k < 3; ++k) ++s.out_start[t[k] + 1];
+  for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
+  s.out_to.resize(3 * patch.triangles.size());
+  s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
+  for (const Tri& t : patch.triangles)
+    for (int k = 0; k < 3; ++k) s.out_to[s.fill[t[k]]++] = t[(k + 1) % 3];
+  auto has_edge = [&](int a, int b) {
+    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
+      if (s.out_to[i] == b) return true;
+    return false;
+  };
+  s.boundary_next.assign(nv, -1);
+  int boundary_edges = 0, first = -1;
+  for (int a = 0; a < nv; ++a)
+    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i) {
+      const int b = s.out_to[i];
+      for (int j = i + 1; j < s.out_start[a + 1]; ++j)
+        if (s.out_to[j] == b) return false;  // a directed edge twice
+      if (has_edge(b, a)) continue;
+      if (s.boundary_next[a] >= 0) return false;  // two boundary edges leave a
+      s.boundary_next[a] = b;
+      ++boundary_edges;
+      first = a;
+    }
+  if (boundary_edges < 3) return false;
+  s.loop.clear();
+  for (int v = first; static_cast<int>(s.loop.size()) <= boundary_edges;) {
+    s.loop.push_back(v);
+    v = s.boundary_next[v];
+    if (v < 0) return false;
+    if (v == first) break;
+  }
+  if (static_cast<int>(s.loop.size()) != boundary_edges) return false;  // more than one loop
+
+  // 3. The projected boundary is a simple polygon. Broad phase on boxes in an
+  //    orthonormal frame of the plane normal to d, widened by far more than
+  //    their rounding; the decisions are the certain signs along d.
+  const Vec3d e1 = (std::abs(d[0]) < 0.6 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0)) % d;
+  const Vec3d x_axis = e1 / e1.norm(), y_axis = (d % x_axis) / (d % x_axis).norm();
+  const int m = boundary_edges;
+  s.loop_box.resize(m);
+  double extent = 0;
+  for (int i = 0; i < m; ++i) {
+    const Vec3d& a = p[s.loop[i]];
+    const Vec3d& b = p[s.loop[(i + 1) % m]];
+    const double ax = a | x_axis, ay = a | y_axis, bx = b | x_axis, by = b | y_axis;
+    s.loop_box[i] = {std::min(ax, bx), std::max(ax, bx), std::min(ay, by), std::max(ay, by)};
+    extent = std::max({extent, std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by)});
+  }
+  const double pad = 1e-9 * extent;
+  for (int i = 0; i < m; ++i) {
+    const Vec3d& a = p[s.loop[i]];
+    const Vec3d& b = p[s.loop[(i + 1) % m]];
+    // The next edge (b, c): they share b only, unless the loop turns back on itself.
+    if (!turn_apart(a, b, p[s.loop[(i + 2) % m]], d)) return false;
+    for (int j = i + 2; j < m; ++j) {
+      if (i == 0 && j == m - 1) continue;  // the previous edge of edge 0
+      const auto& bi = s.loop_box[i];
+      const auto& bj = s.loop_box[j];
+      if (bi[1] + pad < bj[0] || bj[1] + pad < bi[0] || bi[3] + pad < bj[2] || bj[3] + pad < bi[2]) continue;
+      if (!segments_apart(a, b, p[s.loop[j]], p[s.loop[(j + 1) % m]], d)) return false;
+    }
+  }
+  return true;
+}
+
 //! Compressed lists: items of key k are items[start[k] .. start[k+1]).
 struct Csr {
   std::vector<int> start, items;
@@ -234,6 +365,7 @@ std::vector<const Box*> pointers(const std::vector<Box>& boxes) {
 
 //! Per-thread buffers of ScaleCheck::run.
 struct Scratch {
+  EmbeddingScratch embedding;
   std::vector<Face> own, other;
   std::vector<Box> own_boxes, other_boxes;
   std::vector<const Box*> own_ptr, other_ptr;
@@ -250,7 +382,8 @@ public:
       : regions_(regions), patches_(patches), check_(check), scale_box_(scale_box),
         scale_neighbours_(scale_neighbours), near_kept_(near_kept) {}
 
-  void run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
+  //! Returns whether the scale was certified embedded (no test against itself).
+  bool run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
     const ScalePatch& patch = *patches_[s];
     const CGAL::Bbox_3& box_s = scale_box_[s];
 
@@ -262,31 +395,34 @@ public:
     own.clear();
     other.clear();
 
-    // (a) The scale against itself. A degenerate face counts once, like PMP.
+    // (a) The scale against itself, unless it is certainly embedded. A
+    //     degenerate face counts once, like PMP.
+    const bool embedded = certainly_embedded(patch, scratch.embedding);
     std::int64_t self = 0;
     for (const Tri& t : patch.triangles) {
       Face f = scale_face(patch, s, t);
-      if (collinear(f.p)) {
+      if (!embedded && collinear(f.p))
         ++self;
-      } else {
-        f.prepare();
+      else
         own.push_back(std::move(f));
-      }
     }
     std::vector<Box>& own_boxes = scratch.own_boxes;
     own_boxes.clear();
     for (std::size_t i = 0; i < own.size(); ++i) own_boxes.emplace_back(bbox(own[i].p), static_cast<int>(i));
     std::vector<const Box*>& own_ptr = scratch.own_ptr;
     pointers(own_boxes, own_ptr);
-    CGAL::box_self_intersection_d(
-        own_ptr.begin(), own_ptr.end(),
-        [&](const Box* a, const Box* b) {
-          ++tests;
-          const Face& fa = own[a->info()];
-          const Face& fb = own[b->info()];
-          if (intersect(fa, fb)) ++self;
-        },
-        kCutoff);
+    if (!embedded)
+      CGAL::box_self_intersection_d(
+          own_ptr.begin(), own_ptr.end(),
+          [&](const Box* a, const Box* b) {
+            ++tests;
+            Face& fa = own[a->info()];
+            Face& fb = own[b->info()];
+            fa.ready();
+            fb.ready();
+            if (intersect(fa, fb)) ++self;
+          },
+          kCutoff);
     if (self > 0) records.push_back({s, s, self});
 
     // (b) The overlapping scales, each pair once; (c) the kept surface near it.
@@ -296,17 +432,15 @@ public:
       for (const Tri& tri : pt.triangles) {
         Face f = scale_face(pt, t, tri);
         if (!CGAL::do_overlap(bbox(f.p), box_s) || collinear(f.p)) continue;
-        f.prepare();
         other.push_back(std::move(f));
       }
     });
     near_kept_.for_each(s, [&](int face) {
       Face f = surface_face(regions_.surface, face);
       if (collinear(f.p)) return;
-      f.prepare();
       other.push_back(std::move(f));
     });
-    if (other.empty() || own.empty()) return;
+    if (other.empty() || own.empty()) return embedded;
     std::vector<Box>& other_boxes = scratch.other_boxes;
     other_boxes.clear();
     for (std::size_t i = 0; i < other.size(); ++i) other_boxes.emplace_back(bbox(other[i].p), static_cast<int>(i));
@@ -317,8 +451,10 @@ public:
         own_ptr.begin(), own_ptr.end(), other_ptr.begin(), other_ptr.end(),
         [&](const Box* a, const Box* b) {
           ++tests;
-          const Face& fa = own[a->info()];
-          const Face& fb = other[b->info()];
+          Face& fa = own[a->info()];
+          Face& fb = other[b->info()];
+          fa.ready();
+          fb.ready();
           if (!intersect(fa, fb)) return;
           for (auto& c : counts)
             if (c.first == fb.owner) {
@@ -329,6 +465,7 @@ public:
         },
         kCutoff);
     for (const auto& [owner, n] : counts) records.push_back({s, owner, n});
+    return embedded;
   }
 
 private:
@@ -363,6 +500,11 @@ bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_
 
 bool face_degenerate(const std::array<Vec3d, 3>& p) { return collinear(p); }
 
+bool scale_certainly_embedded(const ScalePatch& patch) {
+  EmbeddingScratch scratch;
+  return certainly_embedded(patch, scratch);
+}
+
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
                                         const std::vector<char>& check_in) {
   const int n = static_cast<int>(regions.regions.size());
@@ -374,40 +516,48 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
   std::vector<char> check(n, 0);
   for (int r = 0; r < n; ++r) check[r] = patches[r] && (check_in.empty() || check_in[r]);
 
-  // Scale boxes (over the points the triangles use).
+  // Scale boxes (over the points the triangles use). The rounds of the
+  // resolution check a few scales each: everything here is linear and parallel.
   std::vector<CGAL::Bbox_3> scale_box(n);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r) {
+      if (!patches[r]) continue;
+      CGAL::Bbox_3 b;
+      for (const Tri& t : patches[r]->triangles)
+        for (int k = 0; k < 3; ++k) b += point(patches[r]->points[t[k]]).bbox();
+      scale_box[r] = b;
+    }
+  });
   std::vector<Box> boxes, checked_boxes;
   for (int r = 0; r < n; ++r) {
     if (!patches[r] || patches[r]->triangles.empty()) continue;
-    CGAL::Bbox_3 b;
-    for (const Tri& t : patches[r]->triangles)
-      for (int k = 0; k < 3; ++k) b += point(patches[r]->points[t[k]]).bbox();
-    scale_box[r] = b;
-    boxes.emplace_back(b, r);
-    if (check[r]) checked_boxes.emplace_back(b, r);
+    boxes.emplace_back(scale_box[r], r);
+    if (check[r]) checked_boxes.emplace_back(scale_box[r], r);
   }
 
-  // Which scales overlap which (each pair once from box_self_intersection_d,
-  // stored both ways for the checked ones).
+  // Which scales overlap each checked one (a pair of checked scales appears
+  // both ways: once from each).
   std::vector<std::pair<int, int>> pairs;
   {
-    std::vector<const Box*> ptr = pointers(boxes);
-    CGAL::box_self_intersection_d(ptr.begin(), ptr.end(), [&](const Box* a, const Box* b) {
-      const int s = a->info(), t = b->info();
-      if (check[s]) pairs.emplace_back(s, t);
-      if (check[t]) pairs.emplace_back(t, s);
+    std::vector<const Box*> a = pointers(checked_boxes), b = pointers(boxes);
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box* s, const Box* t) {
+      if (s->info() != t->info()) pairs.emplace_back(s->info(), t->info());
     });
   }
   const Csr scale_neighbours = Csr::from_pairs(std::move(pairs), n);
 
   // The kept surface faces near each checked scale.
-  std::vector<Box> kept_boxes;
-  for (auto f : regions.surface.faces()) {
-    const int r = regions.face_region[f.idx()];
-    if (r >= 0 && patches[r]) continue;
-    const Face face = surface_face(regions.surface, f.idx());
-    kept_boxes.emplace_back(bbox(face.p), f.idx());
+  std::vector<int> kept_faces;
+  for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
+    const int r = regions.face_region[f];
+    if (r < 0 || !patches[r]) kept_faces.push_back(f);
   }
+  std::vector<Box> kept_boxes(kept_faces.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kept_faces.size(), 4096),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i)
+                        kept_boxes[i] = Box(bbox(surface_face(regions.surface, kept_faces[i]).p), kept_faces[i]);
+                    });
   pairs.clear();
   {
     std::vector<const Box*> a = pointers(checked_boxes), b = pointers(kept_boxes);
@@ -422,9 +572,11 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
     if (check[r]) order.push_back(r);
   std::vector<std::vector<IntersectionRecord>> slots(order.size());
   std::vector<std::int64_t> tests(order.size(), 0);
+  std::vector<char> embedded(order.size(), 0);
   const ScaleCheck scale_check(regions, patches, check, scale_box, scale_neighbours, near_kept);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) scale_check.run(order[i], slots[i], tests[i]);
+    for (std::size_t i = range.begin(); i != range.end(); ++i)
+      embedded[i] = scale_check.run(order[i], slots[i], tests[i]);
   });
 
   IntersectionResult result;
@@ -434,6 +586,7 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
               [](const IntersectionRecord& a, const IntersectionRecord& b) { return a.other < b.other; });
     result.records.insert(result.records.end(), slots[i].begin(), slots[i].end());
     result.face_tests += tests[i];
+    result.scales_embedded += embedded[i];
   }
   return result;
 }

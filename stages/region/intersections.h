@@ -42,6 +42,7 @@ struct IntersectionResult {
   std::vector<IntersectionRecord> records;
   int scales_checked = 0;
   std::int64_t face_tests = 0;   //!< narrow-phase tests run (box pairs)
+  int scales_embedded = 0;       //!< checked scales certified embedded (see scale_certainly_embedded)
   std::int64_t face_pairs() const;
 };
 
@@ -73,6 +74,18 @@ bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_
 //! detect_intersections (one face pair of the scale with itself).
 bool face_degenerate(const std::array<Vec3d, 3>& p);
 
+//! Whether the scale certainly does not intersect itself, by a certificate
+//! that costs a fraction of the test: its directed edges are each used once,
+//! its boundary edges form one loop, every face projects with a certainly
+//! positive orientation along one direction (the area-weighted normal), and
+//! the projected boundary is certainly a simple polygon. The projection is
+//! then injective (a point's preimages number the winding of the projected
+//! boundary around it: 0 or 1), so no two faces meet beyond the corners and
+//! edges they share and none is degenerate. False whenever a condition is
+//! not certain in floating point; it never says true of a scale that
+//! PMP::self_intersections would find a pair in.
+bool scale_certainly_embedded(const ScalePatch& patch);
+
 //! Detects the intersecting face pairs that involve the scales marked in
 //! `check` (all scales when `check` is empty).
 //!
@@ -80,7 +93,8 @@ bool face_degenerate(const std::array<Vec3d, 3>& p);
 //! surface patch: its faces of `regions.surface` then belong to the kept
 //! surface, as do the faces outside the growth region (face_region < 0). The
 //! scale of region s (when checked) is tested against
-//!  - itself (every pair of its faces, and its degenerate faces),
+//!  - itself (every pair of its faces, and its degenerate faces), unless
+//!    scale_certainly_embedded says it need not be,
 //!  - every scale t whose bounding box overlaps its own, except a checked t < s
 //!    (that pair is found from t): this includes every region adjacent to s,
 //!    which shares boundary vertices with it, and whatever a tall scale reaches
