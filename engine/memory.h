@@ -12,16 +12,24 @@ namespace scales {
 //! for transparent huge pages (glibc 2.35+).
 inline constexpr const char* kHugePageTunable = "glibc.malloc.hugetlb=1";
 
-//! Makes the process run with kHugePageTunable: when GLIBC_TUNABLES lacks it,
-//! adds it and re-executes the program in place (same pid, arguments and
-//! environment otherwise), since glibc reads tunables only at start-up.
-//! Returns when the tunable is already set, or when the re-execution is not
-//! possible (then the run goes on with 4 KiB pages). Call first in main.
-//! Why: with THP in `madvise` mode (Debian's default) every first touch of
-//! the heap costs a page fault per 4 KiB, which on virtual machines cost
-//! more than the work on the memory; the whole fish run spends about a
-//! second in them.
-void reexec_with_huge_page_heap(char** argv);
+//! The allocator set-up of the engine's programs (`scales`, the whole-run
+//! benchmark); call first in main.
+//!  - Huge pages for the heap: when GLIBC_TUNABLES lacks kHugePageTunable,
+//!    adds it and re-executes the program in place (same pid, arguments and
+//!    environment otherwise), since glibc reads tunables only at start-up.
+//!    With THP in `madvise` mode (Debian's default) every first touch of the
+//!    heap costs a fault per 4 KiB page, which on virtual machines costs more
+//!    than the work on the memory: about a second of the whole fish run. When
+//!    the tunable is already set (by the user too) or the re-execution fails,
+//!    the run goes on as it is.
+//!  - Freed memory stays in the process (mallopt): the region phase allocates
+//!    and frees small per-region buffers thousands of times, and glibc would
+//!    hand them back to the kernel after each region (a third of a region's
+//!    time in profiles); big blocks come from the heap too instead of fresh
+//!    mappings, so every big array of a stage (the assembled mesh, the output
+//!    bytes) reuses the pages the previous stage freed instead of faulting
+//!    them in again.
+void configure_allocator(char** argv);
 
 //! Asks the kernel to back the whole 2 MiB pages of [data, data + bytes) with
 //! transparent huge pages, before they are first written. A hint only:

@@ -12,6 +12,7 @@
 #include <CGAL/boost/graph/helpers.h>
 
 #include <boost/property_map/vector_property_map.hpp>
+#include <tbb/parallel_invoke.h>
 
 #include <iterator>
 #include <vector>
@@ -39,19 +40,25 @@ struct CountingOutput {
 
 MeshValidation validate_mesh(const TriMesh& mesh, bool self_intersections) {
   MeshValidation out;
-  out.closed = CGAL::is_closed(mesh);
-  std::vector<boost::graph_traits<TriMesh>::halfedge_descriptor> pinched;
-  PMP::non_manifold_vertices(mesh, std::back_inserter(pinched));
-  out.manifold = pinched.empty();
-
-  std::vector<std::size_t> component(mesh.n_faces());
-  auto face_index = get(boost::face_index, mesh);
-  auto component_map = boost::make_iterator_property_map(component.begin(), face_index);
-  out.components = static_cast<int>(PMP::connected_components(mesh, component_map));
-
+  // The checks only read the mesh: each is serial, so they run side by side.
+  tbb::parallel_invoke(
+      [&] {
+        out.closed = CGAL::is_closed(mesh);
+        for (auto e : mesh.edges()) out.boundary_edges += mesh.is_boundary(e);
+      },
+      [&] {
+        std::vector<boost::graph_traits<TriMesh>::halfedge_descriptor> pinched;
+        PMP::non_manifold_vertices(mesh, std::back_inserter(pinched));
+        out.manifold = pinched.empty();
+      },
+      [&] {
+        std::vector<std::size_t> component(mesh.n_faces());
+        auto face_index = get(boost::face_index, mesh);
+        auto component_map = boost::make_iterator_property_map(component.begin(), face_index);
+        out.components = static_cast<int>(PMP::connected_components(mesh, component_map));
+      });
   out.euler = static_cast<int>(mesh.n_vertices()) - static_cast<int>(mesh.n_edges()) +
               static_cast<int>(mesh.n_faces());
-  for (auto e : mesh.edges()) out.boundary_edges += mesh.is_boundary(e);
 
   if (self_intersections) {
     std::int64_t count = 0;

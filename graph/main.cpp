@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <malloc.h>
 #include <iomanip>
 #include <iostream>
 #include <new>
@@ -239,18 +238,7 @@ void add_config_options(CLI::App& sub, RunArgs& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  scales::reexec_with_huge_page_heap(argv);
-  // The region phase allocates and frees small per-region buffers thousands of
-  // times; glibc would hand freed memory back to the kernel after each region
-  // (about a third of a region's time in profiles). Keep it in the process.
-  // Large blocks too: glibc maps each block over the (now fixed) 128 KiB
-  // threshold afresh and unmaps it on free, so every big array of a stage
-  // (the assembled mesh, the output bytes) paid its page faults again, which
-  // on virtual machines cost more than filling the array. From the heap, the
-  // memory a stage frees is reused by the next.
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-  mallopt(M_TOP_PAD, 16 << 20);
-  mallopt(M_MMAP_MAX, 0);
+  scales::configure_allocator(argv);  // huge pages for the heap, freed memory kept (engine/memory.h)
   CLI::App app{"scales: scales and scale-like structures on triangle meshes\n"
                "(Landreneau & Schaefer, \"Scales and Scale-like Structures\")",
                "scales"};

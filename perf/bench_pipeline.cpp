@@ -12,6 +12,7 @@
 // the efficiency and the overhead is printed after the benchmark rows.
 
 #include "engine/config.h"
+#include "engine/memory.h"
 #include "graph/flow_graph.h"
 #include "graph/pipeline.h"
 #include "graph/run_state.h"
@@ -20,7 +21,6 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
-#include <malloc.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -248,6 +248,8 @@ std::vector<int> parse_threads(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The allocator set-up of `scales run`, so that the figures are the binary's.
+  configure_allocator(argv);
   // Our own flags first (--threads=1,2 --config=FILE --set=KEY=VALUE), then Google Benchmark's.
   std::vector<char*> rest{argv[0]};
   for (int i = 1; i < argc; ++i) {
@@ -263,9 +265,6 @@ int main(int argc, char** argv) {
     }
   }
   int rest_argc = static_cast<int>(rest.size());
-  // The allocator settings of `scales run` (graph/main.cpp), so that the figures are the binary's.
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-  mallopt(M_TOP_PAD, 16 << 20);
   spdlog::set_level(spdlog::level::err);  // per-region fallbacks are expected here; keep the rows readable
   benchmark::Initialize(&rest_argc, rest.data());
   if (benchmark::ReportUnrecognizedArguments(rest_argc, rest.data())) return 1;
