@@ -224,6 +224,7 @@ inline bool turn_apart(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec
 struct EmbeddingScratch {
   std::vector<int> out_start, out_to, fill, boundary_next, loop;
   std::vector<std::array<double, 4>> loop_box;  // projected boxes of the loop's edges
+  std::vector<int> by_x;                        // the loop's edges by the low x of their boxes
 };
 
 bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
@@ -293,17 +294,23 @@ bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
     extent = std::max({extent, std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by)});
   }
   const double pad = 1e-9 * extent;
-  for (int i = 0; i < m; ++i) {
-    const Vec3d& a = p[s.loop[i]];
-    const Vec3d& b = p[s.loop[(i + 1) % m]];
-    // The next edge (b, c): they share b only, unless the loop turns back on itself.
-    if (!turn_apart(a, b, p[s.loop[(i + 2) % m]], d)) return false;
-    for (int j = i + 2; j < m; ++j) {
-      if (i == 0 && j == m - 1) continue;  // the previous edge of edge 0
-      const auto& bi = s.loop_box[i];
+  // The next edge (b, c) of each: they share b only, unless the loop turns back.
+  for (int i = 0; i < m; ++i)
+    if (!turn_apart(p[s.loop[i]], p[s.loop[(i + 1) % m]], p[s.loop[(i + 2) % m]], d)) return false;
+  // Edges that are not neighbours in the loop: a sweep along x (m log m plus the box pairs).
+  s.by_x.resize(m);
+  std::iota(s.by_x.begin(), s.by_x.end(), 0);
+  std::sort(s.by_x.begin(), s.by_x.end(), [&](int i, int j) { return s.loop_box[i][0] < s.loop_box[j][0]; });
+  for (int k = 0; k < m; ++k) {
+    const int i = s.by_x[k];
+    const auto& bi = s.loop_box[i];
+    for (int l = k + 1; l < m && s.loop_box[s.by_x[l]][0] <= bi[1] + pad; ++l) {
+      const int j = s.by_x[l];
       const auto& bj = s.loop_box[j];
-      if (bi[1] + pad < bj[0] || bj[1] + pad < bi[0] || bi[3] + pad < bj[2] || bj[3] + pad < bi[2]) continue;
-      if (!segments_apart(a, b, p[s.loop[j]], p[s.loop[(j + 1) % m]], d)) return false;
+      if (bi[3] + pad < bj[2] || bj[3] + pad < bi[2]) continue;
+      if ((i + 1) % m == j || (j + 1) % m == i) continue;  // neighbours: checked above
+      if (!segments_apart(p[s.loop[i]], p[s.loop[(i + 1) % m]], p[s.loop[j]], p[s.loop[(j + 1) % m]], d))
+        return false;
     }
   }
   return true;
