@@ -291,8 +291,10 @@ bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
     const Vec3d& b = p[s.loop[(i + 1) % m]];
     const double ax = a | x_axis, ay = a | y_axis, bx = b | x_axis, by = b | y_axis;
     s.loop_box[i] = {std::min(ax, bx), std::max(ax, bx), std::min(ay, by), std::max(ay, by)};
-    extent = std::max({extent, std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by)});
+    extent = std::max(extent, l1(a));
   }
+  // The frame is orthogonal to d up to rounding, so the boxes may be off by
+  // a few ulps of the points' coordinates (along d too): far below the pad.
   const double pad = 1e-9 * extent;
   // The next edge (b, c) of each: they share b only, unless the loop turns back.
   for (int i = 0; i < m; ++i)
