@@ -41,6 +41,8 @@ struct CountingOutput {
 MeshValidation validate_mesh(const TriMesh& mesh, bool self_intersections) {
   MeshValidation out;
   // The checks only read the mesh: each is serial, so they run side by side.
+  // (On a const OpenMesh mesh CGAL's dynamic property maps are vectors of
+  // their own, properties_OpenMesh.h, so none of them adds a mesh property.)
   tbb::parallel_invoke(
       [&] {
         out.closed = CGAL::is_closed(mesh);
