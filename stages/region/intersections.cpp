@@ -318,6 +318,14 @@ bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
   return true;
 }
 
+//! One narrow-phase test of a box pair: both faces prepared on first use, counted in `tests`.
+bool tested_intersect(Face& a, Face& b, std::int64_t& tests) {
+  ++tests;
+  a.ready();
+  b.ready();
+  return intersect(a, b);
+}
+
 //! Compressed lists: items of key k are items[start[k] .. start[k+1]).
 struct Csr {
   std::vector<int> start, items;
@@ -424,12 +432,7 @@ public:
       CGAL::box_self_intersection_d(
           own_ptr.begin(), own_ptr.end(),
           [&](const Box* a, const Box* b) {
-            ++tests;
-            Face& fa = own[a->info()];
-            Face& fb = own[b->info()];
-            fa.ready();
-            fb.ready();
-            if (intersect(fa, fb)) ++self;
+            if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
           },
           kCutoff);
     if (self > 0) records.push_back({s, s, self});
@@ -459,12 +462,8 @@ public:
     CGAL::box_intersection_d(
         own_ptr.begin(), own_ptr.end(), other_ptr.begin(), other_ptr.end(),
         [&](const Box* a, const Box* b) {
-          ++tests;
-          Face& fa = own[a->info()];
           Face& fb = other[b->info()];
-          fa.ready();
-          fb.ready();
-          if (!intersect(fa, fb)) return;
+          if (!tested_intersect(own[a->info()], fb, tests)) return;
           for (auto& c : counts)
             if (c.first == fb.owner) {
               ++c.second;
