@@ -23,6 +23,12 @@ struct MeshTraits : public OpenMesh::DefaultTraits {
 
 using TriMesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
 using Vec2d = OpenMesh::Vec2d;
+using Vec2f = OpenMesh::Vec2f;
+//! The texture coordinates of a face's three corners, in its vertex order.
+//! Single precision, as they are written (PLY float, OBJ `vt`): an assembled
+//! mesh carries millions of them, and doubles would double the memory that
+//! every stage after synthesis fills for nothing.
+using CornerUvs = std::array<Vec2f, 3>;
 using Vec3d = OpenMesh::Vec3d;
 using VertexHandle = TriMesh::VertexHandle;
 using FaceHandle = TriMesh::FaceHandle;

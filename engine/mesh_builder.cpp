@@ -18,10 +18,9 @@ constexpr std::size_t kGrain = 4096;
 
 }  // namespace
 
-bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::array<int, 3>>& triangles,
-                   TriMesh& mesh) {
+bool build_trimesh_connectivity(std::size_t n_vertices, const std::vector<std::array<int, 3>>& triangles,
+                                TriMesh& mesh) {
   mesh.clear();
-  const std::size_t n_vertices = points.size();
   const std::size_t n_faces = triangles.size();
   if (n_vertices >= INT_MAX || n_faces >= INT_MAX / 6) return false;
   const int nv = static_cast<int>(n_vertices);
@@ -43,19 +42,23 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
   });
   if (!ok) return false;
 
+  // Memory: a mesh of millions of faces makes every array here tens of MB,
+  // and fresh memory costs more to fault in than the work on it. So the
+  // tables are released, or reused for the next one, as soon as they are
+  // done with, and OpenMesh's arrays are allocated only once the vertex
+  // tables are gone (glibc hands their memory to the first arrays of resize).
+
   // 2. Outgoing half-edges per vertex (a counting sort: each list in
   //    half-edge order, so everything below is independent of scheduling).
   std::vector<int> out_start = huge_vector<int>(n_vertices + 1, 0);
   for (int h = 0; h < nh; ++h) ++out_start[from(h) + 1];
   for (int v = 0; v < nv; ++v) out_start[v + 1] += out_start[v];
   std::vector<int> out_list = huge_vector<int>(nh), out_to = huge_vector<int>(nh);  // the half-edge, and where it goes (searched below)
-  {
-    std::vector<int> fill(out_start.begin(), out_start.end() - 1);
-    for (int h = 0; h < nh; ++h) {
-      const int slot = fill[from(h)]++;
-      out_list[slot] = h;
-      out_to[slot] = to(h);
-    }
+  std::vector<int> last_out(out_start.begin(), out_start.end() - 1);  // the fill cursor, then v's last outgoing half-edge
+  for (int h = 0; h < nh; ++h) {
+    const int slot = last_out[from(h)]++;
+    out_list[slot] = h;
+    out_to[slot] = to(h);
   }
 
   // 3. Opposite of every face half-edge: the one half-edge b -> a of a -> b.
@@ -78,11 +81,13 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
   if (!ok) return false;
 
   // 4. Per vertex: the unpaired face half-edge that ends at it (a boundary
-  //    vertex has exactly one, an interior vertex none), and one fan only.
+  //    vertex has exactly one, an interior vertex none), one fan only, and its
+  //    last outgoing half-edge (-1: isolated).
   std::vector<int> boundary_in = huge_vector<int>(n_vertices, -1);
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, kGrain), [&](const auto& range) {
     for (int v = range.begin(); v != range.end(); ++v) {
       const int begin = out_start[v], end = out_start[v + 1];
+      last_out[v] = begin < end ? out_list[end - 1] : -1;
       if (begin == end) continue;  // isolated
       int unpaired_out = -1, unpaired_in = -1, n_out = 0, n_in = 0;
       for (int i = begin; i < end; ++i) {
@@ -107,13 +112,15 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
     }
   });
   if (!ok) return false;
+  std::vector<int>().swap(out_start);
+  std::vector<int>().swap(out_list);
 
   // 5. Edges in half-edge order: h owns its edge when it has no opposite or
   //    comes first; its OpenMesh half-edge is 2e, the opposite one 2e + 1.
-  std::vector<int> edge_of = huge_vector<int>(nh, -1);
+  //    (In out_to's memory, which step 3 was the last to read.)
+  std::vector<int> edge_of = std::move(out_to);
   int n_edges = 0;
-  for (int h = 0; h < nh; ++h)
-    if (opposite[h] < 0 || h < opposite[h]) edge_of[h] = n_edges++;
+  for (int h = 0; h < nh; ++h) edge_of[h] = opposite[h] < 0 || h < opposite[h] ? n_edges++ : -1;
   auto mesh_halfedge = [&](int h) {
     return HalfedgeHandle(edge_of[h] >= 0 ? 2 * edge_of[h] : 2 * edge_of[opposite[h]] + 1);
   };
@@ -124,12 +131,11 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, kGrain), [&](const auto& range) {
     for (int v = range.begin(); v != range.end(); ++v) {
       const VertexHandle vh(v);
-      mesh.set_point(vh, points[v]);
       if (boundary_in[v] >= 0) {
         mesh.set_halfedge_handle(vh, boundary_halfedge(boundary_in[v]));  // OpenMesh: boundary first
-      } else if (out_start[v] < out_start[v + 1]) {
+      } else if (last_out[v] >= 0) {
         // Its last face's, as add_face leaves it: circulators start in the same place.
-        mesh.set_halfedge_handle(vh, mesh_halfedge(out_list[out_start[v + 1] - 1]));
+        mesh.set_halfedge_handle(vh, mesh_halfedge(last_out[v]));
       }
     }
   });
@@ -152,6 +158,15 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
       // add_face(a, b, c) stores c -> a, so the face circulates a, b, c.
       mesh.set_halfedge_handle(fh, mesh_halfedge(3 * f + 2));
     }
+  });
+  return true;
+}
+
+bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::array<int, 3>>& triangles,
+                   TriMesh& mesh) {
+  if (!build_trimesh_connectivity(points.size(), triangles, mesh)) return false;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), kGrain), [&](const auto& range) {
+    for (std::size_t v = range.begin(); v != range.end(); ++v) mesh.set_point(VertexHandle(static_cast<int>(v)), points[v]);
   });
   return true;
 }

@@ -27,4 +27,12 @@ namespace scales {
 bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::array<int, 3>>& triangles,
                    TriMesh& mesh);
 
+//! build_trimesh without the points: `n_vertices` vertices whose points are
+//! left unset (OpenMesh does not initialise them), for a caller that writes
+//! every one itself with `set_point` (the assembler does, straight from the
+//! scales, so no second copy of a million points exists). Same checks and
+//! connectivity otherwise.
+bool build_trimesh_connectivity(std::size_t n_vertices, const std::vector<std::array<int, 3>>& triangles,
+                                TriMesh& mesh);
+
 }  // namespace scales

@@ -53,8 +53,29 @@ struct FaceAttributes {
   //! Per face, the texture coordinates of its corners in the face's vertex
   //! order, or none (`has_uv` 0: e.g. the surface outside the scales). PLY:
   //! `list uchar float texcoord` (6 or 0 values); OBJ: `vt` and `f v/vt`.
-  std::vector<std::array<Vec2d, 3>> face_uv;
+  std::vector<CornerUvs> face_uv;
   std::vector<char> has_uv;
+};
+
+//! A file written in full (and synced) to a temporary beside its target, not
+//! yet in place: `commit` renames it over the target; destroying it
+//! uncommitted removes the temporary, so the target stays as it was.
+class StagedFile {
+public:
+  StagedFile(std::filesystem::path target, std::filesystem::path temporary);
+  StagedFile(StagedFile&& other) noexcept;
+  StagedFile& operator=(StagedFile&& other) noexcept;
+  StagedFile(const StagedFile&) = delete;
+  StagedFile& operator=(const StagedFile&) = delete;
+  ~StagedFile();
+
+  //! Renames the temporary over the target.
+  //! \throw CannotWrite naming the target (the temporary is then removed).
+  void commit();
+
+private:
+  void discard() noexcept;
+  std::filesystem::path target_, temporary_;  //!< temporary_ empty: committed or discarded
 };
 
 //! Writes a mesh, format by extension (.ply binary, .obj, .off; no or another
@@ -62,6 +83,12 @@ struct FaceAttributes {
 //! \throw CannotWrite naming the file when it cannot be written.
 void write_mesh(const std::filesystem::path& file, const TriMesh& mesh,
                 const FaceAttributes& attributes = {});
+
+//! write_mesh without the rename: the run writes its output while it
+//! validates the mesh, and puts it in place only once it may.
+//! \throw CannotWrite naming the file.
+StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh,
+                      const FaceAttributes& attributes = {});
 
 //! Writes `bytes` to `file` atomically, like write_mesh (reports, dumps).
 //! \throw CannotWrite naming the file.

@@ -1,11 +1,12 @@
 // Mesh writers: binary little-endian PLY (with per-face scale_id / proxy_id),
-// OBJ (scales as `g scale_<id>` groups) and OFF. The whole file is built in
-// memory, then written atomically: a temporary beside the target, flushed and
-// synced, then renamed over it. A failure leaves the target as it was.
+// OBJ (scales as `g scale_<id>` groups) and OFF. Written atomically: a
+// temporary beside the target, flushed and synced, then renamed over it. A
+// failure leaves the target as it was. PLY goes out in bounded chunks, so a
+// mesh of millions of faces needs no second copy of itself in memory; OBJ and
+// OFF (text, for small meshes and tools) are built whole, then written.
 // Output is deterministic: the same mesh gives the same bytes.
 
 #include "engine/errors.h"
-#include "engine/memory.h"
 #include "engine/mesh_io.h"
 
 #include <tbb/blocked_range.h>
@@ -17,8 +18,10 @@
 #include <cerrno>
 #include <charconv>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -34,7 +37,9 @@ std::string lower(std::string s) {
 }
 
 //! Appends the shortest decimal text that reads back as exactly `value`.
-void append_number(std::string& out, double value) {
+//! The shortest text that reads back as `value` (a float prints as a float).
+template <class Number>
+void append_number(std::string& out, Number value) {
   char buffer[64];
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
   out.append(buffer, result.ptr);
@@ -62,23 +67,25 @@ char* store_le(char* out, T value) {
   return out + sizeof(T);
 }
 
-//! Binary PLY. Every vertex and face record has a size known in advance, so
-//! the records are stored at prefix-summed offsets in parallel: millions of
-//! scale faces are written in a fraction of the time of a serial append.
-std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
+//! Where the bytes of a file go, in order: appends them to the file being written.
+using ByteSink = std::function<void(const char* data, std::size_t size)>;
+
+//! Binary PLY, handed to `sink` in chunks of at most kPlyChunkRecords records.
+//! Every record's size is known in advance, so the records of a chunk are
+//! stored at prefix-summed offsets in parallel (millions of scale faces are
+//! formatted in a fraction of the time of a serial append), into one buffer
+//! that every chunk reuses.
+constexpr std::size_t kPlyChunkRecords = std::size_t(1) << 19;
+
+void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const ByteSink& sink) {
   int n_vertices = 0;
   const std::vector<int> number = vertex_numbers(mesh, n_vertices);
-  std::vector<VertexHandle> vertices;
-  vertices.reserve(n_vertices);
-  for (const VertexHandle vh : mesh.vertices()) vertices.push_back(vh);
-  std::vector<FaceHandle> faces;
-  faces.reserve(mesh.n_faces());
-  for (const FaceHandle fh : mesh.faces()) faces.push_back(fh);
+  const int n_faces = live_faces(mesh);
 
   std::string header =
       "ply\nformat binary_little_endian 1.0\ncomment written by scales\nelement vertex " +
       std::to_string(n_vertices) +
-      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(faces.size()) +
+      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(n_faces) +
       "\nproperty list uchar int vertex_indices\n";
   const bool scale_ids = !attributes.scale_id.empty(), proxy_ids = !attributes.proxy_id.empty();
   if (scale_ids) header += std::string("property int ") + kScaleIdProperty + "\n";
@@ -86,49 +93,65 @@ std::string ply_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
   const bool uv = !attributes.has_uv.empty();
   if (uv) header += "property list uchar float texcoord\n";
   header += "end_header\n";
-
-  // Offsets of the face records (their size varies with valence and UVs).
-  std::vector<std::size_t> face_offset(faces.size() + 1, 0);
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    std::size_t size = 1 + 4 * mesh.valence(faces[i]) + (scale_ids ? 4 : 0) + (proxy_ids ? 1 : 0);
-    if (uv) size += 1 + (attributes.has_uv[faces[i].idx()] ? 6 * sizeof(float) : 0);
-    face_offset[i + 1] = face_offset[i] + size;
-  }
-  const std::size_t vertex_bytes = 3 * sizeof(double) * vertices.size();
-  std::string out;
-  out.reserve(header.size() + vertex_bytes + face_offset.back());
-  advise_huge_pages(out.data(), out.capacity());
-  out.resize(header.size() + vertex_bytes + face_offset.back());
-  std::memcpy(out.data(), header.data(), header.size());
-  char* const vertex_block = out.data() + header.size();
-  char* const face_block = vertex_block + vertex_bytes;
+  sink(header.data(), header.size());
 
   constexpr std::size_t kGrain = 8192;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices.size(), kGrain), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      const Vec3d& p = mesh.point(vertices[i]);
-      char* at = vertex_block + 3 * sizeof(double) * i;
-      for (int k = 0; k < 3; ++k) at = store_le<double>(at, p[k]);
+  std::vector<char> buffer;
+  std::vector<std::size_t> offset;  // of each record of the chunk in `buffer`
+  // Chunks of the live elements, in order: `records` holds the chunk's handles.
+  auto for_each_chunk = [](auto range, auto& records, auto&& format) {
+    records.clear();
+    for (const auto handle : range) {
+      records.push_back(handle);
+      if (records.size() == kPlyChunkRecords) format(), records.clear();
     }
-  });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faces.size(), kGrain), [&](const auto& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      const FaceHandle fh = faces[i];
-      char* at = face_block + face_offset[i];
-      at = store_le<std::uint8_t>(at, static_cast<std::uint8_t>(mesh.valence(fh)));
-      for (const VertexHandle vh : mesh.fv_range(fh)) at = store_le<std::int32_t>(at, number[vh.idx()]);
-      if (scale_ids) at = store_le<std::int32_t>(at, attributes.scale_id[fh.idx()]);
-      if (proxy_ids) at = store_le<std::uint8_t>(at, attributes.proxy_id[fh.idx()]);
-      if (uv) {
-        const bool has = attributes.has_uv[fh.idx()] != 0;
-        at = store_le<std::uint8_t>(at, has ? 6 : 0);
-        if (has)
-          for (const Vec2d& t : attributes.face_uv[fh.idx()])
-            for (int k = 0; k < 2; ++k) at = store_le<float>(at, static_cast<float>(t[k]));
+    if (!records.empty()) format();
+  };
+
+  std::vector<VertexHandle> vertices;
+  vertices.reserve(std::min<std::size_t>(kPlyChunkRecords, mesh.n_vertices()));
+  for_each_chunk(mesh.vertices(), vertices, [&] {
+    buffer.resize(3 * sizeof(double) * vertices.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices.size(), kGrain), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        const Vec3d& p = mesh.point(vertices[i]);
+        char* at = buffer.data() + 3 * sizeof(double) * i;
+        for (int k = 0; k < 3; ++k) at = store_le<double>(at, p[k]);
       }
-    }
+    });
+    sink(buffer.data(), buffer.size());
   });
-  return out;
+
+  std::vector<FaceHandle> faces;
+  faces.reserve(std::min<std::size_t>(kPlyChunkRecords, mesh.n_faces()));
+  for_each_chunk(mesh.faces(), faces, [&] {
+    // Record sizes vary with the valence and the UVs.
+    offset.assign(faces.size() + 1, 0);
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      std::size_t size = 1 + 4 * mesh.valence(faces[i]) + (scale_ids ? 4 : 0) + (proxy_ids ? 1 : 0);
+      if (uv) size += 1 + (attributes.has_uv[faces[i].idx()] ? 6 * sizeof(float) : 0);
+      offset[i + 1] = offset[i] + size;
+    }
+    buffer.resize(offset.back());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, faces.size(), kGrain), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        const FaceHandle fh = faces[i];
+        char* at = buffer.data() + offset[i];
+        at = store_le<std::uint8_t>(at, static_cast<std::uint8_t>(mesh.valence(fh)));
+        for (const VertexHandle vh : mesh.fv_range(fh)) at = store_le<std::int32_t>(at, number[vh.idx()]);
+        if (scale_ids) at = store_le<std::int32_t>(at, attributes.scale_id[fh.idx()]);
+        if (proxy_ids) at = store_le<std::uint8_t>(at, attributes.proxy_id[fh.idx()]);
+        if (uv) {
+          const bool has = attributes.has_uv[fh.idx()] != 0;
+          at = store_le<std::uint8_t>(at, has ? 6 : 0);
+          if (has)
+            for (const Vec2f& t : attributes.face_uv[fh.idx()])
+              for (int k = 0; k < 2; ++k) at = store_le<float>(at, t[k]);
+        }
+      }
+    });
+    sink(buffer.data(), buffer.size());
+  });
 }
 
 std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
@@ -156,7 +179,7 @@ std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
       if (!attributes.has_uv[fh.idx()]) continue;
       first_vt[fh.idx()] = next;
       next += 3;
-      for (const Vec2d& t : attributes.face_uv[fh.idx()]) {
+      for (const Vec2f& t : attributes.face_uv[fh.idx()]) {
         out += "vt ";
         append_number(out, t[0]);
         out += ' ';
@@ -220,8 +243,9 @@ std::string off_bytes(const TriMesh& mesh) {
   return out;
 }
 
-//! Writes `bytes` to `target` through `target.tmp-<pid>` and a rename.
-void write_atomically(const fs::path& target, const std::string& bytes) {
+//! Writes what `produce` hands its sink to `target.tmp-<pid>` and syncs it.
+//! Whatever `produce` throws removes the temporary and propagates.
+StagedFile stage_file(const fs::path& target, const std::function<void(const ByteSink&)>& produce) {
   const std::string name = target.string();
   fs::path temporary = target;
   temporary += ".tmp-" + std::to_string(::getpid());
@@ -232,16 +256,27 @@ void write_atomically(const fs::path& target, const std::string& bytes) {
 
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd < 0) fail("cannot create " + temporary.string() + ": " + std::strerror(errno), false);
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
-      ::close(fd);
-      fail(why, true);
+  const ByteSink sink = [&](const char* data, std::size_t size) {
+    std::size_t written = 0;
+    while (written < size) {
+      const ssize_t n = ::write(fd, data + written, size - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
+        ::close(fd);
+        fail(why, true);
+      }
+      written += static_cast<std::size_t>(n);
     }
-    written += static_cast<std::size_t>(n);
+  };
+  try {
+    produce(sink);
+  } catch (const CannotWrite&) {
+    throw;  // from the sink: the descriptor is closed, the temporary removed
+  } catch (...) {
+    ::close(fd);
+    ::unlink(temporary.c_str());
+    throw;
   }
   if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {  // EINVAL: a target that cannot sync
     const std::string why = std::strerror(errno);
@@ -249,15 +284,50 @@ void write_atomically(const fs::path& target, const std::string& bytes) {
     fail(why, true);
   }
   if (::close(fd) != 0) fail(std::strerror(errno), true);
+  return StagedFile(target, temporary);
+}
 
-  std::error_code ec;
-  fs::rename(temporary, target, ec);
-  if (ec) fail("cannot rename " + temporary.string() + " to it: " + ec.message(), true);
+StagedFile stage_bytes(const fs::path& target, const std::string& bytes) {
+  return stage_file(target, [&](const ByteSink& sink) { sink(bytes.data(), bytes.size()); });
 }
 
 }  // namespace
 
-void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
+StagedFile::StagedFile(fs::path target, fs::path temporary)
+    : target_(std::move(target)), temporary_(std::move(temporary)) {}
+
+StagedFile::StagedFile(StagedFile&& other) noexcept
+    : target_(std::move(other.target_)), temporary_(std::exchange(other.temporary_, {})) {}
+
+StagedFile& StagedFile::operator=(StagedFile&& other) noexcept {
+  if (this != &other) {
+    discard();
+    target_ = std::move(other.target_);
+    temporary_ = std::exchange(other.temporary_, {});
+  }
+  return *this;
+}
+
+StagedFile::~StagedFile() { discard(); }
+
+void StagedFile::discard() noexcept {
+  if (!temporary_.empty()) ::unlink(temporary_.c_str());
+  temporary_.clear();
+}
+
+void StagedFile::commit() {
+  if (temporary_.empty()) throw CannotWrite(target_.string() + ": cannot write the file: nothing staged");
+  std::error_code ec;
+  fs::rename(temporary_, target_, ec);
+  if (ec) {
+    const std::string why = "cannot rename " + temporary_.string() + " to it: " + ec.message();
+    discard();
+    throw CannotWrite(target_.string() + ": cannot write the file: " + why);
+  }
+  temporary_.clear();
+}
+
+StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
   const std::string name = file.string();
   const std::string extension = lower(file.extension().string());
   for (const auto& [what, size] : {std::pair<const char*, std::size_t>{kScaleIdProperty, attributes.scale_id.size()},
@@ -268,19 +338,21 @@ void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const Fa
                         " values for " + std::to_string(mesh.n_faces()) + " faces");
   if (attributes.face_uv.size() != attributes.has_uv.size())
     throw CannotWrite(name + ": cannot write the file: face_uv and has_uv differ in size");
-  std::string bytes;
-  if (extension == ".ply") bytes = ply_bytes(mesh, attributes);
-  else if (extension == ".obj") bytes = obj_bytes(mesh, attributes);
-  else if (extension == ".off") bytes = off_bytes(mesh);
-  else
-    throw CannotWrite(name + ": cannot write the file: unsupported output format " +
-                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                      " (supported: .ply, .obj, .off)");
-  write_atomically(file, bytes);
+  if (extension == ".ply")
+    return stage_file(file, [&](const ByteSink& sink) { write_ply(mesh, attributes, sink); });
+  if (extension == ".obj") return stage_bytes(file, obj_bytes(mesh, attributes));
+  if (extension == ".off") return stage_bytes(file, off_bytes(mesh));
+  throw CannotWrite(name + ": cannot write the file: unsupported output format " +
+                    (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
+                    " (supported: .ply, .obj, .off)");
+}
+
+void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
+  stage_mesh(file, mesh, attributes).commit();
 }
 
 void write_file_atomically(const std::filesystem::path& file, const std::string& bytes) {
-  write_atomically(file, bytes);
+  stage_bytes(file, bytes).commit();
 }
 
 }  // namespace scales

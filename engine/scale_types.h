@@ -94,7 +94,7 @@ struct ScalePatch {
   //! vertices (welded by id), -1 for vertices new to this scale.
   std::vector<int> global_id;
   std::vector<Tri> triangles;              //!< oriented like the surface
-  std::vector<std::array<Vec2d, 3>> face_uv;  //!< per triangle corner; empty when the proxy has none
+  std::vector<CornerUvs> face_uv;          //!< per triangle corner; empty when the proxy has none
 };
 
 //! Why a region could not be synthesised; the engine then keeps its surface patch.

@@ -47,7 +47,7 @@ void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
     follow_children(attributes.scale_id, n_old, mesh.n_faces());
     follow_children(attributes.proxy_id, n_old, mesh.n_faces());
     if (!attributes.has_uv.empty()) {
-      std::vector<std::array<Vec2d, 3>> parent_uv = attributes.face_uv;
+      std::vector<CornerUvs> parent_uv = attributes.face_uv;
       follow_children(attributes.has_uv, n_old, mesh.n_faces());
       attributes.face_uv.resize(mesh.n_faces());
       for (auto f : mesh.faces()) {
@@ -57,7 +57,7 @@ void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
         auto corner_uv = [&](int vertex) {
           for (int k = 0; k < 3; ++k)
             if (pc[k] == vertex) return parent_uv[parent][k];
-          return Vec2d(0, 0);
+          return Vec2f(0, 0);
         };
         int i = 0;
         for (auto v : mesh.fv_range(f)) {
@@ -65,7 +65,7 @@ void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
           attributes.face_uv[f.idx()][i++] =
               id < n_old_vertices ? corner_uv(id)
                                   : (corner_uv(edge_ends[id - n_old_vertices][0]) +
-                                     corner_uv(edge_ends[id - n_old_vertices][1])) * 0.5;
+                                     corner_uv(edge_ends[id - n_old_vertices][1])) * 0.5f;
         }
       }
     }

@@ -124,19 +124,25 @@ AssembledMesh MeshAssembler::assemble() const {
   assign_huge(attributes.scale_id, n_out_faces, -1);
   assign_huge<std::uint8_t>(attributes.proxy_id, n_out_faces, 0);
   if (any_uv) {
-    assign_huge(attributes.face_uv, n_out_faces, std::array<Vec2d, 3>{});
+    assign_huge(attributes.face_uv, n_out_faces, CornerUvs{});
     assign_huge<char>(attributes.has_uv, n_out_faces, 0);
   }
 
-  std::vector<Vec3d> points = huge_vector<Vec3d>(n_out_vertices);
   std::vector<std::array<int, 3>> triangles = huge_vector<std::array<int, 3>>(n_out_faces);
-  for (int v = 0; v < n_surface_vertices; ++v)
-    if (surface_to_out[v] >= 0) points[surface_to_out[v]] = surface.point(VertexHandle(v));
   auto surface_triangle = [&](int f) {
     std::array<int, 3> t;
     int i = 0;
     for (auto fv : surface.fv_range(FaceHandle(f))) t[i++] = surface_to_out[fv.idx()];
     return t;
+  };
+  // Output vertex of a scale's point i: its welded surface vertex, or the
+  // next of the region's own vertices (in point order, from vertex_offset).
+  auto number_scale_points = [&](int r, std::vector<int>& local) {
+    const ScalePatch& patch = *patches_[r];
+    local.resize(patch.points.size());
+    int next = vertex_offset[r];
+    for (size_t i = 0; i < patch.points.size(); ++i)
+      local[i] = patch.global_id[i] >= 0 ? surface_to_out[patch.global_id[i]] : next++;
   };
   // 4. Faces: kept surface first (surface order), then region by region.
   for (size_t i = 0; i < outside_faces.size(); ++i) triangles[i] = surface_triangle(outside_faces[i]);
@@ -149,16 +155,7 @@ AssembledMesh MeshAssembler::assemble() const {
         continue;
       }
       const ScalePatch& patch = *patches_[r];
-      local.resize(patch.points.size());
-      int next = vertex_offset[r];
-      for (size_t i = 0; i < patch.points.size(); ++i) {
-        if (patch.global_id[i] >= 0) {
-          local[i] = surface_to_out[patch.global_id[i]];
-        } else {
-          points[next] = patch.points[i];
-          local[i] = next++;
-        }
-      }
+      number_scale_points(r, local);
       const bool has_uv = patch.face_uv.size() == patch.triangles.size();
       for (size_t t = 0; t < patch.triangles.size(); ++t, ++face) {
         const Tri& tri = patch.triangles[t];
@@ -173,11 +170,32 @@ AssembledMesh MeshAssembler::assemble() const {
     }
   });
 
-  // 5. Connectivity. The direct builder declines what is not an oriented
-  //    2-manifold; add_face then either finds the first face it cannot add, or
-  //    builds what it can represent (a pinched vertex), which validation reports.
-  if (!build_trimesh(points, triangles, out.mesh)) {
-    TriMesh& mesh = out.mesh;
+  // 5. Points, through `set(vertex, point)`: the shared surface vertices,
+  //    then every region's own, each region in parallel.
+  auto place_points = [&](auto&& set) {
+    for (int v = 0; v < n_surface_vertices; ++v)
+      if (surface_to_out[v] >= 0) set(surface_to_out[v], surface.point(VertexHandle(v)));
+    tbb::parallel_for(tbb::blocked_range<int>(0, n_regions, 16), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) {
+        if (!patches_[r]) continue;
+        const ScalePatch& patch = *patches_[r];
+        int next = vertex_offset[r];
+        for (size_t i = 0; i < patch.points.size(); ++i)
+          if (patch.global_id[i] < 0) set(next++, patch.points[i]);
+      }
+    });
+  };
+
+  // 6. Connectivity, then the points straight into the mesh. The direct
+  //    builder declines what is not an oriented 2-manifold; add_face then
+  //    either finds the first face it cannot add, or builds what it can
+  //    represent (a pinched vertex), which validation reports.
+  TriMesh& mesh = out.mesh;
+  if (build_trimesh_connectivity(static_cast<std::size_t>(n_out_vertices), triangles, mesh)) {
+    place_points([&](int v, const Vec3d& p) { mesh.set_point(VertexHandle(v), p); });
+  } else {
+    std::vector<Vec3d> points(n_out_vertices);
+    place_points([&](int v, const Vec3d& p) { points[v] = p; });
     mesh.clear();
     for (const Vec3d& p : points) mesh.add_vertex(p);
     for (int f = 0; f < n_out_faces; ++f) {

@@ -159,9 +159,12 @@ int cmd_proxy(const ProxyArgs& args) {
   scales::FaceAttributes attributes;
   if (proxy.has_uv)
     for (auto f : proxy.mesh.faces()) {
-      std::array<scales::Vec2d, 3> uv;
+      scales::CornerUvs uv;
       int i = 0;
-      for (auto h : proxy.mesh.fh_range(f)) uv[i++] = proxy.mesh.texcoord2D(h);
+      for (auto h : proxy.mesh.fh_range(f)) {
+        const scales::Vec2d t = proxy.mesh.texcoord2D(h);
+        uv[i++] = scales::Vec2f(static_cast<float>(t[0]), static_cast<float>(t[1]));
+      }
       attributes.face_uv.push_back(uv);
       attributes.has_uv.push_back(1);
     }

@@ -1,5 +1,6 @@
 // The end-to-end run: the flow graph (barriers + region phase), then the
 // post stages on the assembled mesh: validation, Loop subdivision, write, report.
+// (Without subdivision the output is written while it is validated.)
 
 #include "graph/pipeline.h"
 
@@ -14,11 +15,13 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <tbb/parallel_invoke.h>
 
 #include <sys/resource.h>
 
 #include <chrono>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace scales {
@@ -161,12 +164,29 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     }
 
     throw_if_interrupted("validation");
-    auto validate_start = Clock::now();
+    // Without subdivision the assembled mesh is the output: it is written (to
+    // a temporary beside the target) while it is validated, since both only
+    // read it, and put in place only once the validation lets it. Their wall
+    // times are reported each, and overlap.
     using SelfIntersections = ValidationSpec::SelfIntersections;
     const SelfIntersections self_check = config.validation.self_intersections;
-    MeshValidation validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
-    if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved.face_pairs_left;
-    state.timings.set("validate", seconds_since(validate_start));
+    const bool subdivide = config.output.subdivision_levels > 0;
+    MeshValidation validation;
+    std::optional<StagedFile> staged;
+    double write_seconds = 0;
+    auto validate = [&] {
+      const auto start = Clock::now();
+      validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
+      if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved.face_pairs_left;
+      state.timings.set("validate", seconds_since(start));
+    };
+    auto stage_output = [&] {
+      const auto start = Clock::now();
+      staged.emplace(stage_mesh(config.output.path, out.mesh, out.attributes));
+      write_seconds += seconds_since(start);
+    };
+    if (subdivide) validate();
+    else tbb::parallel_invoke(validate, stage_output);
     const std::vector<std::string> defects = validation_defects(validation, state.input_topology, out.genus_added);
     Json defect_list = Json::array();
     for (const auto& d : defects) {
@@ -180,10 +200,10 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                                                                       : "neighbours")
                                  .set("defects", std::move(defect_list)));
     state.progress.update(0.95);
-    if (options.strict && !defects.empty())
+    if (options.strict && !defects.empty())  // the staged output is removed with `staged`
       throw InternalError("--strict: the output has defects: " + defects.front());
 
-    if (config.output.subdivision_levels > 0) {
+    if (subdivide) {
       throw_if_interrupted("subdivision");
       auto subdivide_start = Clock::now();
       loop_subdivide(out.mesh, out.attributes, config.output.subdivision_levels);
@@ -199,9 +219,10 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     }
 
     throw_if_interrupted("writing");
-    auto write_start = Clock::now();
-    write_mesh(config.output.path, out.mesh, out.attributes);
-    state.timings.set("write", seconds_since(write_start));
+    if (!staged) stage_output();
+    const auto commit_start = Clock::now();
+    staged->commit();
+    state.timings.set("write", write_seconds + seconds_since(commit_start));
     report.set("output", Json::object()
                              .set("path", config.output.path.string())
                              .set("vertices", out.mesh.n_vertices())

@@ -256,6 +256,42 @@ TEST(EngineFailures, MoreFailuresThanTheFractionIsAnInternalError) {
   EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
 }
 
+TEST(EngineFailures, StrictWithADefectLeavesTheTargetAsItWas) {
+  // The saddle's spikes intersect their neighbours (configs/saddle.yaml); with
+  // the resolution off they stay, and --strict turns that defect into a
+  // failure. The output was already being written while it was validated:
+  // the target keeps its old bytes and no temporary is left.
+  TempDir dir;
+  const Config config = test::config_from_yaml(
+      "mesh: builtin:saddle\n"
+      "mesh_params: {size: 2.0, curvature: 3.0, resolution: 48}\n"
+      "lateral_line:\n"
+      "  polyline: [[-0.9, 0, 2.43], [-0.45, 0, 0.6075], [0, 0, 0], [0.45, 0, 0.6075], [0.9, 0, 2.43]]\n"
+      "scales: {gamma: 0.4, alpha: 0.0}\n"
+      "proxies: {lateral: builtin:spike, other: builtin:spike}\n"
+      "resolve: {enabled: false}\n");
+  RunOptions options;
+  options.output = dir.write("out.ply", "old bytes");
+  options.report = dir / "report.json";
+  options.progress = false;
+  options.threads = 2;
+  options.strict = true;
+  try {
+    run_pipeline(config, options, {});
+    FAIL() << "expected InternalError";
+  } catch (const InternalError& e) {
+    EXPECT_EQ(e.exit_code(), 70);
+    EXPECT_NE(std::string(e.what()).find("self-intersecting face pairs"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(test::read_bytes(*options.output), "old bytes");
+  EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
+  // Without --strict the same run puts its output in place.
+  options.strict = false;
+  run_pipeline(config, options, {});
+  EXPECT_GT(read_mesh(*options.output).mesh.n_faces(), 0u);
+  EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
+}
+
 // ------------------------------------------------------------ Loop subdivision
 
 TEST(EngineSubdivision, OneLevelStaysWatertightWithFourTimesTheFaces) {
@@ -293,13 +329,15 @@ TEST_F(EngineRuns, ReportHasTheDocumentedFields) {
   EXPECT_EQ(r["input"]["faces"].integer(), c.input.faces);
   EXPECT_EQ(r["input"]["euler"].integer(), 2);
   EXPECT_TRUE(r["input"]["closed"].boolean());
-  // Per-stage wall time: every stage, non-negative, adding up to at most the total.
+  // Per-stage wall time: every stage, non-negative, adding up to at most the
+  // total (validate and write run side by side: the longer of the two counts).
   double sum = 0;
   for (const char* stage : {"load", "growth", "sites", "field", "cvt", "regions", "assemble", "validate", "write"}) {
     ASSERT_TRUE(r["stage_seconds"].has(stage)) << stage;
     EXPECT_GE(r["stage_seconds"][stage].number(), 0.0) << stage;
     sum += r["stage_seconds"][stage].number();
   }
+  sum -= std::min(r["stage_seconds"]["validate"].number(), r["stage_seconds"]["write"].number());
   EXPECT_LE(sum, r["stage_seconds"]["total"].number() + 1e-6);
   // Scales placed / failed and the region phase.
   const auto& scales = r["scales"];

@@ -110,6 +110,22 @@ TEST(MeshBuilder, KeepsIsolatedVertices) {
   EXPECT_EQ(built.point(VertexHandle(3)), Vec3d(5, 5, 5));
 }
 
+TEST(MeshBuilder, ConnectivityAloneIsTheSameMeshWithItsPointsLeftToTheCaller) {
+  const TriMesh shape = make_builtin_shape("torus", {});
+  std::vector<Vec3d> points;
+  Triangles triangles;
+  to_arrays(shape, points, triangles);
+  TriMesh built;
+  ASSERT_TRUE(build_trimesh_connectivity(points.size(), triangles, built));
+  ASSERT_EQ(built.n_vertices(), points.size());
+  for (auto v : built.vertices()) built.set_point(v, points[v.idx()]);  // unset until now
+  expect_same_mesh(built, with_add_face(points, triangles));
+  Triangles flipped = triangles;
+  std::swap(flipped[0][1], flipped[0][2]);
+  EXPECT_FALSE(build_trimesh_connectivity(points.size(), flipped, built));
+  EXPECT_EQ(built.n_vertices(), 0u);
+}
+
 // A fan of four triangles around vertex 0 in the plane, square 1..4.
 const std::vector<Vec3d> kFanPoints{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {2, 2, 0}};
 const Triangles kFan{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}};

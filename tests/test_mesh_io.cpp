@@ -4,11 +4,13 @@
 // and the element. Small meshes are written from the test into a TempDir.
 
 #include "engine/errors.h"
+#include "engine/mesh_builder.h"
 #include "engine/mesh_io.h"
 #include "engine/polygon_soup.h"
 #include "tests/helpers.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <bit>
@@ -118,6 +120,74 @@ TEST(MeshIo, PlyRoundTripKeepsPositionsExactlyAndFaceAttributes) {
   EXPECT_NE(header.find("property uchar proxy_id"), std::string::npos);
   // 6 vertices * 3 doubles + 8 faces * (1 + 3*4 + 4 + 1) bytes of data.
   EXPECT_EQ(bytes.size() - (bytes.find("end_header\n") + 11), 6u * 24 + 8u * 18);
+}
+
+TEST(MeshIo, LargePlyIsWrittenInChunksWithEveryRecordInPlace) {
+  // A grid of 760 x 760 vertices: 577,600 vertices and 1,150,722 faces, so
+  // both elements span several of the writer's chunks (2^19 records each).
+  const int n = 760;
+  std::vector<Vec3d> points;
+  std::vector<std::array<int, 3>> triangles;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) points.emplace_back(i / 3.0, j * M_PI, std::sqrt(1.0 + i * j));
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int v = j * n + i;
+      triangles.push_back({v, v + 1, v + n + 1});
+      triangles.push_back({v, v + n + 1, v + n});
+    }
+  TriMesh mesh;
+  ASSERT_TRUE(build_trimesh(points, triangles, mesh));
+  const std::size_t nf = triangles.size();
+  FaceAttributes attributes;
+  for (std::size_t f = 0; f < nf; ++f) {
+    attributes.scale_id.push_back(static_cast<int>(f % 7919) - 1);
+    attributes.proxy_id.push_back(static_cast<std::uint8_t>(f % 251));
+    attributes.has_uv.push_back(f % 3 != 0);
+    const float u = static_cast<float>(f) / static_cast<float>(nf);
+    attributes.face_uv.push_back({Vec2f(u, 0.25f), Vec2f(0.5f, u), Vec2f(u, u)});
+  }
+  TempDir dir;
+  const auto file = dir / "grid.ply";
+  write_mesh(file, mesh, attributes);
+
+  // Read the records back independently of the readers: every vertex and
+  // face in order, at its place, with its attributes.
+  const std::string bytes = read_bytes(file);
+  std::size_t at = bytes.find("end_header\n");
+  ASSERT_NE(at, std::string::npos);
+  at += 11;
+  auto take = [&](auto value) {
+    EXPECT_LE(at + sizeof(value), bytes.size());
+    std::memcpy(&value, bytes.data() + at, sizeof(value));
+    at += sizeof(value);
+    return value;
+  };
+  int mismatches = 0;
+  for (const Vec3d& p : points)
+    for (int k = 0; k < 3; ++k) mismatches += take(double()) != p[k];
+  for (std::size_t f = 0; f < nf && at < bytes.size(); ++f) {
+    mismatches += take(std::uint8_t()) != 3;
+    for (int k = 0; k < 3; ++k) mismatches += take(std::int32_t()) != triangles[f][k];
+    mismatches += take(std::int32_t()) != attributes.scale_id[f];
+    mismatches += take(std::uint8_t()) != attributes.proxy_id[f];
+    const int m = take(std::uint8_t());
+    mismatches += m != (attributes.has_uv[f] ? 6 : 0);
+    for (int k = 0; k < m; ++k) mismatches += take(float()) != attributes.face_uv[f][k / 2][k % 2];
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(at, bytes.size());
+
+  // The same bytes at one thread, and through the readers the same mesh.
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    write_mesh(dir / "grid1.ply", mesh, attributes);
+  }
+  EXPECT_TRUE(read_bytes(dir / "grid1.ply") == bytes);
+  const MeshData back = read_mesh(file);
+  EXPECT_EQ(back.mesh.n_vertices(), points.size());
+  EXPECT_EQ(back.mesh.n_faces(), nf);
+  EXPECT_EQ(back.face_properties.at("scale_id")[nf - 1], attributes.scale_id[nf - 1]);
 }
 
 TEST(MeshIo, PlyWithoutAttributesHasNoFaceProperties) {
@@ -773,6 +843,25 @@ TEST(MeshIo, SuccessfulWriteReplacesTheTargetAndLeavesNoTemporary) {
   EXPECT_EQ(read_mesh(file).mesh.n_faces(), 8u);
   write_mesh(dir / "UPPER.PLY", make_octahedron());  // extensions in any case
   EXPECT_EQ(read_mesh(dir / "UPPER.PLY").mesh.n_faces(), 8u);
+}
+
+TEST(MeshIo, StagedFileIsInPlaceOnlyOnceCommitted) {
+  TempDir dir;
+  const auto file = dir.write("out.ply", "old content");
+  {
+    StagedFile staged = stage_mesh(file, make_octahedron());
+    EXPECT_EQ(read_bytes(file), "old content");  // written beside it, not over it
+    EXPECT_EQ(folder_listing(dir.path()).size(), 2u);
+  }  // dropped uncommitted: the temporary goes, the target stays
+  EXPECT_EQ(folder_listing(dir.path()), (std::vector<std::string>{"out.ply"}));
+  EXPECT_EQ(read_bytes(file), "old content");
+
+  StagedFile staged = stage_mesh(file, make_octahedron());
+  StagedFile moved = std::move(staged);  // the temporary travels with the move
+  moved.commit();
+  EXPECT_EQ(folder_listing(dir.path()), (std::vector<std::string>{"out.ply"}));
+  expect_same_mesh(make_octahedron(), read_mesh(file).mesh);
+  expect_error<CannotWrite>([&] { moved.commit(); }, {"out.ply", "nothing staged"});
 }
 
 }  // namespace

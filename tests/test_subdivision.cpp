@@ -83,9 +83,9 @@ TEST(Subdivision, UvsFollowCornersAndEdgeMidpoints) {
   // UV = the original xy of each corner, on the upper faces only.
   FaceAttributes attributes;
   for (auto f : m.faces()) {
-    std::array<Vec2d, 3> uv;
+    CornerUvs uv;
     int i = 0;
-    for (auto v : m.fv_range(f)) uv[i++] = Vec2d(m.point(v)[0], m.point(v)[1]);
+    for (auto v : m.fv_range(f)) uv[i++] = Vec2f(static_cast<float>(m.point(v)[0]), static_cast<float>(m.point(v)[1]));
     attributes.face_uv.push_back(uv);
     attributes.has_uv.push_back(centroid(m, f)[2] > 0);
   }
@@ -107,8 +107,9 @@ TEST(Subdivision, UvsFollowCornersAndEdgeMidpoints) {
       const Vec3d expected = id < n_old_vertices ? original[id]
                                                  : (original[edge_ends[id - n_old_vertices][0]] +
                                                     original[edge_ends[id - n_old_vertices][1]]) * 0.5;
-      EXPECT_NEAR(attributes.face_uv[f.idx()][i][0], expected[0], 1e-12);
-      EXPECT_NEAR(attributes.face_uv[f.idx()][i][1], expected[1], 1e-12);
+      // Single precision: exact for corners, within a float's rounding for midpoints.
+      EXPECT_NEAR(attributes.face_uv[f.idx()][i][0], expected[0], 1e-6);
+      EXPECT_NEAR(attributes.face_uv[f.idx()][i][1], expected[1], 1e-6);
       ++i;
       ++checked;
     }

@@ -408,7 +408,11 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     patch.global_id[i] = region.global_ids[region.boundary[i]];
   }
   patch.triangles = stitched.triangles;
-  patch.face_uv = stitched.face_uv;
+  patch.face_uv.resize(stitched.face_uv.size());
+  for (std::size_t t = 0; t < stitched.face_uv.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      patch.face_uv[t][k] = Vec2f(static_cast<float>(stitched.face_uv[t][k][0]),
+                                  static_cast<float>(stitched.face_uv[t][k][1]));
   return patch;
 }
 
