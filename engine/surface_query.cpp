@@ -11,6 +11,7 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
@@ -36,12 +37,22 @@ struct SurfaceQuery::Tree {
 
 SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(&mesh), tree_(std::make_unique<Tree>()) {
   if (mesh.n_faces() == 0) throw InvalidInput("surface query: the mesh has no faces");
+  // The tree (CGAL builds it serially) and the vertex normals need only the
+  // mesh: they are made side by side.
+  tbb::parallel_invoke([&] { build_tree(); }, [&] { compute_vertex_normals(); });
+}
+
+void SurfaceQuery::build_tree() {
+  const TriMesh& mesh = *mesh_;
   CgalPointMap map{&mesh};
   tree_->tree.insert(faces(mesh).first, faces(mesh).second, mesh, map);
   tree_->tree.build();
   // Build the search structure now: queries are then const and thread-safe.
   tree_->tree.accelerate_distance_queries();
+}
 
+void SurfaceQuery::compute_vertex_normals() {
+  const TriMesh& mesh = *mesh_;
   // Angle-weighted vertex normals: robust on irregular triangulations.
   vertex_normals_.assign(mesh.n_vertices(), Vec3d(0, 0, 0));
   for (auto f : mesh.faces()) {

@@ -48,6 +48,8 @@ public:
   Vec3d face_normal(FaceHandle f) const;
 
 private:
+  void build_tree();
+  void compute_vertex_normals();
   SurfacePoint make_point(const Vec3d& p, FaceHandle f, double distance) const;
 
   struct Tree;

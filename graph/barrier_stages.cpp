@@ -347,6 +347,19 @@ void regions_stage(RunState& state) {
                                   .set("empty_sites_dropped", result.empty_dropped));
 }
 
+void release_barrier_data(RunState& state) {
+  state.query.reset();  // first: it points into the surface
+  state.input = MeshData();
+  state.surface = TriMesh();
+  state.growth_faces = {};
+  state.refined_scale = {};
+  state.lines = {};
+  state.sites = {};
+  state.sizing = SizingField();
+  state.field = SurfaceField();
+  state.coloring = VoronoiColoring();
+}
+
 void run_squamation(RunState& state) {
   load_stage(state);
   growth_stage(state);

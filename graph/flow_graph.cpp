@@ -181,6 +181,7 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
     if (state.stopped) return;
     throw_if_interrupted("regions");
     n_regions = static_cast<int>(state.regions.regions.size());
+    if (start == GraphStart::load) release_barrier_data(state);  // the caller's state otherwise
     region_start = Clock::now();
     assembler = std::make_unique<MeshAssembler>(state.regions);
     source.activate();

@@ -29,8 +29,10 @@ enum class GraphStart { load, regions };
 //! flat; the assemble node stores each scale (or its failure) in its
 //! region's slot of `assembler`. Returns the region-phase figures (all zero
 //! when the run stopped before the regions).
-//! With GraphStart::regions the barrier nodes do not run: `state` must hold
-//! their results. Progress goes to `state.progress`.
+//! From GraphStart::load, what only the barriers read is released when the
+//! region phase starts (release_barrier_data). With GraphStart::regions the
+//! barrier nodes do not run: `state` must hold their results, and keeps them.
+//! Progress goes to `state.progress`.
 //! \throw whatever a barrier stage throws; Interrupted on SIGINT/SIGTERM.
 RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler,
                                        GraphStart start = GraphStart::load);

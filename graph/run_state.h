@@ -69,6 +69,14 @@ void field_stage(RunState& state);
 void cvt_stage(RunState& state);
 void regions_stage(RunState& state);
 
+//! Frees what only the barrier stages read (the input mesh, the refined
+//! surface and its query, the lines, sites, sizing, field and colouring),
+//! keeping the regions, the proxies and the input's topology, all that the
+//! region phase and the post stages use. The graph calls it when the region
+//! phase starts, so the scales fill memory the barriers used instead of
+//! fresh pages.
+void release_barrier_data(RunState& state);
+
 //! The six barrier stages in order, outside the graph: the squamation of the
 //! config, for tests and benchmarks that inspect or time what they hand on.
 void run_squamation(RunState& state);

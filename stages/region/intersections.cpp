@@ -348,6 +348,15 @@ struct Csr {
 };
 
 //! The corners of triangle t of scale `patch` as a Face.
+//! Whether the box of triangle abc overlaps `box` (closed boxes, as CGAL::do_overlap).
+bool overlaps(const CGAL::Bbox_3& box, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  for (int k = 0; k < 3; ++k) {
+    if (std::max({a[k], b[k], c[k]}) < box.min(k)) return false;
+    if (std::min({a[k], b[k], c[k]}) > box.max(k)) return false;
+  }
+  return true;
+}
+
 Face scale_face(const ScalePatch& patch, int region, const Tri& t) {
   Face f;
   f.owner = region;
@@ -442,8 +451,11 @@ public:
       if (t == s || (check_[t] && t < s)) return;
       const ScalePatch& pt = *patches_[t];
       for (const Tri& tri : pt.triangles) {
+        // Most of a neighbour's faces lie outside s's box: rejected from the
+        // points alone, before a Face is made.
+        if (!overlaps(box_s, pt.points[tri[0]], pt.points[tri[1]], pt.points[tri[2]])) continue;
         Face f = scale_face(pt, t, tri);
-        if (!CGAL::do_overlap(bbox(f.p), box_s) || collinear(f.p)) continue;
+        if (collinear(f.p)) continue;
         other.push_back(std::move(f));
       }
     });
