@@ -261,19 +261,14 @@ StagedFile stage_file(const fs::path& target, const std::function<void(const Byt
     while (written < size) {
       const ssize_t n = ::write(fd, data + written, size - written);
       if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        const std::string why = n < 0 ? std::strerror(errno) : "nothing written";
-        ::close(fd);
-        fail(why, true);
-      }
+      if (n <= 0)
+        throw CannotWrite(name + ": cannot write the file: " + (n < 0 ? std::strerror(errno) : "nothing written"));
       written += static_cast<std::size_t>(n);
     }
   };
   try {
     produce(sink);
-  } catch (const CannotWrite&) {
-    throw;  // from the sink: the descriptor is closed, the temporary removed
-  } catch (...) {
+  } catch (...) {  // the sink's CannotWrite, or whatever producing threw
     ::close(fd);
     ::unlink(temporary.c_str());
     throw;
