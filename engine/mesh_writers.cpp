@@ -256,6 +256,7 @@ StagedFile stage_file(const fs::path& target, const std::function<void(const Byt
 
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd < 0) fail("cannot create " + temporary.string() + ": " + std::strerror(errno), false);
+  [[maybe_unused]] std::size_t file_size = 0;  // bytes handed to the file so far
   const ByteSink sink = [&](const char* data, std::size_t size) {
     std::size_t written = 0;
     while (written < size) {
@@ -265,6 +266,13 @@ StagedFile stage_file(const fs::path& target, const std::function<void(const Byt
         throw CannotWrite(name + ": cannot write the file: " + (n < 0 ? std::strerror(errno) : "nothing written"));
       written += static_cast<std::size_t>(n);
     }
+#if defined(__linux__)
+    // Start the disk writes of what is written so far now, so that they run
+    // while the rest is produced and the fsync below has little left to wait
+    // for (0.1 s of a 150 MB mesh). A hint: failure changes nothing.
+    file_size += size;
+    (void)::sync_file_range(fd, 0, static_cast<off_t>(file_size), SYNC_FILE_RANGE_WRITE);
+#endif
   };
   try {
     produce(sink);

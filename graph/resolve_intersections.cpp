@@ -106,7 +106,7 @@ public:
   //! Detection over every scale.
   void detect_all() {
     const auto start = Clock::now();
-    const IntersectionResult result = detect_intersections(regions_, patches_);
+    const IntersectionResult result = detect_intersections(regions_, patches_, {}, &boxes_);
     detect_seconds_ += seconds_since(start);
     first_detect_seconds_ = detect_seconds_;
     face_tests_ += result.face_tests;
@@ -290,7 +290,7 @@ private:
                    records_.end());
     if (std::find(dirty.begin(), dirty.end(), 1) != dirty.end()) {
       const auto start = Clock::now();
-      const IntersectionResult result = detect_intersections(regions_, patches_, dirty);
+      const IntersectionResult result = detect_intersections(regions_, patches_, dirty, &boxes_);
       detect_seconds_ += seconds_since(start);
       face_tests_ += result.face_tests;
       records_.insert(records_.end(), result.records.begin(), result.records.end());
@@ -308,6 +308,7 @@ private:
   std::vector<double> height_;
   SynthesisParams params_;
   std::vector<IntersectionRecord> records_;
+  ScaleBoxes boxes_;  //!< kept between detections; every changed scale is rechecked (update)
   std::vector<int> flattened_;
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves

@@ -526,7 +526,7 @@ bool scale_certainly_embedded(const ScalePatch& patch) {
 }
 
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check_in) {
+                                        const std::vector<char>& check_in, ScaleBoxes* cache) {
   const int n = static_cast<int>(regions.regions.size());
   if (static_cast<int>(patches.size()) != n)
     throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
@@ -538,16 +538,29 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
 
   // Scale boxes (over the points the triangles use). The rounds of the
   // resolution check a few scales each: everything here is linear and parallel.
+  const bool cached = cache && static_cast<int>(cache->size()) == n;
   std::vector<CGAL::Bbox_3> scale_box(n);
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r) {
       if (!patches[r]) continue;
+      if (cached && !check[r]) {
+        const auto& c = (*cache)[r];
+        scale_box[r] = CGAL::Bbox_3(c[0], c[1], c[2], c[3], c[4], c[5]);
+        continue;
+      }
       CGAL::Bbox_3 b;
       for (const Tri& t : patches[r]->triangles)
         for (int k = 0; k < 3; ++k) b += point(patches[r]->points[t[k]]).bbox();
       scale_box[r] = b;
     }
   });
+  if (cache) {
+    cache->resize(n);
+    for (int r = 0; r < n; ++r) {
+      const CGAL::Bbox_3& b = scale_box[r];
+      (*cache)[r] = {b.xmin(), b.ymin(), b.zmin(), b.xmax(), b.ymax(), b.zmax()};
+    }
+  }
   std::vector<Box> boxes, checked_boxes;
   for (int r = 0; r < n; ++r) {
     if (!patches[r] || patches[r]->triangles.empty()) continue;

@@ -106,7 +106,15 @@ bool scale_certainly_embedded(const ScalePatch& patch);
 //! does not depend on the thread count.
 //! \pre patches.size() == regions.regions.size(); every scale is welded to
 //!      the surface by global id as the assembler does.
+//!
+//! `boxes`, when given, keeps the scales' bounding boxes (min xyz, max xyz)
+//! from one detection to the next over the same regions, as the rounds of the
+//! resolution run them: a round rechecks a dozen scales of thousands, and
+//! bounding all of them again was a third of its time. Only the checked
+//! scales' boxes are recomputed, so every scale whose patch changed since the
+//! last call must be checked (an empty cache is filled whole).
+using ScaleBoxes = std::vector<std::array<double, 6>>;
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check = {});
+                                        const std::vector<char>& check = {}, ScaleBoxes* boxes = nullptr);
 
 }  // namespace scales
