@@ -31,11 +31,14 @@ double signed_area(const std::vector<Vec2d>& p) {
   return 0.5 * a;
 }
 
-double point_segment_distance(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
+//! The squared distance from p to segment ab. The fit's minima are taken over
+//! squares with one root at the end: the same value (the root is monotone and
+//! correctly rounded), without a root per pair of the O(hull x boundary) loops.
+double point_segment_distance2(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
   const Vec2d e = b - a;
   const double l2 = e.sqrnorm();
   const double t = l2 > 0 ? std::clamp(((p - a) | e) / l2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * e)).norm();
+  return (p - (a + t * e)).sqrnorm();
 }
 
 //! Smallest tau >= 0 at which o + tau d leaves the CCW polygon `poly` through
@@ -44,24 +47,27 @@ double ray_exit(const std::vector<Vec2d>& poly, const Vec2d& o, const Vec2d& d, 
   double best = kInf;
   for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
     const Vec2d& p = poly[i];
-    const Vec2d e = poly[(i + 1) % n] - p;
+    const Vec2d e = poly[i + 1 < n ? i + 1 : 0] - p;  // (no division on the hot path)
     if ((d | outward(e)) <= 0) continue;  // entering or parallel
     const double den = cross2(d, e);
-    const double tau = cross2(p - o, e) / den;
     const double u = cross2(p - o, d) / den;
-    if (u < -1e-12 || u > 1 + 1e-12 || tau < -tiny) continue;
+    if (u < -1e-12 || u > 1 + 1e-12) continue;  // misses the edge: most do
+    const double tau = cross2(p - o, e) / den;
+    if (tau < -tiny) continue;
     best = std::min(best, std::max(tau, 0.0));
   }
   return best;
 }
 
 //! The parameter interval of the line o + mu d inside the convex CCW polygon
-//! `hull` (Cyrus-Beck); lo > hi when the line misses it.
-void convex_interval(const std::vector<Vec2d>& hull, const Vec2d& o, const Vec2d& d, double& lo, double& hi) {
+//! `hull` (Cyrus-Beck); lo > hi when the line misses it. `normals[i]` is
+//! outward(hull[i + 1] - hull[i]).
+void convex_interval(const std::vector<Vec2d>& hull, const std::vector<Vec2d>& normals, const Vec2d& o,
+                     const Vec2d& d, double& lo, double& hi) {
   lo = -kInf;
   hi = kInf;
   for (std::size_t i = 0, n = hull.size(); i < n; ++i) {
-    const Vec2d m = outward(hull[(i + 1) % n] - hull[i]);
+    const Vec2d& m = normals[i];
     const double num = -(m | (o - hull[i]));  // inside: mu * (m.d) <= num
     const double den = m | d;
     if (den == 0) {
@@ -88,6 +94,9 @@ public:
     double d = 0;
     for (std::size_t i = 1; i < hull_.size(); ++i) d = std::max(d, (hull_[i] - hull_[0]).norm());
     hull_size_ = d;
+    hull_normals_.reserve(hull_.size());
+    for (std::size_t i = 0, n = hull_.size(); i < n; ++i)
+      hull_normals_.push_back(outward(hull_[(i + 1) % n] - hull_[i]));
     q_.resize(poly_.size());
   }
 
@@ -193,7 +202,7 @@ private:
     }
     for (const Vec2d& v : poly_) {
       double lo, hi;
-      convex_interval(hull_, z, v - anchor_, lo, hi);
+      convex_interval(hull_, hull_normals_, z, v - anchor_, lo, hi);
       if (lo <= hi && hi > 0) s = std::max(s, hi);
     }
     return s;
@@ -205,7 +214,7 @@ private:
     for (const Vec2d& k : hull_) rho = std::min(rho, ray_exit(q_, k, -n, tiny));
     for (const Vec2d& v : q_) {
       double lo, hi;
-      convex_interval(hull_, v, n, lo, hi);
+      convex_interval(hull_, hull_normals_, v, n, lo, hi);
       if (lo <= hi && hi > tiny) rho = std::min(rho, std::max(lo, 0.0));
     }
     return std::isfinite(rho) ? rho : 0.0;
@@ -215,11 +224,11 @@ private:
   //! room), its outward normal in n; returns the room rho along it.
   double best_move(Vec2d& n, double tiny) {
     const std::size_t h = hull_.size();
-    std::vector<double>& vertex_dist = vertex_dist_;  // hull vertex -> placed boundary
+    std::vector<double>& vertex_dist = vertex_dist_;  // hull vertex -> placed boundary, squared
     vertex_dist.assign(h, kInf);
     for (std::size_t k = 0; k < h; ++k) {
       for (std::size_t i = 0, m = q_.size(); i < m; ++i) {
-        vertex_dist[k] = std::min(vertex_dist[k], point_segment_distance(hull_[k], q_[i], q_[(i + 1) % m]));
+        vertex_dist[k] = std::min(vertex_dist[k], point_segment_distance2(hull_[k], q_[i], q_[i + 1 < m ? i + 1 : 0]));
       }
     }
     std::vector<double>& edge_dist = edge_dist_;
@@ -228,10 +237,10 @@ private:
     for (std::size_t j = 0; j < h; ++j) {
       const Vec2d& a = hull_[j];
       const Vec2d& b = hull_[(j + 1) % h];
-      double d = std::min(vertex_dist[j], vertex_dist[(j + 1) % h]);
-      for (const Vec2d& v : q_) d = std::min(d, point_segment_distance(v, a, b));
-      edge_dist[j] = d;
-      best = std::min(best, d);
+      double d2 = std::min(vertex_dist[j], vertex_dist[(j + 1) % h]);
+      for (const Vec2d& v : q_) d2 = std::min(d2, point_segment_distance2(v, a, b));
+      edge_dist[j] = std::sqrt(d2);
+      best = std::min(best, edge_dist[j]);
     }
     double rho_best = -1;
     for (std::size_t j = 0; j < h; ++j) {
@@ -283,7 +292,7 @@ private:
       const double by0 = std::min(b0[1], b1[1]), by1 = std::max(b0[1], b1[1]);
       for (std::size_t i = 0, n = a.size(); i < n; ++i) {
         const Epick::Point_2& a0 = a[i];
-        const Epick::Point_2& a1 = a[(i + 1) % n];
+        const Epick::Point_2& a1 = a[i + 1 < n ? i + 1 : 0];
         // Disjoint bounding boxes cannot intersect (exact: no arithmetic).
         if (std::max(a0.x(), a1.x()) < bx0 || std::min(a0.x(), a1.x()) > bx1 || std::max(a0.y(), a1.y()) < by0 ||
             std::min(a0.y(), a1.y()) > by1) {
@@ -299,15 +308,15 @@ private:
   }
 
   double boundary_distance() const {
-    double d = kInf;
+    double d2 = kInf;
     const std::size_t h = hull_.size(), m = q_.size();
     for (std::size_t k = 0; k < h; ++k) {
       for (std::size_t i = 0; i < m; ++i) {
-        d = std::min(d, point_segment_distance(hull_[k], q_[i], q_[(i + 1) % m]));
-        d = std::min(d, point_segment_distance(q_[i], hull_[k], hull_[(k + 1) % h]));
+        d2 = std::min(d2, point_segment_distance2(hull_[k], q_[i], q_[i + 1 < m ? i + 1 : 0]));
+        d2 = std::min(d2, point_segment_distance2(q_[i], hull_[k], hull_[k + 1 < h ? k + 1 : 0]));
       }
     }
-    return d;
+    return std::sqrt(d2);
   }
 
   const std::vector<Vec2d>& hull_;
@@ -317,6 +326,7 @@ private:
   std::vector<Vec2d> q_;     // placed boundary, proxy xy
   Vec2d anchor_{0, 0};
   double hull_size_ = 0;
+  std::vector<Vec2d> hull_normals_;  // outward normal of each hull edge (not unit), for convex_interval
   std::vector<double> vertex_dist_, edge_dist_;  // scratch of best_move
 };
 
