@@ -248,18 +248,34 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
   }
 
-  // Edges of the stitched mesh (undirected, unique) -> uniform Laplacian.
-  std::vector<std::uint64_t> edges;
-  edges.reserve(3 * stitched.triangles.size());
+  // Edges of the stitched mesh (undirected, unique, sorted by (min, max)) ->
+  // uniform Laplacian. A counting sort on the smaller end, then each vertex's
+  // few larger neighbours in place: std::sort of all the face edges was a
+  // tenth of this stage.
+  std::vector<int> lower_start(n + 1, 0);
   for (const Tri& t : stitched.triangles) {
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
       if (a < 0 || b < 0 || a >= n || b >= n || a == b) fail("the stitched scale has an invalid triangle");
-      edges.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b)));
+      ++lower_start[std::min(a, b) + 1];
     }
   }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  for (int i = 0; i < n; ++i) lower_start[i + 1] += lower_start[i];
+  std::vector<int> upper(lower_start[n]), cursor(lower_start.begin(), lower_start.end() - 1);
+  for (const Tri& t : stitched.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      upper[cursor[std::min(a, b)]++] = std::max(a, b);
+    }
+  std::vector<std::uint64_t> edges;
+  edges.reserve(upper.size());
+  for (int a = 0; a < n; ++a) {
+    const auto begin = upper.begin() + lower_start[a], end = upper.begin() + lower_start[a + 1];
+    std::sort(begin, end);
+    for (auto b = begin; b != end; ++b)
+      if (b == begin || *b != *(b - 1))
+        edges.push_back((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(*b));
+  }
 
   std::vector<int> degree(n, 0);
   std::vector<Eigen::Vector3d> delta(n, Eigen::Vector3d::Zero());  // L x0, L = D - A
