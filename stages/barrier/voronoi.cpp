@@ -219,15 +219,22 @@ IncrementalColoring::IncrementalColoring(const TriMesh& surface, const std::vect
   touches_.assign(nv, 0);
   lower_.assign(nv, 0.0);
   fallback_.assign(nv, 0);
+  // Every face's area normal once (a vertex's fan would compute each thrice).
+  const int nf = static_cast<int>(surface.n_faces());
+  std::vector<Vec3d> face_normal(nf);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 4096), [&](const tbb::blocked_range<int>& r) {
+    for (int f = r.begin(); f != r.end(); ++f)
+      if (!surface.status(FaceHandle(f)).deleted()) face_normal[f] = face_area_normal(surface, FaceHandle(f));
+  });
   for (auto f : surface.faces())
-    if (face_in_region[f.idx()]) area_ += 0.5 * face_area_normal(surface, f).norm();
+    if (face_in_region[f.idx()]) area_ += 0.5 * face_normal[f.idx()].norm();
   // Per vertex, once: whether it is coloured, and its normal for the guard.
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, 1024), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
       Vec3d n(0, 0, 0);
       for (auto f : surface.vf_range(VertexHandle(i))) {
         touches_[i] = touches_[i] || face_in_region[f.idx()];
-        n += face_area_normal(surface, f);
+        n += face_normal[f.idx()];
       }
       const double len = n.norm();
       guard_[i] = len > 0;
