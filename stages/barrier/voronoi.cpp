@@ -5,6 +5,7 @@
 #include "stages/barrier/voronoi.h"
 
 #include "engine/errors.h"
+#include "engine/mesh_builder.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -479,7 +480,10 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
     }
   });
 
-  // 4. The mesh: input vertices keep their ids, new ones follow.
+  // 4. The mesh: input vertices keep their ids, new ones follow. In one pass
+  //    over the half-edges (the same mesh add_face makes, without its serial
+  //    fan updates); add_face only to name the piece when that declines.
+  if (build_trimesh(points, tris, out.mesh)) return out;
   out.mesh.reserve(points.size(), points.size() + n_out, n_out);
   for (const auto& p : points) out.mesh.add_vertex(p);
   for (int i = 0; i < n_out; ++i) {
