@@ -11,7 +11,11 @@ target_link_libraries(scales_engine
   PRIVATE CGAL::CGAL yaml-cpp)
 scales_warnings(scales_engine)
 
-# Pictures of meshes (OSMesa, libpng): `scales render`.
+# Pictures of meshes (OSMesa, libpng): `scales render`. OSMesa's headers only:
+# render.cpp opens the library when it draws (dlopen), so that Mesa's LLVM is
+# not loaded at every start of `scales`.
 add_library(scales_render STATIC ${CMAKE_CURRENT_SOURCE_DIR}/render.cpp)
-target_link_libraries(scales_render PUBLIC scales_engine PRIVATE PkgConfig::OSMESA PNG::PNG TBB::tbb)
+target_include_directories(scales_render PRIVATE
+  $<TARGET_PROPERTY:PkgConfig::OSMESA,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(scales_render PUBLIC scales_engine PRIVATE PNG::PNG TBB::tbb ${CMAKE_DL_LIBS})
 scales_warnings(scales_render)

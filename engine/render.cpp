@@ -2,7 +2,8 @@
 // libpng. Fixed-function GL: the mesh goes to GL as flat vertex arrays (three
 // corners per triangle, so a face keeps its own colour and its creases), drawn
 // with glDrawArrays in chunks; the supersampled RGBA buffer is box-filtered to
-// the picture size. The GL and PNG headers stay in this file.
+// the picture size. The GL and PNG headers stay in this file; libOSMesa is
+// opened at the first picture (load_osmesa).
 
 #include "engine/render.h"
 
@@ -11,6 +12,7 @@
 #include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <png.h>
+#include <dlfcn.h>
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -21,10 +23,52 @@
 #include <csetjmp>
 #include <cstdlib>
 #include <limits>
+#include <mutex>
 #include <new>
+#include <string>
 
 namespace scales {
 namespace {
+
+// OSMesa is opened when the first picture is drawn, not linked: it brings in
+// Mesa's LLVM, whose loading cost every start of `scales` 60 ms (twice a run,
+// which re-executes itself for its allocator, engine/memory.h) for a command
+// most runs never use. Each GL and OSMesa entry point used here is looked up
+// once by name; these pointers shadow the headers' declarations in this file.
+#define SCALES_OSMESA_FUNCTIONS(X) \
+  X(OSMesaCreateContextExt) X(OSMesaMakeCurrent) X(OSMesaDestroyContext) X(OSMesaGetIntegerv) X(glClear) \
+  X(glClearColor) X(glColor3ub) X(glColorMaterial) X(glColorPointer) X(glDepthFunc) X(glDisable) \
+  X(glDisableClientState) X(glDrawArrays) X(glEnable) X(glEnableClientState) X(glFinish) X(glFrustum) \
+  X(glGetError) X(glLightModelfv) X(glLightModeli) X(glLightfv) X(glLineWidth) X(glLoadIdentity) \
+  X(glLoadMatrixd) X(glMaterialfv) X(glMatrixMode) X(glNormalPointer) X(glPolygonMode) X(glPolygonOffset) \
+  X(glShadeModel) X(glVertexPointer) X(glViewport)
+#define SCALES_DECLARE_POINTER(name) decltype(&::name) name = nullptr;
+SCALES_OSMESA_FUNCTIONS(SCALES_DECLARE_POINTER)
+#undef SCALES_DECLARE_POINTER
+
+//! Opens libOSMesa and fills the pointers, once. \throw InternalError naming
+//! what is missing.
+void load_osmesa() {
+  static std::once_flag once;
+  static std::string error;
+  std::call_once(once, [] {
+    void* library = ::dlopen("libOSMesa.so.8", RTLD_NOW | RTLD_LOCAL);
+    if (!library) library = ::dlopen("libOSMesa.so", RTLD_NOW | RTLD_LOCAL);
+    if (!library) {
+      const char* why = ::dlerror();
+      error = why ? why : "libOSMesa.so.8 not found";
+      return;
+    }
+#define SCALES_LOAD_POINTER(name)                                            \
+  name = reinterpret_cast<decltype(name)>(::dlsym(library, #name));           \
+  if (!name && error.empty()) error = std::string("it has no ") + #name;
+    SCALES_OSMESA_FUNCTIONS(SCALES_LOAD_POINTER)
+#undef SCALES_LOAD_POINTER
+  });
+  if (!error.empty())
+    throw InternalError("OSMesa: cannot load Mesa's off-screen OpenGL library (" + error +
+                        "; install libosmesa6)");
+}
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kFrameFill = 0.95;  //!< share of the picture the framed mesh spans at zoom 1
@@ -167,6 +211,7 @@ CornerArrays corner_arrays(const TriMesh& mesh, const std::vector<Rgb8>& colors,
 class OffscreenContext {
 public:
   OffscreenContext() {
+    load_osmesa();
     // Mesa 22's OSMesa crashes inside OSMesaCreateContextExt when GALLIUM_DRIVER
     // names a driver it cannot load; refuse with a message instead.
     if (const char* driver = std::getenv("GALLIUM_DRIVER");
