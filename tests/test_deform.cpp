@@ -196,6 +196,36 @@ TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
   EXPECT_GT(low, -0.02);  // the skirt hugs the (polygonal) sphere
 }
 
+TEST(Deform, PointOrderDoesNotChangeTheScale) {
+  // The solver factors a banded system in its own order and a scattered one
+  // with AMD's; either way the scale is the same up to rounding. Here the
+  // synthetic scale's rings (banded) against the same scale with every point
+  // after ring 1 in a scrambled order.
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = cap_case(4, 0.1);
+  const Deformed d = run(c, p);
+  const int n = static_cast<int>(d.stitched.points.size());
+  const int nb = static_cast<int>(c.region.boundary.size());
+  std::vector<int> to(n);  // old point -> new point
+  for (int i = 0; i < n; ++i) to[i] = i;
+  for (int i = nb; i < n; ++i) std::swap(to[i], to[nb + (i * 7919) % (n - nb)]);
+  ScaleMesh scrambled = d.stitched;
+  for (int i = 0; i < n; ++i) scrambled.points[to[i]] = d.stitched.points[i];
+  for (Tri& t : scrambled.triangles)
+    for (int& v : t) v = to[v];
+  for (int& v : scrambled.ring2) v = to[v];
+  for (int& v : scrambled.boundary) v = to[v];
+  for (DeformParams::Energy energy : {DeformParams::Energy::membrane, DeformParams::Energy::least_squares}) {
+    DeformParams params;
+    params.energy = energy;
+    const ScalePatch a = deform(d.stitched, d.flat, d.fit.similarity, p, params);
+    const ScalePatch b = deform(scrambled, d.flat, d.fit.similarity, p, params);
+    double err = 0;
+    for (int i = 0; i < n; ++i) err = std::max(err, (a.points[i] - b.points[to[i]]).norm());
+    EXPECT_LT(err, 1e-9);
+  }
+}
+
 TEST(Deform, RotationRoundsKeepTheConstraints) {
   const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
   const RegionCase c = cap_case(6, 0.1);
