@@ -328,7 +328,7 @@ void regions_stage(RunState& state) {
   // The CVT's last colouring is the colouring of the final sites.
   RestrictedVoronoi rvd = subdivide_by_coloring(state.surface, state.growth_faces, state.coloring, state.sites, config.alpha);
   const int split_edges = rvd.split_edges, centre_vertices = rvd.centre_vertices;
-  RegionsResult result = extract_regions(std::move(rvd), state.sites);
+  RegionsResult result = extract_regions(rvd, state.sites);
   state.regions = std::move(result.regions);
   const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;
   spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.regions.size(),

@@ -112,18 +112,10 @@ TEST(Regions, SphereRegionsAreDisksWithCounterClockwiseLoops) {
     EXPECT_EQ(dropped, r.empty_dropped);
     EXPECT_GT(dropped, 10);  // the sites below z = -0.6 have no growth faces
 
-    // Moving the subdivided surface in gives the same regions and surface.
-    RestrictedVoronoi moved = rvd;
-    const RegionsResult m = extract_regions(std::move(moved), sites);
-    EXPECT_EQ(m.regions.face_region, r.regions.face_region);
-    ASSERT_EQ(m.regions.regions.size(), r.regions.regions.size());
-    for (std::size_t i = 0; i < r.regions.regions.size(); ++i) {
-      EXPECT_EQ(m.regions.regions[i].faces, r.regions.regions[i].faces);
-      EXPECT_EQ(m.regions.regions[i].boundary, r.regions.regions[i].boundary);
-    }
-    ASSERT_EQ(m.regions.surface.n_faces(), rvd.mesh.n_faces());
-    ASSERT_EQ(m.regions.surface.n_vertices(), rvd.mesh.n_vertices());
-    for (auto v : rvd.mesh.vertices()) ASSERT_EQ(m.regions.surface.point(v), rvd.mesh.point(v));
+    // The regions' surface is the subdivided surface.
+    ASSERT_EQ(r.regions.surface.n_faces(), rvd.mesh.n_faces());
+    ASSERT_EQ(r.regions.surface.n_vertices(), rvd.mesh.n_vertices());
+    for (auto v : rvd.mesh.vertices()) ASSERT_EQ(r.regions.surface.point(v), rvd.mesh.point(v));
   }
 }
 

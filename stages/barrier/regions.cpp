@@ -433,10 +433,4 @@ RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Si
   return out;
 }
 
-RegionsResult extract_regions(RestrictedVoronoi&& rvd, const std::vector<Site>& sites) {
-  RegionsResult out = extract(rvd, sites);
-  out.regions.surface = std::move(rvd.mesh);
-  return out;
-}
-
 }  // namespace scales

@@ -42,10 +42,9 @@ struct RegionsResult {
 //! \pre rvd.face_region has one entry per face, each -1 or a site id.
 //! \throw InvalidInput when sizes or ids disagree; InternalError when a region
 //! cannot be made a disk.
+//! The result's surface is a copy of rvd.mesh: OpenMesh meshes have no move
+//! operations (their virtual destructors suppress them), so std::move of one
+//! copies it too.
 RegionsResult extract_regions(const RestrictedVoronoi& rvd, const std::vector<Site>& sites);
-
-//! The same, moving rvd.mesh into the result instead of copying it (the
-//! refined surface: half a million faces on the fish).
-RegionsResult extract_regions(RestrictedVoronoi&& rvd, const std::vector<Site>& sites);
 
 }  // namespace scales
