@@ -795,7 +795,7 @@ private:
 
   void parse_proxies(const YAML::Node& node, ProxiesSpec& proxies) const {
     expect_map(node, "proxies");
-    check_keys(node, "proxies", {"lateral", "other", "safety_height", "fit_iterations", "stitch_shrink"});
+    check_keys(node, "proxies", {"lateral", "other", "safety_height", "fit_iterations", "stitch_shrink", "rotate_deg"});
     if (const auto lateral = find(node, "lateral")) parse_proxy(*lateral, "proxies.lateral", proxies.lateral);
     if (const auto other = find(node, "other")) parse_proxy(*other, "proxies.other", proxies.other);
     proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height,
@@ -804,6 +804,8 @@ private:
                                         std::numeric_limits<int>::max());
     proxies.stitch_shrink = number_in(node, "proxies", "stitch_shrink", proxies.stitch_shrink,
                                       [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
+    proxies.rotate_deg = number_in(node, "proxies", "rotate_deg", proxies.rotate_deg,
+                                   [](double v) { return v >= -360 && v <= 360; }, "must be in [-360, 360]");
   }
 
   void parse_output(const YAML::Node& node, OutputSpec& output) const {

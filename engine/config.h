@@ -74,6 +74,10 @@ struct ProxiesSpec {
   double safety_height = 0.05;  //!< faces with a vertex above this z are unsafe to cut (4.1)
   int fit_iterations = 20;      //!< scale-and-move rounds of the fit (4.1)
   double stitch_shrink = 0.97;  //!< the stitch ring is (1 - this) x the region radius wide, where there is room
+  //! Degrees every proxy turns about its z axis (counter-clockwise seen from
+  //! +z) before it is placed: 0 puts the proxy's +x along o_x and +y along
+  //! o_y (across the lateral line), 90 its +y along o_x.
+  double rotate_deg = 0;
 };
 
 struct FieldSpec {

@@ -20,6 +20,7 @@
 #include "engine/errors.h"
 #include "engine/mesh_io.h"
 #include "engine/ring_zip.h"
+#include "engine/validation.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_mesh_face_base_2.h>
@@ -624,6 +625,27 @@ int count_components(const TriMesh& mesh) {
 
 }  // namespace
 
+Proxy make_lofted_proxy(const std::string& name, const std::vector<RaisedPart>& parts, double half_width) {
+  auto make = [&](const SkirtLayout& layout) {
+    std::vector<Hole> holes;
+    for (const RaisedPart& part : parts) {
+      const auto surface = part.surface;
+      holes.push_back({[surface](double a) {
+                         const Vec3d p = surface(0.0, a);
+                         return Vec2d(p[0], p[1]);
+                       },
+                       part.inside});
+    }
+    Soup soup;
+    const auto rims = skirt(soup, holes, flat, layout);
+    for (std::size_t k = 0; k < parts.size(); ++k) loft(soup, parts[k].surface, rims[k], nullptr);
+    return finish(name, soup, 0);
+  };
+  SkirtLayout layout = footprint_for(make(SkirtLayout{half_width, {}}).mesh);
+  layout.half_width = half_width;
+  return make(layout);
+}
+
 const std::vector<std::string>& builtin_proxy_names() {
   static const std::vector<std::string> names = {"plate", "spike", "four_prong", "ring", "spine_long",
                                                  "spine_serrated"};
@@ -707,6 +729,13 @@ void check_proxy(const Proxy& proxy, double safety_height, const std::string& wh
          "side, flip the faces");
   }
 
+  // A proxy that intersects itself makes every scale intersect itself.
+  const auto crossing = validate_mesh(mesh, true).self_intersections;
+  if (crossing > 0) {
+    fail("intersects itself (" + std::to_string(crossing) +
+         " pairs of faces cross): every scale made from it would too; fix the model");
+  }
+
   double lowest = std::numeric_limits<double>::infinity();
   for (auto f : mesh.faces()) {
     double top = -std::numeric_limits<double>::infinity();
@@ -718,6 +747,14 @@ void check_proxy(const Proxy& proxy, double safety_height, const std::string& wh
   s << "has no safe face: every face has a vertex above the safety height " << safety_height
     << " (the lowest face reaches z = " << lowest << "); the skirt at z = 0 must be wider";
   fail(s.str());
+}
+
+void rotate_proxy(Proxy& proxy, double degrees) {
+  const double a = degrees * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  for (auto v : proxy.mesh.vertices()) {
+    const Vec3d p = proxy.mesh.point(v);
+    proxy.mesh.set_point(v, Vec3d(c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]));
+  }
 }
 
 Proxy load_proxy(const std::filesystem::path& file, double safety_height) {

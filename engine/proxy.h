@@ -6,6 +6,7 @@
 #include "engine/mesh.h"
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,26 @@ const std::vector<std::string>& builtin_proxy_names();
 
 //! Builds a built-in proxy. \throw ConfigError on an unknown name.
 Proxy make_builtin_proxy(const std::string& name);
+
+//! A raised part of make_lofted_proxy: a surface P(t, angle), t in [0, 1],
+//! angle in [0, 2 pi): P(0, .) is the closed rim where it leaves the skirt
+//! (z = 0, CCW in xy), P(1, .) its apex; `inside` is a point within the rim.
+struct RaisedPart {
+  std::function<Vec3d(double t, double angle)> surface;
+  Vec2d inside{0, 0};
+};
+
+//! A proxy built the way the built-ins are: a flat skirt over the square
+//! [-half_width, half_width]^2 with a hole per raised part (CGAL's Delaunay
+//! refinement, graded from the raised part outward), each part lofted from its
+//! hole's rim to its apex. The surface need not be a height field (overhangs,
+//! parts bending back over the skirt). Planar UVs as for the built-ins.
+//! 	hrow InternalError when the surface cannot be stitched into a manifold.
+Proxy make_lofted_proxy(const std::string& name, const std::vector<RaisedPart>& parts, double half_width);
+
+//! Turns the proxy about its z axis by `degrees` (counter-clockwise seen
+//! from +z); its UVs stay with its corners.
+void rotate_proxy(Proxy& proxy, double degrees);
 
 //! Reads a user's proxy file and checks it (see check_proxy).
 //! \throw MissingFile, InvalidInput naming the file and what is wrong.

@@ -24,16 +24,27 @@ struct PreparedProxy {
   std::vector<Vec3d> points;               //!< proxy coordinates (raised part on +z)
   std::vector<Tri> triangles;              //!< CCW seen from +z
   std::vector<std::array<Vec2d, 3>> face_uv;  //!< per triangle corner; empty when the proxy has none
-  std::vector<char> face_safe;             //!< 1: no vertex above the safety height (may be cut)
+  //! 1: may be cut: no vertex above the safety height, CCW seen from +z and
+  //! nothing of the proxy below it (the ground layer, under any overhang)
+  std::vector<char> face_safe;
+  //! 1: nothing of the proxy lies below the face (it faces up): the ground
+  //! layer, whose projection to the xy-plane is one to one
+  std::vector<char> face_ground;
+  //! Per point: 1 when another part of the proxy lies below it (an overhang:
+  //! a roof tile's underside, a horn bent over the skirt)
+  std::vector<char> point_over;
+  bool has_overhang = false;               //!< some point is over another part
   std::vector<std::array<Vec2d, 2>> safety_boundary;  //!< xy segments bounding the unsafe part
   Vec2d safety_centroid{0, 0};             //!< area centroid of the unsafe (protruding) part in xy
   Vec2d bbox_min{0, 0}, bbox_max{0, 0};    //!< xy bounding box of the proxy
-  //! Convex hull (CCW, xy) of every vertex of an unsafe face: what a fitted
-  //! boundary must enclose so that nothing protruding is cut (4.1).
+  //! Convex hull (CCW, xy) of every vertex of a face that may not be cut:
+  //! what a fitted boundary must enclose so that nothing protruding is cut
+  //! (4.1) and every overhang lies over this scale's own skirt.
   std::vector<Vec2d> safety_hull;
   //! The proxy's outer boundary loop in xy (CCW): the footprint a fitted
   //! boundary must stay inside so that the cut does not fall off the proxy.
   std::vector<Vec2d> outline;
+  std::vector<int> outline_vertices;       //!< the outline's vertices (indices into points)
   //! Per triangle and edge k (corner k -> corner k+1): the triangle across
   //! that edge, -1 on the proxy's boundary (see compute_face_neighbors). The
   //! cut walks the proxy with it; it computes it itself when this is empty.
@@ -75,6 +86,9 @@ struct ScaleMesh {
   std::vector<Vec3d> points;               //!< proxy coordinates
   std::vector<Tri> triangles;              //!< CCW seen from +z
   std::vector<int> source_face;            //!< per triangle: proxy face it came from, -1 for ring faces
+  //! Per point: the proxy's point_over (0 for points the cut or stitch made);
+  //! empty when the proxy has no overhang
+  std::vector<char> point_over;
   std::vector<std::array<Vec2d, 3>> face_uv;  //!< per triangle corner; empty when the proxy has none
   std::vector<int> boundary;               //!< the outer boundary loop, CCW seen from +z
   //! Per entry of `boundary`: index into FlatRegion::boundary of the region

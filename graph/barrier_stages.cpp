@@ -18,11 +18,18 @@
 #include "stages/barrier/sizing.h"
 #include "stages/barrier/spawn.h"
 #include "stages/barrier/voronoi.h"
+#include "stages/region/fit.h"
+#include "stages/region/pad_proxy.h"
+#include "stages/region/region_error.h"
 #include "stages/region/prepare_proxy.h"
 
 #include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <numeric>
 
 namespace scales {
 
@@ -136,6 +143,82 @@ FieldParams field_params(const Config& config, int iterations) {
   return params;
 }
 
+//! Pads each proxy's skirt to what the fit of its most demanding region
+//! needs (paper 4.1; see pad_proxy.h), once, before the region phase. The
+//! regions are taken in decreasing order of their reach bound
+//! (fit_reach_bound), a batch at a time, fitted on their projected boundary
+//! without the footprint check, until the next bound is within the farthest
+//! placed vertex found or the footprint: the result is the largest reach of
+//! all, whatever the order and the thread count. The skirt is padded to it
+//! plus 2 % (flatten may place a boundary a little differently). The reach
+//! is capped at kMaxReach safety-hull radii: a region beyond it fails at the
+//! fit with a message saying so.
+constexpr double kMaxReach = 64.0;
+
+Json pad_proxies(RunState& state) {
+  const std::vector<Region>& regions = state.regions.regions;
+  FitParams fit_params;
+  fit_params.iterations = state.config.proxies.fit_iterations;
+  fit_params.check_footprint = false;
+  Json padding = Json::array();
+  for (PreparedProxy& proxy : state.proxies) {
+    const double hull_radius = safety_hull_radius(proxy), clearance = footprint_clearance(proxy);
+    std::vector<std::pair<double, int>> bounds;  // (bound, region), largest first
+    for (const Region& region : regions) {
+      if (static_cast<int>(region.proxy) == proxy.id) bounds.emplace_back(0.0, region.id);
+    }
+    tbb::parallel_for(std::size_t(0), bounds.size(), [&](std::size_t i) {
+      bounds[i].first = hull_radius * fit_reach_bound(projected_boundary(state.regions.surface, regions[bounds[i].second]));
+    });
+    std::sort(bounds.begin(), bounds.end(), std::greater<>());
+    auto placed_reach = [&](int r) {
+      FlatRegion flat;
+      flat.region_id = r;
+      flat.uv = projected_boundary(state.regions.surface, regions[r]);
+      flat.boundary.resize(flat.uv.size());
+      std::iota(flat.boundary.begin(), flat.boundary.end(), 0);
+      double reach = 0;
+      try {
+        const Similarity2 placed = fit(proxy, flat, fit_params).similarity;
+        for (const Vec2d& p : flat.uv) reach = std::max(reach, (placed.apply(p) - proxy.safety_centroid).norm());
+      } catch (const RegionError&) {
+        // A boundary the fit cannot place: the region phase says why.
+      }
+      return reach;
+    };
+    constexpr std::size_t kBatch = 64;
+    double reach = 0;
+    std::size_t measured = 0;
+    while (measured < bounds.size() && bounds[measured].first > std::max(reach, clearance)) {
+      const std::size_t end = std::min(bounds.size(), measured + kBatch);
+      reach = tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(measured, end), reach,
+          [&](const tbb::blocked_range<std::size_t>& range, double acc) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) acc = std::max(acc, placed_reach(bounds[i].second));
+            return acc;
+          },
+          [](double x, double y) { return std::max(x, y); });
+      measured = end;
+    }
+    const double needed = std::min(1.02 * reach, kMaxReach * hull_radius);
+    const PadResult pad = pad_proxy(proxy, needed);
+    if (pad.padded) {
+      spdlog::info("proxy '{}': skirt padded from clearance {:.3g} to radius {:.3g} ({} flat triangles added)",
+                   proxy.name, clearance, pad.radius, pad.added_triangles);
+    }
+    padding.push(Json::object()
+                     .set("id", proxy.id)
+                     .set("name", proxy.name)
+                     .set("clearance", clearance)
+                     .set("regions_measured", measured)
+                     .set("needed_radius", needed)
+                     .set("padded", pad.padded)
+                     .set("radius", pad.radius)
+                     .set("added_triangles", pad.added_triangles));
+  }
+  return padding;
+}
+
 }  // namespace
 
 void load_stage(RunState& state) {
@@ -155,8 +238,12 @@ void load_stage(RunState& state) {
   state.report.set("input", topology_json(state.input_topology));
 
   const double safety = config.proxies.safety_height;
-  const Proxy lateral = load_role_proxy(config.proxies.lateral, safety, "proxies.lateral");
-  const Proxy other = load_role_proxy(config.proxies.other, safety, "proxies.other");
+  Proxy lateral = load_role_proxy(config.proxies.lateral, safety, "proxies.lateral");
+  Proxy other = load_role_proxy(config.proxies.other, safety, "proxies.other");
+  if (config.proxies.rotate_deg != 0) {
+    rotate_proxy(lateral, config.proxies.rotate_deg);
+    rotate_proxy(other, config.proxies.rotate_deg);
+  }
   state.proxies.clear();
   state.proxies.push_back(prepare_proxy(lateral, static_cast<int>(ProxyRole::lateral), safety));
   state.proxies.push_back(prepare_proxy(other, static_cast<int>(ProxyRole::other), safety));
@@ -345,6 +432,7 @@ void regions_stage(RunState& state) {
                                   .set("repaired_handles", result.bad_euler)
                                   .set("faces_reassigned", result.faces_reassigned)
                                   .set("empty_sites_dropped", result.empty_dropped));
+  state.report.set("proxy_padding", pad_proxies(state));
 }
 
 void release_barrier_data(RunState& state) {

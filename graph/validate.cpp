@@ -4,6 +4,7 @@
 // lateral-line files read, and both proxies load and pass their checks.
 
 #include "graph/pipeline.h"
+#include "stages/region/prepare_proxy.h"
 
 #include "engine/builtin_shapes.h"
 #include "engine/errors.h"
@@ -41,7 +42,14 @@ void check_proxy_spec(const ProxySpec& spec, double safety_height, const std::st
     const Proxy proxy = make_builtin_proxy(spec.builtin);
     check_proxy(proxy, safety_height, key + " (" + spec.source + ")");
   } else {
-    load_proxy(spec.path, safety_height);  // reads and checks
+    // Reads and checks it, then prepares it as the run will: the safe faces
+    // are the ones facing up with nothing of the proxy below them.
+    const Proxy proxy = load_proxy(spec.path, safety_height);
+    try {
+      prepare_proxy(proxy, 0, safety_height);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(spec.path.string() + ": " + e.what());
+    }
   }
 }
 

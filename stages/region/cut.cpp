@@ -466,6 +466,7 @@ private:
     out.source_face.reserve(nt);
     if (uv) out.face_uv.reserve(nt);
     const int n_proxy = static_cast<int>(proxy_.triangles.size());
+    const int n_points = static_cast<int>(proxy_.points.size());
     for (int t = 0; t < nt; ++t) {
       if (!w_.inside[t]) continue;
       Tri g{};
@@ -474,6 +475,7 @@ private:
         if (w_.remap[v] < 0) {
           w_.remap[v] = static_cast<int>(out.points.size());
           out.points.emplace_back(P(v)[0], P(v)[1], w_.z[v]);
+          if (proxy_.has_overhang) out.point_over.push_back(v < n_points ? proxy_.point_over[v] : 0);
         }
         g[k] = w_.remap[v];
       }

@@ -231,6 +231,86 @@ private:
   Eigen::SimplicialLDLT<SpMat> amd_ldlt_;
 };
 
+//! Overhangs (a roof tile's underside over its skirt, a horn bent over it):
+//! under and over an overhang the layers must move together to keep their
+//! order. The correction x - x0 of the ground layer (the Laplacian's, on the
+//! skin alone) is fitted by a quadratic in proxy xy over the overhang's box
+//! (the box of its points, 10 % larger), and every point in that box that no
+//! ring holds, skin and overhang alike, moves by it: a smooth shear, which
+//! keeps any two points of one vertical line in order. The ground's own
+//! piecewise-linear correction bends at its edges (most near the pinned
+//! rings), and a thin overhang over several of its triangles would fold.
+//! Too few skin points in the box (< 12): the correction of the ground
+//! triangle below each overhang point instead.
+void follow_ground(const ScaleMesh& stitched, const PreparedProxy& proxy, const std::vector<char>& fixed,
+                   const std::vector<Eigen::Vector3d>& x0, std::vector<Eigen::Vector3d>& x) {
+  const std::size_t n = stitched.points.size();
+  std::vector<Eigen::Vector3d> h(n);
+  for (std::size_t i = 0; i < n; ++i) h[i] = x[i] - x0[i];
+  std::vector<int> ground;
+  std::vector<char> on_ground(n, 0);
+  for (std::size_t t = 0; t < stitched.triangles.size(); ++t) {
+    const int s = stitched.source_face[t];
+    if (s >= 0 && !proxy.face_ground[s]) continue;
+    ground.push_back(static_cast<int>(t));
+    for (int v : stitched.triangles[t]) on_ground[v] = 1;
+  }
+  if (ground.empty()) return;
+  auto xy = [&](std::size_t v) { return Vec2d(stitched.points[v][0], stitched.points[v][1]); };
+  Vec2d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!stitched.point_over[v]) continue;
+    lo.minimize(xy(v));
+    hi.maximize(xy(v));
+  }
+  const Vec2d pad = 0.1 * (hi - lo);
+  lo -= pad;
+  hi += pad;
+  auto in_box = [&](const Vec2d& p) { return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1]; };
+  auto basis = [](const Vec2d& p) {
+    Eigen::Matrix<double, 6, 1> b;
+    b << 1, p[0], p[1], p[0] * p[0], p[0] * p[1], p[1] * p[1];
+    return b;
+  };
+  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 3> atb = Eigen::Matrix<double, 6, 3>::Zero();
+  int samples = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!on_ground[v] || stitched.point_over[v] || !in_box(xy(v))) continue;
+    const auto b = basis(xy(v));
+    ata += b * b.transpose();
+    atb += b * h[v].transpose();
+    ++samples;
+  }
+  if (samples >= 12) {
+    const Eigen::Matrix<double, 6, 3> quadratic = ata.ldlt().solve(atb);
+    if (quadratic.allFinite()) {
+      for (std::size_t v = 0; v < n; ++v) {
+        if (!fixed[v] || stitched.point_over[v]) {
+          if (in_box(xy(v))) x[v] = x0[v] + quadratic.transpose() * basis(xy(v));
+        }
+      }
+      return;
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!stitched.point_over[v]) continue;
+    const Vec2d p = xy(v);
+    double best = std::numeric_limits<double>::infinity();
+    Vec3d best_l(1, 0, 0);
+    int best_t = ground[0];
+    for (const int t : ground) {
+      const Tri& f = stitched.triangles[t];
+      Vec3d l;
+      const double d = closest_barycentric(p, xy(f[0]), xy(f[1]), xy(f[2]), l);
+      if (d < best) best = d, best_l = l, best_t = t;
+      if (d == 0) break;
+    }
+    const Tri& f = stitched.triangles[best_t];
+    x[v] = x0[v] + best_l[0] * h[f[0]] + best_l[1] * h[f[1]] + best_l[2] * h[f[2]];
+  }
+}
+
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
@@ -286,6 +366,19 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
   }
 
+  // Overhangs: the Laplacian runs on the layer below them alone (see
+  // follow_ground), so that a raised part lying over the skin does not bend
+  // the skin under it; they are placed after the solve.
+  const bool layered = stitched.point_over.size() == static_cast<std::size_t>(n) && !proxy.face_ground.empty() &&
+                       std::count(stitched.point_over.begin(), stitched.point_over.end(), 1) > 0;
+  auto in_laplacian = [&](int a, int b) { return !layered || (!stitched.point_over[a] && !stitched.point_over[b]); };
+  const std::vector<char> ring_fixed = fixed;  // ring 1 and ring 2 only
+  if (layered) {
+    for (int i = 0; i < n; ++i) {
+      if (stitched.point_over[i] && !fixed[i]) fixed[i] = 1, x[i] = x0[i];
+    }
+  }
+
   // Edges of the stitched mesh (undirected, unique, sorted by (min, max)) ->
   // uniform Laplacian. A counting sort on the smaller end, then each vertex's
   // few larger neighbours in place: std::sort of all the face edges was a
@@ -295,7 +388,7 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
       if (a < 0 || b < 0 || a >= n || b >= n || a == b) fail("the stitched scale has an invalid triangle");
-      ++lower_start[std::min(a, b) + 1];
+      if (in_laplacian(a, b)) ++lower_start[std::min(a, b) + 1];
     }
   }
   for (int i = 0; i < n; ++i) lower_start[i + 1] += lower_start[i];
@@ -303,7 +396,7 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   for (const Tri& t : stitched.triangles)
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      upper[cursor[std::min(a, b)]++] = std::max(a, b);
+      if (in_laplacian(a, b)) upper[cursor[std::min(a, b)]++] = std::max(a, b);
     }
   std::vector<std::uint64_t> edges;
   edges.reserve(upper.size());
@@ -366,7 +459,11 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   patch.region_id = region.region_id;
   patch.proxy_id = static_cast<std::uint8_t>(proxy.id);
   {
-    const long chi = static_cast<long>(n) - static_cast<long>(edges.size()) + static_cast<long>(stitched.triangles.size());
+    // With overhangs some edges are not in the Laplacian: count them from the
+    // faces (each interior edge twice, the nb edges of ring 1 once).
+    const long n_edges = layered ? (3 * static_cast<long>(stitched.triangles.size()) + nb) / 2
+                                 : static_cast<long>(edges.size());
+    const long chi = static_cast<long>(n) - n_edges + static_cast<long>(stitched.triangles.size());
     patch.genus = static_cast<int>((1 - chi) / 2);  // one boundary loop
   }
 
@@ -453,6 +550,8 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
       solve(rotated);
     }
   }
+
+  if (layered) follow_ground(stitched, proxy, ring_fixed, x0, x);
 
   patch.points.resize(n);
   patch.global_id.assign(n, -1);

@@ -134,7 +134,7 @@ public:
       if (++grow > 60) fail("the boundary cannot be scaled to enclose the proxy's raised part");
       s *= 1.05;
     }
-    if (!inside_footprint(proxy.outline)) {
+    if (params_.check_footprint && !inside_footprint(proxy.outline)) {
       fail("the boundary scaled by " + std::to_string(s) +
            " to enclose the proxy's raised part leaves the proxy's footprint (the cut would fall off the proxy)");
     }

@@ -13,6 +13,8 @@ struct FitParams {
   double tolerance = 1e-4;  //!< stop when a move and the scale change are below this (relative)
   double margin = 0.01;     //!< the final scale is enlarged by this fraction: the cut keeps clear of
                             //!< the safety region instead of grazing it
+  bool check_footprint = true;  //!< false: no failure when the boundary leaves the proxy's footprint
+                                //!< (to measure how far a region reaches before the skirt is padded)
 };
 
 struct FitResult {

@@ -161,6 +161,10 @@ ScaleMesh stitch(const ScaleMesh& cut, const FlatRegion& region, const Similarit
   out.points.reserve(n + cut.points.size());
   for (int i = 0; i < n; ++i) out.points.emplace_back(corner[i].b[0], corner[i].b[1], 0.0);
   out.points.insert(out.points.end(), cut.points.begin(), cut.points.end());
+  if (!cut.point_over.empty()) {
+    out.point_over.assign(n, 0);
+    out.point_over.insert(out.point_over.end(), cut.point_over.begin(), cut.point_over.end());
+  }
   out.triangles.reserve(cut.triangles.size() + ring_faces);
   out.source_face.reserve(cut.triangles.size() + ring_faces);
   out.source_face.assign(cut.source_face.begin(), cut.source_face.end());
