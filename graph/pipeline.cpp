@@ -8,6 +8,7 @@
 #include "engine/mesh_io.h"
 #include "engine/subdivision.h"
 #include "engine/validation.h"
+#include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
 #include "graph/interrupt.h"
 #include "graph/resolve_intersections.h"
@@ -130,13 +131,25 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     auto assemble_start = Clock::now();
     AssembledMesh out = assembler->assemble();
     const std::vector<RegionFailure> failures = assembler->failures();
-    for (const RegionFailure& f : failures)
-      spdlog::warn("region {} fell back to its surface patch: {}: {}", f.region_id, f.stage, f.reason);
+    for (const RegionFailure& f : failures) {
+      spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
+                   classify_failure(f).fix);
+    }
     state.timings.set("assemble", seconds_since(assemble_start));
     const int n_regions = static_cast<int>(state.regions.regions.size());
+    std::vector<char> lateral(n_regions, 0);
+    for (int r = 0; r < n_regions; ++r) lateral[r] = state.regions.regions[r].proxy == ProxyRole::lateral;
+    const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
     Json failure_list = Json::array();
-    for (const RegionFailure& f : failures)
-      failure_list.push(Json::object().set("region", f.region_id).set("stage", f.stage).set("reason", f.reason));
+    for (const RegionFailure& f : failures) {
+      const FailureCause cause = classify_failure(f);
+      failure_list.push(Json::object()
+                            .set("region", f.region_id)
+                            .set("stage", f.stage)
+                            .set("reason", f.reason)
+                            .set("cause", cause.cause)
+                            .set("fix", cause.fix));
+    }
     Json steps = Json::object();
     const char* names[] = {"flatten", "fit", "cut", "stitch", "deform"};
     for (size_t s = 0; s < figures.step_seconds.size(); ++s) steps.set(names[s], figures.step_seconds[s]);
@@ -145,22 +158,19 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                              .set("placed", out.scales_placed)
                              .set("failed", out.scales_failed)
                              .set("failed_by_resolve", resolved.flattened)
+                             .set("bare", bare.json())
                              .set("genus_added", out.genus_added)
                              .set("fallback_flattenings", figures.fallback_flattenings)
                              .set("region_phase_seconds", figures.seconds)
                              .set("scales_per_second", figures.seconds > 0 ? n_regions / figures.seconds : 0.0)
                              .set("step_cpu_seconds", std::move(steps))
                              .set("failures", std::move(failure_list)));
-    spdlog::info("scales: {} placed, {} failed, region phase {:.3f} s", out.scales_placed, out.scales_failed,
-                 figures.seconds);
-    // Scales the resolution took back are its decision, not synthesis failures.
-    if (n_regions > 0 && out.scales_failed - resolved.flattened > config.max_failed_fraction * n_regions) {
-      const std::string error = std::to_string(out.scales_failed - resolved.flattened) + " of " +
-                                std::to_string(n_regions) +
-                                " regions failed, more than max_failed_fraction = " +
-                                std::to_string(config.max_failed_fraction) + "; no output written";
-      finish_report("failed", error);
-      throw InternalError(error);
+    spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures.seconds);
+    // Every bare region counts, whatever the stage that left it bare.
+    const std::string budget = failure_budget_error(bare, config.max_failed_fraction, options.strict);
+    if (!budget.empty()) {
+      finish_report("failed", budget);
+      throw InternalError(budget);
     }
 
     throw_if_interrupted("validation");

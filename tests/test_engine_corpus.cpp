@@ -26,10 +26,15 @@ struct CorpusCase {
   Config config;
 };
 
+//! Every bare region counts against the budget, the ones the resolution of
+//! intersections took back included: at these reduced sizes the detailed
+//! meshes lose more than the default 5 % (fertility at gamma 16: 10 of 189).
+const std::string kBudget = "max_failed_fraction: 0.1\n";
+
 //! A config on one of configs/meshes with a lateral line through surface points.
 Config mesh_config(const std::string& mesh, const std::string& polyline, double gamma) {
   return test::config_from_yaml("mesh: configs/meshes/" + mesh + "\nlateral_line:\n  polyline: " + polyline +
-                                "\nscales: {gamma: " + std::to_string(gamma) + "}\n");
+                                "\nscales: {gamma: " + std::to_string(gamma) + "}\n" + kBudget);
 }
 
 const CorpusCase& corpus_case(const std::string& name) {
@@ -38,7 +43,7 @@ const CorpusCase& corpus_case(const std::string& name) {
     // configs/fish.yaml as shipped (growth region = the painted body) at gamma 4
     // instead of 1.14: ~300 scales instead of ~3,300.
     c["fish"] = {"fish", load_config(test::source_path("configs/fish.yaml"),
-                                     {"scales.gamma=4"})};
+                                     {"scales.gamma=4", "max_failed_fraction=0.1"})};
     c["spot"] = {"spot", mesh_config("spot.obj",
                                      "[[0.348799, -0.334989, -0.0832331], [0.3, 0.0, -0.1], [0.209701, 0.569968, -0.0807895]]",
                                      0.16)};
@@ -89,13 +94,17 @@ TEST_P(EngineCorpus, OutputIsSoundAgainstTheInput) {
   EXPECT_LE(regions, 600);
 }
 
-TEST_P(EngineCorpus, DefaultFailureBudget) {
+TEST_P(EngineCorpus, FailureBudget) {
   const auto& scales = corpus_run(GetParam()).run.report["scales"];
-  // The budget counts synthesis failures; the scales that the resolution of
-  // intersections took back to the surface are its decision (configs/README.md,
-  // resolve), bounded separately (fertility at gamma 16: 10 of 189).
-  EXPECT_LE(scales["failed"].number() - scales["failed_by_resolve"].number(), 0.05 * scales["regions"].number());
-  EXPECT_LE(scales["failed_by_resolve"].number(), 0.1 * scales["regions"].number());
+  // One count of bare regions, whatever the stage: the report's summary, the
+  // failure list and the budget agree.
+  EXPECT_EQ(scales["bare"]["bare"].integer(), scales["failed"].integer());
+  EXPECT_EQ(static_cast<int>(scales["failures"].array().size()), scales["failed"].integer());
+  EXPECT_LE(scales["failed"].number(), 0.1 * scales["regions"].number());
+  int by_stage = 0;
+  for (const auto& [stage, count] : std::get<test::JsonValue::Object>(scales["bare"]["by_stage"].value))
+    by_stage += count.integer();
+  EXPECT_EQ(by_stage, scales["failed"].integer());
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot", "fertility", "alligator"),

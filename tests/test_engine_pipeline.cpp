@@ -181,7 +181,8 @@ TEST(EngineFailures, ForcedFailuresFallBackToTheirSurfacePatch) {
       throw std::runtime_error("test: forced failure of region " + std::to_string(region));
   };
   TempDir dir;
-  const Config config = test::config_from_yaml(sphere_yaml(0.3));
+  // Some may be on the lateral line: the lateral budget is tested below.
+  const Config config = test::config_from_yaml(sphere_yaml(0.3) + "max_failed_fraction: 1\n");
   RunOptions options;
   options.dump_regions = dir / "regions.ply";
   const EngineRun run = test::run_engine(config, dir, "forced", 2, hooks, options);
@@ -290,6 +291,73 @@ TEST(EngineFailures, StrictWithADefectLeavesTheTargetAsItWas) {
   run_pipeline(config, options, {});
   EXPECT_GT(read_mesh(*options.output).mesh.n_faces(), 0u);
   EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
+}
+
+//! Runs sphere_yaml(0.3) with the regions in `forced` failing at the fit.
+std::string run_with_forced_failures(const std::set<int>& forced, const std::string& extra, bool strict,
+                                     TempDir& dir, RunOptions& options) {
+  PipelineHooks hooks;
+  hooks.before_region_stage = [forced](int region, const char* stage) {
+    if (forced.count(region) && std::string(stage) == "fit") throw std::runtime_error("test: forced");
+  };
+  const Config config = test::config_from_yaml(sphere_yaml(0.3) + extra);
+  options.output = dir / "out.ply";
+  options.report = dir / "report.json";
+  options.progress = false;
+  options.threads = 2;
+  options.strict = strict;
+  try {
+    run_pipeline(config, options, hooks);
+  } catch (const InternalError& e) {
+    EXPECT_EQ(e.exit_code(), 70);
+    return e.what();
+  }
+  return {};
+}
+
+TEST(EngineFailures, StrictFailsOnOneBareRegionAndTheFiguresAgree) {
+  TempDir dir;
+  RunOptions options;
+  // Without --strict one bare region (not on the lateral line) is within the budget.
+  EXPECT_EQ(run_with_forced_failures({60}, "", false, dir, options), "");
+  const auto report = test::parse_json(test::read_bytes(*options.report));
+  const auto& bare = report["scales"]["bare"];
+  EXPECT_EQ(bare["bare"].integer(), 1);
+  EXPECT_EQ(report["scales"]["failed"].integer(), 1);
+  EXPECT_EQ(bare["by_stage"]["fit"].integer(), 1);
+  EXPECT_EQ(bare["causes"].array().size(), 1u);
+  EXPECT_EQ(bare["causes"].array()[0]["regions"].integer(), 1);
+  EXPECT_FALSE(bare["causes"].array()[0]["fix"].string().empty());
+  EXPECT_FALSE(report["scales"]["failures"].array()[0]["fix"].string().empty());
+  // With --strict the same run fails, writes no output and says why in the report.
+  TempDir strict_dir;
+  RunOptions strict_options;
+  const std::string error = run_with_forced_failures({60}, "", true, strict_dir, strict_options);
+  EXPECT_NE(error.find("--strict: 1 of"), std::string::npos) << error;
+  EXPECT_NE(error.find("fit: 1 region"), std::string::npos) << error;
+  EXPECT_FALSE(fs::exists(*strict_options.output));
+  const auto failed = test::parse_json(test::read_bytes(*strict_options.report));
+  EXPECT_EQ(failed["status"].string(), "failed");
+}
+
+TEST(EngineFailures, ALateralProxyThatDoesNotFitFailsTheRun) {
+  TempDir dir;
+  // The lateral line's regions: the scales with proxy id 0 (ProxyRole::lateral).
+  const EngineRun plain = test::run_engine(test::config_from_yaml(sphere_yaml(0.3)), dir, "plain");
+  const MeshData out = read_mesh(plain.output);
+  const auto& scale_id = out.face_properties.at("scale_id");
+  const auto& proxy_id = out.face_properties.at("proxy_id");
+  std::set<int> lateral;
+  for (std::size_t f = 0; f < scale_id.size(); ++f) {
+    if (scale_id[f] >= 0 && proxy_id[f] == 0) lateral.insert(static_cast<int>(scale_id[f]));
+  }
+  const int regions = plain.report["scales"]["regions"].integer();
+  ASSERT_GE(lateral.size(), 3u);
+  ASSERT_LT(static_cast<double>(lateral.size()), 0.1 * regions);  // within the run's own budget
+  RunOptions options;
+  const std::string error = run_with_forced_failures(lateral, "max_failed_fraction: 0.1\n", false, dir, options);
+  EXPECT_NE(error.find("the lateral proxy left"), std::string::npos) << error;
+  EXPECT_FALSE(fs::exists(*options.output));
 }
 
 // ------------------------------------------------------------ Loop subdivision
