@@ -19,6 +19,7 @@
 #include "stages/barrier/spawn.h"
 #include "stages/barrier/voronoi.h"
 #include "stages/region/fit.h"
+#include "stages/region/flatten.h"
 #include "stages/region/pad_proxy.h"
 #include "stages/region/region_error.h"
 #include "stages/region/prepare_proxy.h"
@@ -146,11 +147,11 @@ FieldParams field_params(const Config& config, int iterations) {
 //! Pads each proxy's skirt to what the fit of its most demanding region
 //! needs (paper 4.1; see pad_proxy.h), once, before the region phase. The
 //! regions are taken in decreasing order of their reach bound
-//! (fit_reach_bound), a batch at a time, fitted on their projected boundary
-//! without the footprint check, until the next bound is within the farthest
+//! (fit_reach_bound), a batch at a time, flattened and fitted without the
+//! footprint check, until the next bound is within the farthest
 //! placed vertex found or the footprint: the result is the largest reach of
 //! all, whatever the order and the thread count. The skirt is padded to it
-//! plus 2 % (flatten may place a boundary a little differently). The reach
+//! plus 2 %. The reach
 //! is capped at kMaxReach safety-hull radii: a region beyond it fails at the
 //! fit with a message saying so.
 constexpr double kMaxReach = 64.0;
@@ -168,21 +169,21 @@ Json pad_proxies(RunState& state) {
       if (static_cast<int>(region.proxy) == proxy.id) bounds.emplace_back(0.0, region.id);
     }
     tbb::parallel_for(std::size_t(0), bounds.size(), [&](std::size_t i) {
-      bounds[i].first = hull_radius * fit_reach_bound(projected_boundary(state.regions.surface, regions[bounds[i].second]));
+      bounds[i].first = hull_radius * fit_reach_bound(state.regions.surface, regions[bounds[i].second]);
     });
     std::sort(bounds.begin(), bounds.end(), std::greater<>());
+    // The reach of a region as the region phase will fit it: flattened as
+    // flatten does it (its projection, or a parameterization where that folds).
     auto placed_reach = [&](int r) {
-      FlatRegion flat;
-      flat.region_id = r;
-      flat.uv = projected_boundary(state.regions.surface, regions[r]);
-      flat.boundary.resize(flat.uv.size());
-      std::iota(flat.boundary.begin(), flat.boundary.end(), 0);
       double reach = 0;
       try {
+        const FlatRegion flat = flatten(state.regions.surface, regions[r]);
         const Similarity2 placed = fit(proxy, flat, fit_params).similarity;
-        for (const Vec2d& p : flat.uv) reach = std::max(reach, (placed.apply(p) - proxy.safety_centroid).norm());
+        for (const int v : flat.boundary) {
+          reach = std::max(reach, (placed.apply(flat.uv[v]) - proxy.safety_centroid).norm());
+        }
       } catch (const RegionError&) {
-        // A boundary the fit cannot place: the region phase says why.
+        // A region the chain cannot place: the region phase says why.
       }
       return reach;
     };

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <optional>
 #include <string>
 
@@ -166,6 +167,66 @@ public:
         .set("detect_seconds", detect_seconds_ - detect_before);
   }
 
+  //! The rounds after the lowering: every scale still in a pair is
+  //! synthesised again with its flat skirt held on the surface
+  //! (DeformParams::pin_skirt), first at full height, then (for those still
+  //! in a pair) at the height the lowering reached; lowering does not clear a
+  //! skirt that folds where the surface bends strongly within its region,
+  //! this does. A scale whose synthesis fails keeps its last scale for the
+  //! fallback passes.
+  Json pin_round(bool full_height) {
+    const std::vector<int> involved = involved_scales(records_);
+    const double detect_before = detect_seconds_;
+    const auto start = Clock::now();
+    std::vector<std::optional<ScalePatch>> pinned(involved.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                          try {
+                            pinned[i] = synthesize(involved[i], full_height ? 1.0 : height_[involved[i]], true);
+                          } catch (const std::exception&) {
+                          }
+                        }
+                      });
+    const double synthesize_time = seconds_since(start);
+    synthesize_seconds_ += synthesize_time;
+    std::vector<char> changed(n_, 0);
+    std::vector<std::pair<int, ScalePatch>> before;  // to put back where pinning does not clear the scale
+    for (std::size_t i = 0; i < involved.size(); ++i) {
+      if (!pinned[i]) continue;
+      const int r = involved[i];
+      before.emplace_back(r, *patches_[r]);
+      assembler_.replace(std::move(*pinned[i]));
+      patches_[r] = assembler_.patch(r);
+      changed[r] = 1;
+    }
+    update(changed, {});
+    // Kept only where the scale is then in no pair, so that the scales it
+    // does not clear stay as the lowering left them.
+    const std::vector<int> still = involved_scales(records_);
+    std::vector<char> reverted(n_, 0);
+    int count = 0;
+    for (auto& [r, patch] : before) {
+      if (std::binary_search(still.begin(), still.end(), r)) {
+        assembler_.replace(std::move(patch));
+        patches_[r] = assembler_.patch(r);
+        reverted[r] = 1;
+      } else {
+        if (full_height) height_[r] = 1.0;
+        pinned_.insert(r);
+        ++count;
+      }
+    }
+    if (std::find(reverted.begin(), reverted.end(), 1) != reverted.end()) update(reverted, {});
+    return Json::object()
+        .set("height", full_height ? "full" : "lowered")
+        .set("pinned", count)
+        .set("face_pairs_left", face_pairs_of(records_))
+        .set("scales_left", static_cast<int>(involved_scales(records_).size()))
+        .set("synthesize_seconds", synthesize_time)
+        .set("detect_seconds", detect_seconds_ - detect_before);
+  }
+
   //! One pass of the final fallback: a scale that intersects itself or the
   //! kept surface keeps its surface patch; of two intersecting scales, only
   //! the one in more intersecting face pairs (the larger id on a tie), since
@@ -204,7 +265,7 @@ public:
   }
 
   //! Fills the outcome's figures and report.
-  void finish(ResolveOutcome& out, Json rounds, const Json& found, int fallback_passes) const {
+  void finish(ResolveOutcome& out, Json rounds, Json pin_rounds, const Json& found, int fallback_passes) const {
     out.detected = true;
     out.face_pairs_left = face_pairs_of(records_);
     out.flattened = static_cast<int>(flattened_.size());
@@ -230,6 +291,9 @@ public:
         .set("adjusted", out.lowered)
         .set("min_height_factor", min_factor)
         .set("height_factors", std::move(factors))
+        .set("skirt_pinned_rounds", std::move(pin_rounds))
+        .set("skirt_pinned", static_cast<int>(std::count_if(pinned_.begin(), pinned_.end(),
+                                                            [&](int r) { return patches_[r] != nullptr; })))
         .set("fallback_passes", fallback_passes)
         .set("flattened", out.flattened)
         .set("flattened_regions", std::move(flattened))
@@ -244,10 +308,12 @@ public:
 private:
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_.regions[r].proxy)]; }
 
-  //! Region r's chain again, with the scale's height multiplied by `height`.
-  ScalePatch synthesize(int r, double height) const {
+  //! Region r's chain again, with the scale's height multiplied by `height`
+  //! (and its skirt held on the surface with `pin_skirt`).
+  ScalePatch synthesize(int r, double height, bool pin_skirt = false) const {
     SynthesisParams params = params_;
     params.deform.height_scale = height;
+    params.deform.pin_skirt = pin_skirt;
     ScalePatch patch = synthesize_region(regions_.surface, regions_.regions[r], proxy_of(r), params);
     patch.region_id = r;
     patch.proxy_id = static_cast<std::uint8_t>(proxy_of(r).id);
@@ -310,6 +376,7 @@ private:
   std::vector<IntersectionRecord> records_;
   ScaleBoxes boxes_;  //!< kept between detections; every changed scale is rechecked (update)
   std::vector<int> flattened_;
+  std::set<int> pinned_;  //!< scales synthesised again with the skirt held on the surface
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
@@ -334,17 +401,20 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
   spdlog::info("intersections: {} face pairs between or within {} scales", out.face_pairs_found,
                static_cast<int>(involved_scales(resolver.records()).size()));
 
-  Json rounds = Json::array();
+  Json rounds = Json::array(), pin_rounds = Json::array();
   int fallback_passes = 0;
   if (spec.enabled) {
     for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
       rounds.push(resolver.lower_round(round, spec.height_factor));
+    for (const bool full : {true, false}) {
+      if (!resolver.records().empty()) pin_rounds.push(resolver.pin_round(full));
+    }
     while (!resolver.records().empty()) {
       resolver.fallback_pass(spec.max_rounds);
       ++fallback_passes;
     }
   }
-  resolver.finish(out, std::move(rounds), found, fallback_passes);
+  resolver.finish(out, std::move(rounds), std::move(pin_rounds), found, fallback_passes);
   out.seconds = seconds_since(start);
   out.report.set("seconds", out.seconds);
   if (spec.enabled)

@@ -10,6 +10,7 @@
 //   build/perf/bench_user_proxies --scales=600          # another size
 //   build/perf/bench_user_proxies --only=armadillo      # meshes, proxies or alphas whose name contains this
 //   build/perf/bench_user_proxies --write-proxies=DIR   # just writes the proxies as OBJ
+//   build/perf/bench_user_proxies --reports=DIR         # keeps each run's config and report (MESH_PROXY_ALPHA.yaml/.json)
 
 #include "../tests/user_proxies.h"
 #include "engine/config.h"
@@ -63,15 +64,16 @@ double surface_area(const TriMesh& mesh) {
 int main(int argc, char** argv) {
   int target = 1500, threads = 2;
   std::string only;
-  fs::path write_dir;
+  fs::path write_dir, reports;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg.rfind("--scales=", 0) == 0) target = std::stoi(arg.substr(9));
     else if (arg.rfind("--threads=", 0) == 0) threads = std::stoi(arg.substr(10));
     else if (arg.rfind("--only=", 0) == 0) only = arg.substr(7);
     else if (arg.rfind("--write-proxies=", 0) == 0) write_dir = arg.substr(16);
+    else if (arg.rfind("--reports=", 0) == 0) reports = arg.substr(10);
     else {
-      std::fprintf(stderr, "usage: bench_user_proxies [--scales=N] [--threads=N] [--only=TEXT] [--write-proxies=DIR]\n");
+      std::fprintf(stderr, "usage: bench_user_proxies [--scales=N] [--threads=N] [--only=TEXT] [--write-proxies=DIR] [--reports=DIR]\n");
       return 64;
     }
   }
@@ -134,6 +136,12 @@ int main(int argc, char** argv) {
         std::stringstream bytes;
         bytes << in.rdbuf();
         const std::string report = bytes.str();
+        if (!reports.empty()) {
+          fs::create_directories(reports);
+          const std::string stem = mesh_name + "_" + proxies[k].name + "_" + alpha_name;
+          std::ofstream(reports / (stem + ".json")) << report;
+          std::ofstream(reports / (stem + ".yaml")) << yaml.str();
+        }
         const double regions = report_number(report, "scales", "regions");
         const double bare = report_number(report, "scales", "failed");
         const MeshData out = read_mesh(*options.output);

@@ -372,7 +372,16 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   const bool layered = stitched.point_over.size() == static_cast<std::size_t>(n) && !proxy.face_ground.empty() &&
                        std::count(stitched.point_over.begin(), stitched.point_over.end(), 1) > 0;
   auto in_laplacian = [&](int a, int b) { return !layered || (!stitched.point_over[a] && !stitched.point_over[b]); };
-  const std::vector<char> ring_fixed = fixed;  // ring 1 and ring 2 only
+  if (params.pin_skirt) {
+    for (int i = nb; i < n; ++i) {
+      if (fixed[i] || stitched.points[i][2] != 0) continue;
+      if (!stitched.point_over.empty() && stitched.point_over[i]) continue;
+      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[i][0], stitched.points[i][1])));
+      fixed[i] = 1;
+      x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+  }
+  const std::vector<char> ring_fixed = fixed;  // the rings (and the pinned skirt)
   if (layered) {
     for (int i = 0; i < n; ++i) {
       if (stitched.point_over[i] && !fixed[i]) fixed[i] = 1, x[i] = x0[i];

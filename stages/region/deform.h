@@ -44,6 +44,13 @@ struct DeformParams {
   //! neighbours by re-synthesising it with a smaller factor; the two fixed
   //! rings do not move, so the topology and the welds stay the same.
   double height_scale = 1.0;
+  //! true: every flat skirt point (proxy z = 0, not under an overhang) is
+  //! held on the surface at its image through the flattened region, like
+  //! ring 2, and only the raised part is solved. The skirt then cannot fold
+  //! where the surface bends strongly within the region (a region whose
+  //! projection folds); the resolution of intersections uses it for the
+  //! scales that still intersect themselves after lowering.
+  bool pin_skirt = false;
 };
 
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region

@@ -126,7 +126,8 @@ Eigen::Matrix<double, 2, 3> boundary_uv_map(const PreparedProxy& proxy, const st
 
 double fit_reach_bound(const std::vector<Vec2d>& poly) {
   const std::size_t n = poly.size();
-  if (n < 3) return 0;
+  constexpr double kUnknown = std::numeric_limits<double>::infinity();
+  if (n < 3) return kUnknown;
   double area2 = 0;
   Vec2d c(0, 0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -134,17 +135,17 @@ double fit_reach_bound(const std::vector<Vec2d>& poly) {
     area2 += w;
     c += w * (poly[i] + poly[(i + 1) % n]);
   }
-  if (!(area2 > 0)) return 0;
+  if (!(area2 > 0)) return kUnknown;
   c /= 3 * area2;
   const Vec2d anchor = inside_polygon(poly, c) ? c : Vec2d(0, 0);
-  if (!inside_polygon(poly, anchor)) return 0;
+  if (!inside_polygon(poly, anchor)) return kUnknown;
   const double d = polygon_distance(anchor, poly);
   double diameter = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) diameter = std::max(diameter, (poly[i] - poly[j]).sqrnorm());
   }
   diameter = std::sqrt(diameter);
-  return d > 0 ? 1.15 * diameter / d : 0;
+  return d > 0 ? 1.15 * diameter / d : kUnknown;
 }
 
 std::vector<Vec2d> projected_boundary(const TriMesh& surface, const Region& region) {
@@ -156,6 +157,17 @@ std::vector<Vec2d> projected_boundary(const TriMesh& surface, const Region& regi
     uv.emplace_back(d | region.site.frame.ox, d | region.site.frame.oy);
   }
   return uv;
+}
+
+double fit_reach_bound(const TriMesh& surface, const Region& region) {
+  const Vec3d& oz = region.site.frame.oz;
+  for (int f : region.faces) {
+    Vec3d q[3];
+    int k = 0;
+    for (auto v : surface.fv_range(FaceHandle(f))) q[k++] = surface.point(v);
+    if (!((((q[1] - q[0]) % (q[2] - q[0])) | oz) > 0)) return std::numeric_limits<double>::infinity();
+  }
+  return fit_reach_bound(projected_boundary(surface, region));
 }
 
 double footprint_clearance(const PreparedProxy& proxy) {

@@ -18,13 +18,19 @@ namespace scales {
 //! boundary and D the boundary's diameter, a placement that encloses the hull
 //! has scale at most r / d and lies within that scale times D of any hull
 //! point, so the bound is D / d (1.15 D / d with the fit's margin and growth
-//! steps). Returns 0 for a degenerate boundary (the fit rejects those itself).
+//! steps). Returns infinity for a degenerate boundary (not counter-clockwise,
+//! or enclosing neither its centroid nor the site).
 //! \pre boundary_uv is the region boundary in scale space, CCW.
 double fit_reach_bound(const std::vector<Vec2d>& boundary_uv);
 
 //! The region's boundary projected onto its site's tangent plane
 //! (x = (v - p).o_x, y = (v - p).o_y, as flatten does), before flatten runs.
 std::vector<Vec2d> projected_boundary(const TriMesh& surface, const Region& region);
+
+//! fit_reach_bound of the region's projected boundary; infinite when the
+//! projection folds (some face turns over) or is degenerate, since flatten
+//! then parameterises the region otherwise and the bound says nothing.
+double fit_reach_bound(const TriMesh& surface, const Region& region);
 
 //! The radius of the largest disk about the safety centroid inside the
 //! proxy's footprint (0 when the centroid is not inside it).
