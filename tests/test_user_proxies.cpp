@@ -315,7 +315,8 @@ TEST_P(UserProxyRuns, AtMostOnePercentBareClosedAndFreeOfIntersections) {
 
 INSTANTIATE_TEST_SUITE_P(SpotAndFertility, UserProxyRuns,
                          ::testing::Values(UserCase{"spot", 0}, UserCase{"spot", 1}, UserCase{"spot", 2},
-                                           UserCase{"fertility", 0}, UserCase{"fertility", 2}),
+                                           UserCase{"fertility", 0}, UserCase{"fertility", 1},
+                                           UserCase{"fertility", 2}),
                          [](const auto& info) { return info.param.mesh + "_" + proxies()[info.param.proxy].name; });
 
 }  // namespace
