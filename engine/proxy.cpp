@@ -18,6 +18,7 @@
 #include "engine/proxy.h"
 
 #include "engine/errors.h"
+#include "engine/graded_mesh_criteria.h"
 #include "engine/mesh_io.h"
 #include "engine/ring_zip.h"
 #include "engine/validation.h"
@@ -210,48 +211,6 @@ struct SkirtLayout {
   }
 };
 
-//! CGAL's size criteria with a size bound that varies over the plane: a face
-//! is too big when its longest edge exceeds the layout's bound at its centroid.
-class GradedCriteria : public CGAL::Delaunay_mesh_size_criteria_2<Cdt> {
-public:
-  using Base = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
-  using Quality = Base::Quality;
-
-  // The angle bound lives in a virtual base: the most derived class sets it.
-  GradedCriteria(double aspect_bound, const SkirtLayout& layout)
-      : CGAL::Delaunay_mesh_criteria_2<Cdt>(aspect_bound), Base(aspect_bound, 1.0), layout_(&layout) {}
-
-  class Is_bad : public Base::Is_bad {
-  public:
-    Is_bad(const GradedCriteria& c) : Base::Is_bad(c.bound(), 1.0, c.traits), layout_(c.layout_) {}
-    using Base::Is_bad::operator();
-    CGAL::Mesh_2::Face_badness operator()(const Cdt::Face_handle& fh, Quality& q) const {
-      const Kernel::Point_2& pa = fh->vertex(0)->point();
-      const Kernel::Point_2& pb = fh->vertex(1)->point();
-      const Kernel::Point_2& pc = fh->vertex(2)->point();
-      double e[3] = {CGAL::squared_distance(pb, pc), CGAL::squared_distance(pc, pa), CGAL::squared_distance(pa, pb)};
-      std::sort(e, e + 3);
-      const double h = layout_->edge_bound(Vec2d((pa.x() + pb.x() + pc.x()) / 3, (pa.y() + pb.y() + pc.y()) / 3));
-      q.second = e[2] / (h * h);
-      if (q.size() > 1) {
-        q.first = 1;  // too big: split first, the angle does not matter
-        return CGAL::Mesh_2::IMPERATIVELY_BAD;
-      }
-      const double area = 2 * CGAL::area(pa, pb, pc);
-      q.first = area * area / (e[2] * e[1]);  // squared sine of the smallest angle
-      return q.sine() < this->B ? CGAL::Mesh_2::BAD : CGAL::Mesh_2::NOT_BAD;
-    }
-
-  private:
-    const SkirtLayout* layout_;
-  };
-
-  Is_bad is_bad_object() const { return Is_bad(*this); }
-
-private:
-  const SkirtLayout* layout_;
-};
-
 //! Meshes the layout's square minus the holes, lifts it by z = height(x, y)
 //! (0 on the rim of the square) and returns each hole's rim as an angular ring.
 //! Delaunay refinement may split rim segments; those points take the angle
@@ -302,7 +261,9 @@ std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
     insert_loop(pts, static_cast<int>(h), angles);
     seeds.emplace_back(holes[h].inside[0], holes[h].inside[1]);
   }
-  CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(), GradedCriteria(0.125, layout));
+  const auto size_at = [&layout](double x, double y) { return layout.edge_bound(Vec2d(x, y)); };
+  CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(),
+                               GradedSizeCriteria<Cdt, decltype(size_at)>(0.125, size_at));
 
   // Faces in the domain, CCW seen from +z; vertices numbered as first met.
   std::vector<Cdt::Vertex_handle> vertex_of;  // soup index - first -> vertex

@@ -83,6 +83,37 @@ long peak_memory_kb() {
   return usage.ru_maxrss;
 }
 
+//! The report's "scales" section: counts, the bare regions (summary and
+//! list, each with its cause and likely fix), the region phase's figures.
+Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
+                 const FailureSummary& bare, const std::vector<RegionFailure>& failures) {
+  Json failure_list = Json::array();
+  for (const RegionFailure& f : failures) {
+    const FailureCause cause = classify_failure(f);
+    failure_list.push(Json::object()
+                          .set("region", f.region_id)
+                          .set("stage", f.stage)
+                          .set("reason", f.reason)
+                          .set("cause", cause.cause)
+                          .set("fix", cause.fix));
+  }
+  Json steps = Json::object();
+  const char* names[] = {"flatten", "fit", "cut", "stitch", "deform"};
+  for (size_t s = 0; s < figures.step_seconds.size(); ++s) steps.set(names[s], figures.step_seconds[s]);
+  return Json::object()
+      .set("regions", bare.regions)
+      .set("placed", out.scales_placed)
+      .set("failed", out.scales_failed)
+      .set("failed_by_resolve", resolved.flattened)
+      .set("bare", bare.json())
+      .set("genus_added", out.genus_added)
+      .set("fallback_flattenings", figures.fallback_flattenings)
+      .set("region_phase_seconds", figures.seconds)
+      .set("scales_per_second", figures.seconds > 0 ? bare.regions / figures.seconds : 0.0)
+      .set("step_cpu_seconds", std::move(steps))
+      .set("failures", std::move(failure_list));
+}
+
 }  // namespace
 
 void run_pipeline(const Config& config_in, const RunOptions& options, const PipelineHooks& hooks) {
@@ -140,31 +171,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     std::vector<char> lateral(n_regions, 0);
     for (int r = 0; r < n_regions; ++r) lateral[r] = state.regions.regions[r].proxy == ProxyRole::lateral;
     const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
-    Json failure_list = Json::array();
-    for (const RegionFailure& f : failures) {
-      const FailureCause cause = classify_failure(f);
-      failure_list.push(Json::object()
-                            .set("region", f.region_id)
-                            .set("stage", f.stage)
-                            .set("reason", f.reason)
-                            .set("cause", cause.cause)
-                            .set("fix", cause.fix));
-    }
-    Json steps = Json::object();
-    const char* names[] = {"flatten", "fit", "cut", "stitch", "deform"};
-    for (size_t s = 0; s < figures.step_seconds.size(); ++s) steps.set(names[s], figures.step_seconds[s]);
-    report.set("scales", Json::object()
-                             .set("regions", n_regions)
-                             .set("placed", out.scales_placed)
-                             .set("failed", out.scales_failed)
-                             .set("failed_by_resolve", resolved.flattened)
-                             .set("bare", bare.json())
-                             .set("genus_added", out.genus_added)
-                             .set("fallback_flattenings", figures.fallback_flattenings)
-                             .set("region_phase_seconds", figures.seconds)
-                             .set("scales_per_second", figures.seconds > 0 ? n_regions / figures.seconds : 0.0)
-                             .set("step_cpu_seconds", std::move(steps))
-                             .set("failures", std::move(failure_list)));
+    report.set("scales", scales_json(out, resolved, figures, bare, failures));
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures.seconds);
     // Every bare region counts, whatever the stage that left it bare.
     const std::string budget = failure_budget_error(bare, config.max_failed_fraction, options.strict);

@@ -311,6 +311,36 @@ void follow_ground(const ScaleMesh& stitched, const PreparedProxy& proxy, const 
   }
 }
 
+//! The points held before the Laplacian solve besides the rings: with
+//! params.pin_skirt every flat skirt point on the surface at its image
+//! through the flattened region; for a proxy with overhangs (see
+//! follow_ground) the overhang points at their mapped place, out of the
+//! Laplacian, to be placed after it. Returns the held set before the
+//! overhangs (ring 1, ring 2, the pinned skirt) when the scale has
+//! overhangs, an empty vector otherwise.
+std::vector<char> hold_skirt_and_overhangs(const ScaleMesh& stitched, const Similarity2& fit,
+                                           const DeformParams& params, const Locator& locator,
+                                           const std::vector<Eigen::Vector3d>& x0, std::vector<char>& fixed,
+                                           std::vector<Eigen::Vector3d>& x) {
+  const int n = static_cast<int>(fixed.size());
+  const bool over = !stitched.point_over.empty() &&
+                    std::count(stitched.point_over.begin(), stitched.point_over.end(), 1) > 0;
+  if (params.pin_skirt) {
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i] || stitched.points[i][2] != 0 || (over && stitched.point_over[i])) continue;
+      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[i][0], stitched.points[i][1])));
+      fixed[i] = 1;
+      x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+  }
+  if (!over) return {};
+  std::vector<char> held = fixed;
+  for (int i = 0; i < n; ++i) {
+    if (stitched.point_over[i] && !fixed[i]) fixed[i] = 1, x[i] = x0[i];
+  }
+  return held;
+}
+
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
@@ -369,24 +399,9 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   // Overhangs: the Laplacian runs on the layer below them alone (see
   // follow_ground), so that a raised part lying over the skin does not bend
   // the skin under it; they are placed after the solve.
-  const bool layered = stitched.point_over.size() == static_cast<std::size_t>(n) && !proxy.face_ground.empty() &&
-                       std::count(stitched.point_over.begin(), stitched.point_over.end(), 1) > 0;
+  const std::vector<char> ring_fixed = hold_skirt_and_overhangs(stitched, fit, params, locator, x0, fixed, x);
+  const bool layered = ring_fixed.size() == fixed.size();
   auto in_laplacian = [&](int a, int b) { return !layered || (!stitched.point_over[a] && !stitched.point_over[b]); };
-  if (params.pin_skirt) {
-    for (int i = nb; i < n; ++i) {
-      if (fixed[i] || stitched.points[i][2] != 0) continue;
-      if (!stitched.point_over.empty() && stitched.point_over[i]) continue;
-      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[i][0], stitched.points[i][1])));
-      fixed[i] = 1;
-      x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
-    }
-  }
-  const std::vector<char> ring_fixed = fixed;  // the rings (and the pinned skirt)
-  if (layered) {
-    for (int i = 0; i < n; ++i) {
-      if (stitched.point_over[i] && !fixed[i]) fixed[i] = 1, x[i] = x0[i];
-    }
-  }
 
   // Edges of the stitched mesh (undirected, unique, sorted by (min, max)) ->
   // uniform Laplacian. A counting sort on the smaller end, then each vertex's

@@ -4,10 +4,10 @@
 #include "stages/region/pad_proxy.h"
 
 #include "engine/errors.h"
+#include "engine/graded_mesh_criteria.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_mesh_face_base_2.h>
-#include <CGAL/Delaunay_mesh_size_criteria_2.h>
 #include <CGAL/Delaunay_mesh_vertex_base_2.h>
 #include <CGAL/Delaunay_mesher_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -62,47 +62,6 @@ struct PadSizing {
   const std::vector<Vec2d>* outline = nullptr;
   double near_edge = 1, growth = 0.5, longest = 1;
   double at(const Vec2d& p) const { return std::min(longest, near_edge + growth * polygon_distance(p, *outline)); }
-};
-
-//! CGAL's size criteria with the pad's varying size bound (longest edge
-//! against the bound at the centroid), and the angle bound of the mesher.
-class PadCriteria : public CGAL::Delaunay_mesh_size_criteria_2<Cdt> {
-public:
-  using Base = CGAL::Delaunay_mesh_size_criteria_2<Cdt>;
-  using Quality = Base::Quality;
-
-  PadCriteria(double aspect_bound, const PadSizing& sizing)
-      : CGAL::Delaunay_mesh_criteria_2<Cdt>(aspect_bound), Base(aspect_bound, 1.0), sizing_(&sizing) {}
-
-  class Is_bad : public Base::Is_bad {
-  public:
-    Is_bad(const PadCriteria& c) : Base::Is_bad(c.bound(), 1.0, c.traits), sizing_(c.sizing_) {}
-    using Base::Is_bad::operator();
-    CGAL::Mesh_2::Face_badness operator()(const Cdt::Face_handle& fh, Quality& q) const {
-      const Kernel::Point_2& pa = fh->vertex(0)->point();
-      const Kernel::Point_2& pb = fh->vertex(1)->point();
-      const Kernel::Point_2& pc = fh->vertex(2)->point();
-      double e[3] = {CGAL::squared_distance(pb, pc), CGAL::squared_distance(pc, pa), CGAL::squared_distance(pa, pb)};
-      std::sort(e, e + 3);
-      const double h = sizing_->at(Vec2d((pa.x() + pb.x() + pc.x()) / 3, (pa.y() + pb.y() + pc.y()) / 3));
-      q.second = e[2] / (h * h);
-      if (q.size() > 1) {
-        q.first = 1;
-        return CGAL::Mesh_2::IMPERATIVELY_BAD;
-      }
-      const double area = 2 * CGAL::area(pa, pb, pc);
-      q.first = area * area / (e[2] * e[1]);  // squared sine of the smallest angle
-      return q.sine() < this->B ? CGAL::Mesh_2::BAD : CGAL::Mesh_2::NOT_BAD;
-    }
-
-  private:
-    const PadSizing* sizing_;
-  };
-
-  Is_bad is_bad_object() const { return Is_bad(*this); }
-
-private:
-  const PadSizing* sizing_;
 };
 
 //! The affine map xy -> uv that best fits (least squares) the proxy's UV
@@ -181,195 +140,235 @@ double safety_hull_radius(const PreparedProxy& proxy) {
   return r;
 }
 
-PadResult pad_proxy(PreparedProxy& proxy, double needed) {
-  PadResult result;
-  result.needed = needed;
-  const std::vector<Vec2d>& outline = proxy.outline;
-  const std::size_t n = outline.size();
-  if (!(needed > 0) || n < 3) return result;
-  const std::string where = "proxy '" + proxy.name + "'";
-  if (proxy.outline_vertices.size() != n) throw InternalError(where + ": outline vertices not prepared");
-  const Vec2d z0 = proxy.safety_centroid;
+namespace {
 
-  std::vector<Kernel::Point_2> outline_pts;
-  for (const Vec2d& p : outline) outline_pts.emplace_back(p[0], p[1]);
-  if (!CGAL::is_simple_2(outline_pts.begin(), outline_pts.end(), Kernel())) {
-    throw InvalidInput(where + ": its outer boundary, projected to the xy-plane, crosses itself; the skirt must be a "
-                               "flat ring at z = 0 around the raised part");
-  }
-  if (footprint_clearance(proxy) >= needed) return result;
+//! The padding of one proxy, phase by phase (see pad_proxy).
+class SkirtPadder {
+public:
+  SkirtPadder(PreparedProxy& proxy, double needed)
+      : proxy_(proxy), needed_(needed), where_("proxy '" + proxy.name + "'"), n_(proxy.outline.size()) {}
 
-  // The outer circle: around the needed disk and the whole outline.
-  double mean_edge = 0, reach = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    mean_edge += (outline[(i + 1) % n] - outline[i]).norm();
-    reach = std::max(reach, (outline[i] - z0).norm());
+  PadResult run() {
+    PadResult result;
+    result.needed = needed_;
+    if (!(needed_ > 0) || n_ < 3) return result;
+    if (proxy_.outline_vertices.size() != n_) throw InternalError(where_ + ": outline vertices not prepared");
+    check_outline();
+    if (footprint_clearance(proxy_) >= needed_) return result;
+    const std::size_t first_tri = proxy_.triangles.size(), first_point = proxy_.points.size();
+    mesh_ring();
+    read_rim_uvs();
+    add_ring_faces();
+    split_rim_edges();
+    proxy_.face_neighbor = compute_face_neighbors(proxy_.triangles);
+    take_new_outline();
+    result.padded = true;
+    result.radius = radius_;
+    result.added_triangles = static_cast<int>(proxy_.triangles.size() - first_tri);
+    result.added_points = static_cast<int>(proxy_.points.size() - first_point);
+    return result;
   }
-  mean_edge /= static_cast<double>(n);
-  PadSizing sizing;
-  sizing.outline = &outline;
-  sizing.near_edge = mean_edge;
-  sizing.growth = 0.5;
-  double radius = std::max(needed, reach + 2 * mean_edge);
-  sizing.longest = std::max(mean_edge, radius / 4);
-  const int segments = std::max(24, static_cast<int>(std::ceil(2 * M_PI * radius / sizing.longest)));
-  radius /= std::cos(M_PI / segments);  // the polygon's inradius holds the disk
 
-  Cdt cdt;
-  std::vector<Cdt::Vertex_handle> rim;
-  for (std::size_t i = 0; i < n; ++i) {
-    auto v = cdt.insert(outline_pts[i]);
-    v->info().value = static_cast<int>(i);
-    rim.push_back(v);
+private:
+  void check_outline() {
+    for (const Vec2d& p : proxy_.outline) rim_pts_.emplace_back(p[0], p[1]);
+    if (!CGAL::is_simple_2(rim_pts_.begin(), rim_pts_.end(), Kernel())) {
+      throw InvalidInput(where_ + ": its outer boundary, projected to the xy-plane, crosses itself; the skirt must "
+                                  "be a flat ring at z = 0 around the raised part");
+    }
   }
-  for (std::size_t i = 0; i < n; ++i) cdt.insert_constraint(rim[i], rim[(i + 1) % n]);
-  std::vector<Cdt::Vertex_handle> circle;
-  for (int k = 0; k < segments; ++k) {
-    const double a = 2 * M_PI * k / segments;
-    auto v = cdt.insert(Kernel::Point_2(z0[0] + radius * std::cos(a), z0[1] + radius * std::sin(a)));
-    circle.push_back(v);
-  }
-  for (int k = 0; k < segments; ++k) cdt.insert_constraint(circle[k], circle[(k + 1) % segments]);
-  if (static_cast<std::size_t>(cdt.number_of_vertices()) != n + static_cast<std::size_t>(segments)) {
-    throw InvalidInput(where + ": its outer boundary has repeated vertices in xy");
-  }
-  // A point inside the outline: the centroid of a safe proxy triangle.
-  std::list<Kernel::Point_2> seeds;
-  for (std::size_t f = 0; f < proxy.triangles.size() && seeds.empty(); ++f) {
-    if (!proxy.face_safe[f]) continue;
-    const Tri& t = proxy.triangles[f];
-    const Vec3d c = (proxy.points[t[0]] + proxy.points[t[1]] + proxy.points[t[2]]) / 3.0;
-    seeds.emplace_back(c[0], c[1]);
-  }
-  CGAL::refine_Delaunay_mesh_2(cdt, seeds.begin(), seeds.end(), PadCriteria(0.125, sizing));
 
-  // Points: outline vertices keep their proxy index; new ones are appended.
-  const bool has_uv = !proxy.face_uv.empty();
-  std::vector<Vec2d> corner_uv(n, Vec2d(0, 0));  // per outline vertex: its UV in the boundary triangle
-  std::map<std::pair<int, int>, std::pair<int, int>> boundary_edge;  // (a, b) -> (triangle, corner of a)
-  for (std::size_t f = 0; f < proxy.triangles.size(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      if (proxy.face_neighbor.empty() || proxy.face_neighbor[f][k] < 0) {
-        boundary_edge[{proxy.triangles[f][k], proxy.triangles[f][(k + 1) % 3]}] = {static_cast<int>(f), k};
+  //! The ring between the outline and a circle about the safety centroid
+  //! around the needed disk, meshed by CGAL's Delaunay refinement with edges
+  //! as long as the outline's next to it, growing outward.
+  void mesh_ring() {
+    const std::vector<Vec2d>& outline = proxy_.outline;
+    const Vec2d z0 = proxy_.safety_centroid;
+    double mean_edge = 0, reach = 0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      mean_edge += (outline[(i + 1) % n_] - outline[i]).norm();
+      reach = std::max(reach, (outline[i] - z0).norm());
+    }
+    mean_edge /= static_cast<double>(n_);
+    radius_ = std::max(needed_, reach + 2 * mean_edge);
+    const double longest = std::max(mean_edge, radius_ / 4);
+    const int segments = std::max(24, static_cast<int>(std::ceil(2 * M_PI * radius_ / longest)));
+    radius_ /= std::cos(M_PI / segments);  // the polygon's inradius holds the disk
+
+    std::vector<Cdt::Vertex_handle> rim;
+    for (std::size_t i = 0; i < n_; ++i) {
+      auto v = cdt_.insert(rim_pts_[i]);
+      v->info().value = static_cast<int>(i);
+      rim.push_back(v);
+    }
+    for (std::size_t i = 0; i < n_; ++i) cdt_.insert_constraint(rim[i], rim[(i + 1) % n_]);
+    for (int k = 0; k < segments; ++k) {
+      const double a = 2 * M_PI * k / segments;
+      circle_.push_back(cdt_.insert(Kernel::Point_2(z0[0] + radius_ * std::cos(a), z0[1] + radius_ * std::sin(a))));
+    }
+    for (int k = 0; k < segments; ++k) cdt_.insert_constraint(circle_[k], circle_[(k + 1) % segments]);
+    if (static_cast<std::size_t>(cdt_.number_of_vertices()) != n_ + static_cast<std::size_t>(segments)) {
+      throw InvalidInput(where_ + ": its outer boundary has repeated vertices in xy");
+    }
+    // The hole: a point inside the outline, the centroid of a safe proxy triangle.
+    std::list<Kernel::Point_2> seeds;
+    for (std::size_t f = 0; f < proxy_.triangles.size() && seeds.empty(); ++f) {
+      if (!proxy_.face_safe[f]) continue;
+      const Tri& t = proxy_.triangles[f];
+      const Vec3d c = (proxy_.points[t[0]] + proxy_.points[t[1]] + proxy_.points[t[2]]) / 3.0;
+      seeds.emplace_back(c[0], c[1]);
+    }
+    PadSizing sizing;
+    sizing.outline = &outline;
+    sizing.near_edge = mean_edge;
+    sizing.longest = longest;
+    const auto size_at = [&sizing](double x, double y) { return sizing.at(Vec2d(x, y)); };
+    CGAL::refine_Delaunay_mesh_2(cdt_, seeds.begin(), seeds.end(),
+                                 GradedSizeCriteria<Cdt, decltype(size_at)>(0.125, size_at));
+  }
+
+  //! Each outline edge's proxy triangle, and each outline vertex's UV in it.
+  void read_rim_uvs() {
+    has_uv_ = !proxy_.face_uv.empty();
+    for (std::size_t f = 0; f < proxy_.triangles.size(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        if (proxy_.face_neighbor[f][k] < 0)
+          rim_edge_[{proxy_.triangles[f][k], proxy_.triangles[f][(k + 1) % 3]}] = {static_cast<int>(f), k};
       }
     }
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    const int a = proxy.outline_vertices[i], b = proxy.outline_vertices[(i + 1) % n];
-    const auto it = boundary_edge.find({a, b});
-    if (it == boundary_edge.end()) throw InternalError(where + ": outline edge " + std::to_string(i) + " is on no triangle");
-    if (has_uv) corner_uv[i] = proxy.face_uv[it->second.first][it->second.second];
-  }
-  const Eigen::Matrix<double, 2, 3> uv_map = has_uv ? boundary_uv_map(proxy, corner_uv) : Eigen::Matrix<double, 2, 3>::Zero();
-  auto uv_at = [&](const Vec2d& p) {
-    const Eigen::Vector2d u = uv_map * Eigen::Vector3d(p[0], p[1], 1.0);
-    return Vec2d(u[0], u[1]);
-  };
-
-  const int first_new = static_cast<int>(proxy.points.size());
-  auto point_index = [&](Cdt::Vertex_handle v) {
-    if (v->info().value >= 0) return proxy.outline_vertices[v->info().value];
-    if (v->info().value == -1) {
-      v->info().value = -static_cast<int>(proxy.points.size()) - 2;
-      proxy.points.emplace_back(v->point().x(), v->point().y(), 0.0);
-      proxy.point_over.push_back(0);
+    rim_uv_.assign(n_, Vec2d(0, 0));
+    for (std::size_t i = 0; i < n_; ++i) {
+      const auto it = rim_edge_.find({proxy_.outline_vertices[i], proxy_.outline_vertices[(i + 1) % n_]});
+      if (it == rim_edge_.end()) throw InternalError(where_ + ": outline edge " + std::to_string(i) + " is on no triangle");
+      if (has_uv_) rim_uv_[i] = proxy_.face_uv[it->second.first][it->second.second];
     }
-    return -v->info().value - 2;
-  };
-  const std::size_t first_tri = proxy.triangles.size();
-  for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
-    if (!f->is_in_domain()) continue;
-    Tri t{};
-    std::array<Vec2d, 3> uv{};
-    for (int k = 0; k < 3; ++k) {
-      const auto v = f->vertex(k);
-      t[k] = point_index(v);
-      uv[k] = v->info().value >= 0 ? corner_uv[v->info().value] : uv_at(Vec2d(v->point().x(), v->point().y()));
-    }
-    proxy.triangles.push_back(t);  // CGAL's faces are CCW
-    proxy.face_safe.push_back(1);
-    proxy.face_ground.push_back(1);
-    if (has_uv) proxy.face_uv.push_back(uv);
+    if (has_uv_) uv_map_ = boundary_uv_map(proxy_, rim_uv_);
   }
 
-  // Refinement points on an outline edge: split the proxy's triangle there too.
-  std::map<std::pair<int, int>, std::vector<int>> splits;  // outline edge (a, b) -> new points on it, from a
-  for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v) {
-    if (v->info().value > -2) continue;
-    const int id = -v->info().value - 2;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Kernel::Point_2& a = outline_pts[i];
-      const Kernel::Point_2& b = outline_pts[(i + 1) % n];
-      if (CGAL::collinear(a, v->point(), b) && CGAL::collinear_are_strictly_ordered_along_line(a, v->point(), b)) {
-        splits[{proxy.outline_vertices[i], proxy.outline_vertices[(i + 1) % n]}].push_back(id);
+  //! The proxy index of a ring vertex: its outline vertex, or a new point at z = 0.
+  int point_index(Cdt::Vertex_handle v) {
+    int& value = v->info().value;
+    if (value >= 0) return proxy_.outline_vertices[value];
+    if (value == -1) {
+      value = -static_cast<int>(proxy_.points.size()) - 2;
+      proxy_.points.emplace_back(v->point().x(), v->point().y(), 0.0);
+      proxy_.point_over.push_back(0);
+    }
+    return -value - 2;
+  }
+
+  void add_ring_faces() {
+    for (auto f = cdt_.finite_faces_begin(); f != cdt_.finite_faces_end(); ++f) {
+      if (!f->is_in_domain()) continue;
+      Tri t{};
+      std::array<Vec2d, 3> uv{};
+      for (int k = 0; k < 3; ++k) {
+        const auto v = f->vertex(k);
+        t[k] = point_index(v);
+        if (!has_uv_) continue;
+        if (v->info().value >= 0) {
+          uv[k] = rim_uv_[v->info().value];
+        } else {
+          const Eigen::Vector2d u = uv_map_ * Eigen::Vector3d(v->point().x(), v->point().y(), 1.0);
+          uv[k] = Vec2d(u[0], u[1]);
+        }
+      }
+      proxy_.triangles.push_back(t);  // CGAL's faces are CCW
+      proxy_.face_safe.push_back(1);
+      proxy_.face_ground.push_back(1);
+      if (has_uv_) proxy_.face_uv.push_back(uv);
+    }
+  }
+
+  //! Refinement points on an outline edge: the proxy triangle on that edge is
+  //! split into a fan from its third corner, so that the mesh stays conforming.
+  void split_rim_edges() {
+    std::map<std::pair<int, int>, std::vector<int>> splits;  // outline edge (a, b) -> new points on it
+    for (auto v = cdt_.finite_vertices_begin(); v != cdt_.finite_vertices_end(); ++v) {
+      if (v->info().value > -2) continue;
+      for (std::size_t i = 0; i < n_; ++i) {
+        const Kernel::Point_2& a = rim_pts_[i];
+        const Kernel::Point_2& b = rim_pts_[(i + 1) % n_];
+        if (CGAL::collinear(a, v->point(), b) && CGAL::collinear_are_strictly_ordered_along_line(a, v->point(), b)) {
+          splits[{proxy_.outline_vertices[i], proxy_.outline_vertices[(i + 1) % n_]}].push_back(-v->info().value - 2);
+        }
       }
     }
-  }
-  for (auto& [edge, points] : splits) {
-    const Vec3d& pa = proxy.points[edge.first];
-    std::sort(points.begin(), points.end(), [&](int x, int y) {
-      return (proxy.points[x] - pa).sqrnorm() < (proxy.points[y] - pa).sqrnorm();
-    });
-    const auto [f, k] = boundary_edge.at(edge);
-    const Tri t = proxy.triangles[f];
-    const int c = t[(k + 2) % 3];
-    std::array<Vec2d, 3> uv{};
-    if (has_uv) uv = proxy.face_uv[f];
-    const double length = (proxy.points[edge.second] - pa).norm();
-    std::vector<int> chain{edge.first};
-    chain.insert(chain.end(), points.begin(), points.end());
-    chain.push_back(edge.second);
-    for (std::size_t s = 0; s + 1 < chain.size(); ++s) {
-      const Tri piece{chain[s], chain[s + 1], c};
-      std::array<Vec2d, 3> piece_uv{};
-      if (has_uv) {
-        for (int j = 0; j < 2; ++j) {
-          const double w = (proxy.points[chain[s + j]] - pa).norm() / length;
+    for (auto& [edge, points] : splits) {
+      const Vec3d& pa = proxy_.points[edge.first];
+      std::sort(points.begin(), points.end(), [&](int x, int y) {
+        return (proxy_.points[x] - pa).sqrnorm() < (proxy_.points[y] - pa).sqrnorm();
+      });
+      const auto [f, k] = rim_edge_.at(edge);
+      const int c = proxy_.triangles[f][(k + 2) % 3];
+      const std::array<Vec2d, 3> uv = has_uv_ ? proxy_.face_uv[f] : std::array<Vec2d, 3>{};
+      const double length = (proxy_.points[edge.second] - pa).norm();
+      std::vector<int> chain{edge.first};
+      chain.insert(chain.end(), points.begin(), points.end());
+      chain.push_back(edge.second);
+      for (std::size_t s = 0; s + 1 < chain.size(); ++s) {
+        std::array<Vec2d, 3> piece_uv{};
+        for (int j = 0; j < 2 && has_uv_; ++j) {
+          const double w = (proxy_.points[chain[s + j]] - pa).norm() / length;
           piece_uv[j] = uv[k] * (1 - w) + uv[(k + 1) % 3] * w;
         }
         piece_uv[2] = uv[(k + 2) % 3];
-      }
-      if (s == 0) {
-        proxy.triangles[f] = piece;
-        if (has_uv) proxy.face_uv[f] = piece_uv;
-      } else {
-        proxy.triangles.push_back(piece);
-        proxy.face_safe.push_back(proxy.face_safe[f]);
-        proxy.face_ground.push_back(proxy.face_ground[f]);
-        if (has_uv) proxy.face_uv.push_back(piece_uv);
+        const Tri piece{chain[s], chain[s + 1], c};
+        if (s == 0) {
+          proxy_.triangles[f] = piece;
+          if (has_uv_) proxy_.face_uv[f] = piece_uv;
+          continue;
+        }
+        proxy_.triangles.push_back(piece);
+        proxy_.face_safe.push_back(proxy_.face_safe[f]);
+        proxy_.face_ground.push_back(proxy_.face_ground[f]);
+        if (has_uv_) proxy_.face_uv.push_back(piece_uv);
       }
     }
   }
 
-  proxy.face_neighbor = compute_face_neighbors(proxy.triangles);
-  // The new outline: the boundary loop of the padded mesh (the circle, with
-  // any point the refinement put on it), CCW like the triangles' edges.
-  std::map<int, int> next_on_boundary;
-  for (std::size_t f = 0; f < proxy.triangles.size(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      if (proxy.face_neighbor[f][k] < 0) next_on_boundary[proxy.triangles[f][k]] = proxy.triangles[f][(k + 1) % 3];
+  //! The new outline: the padded mesh's boundary loop (the circle, with any
+  //! point the refinement put on it), CCW like the triangles' edges.
+  void take_new_outline() {
+    std::map<int, int> next_on_boundary;
+    for (std::size_t f = 0; f < proxy_.triangles.size(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        if (proxy_.face_neighbor[f][k] < 0) next_on_boundary[proxy_.triangles[f][k]] = proxy_.triangles[f][(k + 1) % 3];
+      }
+    }
+    proxy_.outline.clear();
+    proxy_.outline_vertices.clear();
+    const int start = point_index(circle_[0]);
+    for (int v = start; proxy_.outline_vertices.empty() || v != start; v = next_on_boundary.at(v)) {
+      if (proxy_.outline_vertices.size() > next_on_boundary.size())
+        throw InternalError(where_ + ": the padded skirt's boundary is not one loop");
+      proxy_.outline_vertices.push_back(v);
+      proxy_.outline.emplace_back(proxy_.points[v][0], proxy_.points[v][1]);
+    }
+    if (proxy_.outline_vertices.size() != next_on_boundary.size())
+      throw InternalError(where_ + ": the padded skirt has more than one boundary loop");
+    for (const Vec3d& p : proxy_.points) {
+      proxy_.bbox_min.minimize(Vec2d(p[0], p[1]));
+      proxy_.bbox_max.maximize(Vec2d(p[0], p[1]));
     }
   }
-  proxy.outline.clear();
-  proxy.outline_vertices.clear();
-  const int start = point_index(circle[0]);
-  for (int v = start; proxy.outline_vertices.empty() || v != start; v = next_on_boundary.at(v)) {
-    if (proxy.outline_vertices.size() > next_on_boundary.size())
-      throw InternalError(where + ": the padded skirt's boundary is not one loop");
-    proxy.outline_vertices.push_back(v);
-    proxy.outline.emplace_back(proxy.points[v][0], proxy.points[v][1]);
-  }
-  if (proxy.outline_vertices.size() != next_on_boundary.size())
-    throw InternalError(where + ": the padded skirt has more than one boundary loop");
-  for (const Vec3d& p : proxy.points) {
-    proxy.bbox_min.minimize(Vec2d(p[0], p[1]));
-    proxy.bbox_max.maximize(Vec2d(p[0], p[1]));
-  }
-  result.padded = true;
-  result.radius = radius;
-  result.added_triangles = static_cast<int>(proxy.triangles.size() - first_tri);
-  result.added_points = static_cast<int>(proxy.points.size()) - first_new;
-  return result;
-}
+
+  PreparedProxy& proxy_;
+  const double needed_;
+  const std::string where_;
+  const std::size_t n_;  // outline vertices
+  std::vector<Kernel::Point_2> rim_pts_;
+  Cdt cdt_;
+  std::vector<Cdt::Vertex_handle> circle_;
+  double radius_ = 0;
+  bool has_uv_ = false;
+  std::map<std::pair<int, int>, std::pair<int, int>> rim_edge_;  // outline edge (a, b) -> (triangle, corner of a)
+  std::vector<Vec2d> rim_uv_;
+  Eigen::Matrix<double, 2, 3> uv_map_ = Eigen::Matrix<double, 2, 3>::Zero();
+};
+
+}  // namespace
+
+PadResult pad_proxy(PreparedProxy& proxy, double needed) { return SkirtPadder(proxy, needed).run(); }
 
 }  // namespace scales
