@@ -341,6 +341,37 @@ std::vector<char> hold_skirt_and_overhangs(const ScaleMesh& stitched, const Simi
   return held;
 }
 
+//! How many points reach no held point through the edges (each edge a
+//! (smaller << 32 | larger) key; degree: per point, its edge count).
+long unconstrained_points(const std::vector<std::uint64_t>& edges, const std::vector<int>& degree,
+                          const std::vector<char>& fixed) {
+  const int n = static_cast<int>(fixed.size());
+  std::vector<int> start(n + 1, 0), adj(2 * edges.size());
+  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (std::uint64_t e : edges) {
+    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+    adj[fill[a]++] = b;
+    adj[fill[b]++] = a;
+  }
+  std::vector<char> reached(fixed);
+  std::vector<int> stack;
+  for (int i = 0; i < n; ++i) {
+    if (fixed[i]) stack.push_back(i);
+  }
+  while (!stack.empty()) {
+    const int v = stack.back();
+    stack.pop_back();
+    for (int k = start[v]; k < start[v + 1]; ++k) {
+      if (!reached[adj[k]]) {
+        reached[adj[k]] = 1;
+        stack.push_back(adj[k]);
+      }
+    }
+  }
+  return static_cast<long>(std::count(reached.begin(), reached.end(), 0));
+}
+
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
@@ -443,34 +474,9 @@ ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Sim
   }
 
   // Every part of the scale must reach a constraint, or L_ff is singular there.
-  {
-    std::vector<int> start(n + 1, 0), adj(2 * edges.size());
-    for (int i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (std::uint64_t e : edges) {
-      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-      adj[fill[a]++] = b;
-      adj[fill[b]++] = a;
-    }
-    std::vector<char> reached(fixed);
-    std::vector<int> stack;
-    for (int i = 0; i < n; ++i) {
-      if (fixed[i]) stack.push_back(i);
-    }
-    while (!stack.empty()) {
-      const int v = stack.back();
-      stack.pop_back();
-      for (int k = start[v]; k < start[v + 1]; ++k) {
-        if (!reached[adj[k]]) {
-          reached[adj[k]] = 1;
-          stack.push_back(adj[k]);
-        }
-      }
-    }
-    const auto unreached = std::count(reached.begin(), reached.end(), 0);
-    if (unreached > 0) {
-      fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
-    }
+  const long unreached = unconstrained_points(edges, degree, fixed);
+  if (unreached > 0) {
+    fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
   }
 
   std::vector<int> free_index(n, -1);
