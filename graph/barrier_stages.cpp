@@ -30,7 +30,6 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <numeric>
 
 namespace scales {
 
