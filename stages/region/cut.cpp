@@ -12,6 +12,8 @@
 
 #include "stages/region/cut.h"
 
+#include "engine/geometry2d.h"
+
 #include "stages/region/region_error.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -28,17 +30,11 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 K::Point_2 kp(const Vec2d& p) { return K::Point_2(p[0], p[1]); }
 
-//! Exact sign of the orientation of (a, b, c): +1 CCW, 0 collinear, -1 CW.
-int orient(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
-  return static_cast<int>(CGAL::orientation(kp(a), kp(b), kp(c)));
-}
-
 //! Exact: q lies strictly between p and r. \pre p, q, r collinear.
 bool strictly_between(const Vec2d& p, const Vec2d& q, const Vec2d& r) {
   return CGAL::collinear_are_strictly_ordered_along_line(kp(p), kp(q), kp(r));
 }
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 
 std::string fmt_point(const Vec2d& p) {
   char buf[64];
@@ -143,7 +139,7 @@ private:
     signed char& c = w_.cuttable[t];
     if (c < 0) {
       const Tri& f = w_.tri[t];
-      c = (proxy_.face_safe[w_.src[t]] && orient(P(f[0]), P(f[1]), P(f[2])) > 0) ? 1 : 0;
+      c = (proxy_.face_safe[w_.src[t]] && orient2d(P(f[0]), P(f[1]), P(f[2])) > 0) ? 1 : 0;
     }
     return c == 1;
   }
@@ -175,7 +171,7 @@ private:
         continue;
       }
       if (!cuttable(t)) continue;
-      if (orient(a, b, q) >= 0 && orient(b, c, q) >= 0 && orient(c, a, q) >= 0) return t;
+      if (orient2d(a, b, q) >= 0 && orient2d(b, c, q) >= 0 && orient2d(c, a, q) >= 0) return t;
     }
     return -1;
   }
@@ -268,11 +264,11 @@ private:
   int try_split(int t, int e, const Vec2d& p) {
     const int a = w_.tri[t][e], b = w_.tri[t][(e + 1) % 3], c = w_.tri[t][(e + 2) % 3];
     if (is_chain_edge(a, b)) fail("the boundary touches itself near " + fmt_point(p));
-    if (orient(P(a), p, P(c)) <= 0 || orient(p, P(b), P(c)) <= 0) return -1;
+    if (orient2d(P(a), p, P(c)) <= 0 || orient2d(p, P(b), P(c)) <= 0) return -1;
     const int t2 = w_.nbr[t][e];
     if (t2 >= 0 && cuttable(t2)) {
       const int d = w_.tri[t2][(corner(t2, a) + 1) % 3];
-      if (orient(P(b), p, P(d)) <= 0 || orient(p, P(a), P(d)) <= 0) return -1;
+      if (orient2d(P(b), p, P(d)) <= 0 || orient2d(p, P(a), P(d)) <= 0) return -1;
     }
     const Vec2d ab = P(b) - P(a);
     const double s = std::clamp(((p - P(a)) | ab) / (ab | ab), 0.0, 1.0);
@@ -313,7 +309,7 @@ private:
   //! q in the closed triangle t (exact).
   int land_in_closed_triangle(int t, const Vec2d& q) {
     for (int e = 0; e < 3; ++e) {
-      if (orient(P(w_.tri[t][e]), P(w_.tri[t][(e + 1) % 3]), q) == 0) return land_on_edge(t, e, q, true);
+      if (orient2d(P(w_.tri[t][e]), P(w_.tri[t][(e + 1) % 3]), q) == 0) return land_on_edge(t, e, q, true);
     }
     return land_in_triangle(t, q);
   }
@@ -382,7 +378,7 @@ private:
         // Along a fan edge: through a proxy vertex, onto it, or onto the edge.
         for (int side = 0; side < 2 && next < 0; ++side) {
           const int wv = side == 0 ? x : y;
-          if (orient(P(u), P(wv), q) != 0) continue;
+          if (orient2d(P(u), P(wv), q) != 0) continue;
           if (P(wv) == q || strictly_between(P(u), q, P(wv))) {
             if (target >= 0) throw InternalError("cut: closing vertex not found on its own edge");
             ut = t;
@@ -391,9 +387,9 @@ private:
           if (strictly_between(P(u), P(wv), q)) next = wv, next_t = t;
         }
         if (next >= 0) break;
-        if (orient(P(u), P(x), q) > 0 && orient(P(u), P(y), q) < 0) {
+        if (orient2d(P(u), P(x), q) > 0 && orient2d(P(u), P(y), q) < 0) {
           const int e = (k + 1) % 3;  // x -> y, opposite u
-          const int ot = orient(P(x), P(y), q);
+          const int ot = orient2d(P(x), P(y), q);
           if (ot >= 0 || (target < 0 && std::abs(cross2(P(y) - P(x), q - P(x))) <= snap_ * (P(y) - P(x)).norm())) {
             if (target >= 0) throw InternalError("cut: closing vertex inside a triangle");
             ut = t;

@@ -3,6 +3,8 @@
 
 #include "stages/region/deform.h"
 
+#include "engine/geometry2d.h"
+
 #include "stages/region/region_error.h"
 
 #include <Eigen/Geometry>
@@ -16,7 +18,6 @@
 namespace scales {
 namespace {
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 
 //! Barycentric coordinates of p in (a, b, c); false for a degenerate triangle.
 bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {

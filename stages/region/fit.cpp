@@ -6,6 +6,8 @@
 
 #include "stages/region/fit.h"
 
+#include "engine/geometry2d.h"
+
 #include "stages/region/region_error.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -22,14 +24,7 @@ namespace {
 using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 Vec2d outward(const Vec2d& e) { return Vec2d(e[1], -e[0]); }  // of a CCW polygon's edge
-
-double signed_area(const std::vector<Vec2d>& p) {
-  double a = 0;
-  for (std::size_t i = 0, n = p.size(); i < n; ++i) a += cross2(p[i], p[(i + 1) % n]);
-  return 0.5 * a;
-}
 
 //! The squared distance from p to segment ab. The fit's minima are taken over
 //! squares with one root at the end: the same value (the root is monotone and

@@ -4,6 +4,8 @@
 
 #include "stages/region/flatten.h"
 
+#include "engine/geometry2d.h"
+
 #include "stages/region/region_error.h"
 
 #define CGAL_EIGEN3_ENABLED 1
@@ -30,7 +32,6 @@ using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
 using SK = CGAL::Simple_cartesian<double>;
 using SMesh = CGAL::Surface_mesh<SK::Point_3>;
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 
 double tri_area2(const std::vector<Vec2d>& uv, const Tri& t) {
   return cross2(uv[t[1]] - uv[t[0]], uv[t[2]] - uv[t[0]]);

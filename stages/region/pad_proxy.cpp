@@ -4,6 +4,7 @@
 #include "stages/region/pad_proxy.h"
 
 #include "engine/errors.h"
+#include "engine/geometry2d.h"
 #include "engine/graded_mesh_criteria.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
@@ -34,7 +35,6 @@ using Vb = CGAL::Delaunay_mesh_vertex_base_2<Kernel, CGAL::Triangulation_vertex_
 using Fb = CGAL::Delaunay_mesh_face_base_2<Kernel>;
 using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 
 double point_segment_distance(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
   const Vec2d e = b - a;

@@ -3,6 +3,7 @@
 #include "stages/region/prepare_proxy.h"
 
 #include "engine/errors.h"
+#include "engine/geometry2d.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
@@ -18,14 +19,7 @@ namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 Vec2d xy(const Vec3d& p) { return Vec2d(p[0], p[1]); }
-
-double signed_area(const std::vector<Vec2d>& poly) {
-  double a = 0;
-  for (std::size_t i = 0, n = poly.size(); i < n; ++i) a += cross2(poly[i], poly[(i + 1) % n]);
-  return 0.5 * a;
-}
 
 //! The boundary loops of the mesh as vertex-index loops.
 std::vector<std::vector<int>> boundary_loops(const TriMesh& mesh) {

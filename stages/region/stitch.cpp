@@ -13,6 +13,8 @@
 
 #include "stages/region/stitch.h"
 
+#include "engine/geometry2d.h"
+
 #include "stages/region/region_error.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -46,7 +48,6 @@ double dist2_xy(const Vec3d& a, const Vec3d& b) {
   return dx * dx + dy * dy;
 }
 
-double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
 Vec2d perp(const Vec2d& v) { return Vec2d(-v[1], v[0]); }  // left normal
 Vec2d xy(const Vec3d& p) { return Vec2d(p[0], p[1]); }
 
