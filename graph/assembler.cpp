@@ -1,8 +1,8 @@
 #include "graph/assembler.h"
 
-#include "engine/errors.h"
-#include "engine/memory.h"
-#include "engine/mesh_builder.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/mesh_builder.h"
+#include "engine/system/memory.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

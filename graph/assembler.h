@@ -5,10 +5,10 @@
 //! region by global vertex id (never by position) and orders the result by
 //! region id, so the output bytes do not depend on the thread count.
 
-#include "engine/mesh.h"
-#include "engine/mesh_io.h"
-#include "engine/scale_types.h"
-#include "engine/squamation.h"
+#include "engine/core/mesh.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/squamation.h"
+#include "engine/io/mesh_io.h"
 
 #include <atomic>
 #include <optional>

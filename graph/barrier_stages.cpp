@@ -2,12 +2,15 @@
 // the stages in stages/barrier with the config's parameters, log their
 // figures and keep them for the report. Each needs the whole surface.
 
-#include "engine/builtin_shapes.h"
-#include "engine/dumps.h"
-#include "engine/errors.h"
-#include "engine/proxy.h"
-#include "engine/tangent.h"
+#include "engine/core/errors.h"
+#include "engine/core/region_error.h"
+#include "engine/core/tangent.h"
+#include "engine/io/dumps.h"
+#include "engine/mesh/site_coloring.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "engine/proxies/proxy.h"
 #include "graph/interrupt.h"
+#include "graph/region_chain.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/direction_field.h"
@@ -18,10 +21,7 @@
 #include "stages/barrier/sizing.h"
 #include "stages/barrier/spawn.h"
 #include "stages/barrier/voronoi.h"
-#include "stages/region/fit.h"
-#include "stages/region/flatten.h"
 #include "stages/region/pad_proxy.h"
-#include "stages/region/region_error.h"
 #include "stages/region/prepare_proxy.h"
 
 #include <spdlog/spdlog.h>
@@ -157,9 +157,8 @@ constexpr double kMaxReach = 64.0;
 
 Json pad_proxies(RunState& state) {
   const std::vector<Region>& regions = state.regions.regions;
-  FitParams fit_params;
-  fit_params.iterations = state.config.proxies.fit_iterations;
-  fit_params.check_footprint = false;
+  SynthesisParams params = synthesis_params(state.config);
+  params.fit.check_footprint = false;
   Json padding = Json::array();
   for (PreparedProxy& proxy : state.proxies) {
     const double hull_radius = safety_hull_radius(proxy), clearance = footprint_clearance(proxy);
@@ -176,8 +175,8 @@ Json pad_proxies(RunState& state) {
     auto placed_reach = [&](int r) {
       double reach = 0;
       try {
-        const FlatRegion flat = flatten(state.regions.surface, regions[r]);
-        const Similarity2 placed = fit(proxy, flat, fit_params).similarity;
+        const FlatRegion flat = flatten(state.regions.surface, regions[r], params.flatten);
+        const Similarity2 placed = fit(proxy, flat, params.fit).similarity;
         for (const int v : flat.boundary) {
           reach = std::max(reach, (placed.apply(flat.uv[v]) - proxy.safety_centroid).norm());
         }
@@ -448,13 +447,22 @@ void release_barrier_data(RunState& state) {
   state.coloring = VoronoiColoring();
 }
 
+const std::array<BarrierStage, kBarrierStageCount> kBarrierStages = {{
+    {"load", load_stage, 0.02},
+    {"growth", growth_stage, 0.05},
+    {"sites", sites_stage, 0.10},
+    {"field", field_stage, 0.15},
+    {"cvt", cvt_stage, 0.30},
+    {"regions", regions_stage, 0.35},
+}};
+
+bool is_barrier_stage(std::string_view name) {
+  return std::any_of(kBarrierStages.begin(), kBarrierStages.end(),
+                     [&](const BarrierStage& stage) { return name == stage.name; });
+}
+
 void run_squamation(RunState& state) {
-  load_stage(state);
-  growth_stage(state);
-  sites_stage(state);
-  field_stage(state);
-  cvt_stage(state);
-  regions_stage(state);
+  for (const BarrierStage& stage : kBarrierStages) stage.run(state);
 }
 
 }  // namespace scales

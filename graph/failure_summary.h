@@ -4,7 +4,7 @@
 //! likely fix, and the budget check (max_failed_fraction, --strict, the
 //! lateral proxy's own share).
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 #include "graph/json.h"
 
 #include <string>

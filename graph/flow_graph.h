@@ -1,14 +1,19 @@
 #pragma once
-//! The whole run as one oneTBB flow graph (see build_and_run_graph).
+//! The oneTBB flow graph of a run: the barrier stages and the region phase.
+//! The post stages (intersections, assembly, validation, subdivision, write)
+//! run after the graph, in order, in run_pipeline (pipeline.cpp).
 
 #include "graph/assembler.h"
+#include "graph/region_chain.h"
 #include "graph/run_state.h"
+
+#include <memory>
 
 namespace scales {
 
 struct RegionPhaseFigures {
   double seconds = 0;                 //!< wall time of the region phase
-  std::vector<double> step_seconds;   //!< summed over regions: flatten, fit, cut, stitch, deform
+  StepTimes step_seconds;             //!< per step, summed over the regions
   int fallback_flattenings = 0;       //!< regions flattened by the local parameterization
 };
 
@@ -18,7 +23,7 @@ enum class GraphStart { load, regions };
 
 //! Builds the graph and runs it to the end:
 //!
-//!   load -> growth -> sites -> field -> cvt -> regions      (barrier nodes, in order)
+//!   load -> growth -> sites -> field -> cvt -> regions      (barrier nodes: kBarrierStages)
 //!        regions --activates--> source -> limiter -> flatten -> fit -> cut -> stitch -> deform
 //!                                            ^                                               |
 //!                                            +------------- decrement <--- assemble <--------+
@@ -37,7 +42,7 @@ enum class GraphStart { load, regions };
 RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler,
                                        GraphStart start = GraphStart::load);
 
-//! The same five region stages (same failure handling and timing) in a plain
+//! The same region steps (same failure handling and timing) in a plain
 //! serial loop over the regions, without the graph: the baseline against which
 //! the benchmark measures the graph's overhead.
 //! \pre the barrier stages have run on `state`; `assembler` is fresh, built on state.regions.

@@ -1,6 +1,6 @@
 #include "graph/interrupt.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 
 #include <csignal>
 #include <string>

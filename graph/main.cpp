@@ -2,14 +2,15 @@
 // Exit codes (README): 0 ok, 64 usage, 65 bad input data, 66 missing input,
 // 70 internal error, 73 cannot write, 75 interrupted, 78 bad config.
 
-#include "engine/config.h"
-#include "engine/errors.h"
-#include "engine/memory.h"
-#include "engine/mesh_io.h"
-#include "engine/proxy.h"
-#include "engine/render.h"
-#include "engine/topology.h"
+#include "engine/config/config.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/topology.h"
+#include "engine/proxies/proxy.h"
+#include "engine/render/render.h"
+#include "engine/system/memory.h"
 #include "graph/pipeline.h"
+#include "graph/stage_table.h"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/cfg/env.h>
@@ -261,7 +262,8 @@ int main(int argc, char** argv) {
   run->add_option("--threads", run_args.threads, "worker threads, 0 = all cores; overrides threads")
       ->check(CLI::NonNegativeNumber);
   run->add_option("--report", run_args.report, "write a JSON run report here");
-  std::vector<std::string> stages(std::begin(scales::kStageNames), std::end(scales::kStageNames));
+  std::vector<std::string> stages;
+  for (const scales::BarrierStage& stage : scales::kBarrierStages) stages.emplace_back(stage.name);
   run->add_option("--stop-after", run_args.stop_after, "stop after this stage")->check(CLI::IsMember(stages));
   run->add_option("--dump-sites", run_args.dump_sites, "write the scale-sites as a PLY point set");
   run->add_option("--dump-regions", run_args.dump_regions, "write the regions as a PLY mesh with region ids");

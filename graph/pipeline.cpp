@@ -1,17 +1,19 @@
 // The end-to-end run: the flow graph (barriers + region phase), then the
-// post stages on the assembled mesh: validation, Loop subdivision, write, report.
+// post stages (PostStages): intersections, assembly, validation, Loop
+// subdivision, write; the report.
 // (Without subdivision the output is written while it is validated.)
 
 #include "graph/pipeline.h"
 
-#include "engine/errors.h"
-#include "engine/mesh_io.h"
-#include "engine/subdivision.h"
-#include "engine/validation.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/subdivision.h"
+#include "engine/mesh/validation.h"
 #include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
 #include "graph/interrupt.h"
 #include "graph/resolve_intersections.h"
+#include "graph/stage_table.h"
 
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
@@ -22,6 +24,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <sstream>
 
@@ -98,8 +101,7 @@ Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const
                           .set("fix", cause.fix));
   }
   Json steps = Json::object();
-  const char* names[] = {"flatten", "fit", "cut", "stitch", "deform"};
-  for (size_t s = 0; s < figures.step_seconds.size(); ++s) steps.set(names[s], figures.step_seconds[s]);
+  for (RegionStep step : kRegionStepOrder) steps.set(step_name(step), figures.step_seconds[step]);
   return Json::object()
       .set("regions", bare.regions)
       .set("placed", out.scales_placed)
@@ -114,6 +116,141 @@ Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const
       .set("failures", std::move(failure_list));
 }
 
+//! The post stages of a run, on what the flow graph leaves: the intersection
+//! resolution (paper 5), the assembly, the validation, Loop subdivision and
+//! the write, each a method that adds its figures to the report.
+class PostStages {
+public:
+  PostStages(RunState& state, MeshAssembler& assembler, const RegionPhaseFigures& figures, Json& report,
+             const std::function<void(const char*, const std::string&)>& finish_report)
+      : state_(state), config_(state.config), assembler_(assembler), figures_(figures), report_(report),
+        finish_report_(finish_report) {}
+
+  void run() {
+    resolve();
+    assemble();
+    validate_and_stage();
+    if (config_.output.subdivision_levels > 0) subdivide();
+    commit();
+  }
+
+private:
+  //! Intersections between scales: detected per scale and resolved by
+  //! lowering, before the assembly.
+  void resolve() {
+    throw_if_interrupted("intersections");
+    resolved_ = resolve_intersections(state_, assembler_);
+    state_.timings.set("intersections", resolved_.seconds);
+    report_.set("intersections", resolved_.report);
+  }
+
+  //! The welded mesh, the bare regions and the failure budget: every bare
+  //! region counts, whatever the stage that left it bare.
+  void assemble() {
+    const auto start = Clock::now();
+    out_ = assembler_.assemble();
+    const std::vector<RegionFailure> failures = assembler_.failures();
+    for (const RegionFailure& f : failures) {
+      spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
+                   classify_failure(f).fix);
+    }
+    state_.timings.set("assemble", seconds_since(start));
+    const int n_regions = static_cast<int>(state_.regions.regions.size());
+    std::vector<char> lateral(n_regions, 0);
+    for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions.regions[r].proxy == ProxyRole::lateral;
+    const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
+    report_.set("scales", scales_json(out_, resolved_, figures_, bare, failures));
+    spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out_.scales_placed, bare.line(), figures_.seconds);
+    const std::string budget = failure_budget_error(bare, config_.max_failed_fraction, state_.options.strict);
+    if (!budget.empty()) {
+      finish_report_("failed", budget);
+      throw InternalError(budget);
+    }
+  }
+
+  //! Validates the assembled mesh. Without subdivision it is the output: it
+  //! is written to a temporary beside the target while it is validated (both
+  //! only read it), and put in place only once the validation lets it; their
+  //! wall times are reported each, and overlap.
+  void validate_and_stage() {
+    throw_if_interrupted("validation");
+    using SelfIntersections = ValidationSpec::SelfIntersections;
+    const SelfIntersections self_check = config_.validation.self_intersections;
+    MeshValidation validation;
+    auto validate = [&] {
+      const auto start = Clock::now();
+      validation = validate_mesh(out_.mesh, self_check == SelfIntersections::full);
+      if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved_.face_pairs_left;
+      state_.timings.set("validate", seconds_since(start));
+    };
+    if (config_.output.subdivision_levels > 0) validate();
+    else tbb::parallel_invoke(validate, [&] { stage_output(); });
+    const std::vector<std::string> defects = validation_defects(validation, state_.input_topology, out_.genus_added);
+    Json defect_list = Json::array();
+    for (const auto& d : defects) {
+      spdlog::warn("validation: {}", d);
+      defect_list.push(d);
+    }
+    const char* check = self_check == SelfIntersections::full  ? "full"
+                        : self_check == SelfIntersections::off ? "off"
+                                                               : "neighbours";
+    report_.set("validation", validation_json(validation)
+                                  .set("self_intersections_check", check)
+                                  .set("defects", std::move(defect_list)));
+    state_.progress.update(kValidationDone);
+    if (state_.options.strict && !defects.empty())  // the staged output is removed with `staged_`
+      throw InternalError("--strict: the output has defects: " + defects.front());
+  }
+
+  //! Loop subdivision of the whole output; it must stay closed where the input is.
+  void subdivide() {
+    throw_if_interrupted("subdivision");
+    const auto start = Clock::now();
+    loop_subdivide(out_.mesh, out_.attributes, config_.output.subdivision_levels);
+    const MeshValidation after = validate_mesh(out_.mesh, false);
+    state_.timings.set("subdivide", seconds_since(start));
+    report_.set("subdivision", Json::object()
+                                   .set("levels", config_.output.subdivision_levels)
+                                   .set("closed", after.closed)
+                                   .set("manifold", after.manifold)
+                                   .set("euler", after.euler));
+    if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
+  }
+
+  //! Writes the output to its temporary (unless validation already did) and
+  //! puts it in place.
+  void commit() {
+    throw_if_interrupted("writing");
+    if (!staged_) stage_output();
+    const auto start = Clock::now();
+    staged_->commit();
+    state_.timings.set("write", write_seconds_ + seconds_since(start));
+    report_.set("output", Json::object()
+                              .set("path", config_.output.path.string())
+                              .set("vertices", out_.mesh.n_vertices())
+                              .set("faces", out_.mesh.n_faces()));
+    spdlog::info("wrote {} ({} vertices, {} faces)", config_.output.path.string(), out_.mesh.n_vertices(),
+                 out_.mesh.n_faces());
+  }
+
+  void stage_output() {
+    const auto start = Clock::now();
+    staged_.emplace(stage_mesh(config_.output.path, out_.mesh, out_.attributes));
+    write_seconds_ += seconds_since(start);
+  }
+
+  RunState& state_;
+  const Config& config_;
+  MeshAssembler& assembler_;
+  const RegionPhaseFigures& figures_;
+  Json& report_;
+  const std::function<void(const char*, const std::string&)>& finish_report_;
+  ResolveOutcome resolved_;
+  AssembledMesh out_;
+  std::optional<StagedFile> staged_;
+  double write_seconds_ = 0;
+};
+
 }  // namespace
 
 void run_pipeline(const Config& config_in, const RunOptions& options, const PipelineHooks& hooks) {
@@ -123,6 +260,11 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   if (options.output) config.output.path = *options.output;
   if (options.threads) config.threads = *options.threads;
   if (config.threads < 0) throw UsageError("--threads: must be >= 0 (0 = all cores)");
+  if (!options.stop_after.empty() && !is_barrier_stage(options.stop_after)) {
+    std::string stages;
+    for (const BarrierStage& stage : kBarrierStages) stages += std::string(stages.empty() ? "" : ", ") + stage.name;
+    throw UsageError("--stop-after: '" + options.stop_after + "' is not a stage (" + stages + ")");
+  }
   check_output_path(config);
 
   const int threads = config.threads > 0 ? config.threads : tbb::info::default_concurrency();
@@ -141,7 +283,8 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
 
   // The report is written at the end of a run, and also when the run fails
   // because too many regions failed (so the farm can see which and why).
-  auto finish_report = [&](const char* status, const std::string& error) {
+  const std::function<void(const char*, const std::string&)> finish_report = [&](const char* status,
+                                                                                 const std::string& error) {
     state.timings.set("total", seconds_since(run_start));
     report.set("status", status);
     if (!error.empty()) report.set("error", error);
@@ -149,105 +292,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
     if (options.report) write_file_atomically(*options.report, report.dump());
   };
-
-  if (assembler) {
-    // Intersections between scales (paper section 5): detected per scale and
-    // resolved by lowering, before the assembly.
-    throw_if_interrupted("intersections");
-    const ResolveOutcome resolved = resolve_intersections(state, *assembler);
-    state.timings.set("intersections", resolved.seconds);
-    report.set("intersections", resolved.report);
-
-    // Post stages on the assembled mesh.
-    auto assemble_start = Clock::now();
-    AssembledMesh out = assembler->assemble();
-    const std::vector<RegionFailure> failures = assembler->failures();
-    for (const RegionFailure& f : failures) {
-      spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
-                   classify_failure(f).fix);
-    }
-    state.timings.set("assemble", seconds_since(assemble_start));
-    const int n_regions = static_cast<int>(state.regions.regions.size());
-    std::vector<char> lateral(n_regions, 0);
-    for (int r = 0; r < n_regions; ++r) lateral[r] = state.regions.regions[r].proxy == ProxyRole::lateral;
-    const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
-    report.set("scales", scales_json(out, resolved, figures, bare, failures));
-    spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures.seconds);
-    // Every bare region counts, whatever the stage that left it bare.
-    const std::string budget = failure_budget_error(bare, config.max_failed_fraction, options.strict);
-    if (!budget.empty()) {
-      finish_report("failed", budget);
-      throw InternalError(budget);
-    }
-
-    throw_if_interrupted("validation");
-    // Without subdivision the assembled mesh is the output: it is written (to
-    // a temporary beside the target) while it is validated, since both only
-    // read it, and put in place only once the validation lets it. Their wall
-    // times are reported each, and overlap.
-    using SelfIntersections = ValidationSpec::SelfIntersections;
-    const SelfIntersections self_check = config.validation.self_intersections;
-    const bool subdivide = config.output.subdivision_levels > 0;
-    MeshValidation validation;
-    std::optional<StagedFile> staged;
-    double write_seconds = 0;
-    auto validate = [&] {
-      const auto start = Clock::now();
-      validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
-      if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved.face_pairs_left;
-      state.timings.set("validate", seconds_since(start));
-    };
-    auto stage_output = [&] {
-      const auto start = Clock::now();
-      staged.emplace(stage_mesh(config.output.path, out.mesh, out.attributes));
-      write_seconds += seconds_since(start);
-    };
-    if (subdivide) validate();
-    else tbb::parallel_invoke(validate, stage_output);
-    const std::vector<std::string> defects = validation_defects(validation, state.input_topology, out.genus_added);
-    Json defect_list = Json::array();
-    for (const auto& d : defects) {
-      spdlog::warn("validation: {}", d);
-      defect_list.push(d);
-    }
-    report.set("validation", validation_json(validation)
-                                 .set("self_intersections_check", self_check == SelfIntersections::full ? "full"
-                                                                  : self_check == SelfIntersections::off
-                                                                      ? "off"
-                                                                      : "neighbours")
-                                 .set("defects", std::move(defect_list)));
-    state.progress.update(0.95);
-    if (options.strict && !defects.empty())  // the staged output is removed with `staged`
-      throw InternalError("--strict: the output has defects: " + defects.front());
-
-    if (subdivide) {
-      throw_if_interrupted("subdivision");
-      auto subdivide_start = Clock::now();
-      loop_subdivide(out.mesh, out.attributes, config.output.subdivision_levels);
-      const MeshValidation after = validate_mesh(out.mesh, false);
-      state.timings.set("subdivide", seconds_since(subdivide_start));
-      report.set("subdivision", Json::object()
-                                    .set("levels", config.output.subdivision_levels)
-                                    .set("closed", after.closed)
-                                    .set("manifold", after.manifold)
-                                    .set("euler", after.euler));
-      if (state.input_topology.closed && !after.closed)
-        throw InternalError("Loop subdivision opened the mesh");
-    }
-
-    throw_if_interrupted("writing");
-    if (!staged) stage_output();
-    const auto commit_start = Clock::now();
-    staged->commit();
-    state.timings.set("write", write_seconds + seconds_since(commit_start));
-    report.set("output", Json::object()
-                             .set("path", config.output.path.string())
-                             .set("vertices", out.mesh.n_vertices())
-                             .set("faces", out.mesh.n_faces()));
-    spdlog::info("wrote {} ({} vertices, {} faces)", config.output.path.string(), out.mesh.n_vertices(),
-                 out.mesh.n_faces());
-  }
-
+  if (assembler) PostStages(state, *assembler, figures, report, finish_report).run();
   finish_report("ok", "");
   state.progress.finish();  // 100% only once the run has completed
 }

@@ -2,7 +2,7 @@
 //! The end-to-end run: load, squamation (section 3), synthesis per region
 //! (section 4), assembly, validation, write. `scales run` calls this.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 
 #include <filesystem>
 #include <functional>
@@ -22,9 +22,6 @@ struct RunOptions {
   bool strict = false;                                //!< --strict: any validation defect fails
   bool progress = true;                               //!< progress on stderr (bar or ALF_PROGRESS lines)
 };
-
-//! Stage names accepted by --stop-after, in pipeline order.
-inline constexpr const char* kStageNames[] = {"load", "growth", "sites", "field", "cvt", "regions"};
 
 //! Checks the config's inputs without running anything heavy: the mesh can be
 //! read, the proxies load and pass their checks, the lateral line can be read,

@@ -3,9 +3,9 @@
 
 #include "graph/resolve_intersections.h"
 
+#include "engine/core/region_error.h"
 #include "stages/region/intersections.h"
-#include "stages/region/region_error.h"
-#include "stages/region/synthesize.h"
+#include "graph/region_chain.h"
 
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
@@ -98,10 +98,9 @@ class Resolver {
 public:
   Resolver(const RunState& state, MeshAssembler& assembler)
       : state_(state), regions_(state.regions), assembler_(assembler),
-        n_(static_cast<int>(state.regions.regions.size())), patches_(n_), height_(n_, 1.0) {
+        n_(static_cast<int>(state.regions.regions.size())), patches_(n_), height_(n_, 1.0),
+        params_(synthesis_params(state.config)) {
     for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
-    params_.fit.iterations = state.config.proxies.fit_iterations;
-    params_.stitch.shrink = state.config.proxies.stitch_shrink;
   }
 
   //! Detection over every scale.
@@ -314,10 +313,7 @@ private:
     SynthesisParams params = params_;
     params.deform.height_scale = height;
     params.deform.pin_skirt = pin_skirt;
-    ScalePatch patch = synthesize_region(regions_.surface, regions_.regions[r], proxy_of(r), params);
-    patch.region_id = r;
-    patch.proxy_id = static_cast<std::uint8_t>(proxy_of(r).id);
-    return patch;
+    return synthesize_region(regions_.surface, regions_.regions[r], proxy_of(r), params);
   }
 
   void take_back(int r, const std::string& reason) {

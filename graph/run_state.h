@@ -2,18 +2,18 @@
 //! The data of one run, filled stage by stage. The barrier stages write it in
 //! order; the region stages only read it (const), each its own region.
 
-#include "engine/config.h"
-#include "engine/mesh_io.h"
-#include "engine/scale_types.h"
-#include "engine/squamation.h"
-#include "engine/surface_field.h"
-#include "engine/surface_query.h"
-#include "engine/topology.h"
+#include "engine/config/config.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/sizing_field.h"
+#include "engine/core/squamation.h"
+#include "engine/core/surface_field.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/surface_query.h"
+#include "engine/mesh/topology.h"
 #include "graph/json.h"
 #include "graph/pipeline.h"
 #include "graph/progress.h"
-#include "stages/barrier/sizing.h"
-#include "stages/barrier/voronoi.h"
+#include "graph/stage_table.h"
 
 #include <chrono>
 #include <functional>
@@ -61,7 +61,8 @@ struct RunState {
 //! checks for a signal, and honours --stop-after.
 void run_barrier_stage(RunState& state, const char* name, const std::function<void()>& body);
 
-// The barrier stages (graph/barrier_stages.cpp), each filling its part of the state.
+// The barrier stages (graph/barrier_stages.cpp, listed in kBarrierStages), each
+// filling its part of the state.
 void load_stage(RunState& state);
 void growth_stage(RunState& state);
 void sites_stage(RunState& state);
@@ -77,7 +78,7 @@ void regions_stage(RunState& state);
 //! fresh pages.
 void release_barrier_data(RunState& state);
 
-//! The six barrier stages in order, outside the graph: the squamation of the
+//! The barrier stages in order (kBarrierStages), outside the graph: the squamation of the
 //! config, for tests and benchmarks that inspect or time what they hand on.
 void run_squamation(RunState& state);
 

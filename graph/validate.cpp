@@ -6,10 +6,10 @@
 #include "graph/pipeline.h"
 #include "stages/region/prepare_proxy.h"
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/mesh_io.h"
-#include "engine/proxy.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "engine/proxies/proxy.h"
 #include "stages/barrier/growth_region.h"
 #include "stages/barrier/sizing.h"
 

@@ -8,7 +8,7 @@
 //   build/perf/bench_configs --threads=1,2            # also one thread
 //   build/perf/bench_configs --benchmark_filter=lizard
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 #include "graph/pipeline.h"
 
 #include <benchmark/benchmark.h>

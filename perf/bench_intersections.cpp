@@ -7,8 +7,8 @@
 // narrow-phase tests.
 //   build/perf/bench_intersections --benchmark_filter=sphere
 
-#include "engine/config.h"
-#include "engine/validation.h"
+#include "engine/config/config.h"
+#include "engine/mesh/validation.h"
 #include "graph/flow_graph.h"
 #include "graph/run_state.h"
 #include "stages/region/intersections.h"

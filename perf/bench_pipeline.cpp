@@ -11,8 +11,8 @@
 // from its region phase on that state (GraphStart::regions). A summary with
 // the efficiency and the overhead is printed after the benchmark rows.
 
-#include "engine/config.h"
-#include "engine/memory.h"
+#include "engine/config/config.h"
+#include "engine/system/memory.h"
 #include "graph/flow_graph.h"
 #include "graph/pipeline.h"
 #include "graph/run_state.h"

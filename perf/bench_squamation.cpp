@@ -14,7 +14,8 @@
 // stage into its parts (colouring, site graph, level 1, held vertices,
 // level 2, sampling the sites' frames) by calling the stages directly.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
+#include "engine/mesh/site_coloring.h"
 #include "graph/pipeline.h"
 #include "graph/run_state.h"
 #include "stages/barrier/direction_field.h"

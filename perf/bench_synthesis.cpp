@@ -7,9 +7,9 @@
 
 #include "tests/region_fixtures.h"
 
-#include "engine/proxy.h"
+#include "engine/proxies/proxy.h"
+#include "graph/region_chain.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/synthesize.h"
 
 #include <benchmark/benchmark.h>
 
@@ -21,10 +21,10 @@ void run(benchmark::State& state, const std::string& proxy_name, const test::Reg
   const PreparedProxy proxy = prepare_proxy(make_builtin_proxy(proxy_name), 0, 0.05);
   SynthesisParams params;
   params.deform.energy = energy;
-  StageTimes sum;
+  StepTimes sum;
   std::size_t points = 0;
   for (auto _ : state) {
-    StageTimes t;
+    StepTimes t;
     ScalePatch p = synthesize_region(c.surface, c.region, proxy, params, &t);
     benchmark::DoNotOptimize(p.points.data());
     points = p.points.size();
@@ -32,11 +32,7 @@ void run(benchmark::State& state, const std::string& proxy_name, const test::Reg
   }
   const double n = static_cast<double>(state.iterations());
   auto us = [&](double s) { return benchmark::Counter(1e6 * s / n); };
-  state.counters["flatten_us"] = us(sum.flatten);
-  state.counters["fit_us"] = us(sum.fit);
-  state.counters["cut_us"] = us(sum.cut);
-  state.counters["stitch_us"] = us(sum.stitch);
-  state.counters["deform_us"] = us(sum.deform);
+  for (RegionStep step : kRegionStepOrder) state.counters[std::string(step_name(step)) + "_us"] = us(sum[step]);
   state.counters["total_us"] = us(sum.total());
   state.counters["regions_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["scale_points"] = static_cast<double>(points);

@@ -13,10 +13,10 @@
 //   build/perf/bench_user_proxies --reports=DIR         # keeps each run's config and report (MESH_PROXY_ALPHA.yaml/.json)
 
 #include "../tests/user_proxies.h"
-#include "engine/config.h"
-#include "engine/mesh_io.h"
-#include "engine/topology.h"
-#include "engine/validation.h"
+#include "engine/config/config.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/topology.h"
+#include "engine/mesh/validation.h"
 #include "graph/pipeline.h"
 
 #include <spdlog/spdlog.h>

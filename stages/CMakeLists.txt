@@ -3,10 +3,10 @@
 file(GLOB SCALES_BARRIER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/barrier/*.cpp)
 file(GLOB SCALES_REGION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/region/*.cpp)
 
-add_library(scales_barrier STATIC ${SCALES_BARRIER_SOURCES} ${PROJECT_SOURCE_DIR}/engine/mesh.h)
+add_library(scales_barrier STATIC ${SCALES_BARRIER_SOURCES} ${PROJECT_SOURCE_DIR}/engine/core/mesh.h)
 target_link_libraries(scales_barrier PUBLIC scales_engine PRIVATE CGAL::CGAL)
 scales_warnings(scales_barrier)
 
-add_library(scales_region STATIC ${SCALES_REGION_SOURCES} ${PROJECT_SOURCE_DIR}/engine/mesh.h)
+add_library(scales_region STATIC ${SCALES_REGION_SOURCES} ${PROJECT_SOURCE_DIR}/engine/core/mesh.h)
 target_link_libraries(scales_region PUBLIC scales_engine PRIVATE CGAL::CGAL)
 scales_warnings(scales_region)

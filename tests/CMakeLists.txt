@@ -17,3 +17,5 @@ endforeach()
 if(TARGET test_render)
   target_link_libraries(test_render PRIVATE scales_render PNG::PNG)
 endif()
+# The include rules between engine/, stages/ and graph/ (cmake/CheckLayering.cmake).
+add_test(NAME Layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)

@@ -4,7 +4,7 @@
 //! a handle), regions built from a polygon, and checks of what a cut or a
 //! stitched scale must be (an oriented 2-manifold with one boundary loop).
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 #include <gtest/gtest.h>
 

@@ -4,10 +4,10 @@
 //! into a scratch folder, the `scales` binary as a child process, and the
 //! independent checks of a written mesh (read back, CGAL validation).
 
-#include "engine/config.h"
-#include "engine/mesh_io.h"
-#include "engine/topology.h"
-#include "engine/validation.h"
+#include "engine/config/config.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/topology.h"
+#include "engine/mesh/validation.h"
 #include "graph/pipeline.h"
 #include "helpers.h"
 

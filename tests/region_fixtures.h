@@ -3,11 +3,11 @@
 //! (flatten, fit, deform, synthesis): a planar hexagon, a planar diamond
 //! (the alpha > 0 shape), spherical caps, and small bump proxies.
 
-#include "engine/mesh.h"
-#include "engine/proxy.h"
-#include "engine/scale_types.h"
-#include "engine/squamation.h"
-#include "engine/topology.h"
+#include "engine/core/mesh.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/squamation.h"
+#include "engine/mesh/topology.h"
+#include "engine/proxies/proxy.h"
 
 
 #include <algorithm>

@@ -3,10 +3,11 @@
 //! code (Fibonacci points on a sphere, a hexagonal lattice on a flat patch),
 //! so that these tests do not depend on the spawning stage.
 
-#include "engine/builtin_shapes.h"
-#include "engine/mesh.h"
-#include "engine/squamation.h"
-#include "engine/surface_query.h"
+#include "engine/core/mesh.h"
+#include "engine/core/squamation.h"
+#include "engine/mesh/site_coloring.h"
+#include "engine/mesh/surface_query.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/voronoi.h"
 

@@ -1,9 +1,9 @@
 // Built-in test shapes: topology, counts, orientation, shape quality, and the
 // errors for bad names and parameters. CGAL validates independently.
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/cgal_point_map.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/cgal_point_map.h"
+#include "engine/proxies/builtin_shapes.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>

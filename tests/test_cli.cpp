@@ -1,7 +1,7 @@
 // The `scales` binary end to end: exit codes (0/64/66/73/78) and messages of
 // --version, --help, usage errors, validate, info and proxy.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 #include "helpers.h"
 
 #include <gtest/gtest.h>

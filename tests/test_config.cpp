@@ -2,9 +2,9 @@
 // its key path and exact line:column, missing files, path resolution, and the
 // --set overrides.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 #include "helpers.h"
 
 #include <gtest/gtest.h>

@@ -7,8 +7,8 @@
 // per-scale check), the scale count against the growth region's area, and
 // what each figure of the paper must show. Full sizes: perf/bench_configs.
 
+#include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
-#include "engine/builtin_shapes.h"
 #include "graph/run_state.h"
 
 #include <gtest/gtest.h>

@@ -3,11 +3,11 @@
 //! for the degenerate placements (on proxy vertices, on proxy edges, along
 //! proxy edges, through proxy vertices, nearly parallel crossings).
 
-#include "engine/proxy.h"
+#include "engine/core/region_error.h"
+#include "engine/proxies/proxy.h"
 #include "stages/region/cut.h"
 #include "stages/region/fit.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
 
 #include "cut_fixtures.h"
 

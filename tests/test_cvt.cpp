@@ -6,9 +6,10 @@
 #include "stages/barrier/refine.h"
 #include "stages/barrier/voronoi.h"
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/surface_query.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/site_coloring.h"
+#include "engine/mesh/surface_query.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "tests/squamation_fixtures.h"
 
 #include <gtest/gtest.h>

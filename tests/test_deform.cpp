@@ -5,11 +5,11 @@
 
 #include "region_fixtures.h"
 
+#include "engine/core/region_error.h"
 #include "stages/region/deform.h"
 #include "stages/region/fit.h"
 #include "stages/region/flatten.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>

@@ -4,8 +4,8 @@
 // for 1 and 2 threads, forced region failures falling back to their surface
 // patch, the max_failed_fraction limit, Loop subdivision, and the report.
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
+#include "engine/core/errors.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // a scale carries its corners' UVs, the kept surface carries none, and the
 // UVs of the raised part are the proxy's own planar map.
 
-#include "engine/proxy.h"
+#include "engine/proxies/proxy.h"
 #include "engine_fixtures.h"
 
 #include <gtest/gtest.h>

@@ -3,7 +3,7 @@
 // the region extraction: ~3,300 regions, every one a topological disk, every
 // growth face in exactly one region, lateral sites unmoved by the CVT.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 #include "graph/run_state.h"
 #include "helpers.h"
 

@@ -4,10 +4,10 @@
 
 #include "region_fixtures.h"
 
+#include "engine/core/region_error.h"
 #include "stages/region/fit.h"
 #include "stages/region/flatten.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
 
 #include <gtest/gtest.h>
 

@@ -3,8 +3,8 @@
 
 #include "region_fixtures.h"
 
+#include "engine/core/region_error.h"
 #include "stages/region/flatten.h"
-#include "stages/region/region_error.h"
 
 #include <gtest/gtest.h>
 

@@ -3,8 +3,8 @@
 
 #include "stages/barrier/growth_region.h"
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
+#include "engine/core/errors.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "tests/helpers.h"
 
 #include <gtest/gtest.h>

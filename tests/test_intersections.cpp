@@ -3,16 +3,16 @@
 // (graph/resolve_intersections.h). The independent check is CGAL's
 // PMP::self_intersections on the whole assembled mesh (validate_mesh).
 
-#include "engine/builtin_shapes.h"
-#include "engine/config.h"
-#include "engine/errors.h"
-#include "engine/validation.h"
+#include "engine/config/config.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/validation.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
 #include "graph/flow_graph.h"
+#include "graph/region_chain.h"
 #include "graph/resolve_intersections.h"
 #include "graph/run_state.h"
 #include "stages/region/intersections.h"
-#include "stages/region/synthesize.h"
 
 #include <gtest/gtest.h>
 

@@ -3,9 +3,9 @@
 
 #include "stages/barrier/lateral_line.h"
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/surface_query.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/surface_query.h"
+#include "engine/proxies/builtin_shapes.h"
 
 #include <gtest/gtest.h>
 

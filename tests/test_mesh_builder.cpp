@@ -3,9 +3,9 @@
 // own MeshChecker), the same CGAL validation, and refusal of what is not an
 // oriented 2-manifold.
 
-#include "engine/builtin_shapes.h"
-#include "engine/mesh_builder.h"
-#include "engine/validation.h"
+#include "engine/mesh/mesh_builder.h"
+#include "engine/mesh/validation.h"
+#include "engine/proxies/builtin_shapes.h"
 
 #include <OpenMesh/Tools/Utils/MeshCheckerT.hh>
 #include <gtest/gtest.h>

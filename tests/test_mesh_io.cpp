@@ -3,10 +3,10 @@
 // STL and OFF, and one test per defect that must be an error naming the file
 // and the element. Small meshes are written from the test into a TempDir.
 
-#include "engine/errors.h"
-#include "engine/mesh_builder.h"
-#include "engine/mesh_io.h"
-#include "engine/polygon_soup.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/mesh_builder.h"
+#include "engine/mesh/polygon_soup.h"
 #include "tests/helpers.h"
 
 #include <gtest/gtest.h>

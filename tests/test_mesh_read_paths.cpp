@@ -4,11 +4,11 @@
 // MeshData down to every half-edge link; on anything it declines the error
 // must be the general path's, naming the file's own vertices and faces.
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/mesh_builder.h"
-#include "engine/mesh_io.h"
-#include "engine/polygon_soup.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/mesh_builder.h"
+#include "engine/mesh/polygon_soup.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
 
 #include <gtest/gtest.h>

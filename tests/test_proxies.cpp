@@ -4,17 +4,17 @@
 // files match the generator; and check_proxy rejects each kind of unusable
 // proxy with a message naming it.
 
-#include "engine/builtin_shapes.h"
-#include "engine/errors.h"
-#include "engine/proxy.h"
-#include "engine/cgal_point_map.h"
+#include "engine/core/errors.h"
+#include "engine/core/region_error.h"
+#include "engine/mesh/cgal_point_map.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "engine/proxies/proxy.h"
+#include "graph/region_chain.h"
 #include "helpers.h"
 #include "region_fixtures.h"
 #include "stages/region/fit.h"
 #include "stages/region/flatten.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
-#include "stages/region/synthesize.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>

@@ -2,13 +2,14 @@
 // region a disk with one counter-clockwise boundary loop, and the repairs of
 // non-disk regions (two pieces, pinched at a vertex, annuli around a handle).
 
+#include "engine/mesh/site_coloring.h"
 #include "stages/barrier/regions.h"
 #include "stages/barrier/voronoi.h"
 
-#include "engine/builtin_shapes.h"
-#include "engine/dumps.h"
-#include "engine/errors.h"
-#include "engine/mesh_io.h"
+#include "engine/core/errors.h"
+#include "engine/io/dumps.h"
+#include "engine/io/mesh_io.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "tests/helpers.h"
 #include "tests/squamation_fixtures.h"
 

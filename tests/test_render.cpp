@@ -4,10 +4,10 @@
 // lighting), view directions, OBJ scale groups, exit codes, atomic replacement
 // and identical bytes for any number of rasterizer threads.
 
-#include "engine/builtin_shapes.h"
-#include "engine/mesh_io.h"
-#include "engine/proxy.h"
-#include "engine/render.h"
+#include "engine/io/mesh_io.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "engine/proxies/proxy.h"
+#include "engine/render/render.h"
 #include "helpers.h"
 
 #include <gtest/gtest.h>

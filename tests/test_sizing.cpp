@@ -4,12 +4,13 @@
 // plain weighted Lloyd, same for 1 and 2 threads), and the graded alligator
 // of configs/graded_lizard.yaml: region area falls along the lateral line.
 
-#include "engine/builtin_shapes.h"
-#include "engine/config.h"
-#include "engine/errors.h"
-#include "engine/expression.h"
-#include "engine/mesh_io.h"
-#include "engine/surface_query.h"
+#include "engine/config/config.h"
+#include "engine/config/expression.h"
+#include "engine/core/errors.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/site_coloring.h"
+#include "engine/mesh/surface_query.h"
+#include "engine/proxies/builtin_shapes.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/refine.h"

@@ -2,7 +2,7 @@
 // Fig. 10): the final sites are spaced gamma apart on average, and at
 // alpha = 0 most regions are hexagons (six neighbours), as a CVT gives.
 
-#include "engine/config.h"
+#include "engine/config/config.h"
 #include "graph/run_state.h"
 
 #include <gtest/gtest.h>

@@ -2,14 +2,14 @@
 //! is exactly the region's loop, the ring is CCW everywhere and keeps the
 //! Euler characteristic of the cut.
 
-#include "engine/config.h"
-#include "engine/proxy.h"
+#include "engine/config/config.h"
+#include "engine/core/region_error.h"
+#include "engine/proxies/proxy.h"
 #include "graph/run_state.h"
-#include "stages/region/flatten.h"
 #include "stages/region/cut.h"
 #include "stages/region/fit.h"
+#include "stages/region/flatten.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
 #include "stages/region/stitch.h"
 
 #include "cut_fixtures.h"

@@ -1,8 +1,8 @@
 // Loop subdivision: watertight, 4x faces, attributes follow their parents,
 // high valence handled.
 
-#include "engine/subdivision.h"
-#include "engine/validation.h"
+#include "engine/mesh/subdivision.h"
+#include "engine/mesh/validation.h"
 
 #include <gtest/gtest.h>
 

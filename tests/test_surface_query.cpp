@@ -1,8 +1,8 @@
 // SurfaceQuery: closest point, ray shooting both ways, normals, on meshes
 // built in code with known answers.
 
-#include "engine/errors.h"
-#include "engine/surface_query.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/surface_query.h"
 
 #include <gtest/gtest.h>
 

@@ -3,13 +3,13 @@
 
 #include "region_fixtures.h"
 
-#include "engine/proxy.h"
+#include "engine/core/region_error.h"
+#include "engine/proxies/proxy.h"
+#include "graph/region_chain.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
-#include "stages/region/synthesize.h"
 
-#include "engine/config.h"
-#include "engine/validation.h"
+#include "engine/config/config.h"
+#include "engine/mesh/validation.h"
 #include "graph/assembler.h"
 #include "graph/run_state.h"
 #include "helpers.h"
@@ -146,14 +146,16 @@ TEST(Synthesis, EveryBuiltinProxyOnHexagonElongatedAndCap) {
       }
       expect_scale(c.rc, p, ch, c.normal);
       // synthesize_region is exactly this chain, and times its steps.
-      StageTimes times;
+      StepTimes times;
       const ScalePatch s = synthesize_region(c.rc.surface, c.rc.region, p, {}, &times);
       EXPECT_EQ(s.points, ch.patch.points);
       EXPECT_EQ(s.triangles, ch.patch.triangles);
       EXPECT_EQ(s.proxy_id, 1);
-      EXPECT_GT(times.flatten, 0);
-      EXPECT_GT(times.deform, 0);
-      EXPECT_NEAR(times.total(), times.flatten + times.fit + times.cut + times.stitch + times.deform, 1e-15);
+      EXPECT_GT(times[RegionStep::flatten], 0);
+      EXPECT_GT(times[RegionStep::deform], 0);
+      double sum = 0;
+      for (RegionStep step : kRegionStepOrder) sum += times[step];
+      EXPECT_NEAR(times.total(), sum, 1e-15);
     }
   }
 }
@@ -179,7 +181,7 @@ TEST(Synthesis, ImpossibleFitFailsWithAClearReason) {
   // without leaving the proxy.
   const RegionCase c = diamond_case(0.05, 2.0, 8);
   const PreparedProxy p = prepare_proxy(make_builtin_proxy("plate"), 0, kSafety);
-  StageTimes times;
+  StepTimes times;
   try {
     synthesize_region(c.surface, c.region, p, {}, &times);
     FAIL() << "a sliver region was synthesised";
@@ -191,8 +193,8 @@ TEST(Synthesis, ImpossibleFitFailsWithAClearReason) {
     EXPECT_EQ(f.stage, "fit");
     EXPECT_EQ(f.reason, e.reason());
   }
-  EXPECT_GT(times.flatten, 0);
-  EXPECT_EQ(times.cut, 0);
+  EXPECT_GT(times[RegionStep::flatten], 0);
+  EXPECT_EQ(times[RegionStep::cut], 0);
 }
 
 // The whole chain on every region of a real squamation of a convex shape: the

@@ -2,8 +2,8 @@
 // real meshes of configs/meshes, cross-checked against an independent count
 // made here straight from the OBJ text.
 
-#include "engine/mesh_io.h"
-#include "engine/topology.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/topology.h"
 #include "tests/helpers.h"
 
 #include <gtest/gtest.h>

@@ -9,15 +9,15 @@
 #include "engine_fixtures.h"
 #include "user_proxies.h"
 
-#include "engine/errors.h"
-#include "engine/proxy.h"
-#include "engine/topology.h"
-#include "engine/validation.h"
+#include "engine/core/errors.h"
+#include "engine/core/region_error.h"
+#include "engine/mesh/topology.h"
+#include "engine/mesh/validation.h"
+#include "engine/proxies/proxy.h"
 #include "stages/region/cut.h"
 #include "stages/region/fit.h"
 #include "stages/region/pad_proxy.h"
 #include "stages/region/prepare_proxy.h"
-#include "stages/region/region_error.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // validate_mesh (CGAL) on meshes with known defects built in code.
 
-#include "engine/validation.h"
+#include "engine/mesh/validation.h"
 
 #include <gtest/gtest.h>
 

@@ -5,8 +5,8 @@
 //! skirt, and a horn that bends over its own base. None comes with a skirt
 //! large enough for elongated cells: the engine pads them.
 
-#include "engine/mesh_io.h"
-#include "engine/proxy.h"
+#include "engine/io/mesh_io.h"
+#include "engine/proxies/proxy.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,8 @@
 
 #include "stages/barrier/cvt.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
+#include "engine/mesh/site_coloring.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

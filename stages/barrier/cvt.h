@@ -13,10 +13,9 @@
 //! point) can raise a region's energy; such a move is rejected (the site stays)
 //! so that the energy never rises. Lateral sites never move.
 
-#include "engine/mesh.h"
-#include "engine/squamation.h"
-#include "engine/surface_query.h"
-#include "stages/barrier/voronoi.h"
+#include "engine/core/mesh.h"
+#include "engine/core/squamation.h"
+#include "engine/mesh/surface_query.h"
 
 #include <functional>
 #include <vector>

@@ -4,8 +4,8 @@
 
 #include "stages/barrier/direction_field.h"
 
-#include "engine/errors.h"
-#include "engine/tangent.h"
+#include "engine/core/errors.h"
+#include "engine/core/tangent.h"
 
 #include <Eigen/SparseCholesky>
 

@@ -5,9 +5,9 @@
 //! Each step is reprojected into the tangent plane and renormalised; the
 //! lateral line's directions are held fixed.
 
-#include "engine/squamation.h"
-#include "engine/surface_field.h"
-#include "engine/surface_query.h"
+#include "engine/core/squamation.h"
+#include "engine/core/surface_field.h"
+#include "engine/mesh/surface_query.h"
 
 #include <vector>
 
@@ -33,8 +33,7 @@ struct FieldParams {
   //! Second level only: also converged when a step lowers the energy by less
   //! than this fraction of it. The surface problem has ~50x the unknowns of
   //! the first and a condition number ~(diameter in edges)^2, so driving every
-  //! rotation below `tolerance` costs ~100 steps (measured on the fish: 137
-  //! steps for 939.66, against 13 steps for 950.2 with this test at 1e-3).
+  //! rotation below `tolerance` costs ~10x the steps for ~1 % less energy.
   double energy_tolerance = 1e-3;
   //! Cotan weights below `min_weight` times the mean positive weight are raised
   //! to it: negative weights (obtuse triangles) make the averaging step

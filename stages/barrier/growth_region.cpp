@@ -3,7 +3,7 @@
 
 #include "stages/barrier/growth_region.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 
 #include <algorithm>
 #include <array>

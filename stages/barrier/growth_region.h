@@ -3,8 +3,8 @@
 //! of the model as a scale growth region"): the faces of the input mesh on
 //! which scales grow, selected by one of the config's kinds.
 
-#include "engine/config.h"
-#include "engine/mesh_io.h"
+#include "engine/config/config.h"
+#include "engine/io/mesh_io.h"
 
 #include <filesystem>
 #include <vector>

@@ -3,9 +3,9 @@
 //! and the scale-sites placed along it every gamma of arc length. These sites
 //! seed the hexagonal spawning and are held fixed by the field and the CVT.
 
-#include "engine/config.h"
-#include "engine/squamation.h"
-#include "engine/surface_query.h"
+#include "engine/config/config.h"
+#include "engine/core/squamation.h"
+#include "engine/mesh/surface_query.h"
 
 #include <vector>
 

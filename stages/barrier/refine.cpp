@@ -4,7 +4,7 @@
 
 #include "stages/barrier/refine.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 
 #include <cmath>
 #include <queue>

@@ -7,7 +7,7 @@
 //! geometry exactly: new vertices are edge midpoints, i.e. they lie on the
 //! input's edges or inside its faces, and no vertex moves.
 
-#include "engine/mesh.h"
+#include "engine/core/mesh.h"
 
 #include <vector>
 

@@ -2,7 +2,7 @@
 
 #include "stages/barrier/regions.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>

@@ -15,8 +15,7 @@
 //! to it). This is repeated until every region is a disk (a neighbour that
 //! received faces is checked again).
 
-#include "engine/squamation.h"
-#include "stages/barrier/voronoi.h"
+#include "engine/core/squamation.h"
 
 #include <vector>
 

@@ -3,8 +3,8 @@
 
 #include "stages/barrier/sizing.h"
 
-#include "engine/errors.h"
-#include "engine/expression.h"
+#include "engine/config/expression.h"
+#include "engine/core/errors.h"
 
 #include <CGAL/AABB_segment_primitive.h>
 #include <CGAL/AABB_traits.h>
@@ -37,14 +37,6 @@ std::string point_text(const Vec3d& p) {
 }
 
 }  // namespace
-
-double SizingField::at(const TriMesh& surface, const SurfacePoint& p) const {
-  if (factor.empty()) return 1.0;
-  double f = 0;
-  int k = 0;
-  for (auto v : surface.fv_range(p.face)) f += p.barycentric[k++] * factor[v.idx()];
-  return f;
-}
 
 std::vector<double> read_sizing_attribute(const MeshData& data, const SizingSpec& spec,
                                           const std::filesystem::path& mesh_file) {

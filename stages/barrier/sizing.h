@@ -7,11 +7,12 @@
 //! (Du, Faber & Gunzburger 1999, "Centroidal Voronoi tessellations", 5.2:
 //! a CVT's cell size goes as rho^(-1/(d+2))), i.e. ~ f.
 
-#include "engine/config.h"
-#include "engine/mesh.h"
-#include "engine/mesh_io.h"
-#include "engine/squamation.h"
-#include "engine/surface_query.h"
+#include "engine/config/config.h"
+#include "engine/core/mesh.h"
+#include "engine/core/sizing_field.h"
+#include "engine/core/squamation.h"
+#include "engine/io/mesh_io.h"
+#include "engine/mesh/surface_query.h"
 
 #include <filesystem>
 #include <vector>
@@ -25,16 +26,6 @@ struct SizingInputs {
   const std::vector<double>* vertex_values = nullptr;
   //! lateral_distance, and `t` of an expression: the lateral line(s).
   const std::vector<LateralLine>* lines = nullptr;
-};
-
-//! The factor per surface vertex and its range over the growth region.
-struct SizingField {
-  std::vector<double> factor;   //!< per vertex; empty: kind none (f = 1 everywhere)
-  double min_factor = 1;        //!< over the vertices of growth faces
-  double max_factor = 1;
-  bool active() const { return !factor.empty(); }
-  //! f at a surface point (barycentric in the face's circulation order); 1 when inactive.
-  double at(const TriMesh& surface, const SurfacePoint& p) const;
 };
 
 //! The `scales.sizing.property` values per vertex of `data.mesh`, from

@@ -3,8 +3,8 @@
 
 #include "stages/barrier/spawn.h"
 
-#include "engine/errors.h"
-#include "engine/tangent.h"
+#include "engine/core/errors.h"
+#include "engine/core/tangent.h"
 
 #include <algorithm>
 #include <cmath>

@@ -5,8 +5,8 @@
 //! parent's rotated onto the new normal. Parts the expansion does not reach
 //! are re-seeded, so that every part of the growth region gets sites.
 
-#include "engine/squamation.h"
-#include "engine/surface_query.h"
+#include "engine/core/squamation.h"
+#include "engine/mesh/surface_query.h"
 
 #include <vector>
 

@@ -4,7 +4,7 @@
 //! in, proxy edges are split where boundary edges cross them, and everything
 //! outside the boundary is discarded.
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 namespace scales {
 

@@ -3,9 +3,9 @@
 
 #include "stages/region/deform.h"
 
-#include "engine/geometry2d.h"
+#include "engine/core/geometry2d.h"
 
-#include "stages/region/region_error.h"
+#include "engine/core/region_error.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/SparseCholesky>

@@ -4,7 +4,7 @@
 //! deformation with implicit optimisation [SCOL*04] whose hard constraints are
 //! the outer two rings of the scale.
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 namespace scales {
 

@@ -6,9 +6,9 @@
 
 #include "stages/region/fit.h"
 
-#include "engine/geometry2d.h"
+#include "engine/core/geometry2d.h"
 
-#include "stages/region/region_error.h"
+#include "engine/core/region_error.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2_algorithms.h>

@@ -4,7 +4,7 @@
 //! boundary just meets the safety region, then move by rho/2 along the normal
 //! of the closest safety edge, and repeat.
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 namespace scales {
 

@@ -4,9 +4,9 @@
 
 #include "stages/region/flatten.h"
 
-#include "engine/geometry2d.h"
+#include "engine/core/geometry2d.h"
 
-#include "stages/region/region_error.h"
+#include "engine/core/region_error.h"
 
 #define CGAL_EIGEN3_ENABLED 1
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>

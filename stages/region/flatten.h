@@ -4,9 +4,9 @@
 //! [LZX*08]'s conformal relative, then a fixed-border mean-value map) when the
 //! projection folds.
 
-#include "engine/mesh.h"
-#include "engine/scale_types.h"
-#include "engine/squamation.h"
+#include "engine/core/mesh.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/squamation.h"
 
 namespace scales {
 

@@ -7,7 +7,7 @@
 
 #include "stages/region/intersections.h"
 
-#include "engine/errors.h"
+#include "engine/core/errors.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/box_intersection_d.h>

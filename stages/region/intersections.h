@@ -10,9 +10,9 @@
 //! those of PMP::self_intersections on the assembled mesh restricted to pairs
 //! that involve a scale face.
 
-#include "engine/mesh.h"
-#include "engine/scale_types.h"
-#include "engine/squamation.h"
+#include "engine/core/mesh.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/squamation.h"
 
 #include <array>
 #include <cstdint>
@@ -45,14 +45,6 @@ struct IntersectionResult {
   int scales_embedded = 0;       //!< checked scales certified embedded (see scale_certainly_embedded)
   std::int64_t face_pairs() const;
 };
-
-//! The vertex identity the assembler welds by: a refined-surface vertex
-//! (global id g >= 0) is g, vertex i new to the scale of region r is negative
-//! and unique to (r, i). Faces that share an identity share that vertex.
-inline std::int64_t weld_key(int region, int local, int global_id) {
-  return global_id >= 0 ? static_cast<std::int64_t>(global_id)
-                        : -1 - ((static_cast<std::int64_t>(region) << 32) | static_cast<std::uint32_t>(local));
-}
 
 //! Whether two non-degenerate faces of one mesh intersect, by the rules of
 //! CGAL's PMP::self_intersections (EPICK, exact predicates):

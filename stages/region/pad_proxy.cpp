@@ -3,9 +3,9 @@
 
 #include "stages/region/pad_proxy.h"
 
-#include "engine/errors.h"
-#include "engine/geometry2d.h"
-#include "engine/graded_mesh_criteria.h"
+#include "engine/core/errors.h"
+#include "engine/core/geometry2d.h"
+#include "engine/mesh/graded_mesh_criteria.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Delaunay_mesh_face_base_2.h>

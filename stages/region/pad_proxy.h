@@ -7,7 +7,7 @@
 //! triangles at z = 0 out to the radius that the run's most demanding region
 //! needs.
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 namespace scales {
 

@@ -2,8 +2,8 @@
 
 #include "stages/region/prepare_proxy.h"
 
-#include "engine/errors.h"
-#include "engine/geometry2d.h"
+#include "engine/core/errors.h"
+#include "engine/core/geometry2d.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>

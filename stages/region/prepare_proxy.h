@@ -3,8 +3,8 @@
 //! arrays, per-corner UVs, the safety region (faces with no vertex above the
 //! safety height) and what the fit measures against it.
 
-#include "engine/proxy.h"
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
+#include "engine/proxies/proxy.h"
 
 namespace scales {
 

@@ -13,9 +13,9 @@
 
 #include "stages/region/stitch.h"
 
-#include "engine/geometry2d.h"
+#include "engine/core/geometry2d.h"
 
-#include "stages/region/region_error.h"
+#include "engine/core/region_error.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 

@@ -32,7 +32,7 @@
 //! involved only (up to 10 rounds). The feature-capped inset described next
 //! is the fallback when that does not settle (a safety net).
 
-#include "engine/scale_types.h"
+#include "engine/core/scale_types.h"
 
 namespace scales {
 

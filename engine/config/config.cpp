@@ -1,0 +1,860 @@
+// The YAML run configuration (schema: configs/README.md). The parser reads the
+// YAML tree with yaml-cpp, applies the command line's --set overrides to the
+// tree, then validates section by section into the plain Config struct. Every
+// error is one line naming where (file:line:column, or the --set that made the
+// value), the key path, and what is wrong.
+
+#include "engine/config/config.h"
+
+#include "engine/config/expression.h"
+#include "engine/core/errors.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "engine/proxies/proxy.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+namespace scales {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kBuiltinPrefix = "builtin:";
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i + 1;
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const std::size_t above = row[j + 1];
+      row[j + 1] = std::min({above + 1, row[j] + 1, diagonal + (a[i] != b[j] ? 1u : 0u)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+//! The closest candidate when it is close enough to be a likely typo, else "".
+std::string closest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const auto& candidate : candidates) {
+    const std::size_t d = edit_distance(word, candidate);
+    if (d < best_distance) {
+      best = candidate;
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+//! " (did you mean 'x'?)" or " (valid: a, b, c)".
+//! A `kind` of a section with kind-specific keys: its name, its enumerator and
+//! the keys it uses (growth_region, scales.sizing).
+template <class Kind>
+struct KindInfo {
+  std::string name;
+  Kind kind;
+  std::vector<std::string> keys;
+};
+
+std::string suggestion(const std::string& word, const std::vector<std::string>& valid) {
+  const std::string near = closest(word, valid);
+  if (!near.empty()) return " (did you mean '" + near + "'?)";
+  return " (valid: " + join(valid) + ")";
+}
+
+std::string key_path(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+std::string index_path(const std::string& parent, std::size_t index) {
+  return parent + "[" + std::to_string(index) + "]";
+}
+
+//! True when `path` is `prefix` or lies below it.
+bool covers(const std::string& prefix, const std::string& path) {
+  if (path.size() < prefix.size() || path.compare(0, prefix.size(), prefix) != 0) return false;
+  return path.size() == prefix.size() || path[prefix.size()] == '.' || path[prefix.size()] == '[';
+}
+
+//! What a node holds, for "expected X (got Y)".
+std::string describe(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence: return "a list of " + std::to_string(node.size());
+    case YAML::NodeType::Map: return "a map";
+    default: return "nothing";
+  }
+}
+
+bool parse_double(std::string_view text, double& value) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+template <typename Int>
+bool parse_integer(std::string_view text, Int& value) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value, 10);
+  return ec == std::errc() && end == text.data() + text.size() && !text.empty();
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+//! Parses one YAML document into Config. Holds only what locates errors.
+class Parser {
+public:
+  Parser(std::string display, fs::path base_dir) : display_(std::move(display)), base_dir_(std::move(base_dir)) {}
+
+  Config parse(const std::string& text, const std::vector<std::string>& overrides) {
+    YAML::Node root = load_document(text);
+    for (const auto& text_override : overrides) apply_override(root, text_override);
+    Config config;
+    parse_root(root, config);
+    return config;
+  }
+
+private:
+  // ---- locating and reporting errors -------------------------------------
+
+  //! "file:line:col", or the --set that gave the value at `path`.
+  std::string where(const YAML::Node& at, const std::string& path) const {
+    for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it)
+      if (covers(it->first, path)) return it->second;
+    YAML::Mark mark = YAML::Mark::null_mark();
+    try {
+      if (at.IsDefined()) mark = at.Mark();
+    } catch (const YAML::Exception&) {
+    }
+    if (!mark.is_null())
+      return display_ + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+    // A map created by an override has no mark: name the override that made
+    // it, found below the nearest enclosing path.
+    for (std::string scope = path;;) {
+      for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it)
+        if (covers(scope, it->first)) return it->second;
+      const auto cut = scope.find_last_of(".[");
+      if (scope.empty() || cut == std::string::npos) break;
+      scope.resize(cut);
+    }
+    return display_;
+  }
+
+  std::string message(const YAML::Node& at, const std::string& path, const std::string& what) const {
+    return where(at, path) + ": " + (path.empty() ? "" : path + ": ") + what;
+  }
+
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& path, const std::string& what) const {
+    throw ConfigError(message(at, path, what));
+  }
+
+  // ---- the document and the overrides -------------------------------------
+
+  YAML::Node load_document(const std::string& text) const {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      throw ConfigError(display_ + ":" + std::to_string(e.mark.line + 1) + ":" +
+                        std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(display_ + ": cannot parse YAML: " + e.what());
+    }
+    if (root.IsNull() || !root.IsDefined()) root.reset(YAML::Node(YAML::NodeType::Map));
+    if (!root.IsMap()) fail(root, "", "the config must be a map of keys (got " + describe(root) + ")");
+    return root;
+  }
+
+  //! Applies `key.sub=value` to the tree, creating the maps on the way.
+  void apply_override(YAML::Node& root, const std::string& text) {
+    const std::string label = "--set " + text;
+    const auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) throw ConfigError(label + ": expected key.sub=value");
+    const std::string key = text.substr(0, eq);
+    std::vector<std::string> parts;
+    for (std::size_t start = 0;;) {
+      const auto dot = key.find('.', start);
+      parts.push_back(key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+      if (parts.back().empty()) throw ConfigError(label + ": empty name in key '" + key + "'");
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    const YAML::Node value = [&] {
+      try {
+        return YAML::Load(text.substr(eq + 1));
+      } catch (const YAML::Exception& e) {
+        throw ConfigError(label + ": cannot parse the value as YAML: " + e.msg);
+      }
+    }();
+
+    YAML::Node node = root;  // shares root's data; reset() moves it down the tree
+    std::string shown;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const std::string& part = parts[i];
+      const bool last = i + 1 == parts.size();
+      if (node.IsSequence()) {
+        std::size_t index = 0;
+        if (!parse_integer(part, index) || index >= node.size())
+          throw ConfigError(label + ": " + shown + " is a list of " + std::to_string(node.size()) + "; '" +
+                            part + "' is not an index of it" +
+                            (node.size() ? " (0.." + std::to_string(node.size() - 1) + ")" : std::string()));
+        shown = index_path(shown, index);
+        if (last) {
+          node[index] = value;
+          break;
+        }
+        YAML::Node next = node[index];
+        if (!next.IsMap() && !next.IsSequence())
+          throw ConfigError(label + ": " + shown + " holds a value, not a map");
+        node.reset(next);
+      } else {
+        shown = key_path(shown, part);
+        if (last) {
+          node[part] = value;
+          break;
+        }
+        YAML::Node next = node[part];
+        if (!next.IsDefined() || next.IsNull()) {
+          node[part] = YAML::Node(YAML::NodeType::Map);
+          next.reset(node[part]);
+        } else if (!next.IsMap() && !next.IsSequence()) {
+          throw ConfigError(label + ": " + shown + " holds a value, not a map");
+        }
+        node.reset(next);
+      }
+    }
+    overrides_.emplace_back(shown, label);
+  }
+
+  // ---- typed access ----------------------------------------------------------
+
+  //! Fails on keys not in `allowed` (with a suggestion) and on duplicates.
+  void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) const {
+    std::vector<std::pair<std::string, YAML::Mark>> seen;
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const YAML::Node key = it->first;  // a copy: the iterator hands out a temporary
+      if (!key.IsScalar()) fail(key, path, "keys must be plain names (got " + describe(key) + ")");
+      const std::string& name = key.Scalar();
+      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+        fail(key, key_path(path, name), "unknown key" + suggestion(name, allowed));
+      for (const auto& [other, mark] : seen)
+        if (other == name)
+          fail(key, key_path(path, name),
+               "duplicate key (first given at " + std::to_string(mark.line + 1) + ":" +
+                   std::to_string(mark.column + 1) + ")");
+      seen.emplace_back(name, key.Mark());
+    }
+  }
+
+  //! The value of `key` in `map`; nullopt when absent or null (`~`).
+  static std::optional<YAML::Node> find(const YAML::Node& map, std::string_view key) {
+    for (auto it = map.begin(); it != map.end(); ++it)
+      if (it->first.IsScalar() && it->first.Scalar() == key) {
+        if (it->second.IsNull()) return std::nullopt;
+        return it->second;
+      }
+    return std::nullopt;
+  }
+
+  //! The key node itself (for errors about the key rather than its value).
+  static YAML::Node key_node(const YAML::Node& map, std::string_view key) {
+    for (auto it = map.begin(); it != map.end(); ++it)
+      if (it->first.IsScalar() && it->first.Scalar() == key) return it->first;
+    return map;
+  }
+
+  void expect_map(const YAML::Node& node, const std::string& path, const std::string& hint = "") const {
+    if (!node.IsMap()) fail(node, path, "expected a map (got " + describe(node) + ")" + hint);
+  }
+
+  double number(const YAML::Node& node, const std::string& path) const {
+    double value = 0;
+    if (!node.IsScalar() || !parse_double(node.Scalar(), value))
+      fail(node, path, "expected a number (got " + describe(node) + ")");
+    if (!std::isfinite(value)) fail(node, path, "must be a finite number (got " + node.Scalar() + ")");
+    return value;
+  }
+
+  int integer(const YAML::Node& node, const std::string& path) const {
+    int value = 0;
+    if (!node.IsScalar() || !parse_integer(node.Scalar(), value))
+      fail(node, path, "expected an integer (got " + describe(node) + ")");
+    return value;
+  }
+
+  std::string string(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsScalar()) fail(node, path, "expected a string (got " + describe(node) + ")");
+    if (node.Scalar().empty()) fail(node, path, "must not be empty");
+    return node.Scalar();
+  }
+
+  bool boolean(const YAML::Node& node, const std::string& path) const {
+    bool value = false;
+    if (!node.IsScalar() || !YAML::convert<bool>::decode(node, value))
+      fail(node, path, "expected true or false (got " + describe(node) + ")");
+    return value;
+  }
+
+  std::vector<double> numbers(const YAML::Node& node, const std::string& path, std::size_t count) const {
+    if (!node.IsSequence() || node.size() != count)
+      fail(node, path, "expected a list of " + std::to_string(count) + " numbers (got " + describe(node) + ")");
+    std::vector<double> out;
+    std::size_t i = 0;
+    for (auto it = node.begin(); it != node.end(); ++it, ++i) out.push_back(number(*it, index_path(path, i)));
+    return out;
+  }
+
+  Vec3 vec3(const YAML::Node& node, const std::string& path) const {
+    const auto v = numbers(node, path, 3);
+    return {v[0], v[1], v[2]};
+  }
+
+  // Range checks: `node` holds the value, `what` says the range.
+  void require(bool ok, const YAML::Node& node, const std::string& path, const std::string& what) const {
+    if (!ok) fail(node, path, what + " (got " + (node.IsScalar() ? node.Scalar() : describe(node)) + ")");
+  }
+
+  double number_in(const YAML::Node& map, const std::string& parent, const char* key, double fallback,
+                   bool (*ok)(double), const char* range) const {
+    const auto node = find(map, key);
+    if (!node) return fallback;
+    const std::string path = key_path(parent, key);
+    const double value = number(*node, path);
+    require(ok(value), *node, path, range);
+    return value;
+  }
+
+  int integer_in(const YAML::Node& map, const std::string& parent, const char* key, int fallback, int lo, int hi) const {
+    const auto node = find(map, key);
+    if (!node) return fallback;
+    const std::string path = key_path(parent, key);
+    const int value = integer(*node, path);
+    if (hi == std::numeric_limits<int>::max())
+      require(value >= lo, *node, path, "must be >= " + std::to_string(lo));
+    else
+      require(value >= lo && value <= hi, *node, path,
+              "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+    return value;
+  }
+
+  fs::path resolve(const std::string& text) const {
+    const fs::path p(text);
+    return (p.is_relative() ? base_dir_ / p : p).lexically_normal();
+  }
+
+  //! Resolves an input file and checks it exists (MissingFile otherwise).
+  fs::path input_file(const YAML::Node& node, const std::string& path) const {
+    const fs::path file = resolve(string(node, path));
+    std::error_code ec;
+    const auto status = fs::status(file, ec);
+    if (!fs::exists(status)) throw MissingFile(message(node, path, "file not found: " + file.string()));
+    if (fs::is_directory(status)) throw MissingFile(message(node, path, "is a folder, not a file: " + file.string()));
+    return file;
+  }
+
+  // ---- sections ---------------------------------------------------------------
+
+  void parse_root(const YAML::Node& root, Config& config) const {
+    check_keys(root, "", {"mesh", "mesh_params", "growth_region", "lateral_line", "lateral_lines", "scales",
+                          "proxies", "field", "cvt", "output", "resolve", "validation", "max_failed_fraction", "threads",
+                          "seed"});
+    parse_mesh(root, config.mesh);
+    if (const auto node = find(root, "growth_region")) parse_growth_region(*node, config.mesh, config.growth_region);
+    parse_lateral_lines(root, config.lateral_lines);
+    if (const auto node = find(root, "scales")) {
+      expect_map(*node, "scales");
+      check_keys(*node, "scales", {"gamma", "alpha", "sizing"});
+      config.gamma = number_in(*node, "scales", "gamma", config.gamma, [](double v) { return v > 0; }, "must be > 0");
+      config.alpha = number_in(*node, "scales", "alpha", config.alpha, [](double v) { return v >= 0; }, "must be >= 0");
+      if (const auto sizing = find(*node, "sizing")) parse_sizing(*sizing, config.mesh, config.sizing);
+    }
+    if (const auto node = find(root, "proxies")) parse_proxies(*node, config.proxies);
+    if (const auto node = find(root, "field")) {
+      expect_map(*node, "field");
+      check_keys(*node, "field", {"site_iterations", "surface_iterations", "tolerance"});
+      auto& f = config.field;
+      f.site_iterations = integer_in(*node, "field", "site_iterations", f.site_iterations, 1, std::numeric_limits<int>::max());
+      f.surface_iterations = integer_in(*node, "field", "surface_iterations", f.surface_iterations, 1, std::numeric_limits<int>::max());
+      f.tolerance = number_in(*node, "field", "tolerance", f.tolerance, [](double v) { return v > 0; }, "must be > 0");
+    }
+    if (const auto node = find(root, "cvt")) {
+      expect_map(*node, "cvt");
+      check_keys(*node, "cvt", {"iterations", "tolerance", "edge_length"});
+      auto& c = config.cvt;
+      c.iterations = integer_in(*node, "cvt", "iterations", c.iterations, 1, std::numeric_limits<int>::max());
+      c.tolerance = number_in(*node, "cvt", "tolerance", c.tolerance, [](double v) { return v > 0; }, "must be > 0");
+      c.edge_length = number_in(*node, "cvt", "edge_length", c.edge_length,
+                                [](double v) { return v > 0 && v <= 1; }, "must be in (0, 1]");
+    }
+    if (const auto node = find(root, "resolve")) {
+      expect_map(*node, "resolve");
+      check_keys(*node, "resolve", {"enabled", "max_rounds", "height_factor"});
+      auto& r = config.resolve;
+      if (const auto enabled = find(*node, "enabled")) r.enabled = boolean(*enabled, "resolve.enabled");
+      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds, 0, 64);
+      r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor,
+                                  [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
+    }
+    if (const auto node = find(root, "validation")) {
+      expect_map(*node, "validation");
+      check_keys(*node, "validation", {"self_intersections"});
+      if (const auto mode = find(*node, "self_intersections")) {
+        using Mode = ValidationSpec::SelfIntersections;
+        const std::string name = string(*mode, "validation.self_intersections");
+        const std::vector<std::string> names{"neighbours", "full", "off"};
+        const auto it = std::find(names.begin(), names.end(), name);
+        if (it == names.end())
+          fail(*mode, "validation.self_intersections", "unknown mode '" + name + "'" + suggestion(name, names));
+        config.validation.self_intersections = static_cast<Mode>(it - names.begin());
+      }
+    }
+    if (const auto node = find(root, "output")) parse_output(*node, config.output);
+    else config.output.path = resolve(config.output.path.string());
+    config.max_failed_fraction = number_in(root, "", "max_failed_fraction", config.max_failed_fraction,
+                                           [](double v) { return v >= 0 && v <= 1; }, "must be in [0, 1]");
+    config.threads = integer_in(root, "", "threads", config.threads, 0, std::numeric_limits<int>::max());
+    if (const auto node = find(root, "seed")) {
+      std::uint64_t seed = 0;
+      if (!node->IsScalar() || !parse_integer(node->Scalar(), seed))
+        fail(*node, "seed", "expected an integer in 0..2^64-1 (got " + describe(*node) + ")");
+      config.seed = seed;
+    }
+  }
+
+  //! The entry of `kinds` that `path.kind` names (the first one when the key
+  //! is absent); an unknown name fails with a suggestion.
+  template <class Kind>
+  const KindInfo<Kind>& select_kind(const YAML::Node& node, const std::string& path,
+                                    const std::vector<KindInfo<Kind>>& kinds) const {
+    const auto kind = find(node, "kind");
+    if (!kind) return kinds.front();
+    const std::string name = string(*kind, path + ".kind");
+    const auto it = std::find_if(kinds.begin(), kinds.end(), [&](const KindInfo<Kind>& k) { return k.name == name; });
+    if (it == kinds.end()) {
+      std::vector<std::string> names;
+      for (const auto& k : kinds) names.push_back(k.name);
+      fail(*kind, path + ".kind", "unknown kind '" + name + "'" + suggestion(name, names));
+    }
+    return *it;
+  }
+
+  //! scales.sizing (paper section 6): kind-specific keys like growth_region.
+  void parse_sizing(const YAML::Node& node, const MeshSpec& mesh, SizingSpec& sizing) const {
+    using Kind = SizingSpec::Kind;
+    const std::string path = "scales.sizing";
+    expect_map(node, path);
+    check_keys(node, path, {"kind", "file", "property", "from", "to", "expression", "min", "max"});
+    static const std::vector<KindInfo<Kind>> kinds{
+        {"none", Kind::none, {}},
+        {"vertex_attribute", Kind::vertex_attribute, {"file", "property"}},
+        {"lateral_distance", Kind::lateral_distance, {"from", "to"}},
+        {"expression", Kind::expression, {"expression"}},
+    };
+    const KindInfo<Kind>* info = &select_kind(node, path, kinds);
+    sizing.kind = info->kind;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (key == "kind" || key == "min" || key == "max" || it->second.IsNull()) continue;
+      // Kind none switches a graded config off (--set scales.sizing.kind=none): the others' keys are ignored.
+      if (info->kind != Kind::none && std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
+        fail(it->first, key_path(path, key), "not used by kind " + info->name);
+    }
+    auto required = [&](const char* key) {
+      const auto value = find(node, key);
+      if (!value) fail(node, key_path(path, key), std::string("required with kind ") + info->name);
+      return *value;
+    };
+    auto positive = [](double v) { return v > 0; };
+    sizing.min = number_in(node, path, "min", sizing.min, positive, "must be > 0");
+    sizing.max = number_in(node, path, "max", sizing.max, positive, "must be > 0");
+    if (sizing.min > sizing.max) {
+      const auto hi = find(node, "max");
+      const auto lo = find(node, "min");
+      if (hi) require(false, *hi, path + ".max", "must be >= scales.sizing.min = " + (lo ? lo->Scalar() : "0.1"));
+      require(false, *lo, path + ".min", "must be <= scales.sizing.max = 10");
+    }
+    switch (sizing.kind) {
+      case Kind::none: break;
+      case Kind::vertex_attribute: {
+        if (const auto property = find(node, "property")) sizing.property = string(*property, path + ".property");
+        if (const auto file = find(node, "file")) {
+          sizing.file = input_file(*file, path + ".file");
+        } else if (mesh.is_builtin()) {
+          fail(node, path + ".file", "required with kind vertex_attribute and a built-in mesh");
+        }
+        const fs::path& source = sizing.file.empty() ? mesh.path : sizing.file;
+        if (lower(source.extension().string()) != ".ply") {
+          const auto file = find(node, "file");
+          fail(file ? *file : node, path + ".file",
+               "kind vertex_attribute needs a PLY file with vertex properties (got " + source.string() + ")");
+        }
+        break;
+      }
+      case Kind::lateral_distance: {
+        const YAML::Node from = required("from"), to = required("to");
+        sizing.from = number(from, path + ".from");
+        require(sizing.from > 0, from, path + ".from", "must be > 0");
+        sizing.to = number(to, path + ".to");
+        require(sizing.to > 0, to, path + ".to", "must be > 0");
+        break;
+      }
+      case Kind::expression: {
+        const YAML::Node text = required("expression");
+        sizing.expression = string(text, path + ".expression");
+        try {
+          Expression compiled(sizing.expression);
+        } catch (const ExpressionError& e) {
+          fail(text, path + ".expression", std::string(e.what()) + " in '" + sizing.expression + "'");
+        }
+        break;
+      }
+    }
+  }
+
+  void parse_mesh(const YAML::Node& root, MeshSpec& mesh) const {
+    const auto node = find(root, "mesh");
+    if (!node) fail(root, "mesh", "required: a mesh file or builtin:NAME");
+    mesh.source = string(*node, "mesh");
+    if (mesh.source.starts_with(kBuiltinPrefix)) {
+      mesh.builtin = mesh.source.substr(kBuiltinPrefix.size());
+      const auto& names = builtin_shape_names();
+      if (std::find(names.begin(), names.end(), mesh.builtin) == names.end())
+        fail(*node, "mesh", "unknown built-in shape '" + mesh.builtin + "'" + suggestion(mesh.builtin, names));
+    } else {
+      mesh.path = input_file(*node, "mesh");
+    }
+    const auto params = find(root, "mesh_params");
+    if (!params) return;
+    if (!mesh.is_builtin())
+      fail(key_node(root, "mesh_params"), "mesh_params", "only valid with a built-in mesh (mesh: builtin:NAME)");
+    expect_map(*params, "mesh_params");
+    for (auto it = params->begin(); it != params->end(); ++it) {
+      if (!it->first.IsScalar()) fail(it->first, "mesh_params", "keys must be plain names (got " + describe(it->first) + ")");
+      const std::string name = it->first.Scalar();
+      const std::string path = key_path("mesh_params", name);
+      if (mesh.params.count(name)) fail(it->first, path, "duplicate key");
+      const double value = number(it->second, path);
+      // The shape's own table gives the names and ranges; checking here lets
+      // the error carry the line and column.
+      const auto& decl = builtin_shape_params(mesh.builtin);
+      const auto p = std::find_if(decl.begin(), decl.end(), [&](const ShapeParam& q) { return q.name == name; });
+      if (p == decl.end()) {
+        std::vector<std::string> names;
+        for (const auto& q : decl) names.push_back(q.name);
+        fail(it->first, path, "unknown parameter of shape " + mesh.builtin + suggestion(name, names));
+      }
+      const bool below = p->min_exclusive ? !(value > p->min_value) : !(value >= p->min_value);
+      if (below || value > p->max_value || (p->integer && value != std::floor(value))) {
+        constexpr double kUnbounded = 1e9;  // builtin_shapes' bound for "no limit"
+        std::ostringstream range;
+        range << "must be " << (p->integer ? "a whole number " : "");
+        if (p->min_value > -kUnbounded) range << (p->min_exclusive ? "> " : ">= ") << p->min_value;
+        if (p->max_value < kUnbounded) range << (p->min_value > -kUnbounded ? " and " : "") << "<= " << p->max_value;
+        require(false, it->second, path, range.str());
+      }
+      mesh.params[name] = value;
+    }
+  }
+
+  void parse_growth_region(const YAML::Node& node, const MeshSpec& mesh, GrowthRegionSpec& region) const {
+    using Kind = GrowthRegionSpec::Kind;
+    const std::string path = "growth_region";
+    expect_map(node, path);
+    check_keys(node, path, {"kind", "file", "color", "tolerance", "property", "threshold", "groups", "min", "max",
+                            "center", "radius", "point", "normal", "invert"});
+    // kind name, its enumerator and the keys it uses besides kind and invert.
+    static const std::vector<KindInfo<Kind>> kinds{
+        {"all", Kind::all, {}},
+        {"vertex_color", Kind::vertex_color, {"file", "color", "tolerance"}},
+        {"vertex_mask", Kind::vertex_mask, {"file", "property", "threshold"}},
+        {"face_list", Kind::face_list, {"file"}},
+        {"obj_group", Kind::obj_group, {"file", "groups"}},
+        {"box", Kind::box, {"min", "max"}},
+        {"sphere", Kind::sphere, {"center", "radius"}},
+        {"half_space", Kind::half_space, {"point", "normal"}},
+    };
+    const KindInfo<Kind>* info = &select_kind(node, path, kinds);
+    region.kind = info->kind;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (key == "kind" || key == "invert" || it->second.IsNull()) continue;
+      if (std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
+        fail(it->first, key_path(path, key), "not used by kind " + info->name);
+    }
+    auto required = [&](const char* key) {
+      const auto value = find(node, key);
+      if (!value) fail(node, key_path(path, key), std::string("required with kind ") + info->name);
+      return *value;
+    };
+
+    switch (region.kind) {
+      case Kind::all: break;
+      case Kind::vertex_color:
+        if (const auto color = find(node, "color")) {
+          const std::string p = path + ".color";
+          if (!color->IsSequence() || color->size() != 3)
+            fail(*color, p, "expected a list of 3 integers 0..255 (got " + describe(*color) + ")");
+          for (std::size_t i = 0; i < 3; ++i) {
+            const YAML::Node c = (*color)[i];
+            const int value = integer(c, index_path(p, i));
+            require(value >= 0 && value <= 255, c, index_path(p, i), "must be in 0..255");
+            region.color[i] = value;
+          }
+        }
+        region.color_tolerance = number_in(node, path, "tolerance", region.color_tolerance,
+                                           [](double v) { return v >= 0; }, "must be >= 0");
+        break;
+      case Kind::vertex_mask:
+        if (const auto property = find(node, "property")) region.property = string(*property, path + ".property");
+        region.threshold = number_in(node, path, "threshold", region.threshold, [](double) { return true; }, "");
+        break;
+      case Kind::face_list: break;
+      case Kind::obj_group: {
+        const YAML::Node groups = required("groups");
+        const std::string p = path + ".groups";
+        if (groups.IsScalar()) {
+          region.groups.push_back(string(groups, p));
+        } else if (groups.IsSequence() && groups.size() > 0) {
+          for (std::size_t i = 0; i < groups.size(); ++i) region.groups.push_back(string(groups[i], index_path(p, i)));
+        } else {
+          fail(groups, p, "expected a group name or a non-empty list of names (got " + describe(groups) + ")");
+        }
+        break;
+      }
+      case Kind::box: {
+        const YAML::Node lo = required("min"), hi = required("max");
+        region.min = vec3(lo, path + ".min");
+        region.max = vec3(hi, path + ".max");
+        for (int i = 0; i < 3; ++i)
+          if (!(region.min[i] < region.max[i]))
+            fail(hi, path + ".max", "must be greater than min in every coordinate (" + std::string(1, "xyz"[i]) +
+                                        ": " + hi[i].Scalar() + " <= " + lo[i].Scalar() + ")");
+        break;
+      }
+      case Kind::sphere:
+        region.center = vec3(required("center"), path + ".center");
+        region.radius = number(required("radius"), path + ".radius");
+        require(region.radius > 0, required("radius"), path + ".radius", "must be > 0");
+        break;
+      case Kind::half_space: {
+        region.point = vec3(required("point"), path + ".point");
+        const YAML::Node normal = required("normal");
+        region.normal = vec3(normal, path + ".normal");
+        const auto& n = region.normal;
+        if (!(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] > 0)) fail(normal, path + ".normal", "must not be the zero vector");
+        break;
+      }
+    }
+
+    const bool uses_file = region.kind == Kind::vertex_color || region.kind == Kind::vertex_mask ||
+                           region.kind == Kind::face_list || region.kind == Kind::obj_group;
+    if (uses_file) {
+      if (const auto file = find(node, "file")) {
+        region.file = input_file(*file, path + ".file");
+      } else if (region.kind == Kind::face_list) {
+        fail(node, path + ".file", "required with kind face_list");
+      } else if (mesh.is_builtin()) {
+        fail(node, path + ".file", "required with kind " + info->name + " and a built-in mesh");
+      }
+      const fs::path& source = region.file.empty() ? mesh.path : region.file;
+      if (region.kind == Kind::obj_group && lower(source.extension().string()) != ".obj") {
+        const auto file = find(node, "file");
+        fail(file ? *file : node, path + ".file", "kind obj_group needs an OBJ file (got " + source.string() + ")");
+      }
+    }
+    if (const auto invert = find(node, "invert")) region.invert = boolean(*invert, path + ".invert");
+  }
+
+  void parse_lateral_lines(const YAML::Node& root, std::vector<LateralLineSpec>& lines) const {
+    const auto one = find(root, "lateral_line");
+    const auto many = find(root, "lateral_lines");
+    if (one && many)
+      fail(key_node(root, "lateral_lines"), "lateral_lines", "give either lateral_line or lateral_lines, not both");
+    if (!one && !many)
+      fail(root, "lateral_line", "required: give lateral_line (a map) or lateral_lines (a list of maps)");
+    if (one) {
+      expect_map(*one, "lateral_line", "; for several lines use lateral_lines, a list of maps");
+      lines.push_back(parse_lateral_line(*one, "lateral_line"));
+      return;
+    }
+    if (!many->IsSequence() || many->size() == 0)
+      fail(*many, "lateral_lines", "expected a non-empty list of maps (got " + describe(*many) + ")");
+    for (std::size_t i = 0; i < many->size(); ++i) {
+      const YAML::Node line = (*many)[i];
+      const std::string path = index_path("lateral_lines", i);
+      expect_map(line, path);
+      lines.push_back(parse_lateral_line(line, path));
+    }
+  }
+
+  LateralLineSpec parse_lateral_line(const YAML::Node& node, const std::string& path) const {
+    check_keys(node, path, {"polyline", "file", "stroke", "camera"});
+    LateralLineSpec line;
+    const auto polyline = find(node, "polyline"), file = find(node, "file"), stroke = find(node, "stroke");
+    const auto camera = find(node, "camera");
+    const int given = int(bool(polyline)) + int(bool(file)) + int(bool(stroke));
+    if (given == 0) fail(node, path, "give one of polyline, file or stroke");
+    if (given > 1) {
+      const char* second = stroke ? "stroke" : "file";
+      fail(key_node(node, second), key_path(path, second), "give only one of polyline, file or stroke");
+    }
+    if (camera && !stroke) fail(key_node(node, "camera"), path + ".camera", "only valid with stroke");
+
+    if (polyline) {
+      line.kind = LateralLineSpec::Kind::polyline;
+      const std::string p = path + ".polyline";
+      if (!polyline->IsSequence() || polyline->size() < 2)
+        fail(*polyline, p, "expected a list of at least 2 points [x, y, z] (got " + describe(*polyline) + ")");
+      for (std::size_t i = 0; i < polyline->size(); ++i) line.points.push_back(vec3((*polyline)[i], index_path(p, i)));
+      const bool all_same = std::all_of(line.points.begin(), line.points.end(),
+                                        [&](const Vec3& q) { return q == line.points.front(); });
+      if (all_same) fail(*polyline, p, "has zero length (all points are the same)");
+    } else if (file) {
+      line.kind = LateralLineSpec::Kind::obj_file;
+      line.file = input_file(*file, path + ".file");
+    } else {
+      line.kind = LateralLineSpec::Kind::stroke;
+      if (!camera) fail(node, path + ".camera", "required with stroke");
+      line.camera = parse_camera(*camera, path + ".camera");
+      const std::string p = path + ".stroke";
+      if (!stroke->IsSequence() || stroke->size() < 2)
+        fail(*stroke, p, "expected a list of at least 2 pixels [u, v] (got " + describe(*stroke) + ")");
+      for (std::size_t i = 0; i < stroke->size(); ++i) {
+        const YAML::Node pixel = (*stroke)[i];
+        const auto uv = numbers(pixel, index_path(p, i), 2);
+        if (uv[0] < 0 || uv[0] > line.camera.width || uv[1] < 0 || uv[1] > line.camera.height)
+          fail(pixel, index_path(p, i),
+               "lies outside the " + std::to_string(line.camera.width) + "x" + std::to_string(line.camera.height) +
+                   " image (got [" + pixel[0].Scalar() + ", " + pixel[1].Scalar() + "])");
+        line.stroke.push_back({uv[0], uv[1]});
+      }
+    }
+    return line;
+  }
+
+  CameraSpec parse_camera(const YAML::Node& node, const std::string& path) const {
+    expect_map(node, path);
+    check_keys(node, path, {"eye", "target", "up", "fov_y", "width", "height"});
+    CameraSpec camera;
+    const auto eye = find(node, "eye"), target = find(node, "target"), up = find(node, "up");
+    if (!eye) fail(node, path + ".eye", "required");
+    if (!target) fail(node, path + ".target", "required");
+    camera.eye = vec3(*eye, path + ".eye");
+    camera.target = vec3(*target, path + ".target");
+    if (up) camera.up = vec3(*up, path + ".up");
+    camera.fov_y_deg = number_in(node, path, "fov_y", camera.fov_y_deg, [](double v) { return v > 0 && v < 180; },
+                                 "must be in (0, 180) degrees");
+    camera.width = integer_in(node, path, "width", camera.width, 1, std::numeric_limits<int>::max());
+    camera.height = integer_in(node, path, "height", camera.height, 1, std::numeric_limits<int>::max());
+    const Vec3 d{camera.target[0] - camera.eye[0], camera.target[1] - camera.eye[1], camera.target[2] - camera.eye[2]};
+    const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    if (!(dd > 0)) fail(*target, path + ".target", "must differ from eye");
+    const Vec3& u = camera.up;
+    const Vec3 c{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+    const double uu = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    if (!(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] > 1e-18 * dd * uu) || !(uu > 0))
+      fail(up ? *up : node, path + ".up", "must not be zero or parallel to the view direction (target - eye)");
+    return camera;
+  }
+
+  void parse_proxy(const YAML::Node& node, const std::string& path, ProxySpec& proxy) const {
+    proxy.source = string(node, path);
+    if (proxy.source.starts_with(kBuiltinPrefix)) {
+      proxy.builtin = proxy.source.substr(kBuiltinPrefix.size());
+      proxy.path.clear();
+      const auto& names = builtin_proxy_names();
+      if (std::find(names.begin(), names.end(), proxy.builtin) == names.end())
+        fail(node, path, "unknown built-in proxy '" + proxy.builtin + "'" + suggestion(proxy.builtin, names));
+    } else {
+      proxy.builtin.clear();
+      proxy.path = input_file(node, path);
+    }
+  }
+
+  void parse_proxies(const YAML::Node& node, ProxiesSpec& proxies) const {
+    expect_map(node, "proxies");
+    check_keys(node, "proxies", {"lateral", "other", "safety_height", "fit_iterations", "stitch_shrink", "rotate_deg"});
+    if (const auto lateral = find(node, "lateral")) parse_proxy(*lateral, "proxies.lateral", proxies.lateral);
+    if (const auto other = find(node, "other")) parse_proxy(*other, "proxies.other", proxies.other);
+    proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height,
+                                      [](double v) { return v > 0; }, "must be > 0");
+    proxies.fit_iterations = integer_in(node, "proxies", "fit_iterations", proxies.fit_iterations, 1,
+                                        std::numeric_limits<int>::max());
+    proxies.stitch_shrink = number_in(node, "proxies", "stitch_shrink", proxies.stitch_shrink,
+                                      [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
+    proxies.rotate_deg = number_in(node, "proxies", "rotate_deg", proxies.rotate_deg,
+                                   [](double v) { return v >= -360 && v <= 360; }, "must be in [-360, 360]");
+  }
+
+  void parse_output(const YAML::Node& node, OutputSpec& output) const {
+    expect_map(node, "output");
+    check_keys(node, "output", {"path", "subdivision_levels"});
+    if (const auto path = find(node, "path")) {
+      output.path = resolve(string(*path, "output.path"));
+      const std::string ext = lower(output.path.extension().string());
+      if (ext != ".ply" && ext != ".obj" && ext != ".off")
+        fail(*path, "output.path", "unsupported format '" + output.path.extension().string() +
+                                       "' (use .ply, .obj or .off)");
+    } else {
+      output.path = resolve(output.path.string());
+    }
+    output.subdivision_levels = integer_in(node, "output", "subdivision_levels", output.subdivision_levels, 0, 4);
+  }
+
+  std::string display_;
+  fs::path base_dir_;
+  std::vector<std::pair<std::string, std::string>> overrides_;  // (key path, "--set text")
+};
+
+}  // namespace
+
+Config parse_config(const std::string& yaml_text, const std::filesystem::path& base_dir,
+                    const std::vector<std::string>& overrides, const std::string& display_name) {
+  Parser parser(display_name, base_dir);
+  try {
+    return parser.parse(yaml_text, overrides);
+  } catch (const YAML::Exception& e) {
+    // Only from a tree shape the checks above did not foresee.
+    throw ConfigError(display_name + ": " + e.what());
+  }
+}
+
+Config load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(status)) throw MissingFile("config file not found: " + file.string());
+  if (std::filesystem::is_directory(status)) throw MissingFile("config is a folder, not a file: " + file.string());
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw MissingFile("cannot open config file " + file.string());
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw MissingFile("cannot read config file " + file.string());
+  const auto base = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  Config config = parse_config(text.str(), base, overrides, file.string());
+  config.file = file;
+  return config;
+}
+
+}  // namespace scales

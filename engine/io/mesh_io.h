@@ -1,0 +1,97 @@
+#pragma once
+//! Mesh readers and writers. Readers: OBJ, PLY (ASCII and binary, vertex
+//! colours and extra vertex properties), OFF, STL; polygons are triangulated,
+//! unreferenced vertices dropped, degenerate faces removed with a warning, and
+//! every defect that makes a mesh unusable is an InvalidInput that names the
+//! file and the element. Writers are chosen by extension (PLY binary by
+//! default, OBJ, OFF) and are atomic: a temporary file in the same folder,
+//! then a rename.
+
+#include "engine/core/mesh.h"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace scales {
+
+//! A mesh as read from a file, with the attributes the growth region may use.
+struct MeshData {
+  TriMesh mesh;
+  //! Per vertex of `mesh`, RGB colour; empty when the file has none.
+  std::vector<std::array<std::uint8_t, 3>> vertex_colors;
+  //! Extra per-vertex scalar properties of a PLY (name -> value per vertex of `mesh`).
+  std::map<std::string, std::vector<double>> vertex_properties;
+  //! Extra per-face scalar properties of a PLY, e.g. `scale_id`, `proxy_id`
+  //! (name -> value per face of `mesh`; a polygon's value goes to each of its triangles).
+  std::map<std::string, std::vector<double>> face_properties;
+  //! OBJ groups and objects (`g name`, `o name`): name -> face indices of
+  //! `mesh` (after triangulation), in increasing order.
+  std::map<std::string, std::vector<int>> face_groups;
+  //! Faces removed as degenerate while reading: triangles of zero area or with
+  //! a repeated vertex, and polygons with fewer than three distinct corners.
+  int removed_degenerate_faces = 0;
+};
+
+//! Reads a mesh. \throw MissingFile when it cannot be opened.
+//! \throw InvalidInput naming the file and what is wrong: unknown format,
+//! NaN/Inf coordinates, no faces, indices out of range, non-manifold edges or
+//! vertices (how many, and the first few by index and position).
+MeshData read_mesh(const std::filesystem::path& file);
+
+//! Reads the polylines (`l` elements) of an OBJ file, e.g. a lateral line.
+//! \throw MissingFile; InvalidInput when the file has no `l` element or bad indices.
+std::vector<std::vector<Vec3d>> read_obj_polylines(const std::filesystem::path& file);
+
+//! Per-face attributes written with a mesh (empty vectors = not written).
+struct FaceAttributes {
+  std::vector<int> scale_id;            //!< PLY `int scale_id`; OBJ `g scale_<id>` groups
+  std::vector<std::uint8_t> proxy_id;   //!< PLY `uchar proxy_id`
+  //! Per face, the texture coordinates of its corners in the face's vertex
+  //! order, or none (`has_uv` 0: e.g. the surface outside the scales). PLY:
+  //! `list uchar float texcoord` (6 or 0 values); OBJ: `vt` and `f v/vt`.
+  std::vector<CornerUvs> face_uv;
+  std::vector<char> has_uv;
+};
+
+//! A file written in full (and synced) to a temporary beside its target, not
+//! yet in place: `commit` renames it over the target; destroying it
+//! uncommitted removes the temporary, so the target stays as it was.
+class StagedFile {
+public:
+  StagedFile(std::filesystem::path target, std::filesystem::path temporary);
+  StagedFile(StagedFile&& other) noexcept;
+  StagedFile& operator=(StagedFile&& other) noexcept;
+  StagedFile(const StagedFile&) = delete;
+  StagedFile& operator=(const StagedFile&) = delete;
+  ~StagedFile();
+
+  //! Renames the temporary over the target.
+  //! \throw CannotWrite naming the target (the temporary is then removed).
+  void commit();
+
+private:
+  void discard() noexcept;
+  std::filesystem::path target_, temporary_;  //!< temporary_ empty: committed or discarded
+};
+
+//! Writes a mesh, format by extension (.ply binary, .obj, .off; no or another
+//! extension: CannotWrite). Atomic: writes `file.tmp-<pid>` beside it, then renames.
+//! \throw CannotWrite naming the file when it cannot be written.
+void write_mesh(const std::filesystem::path& file, const TriMesh& mesh,
+                const FaceAttributes& attributes = {});
+
+//! write_mesh without the rename: the run writes its output while it
+//! validates the mesh, and puts it in place only once it may.
+//! \throw CannotWrite naming the file.
+StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh,
+                      const FaceAttributes& attributes = {});
+
+//! Writes `bytes` to `file` atomically, like write_mesh (reports, dumps).
+//! \throw CannotWrite naming the file.
+void write_file_atomically(const std::filesystem::path& file, const std::string& bytes);
+
+}  // namespace scales

@@ -1,0 +1,78 @@
+#include "graph/region_chain.h"
+
+#include <chrono>
+
+namespace scales {
+namespace {
+
+//! Adds the wall time of its scope to *slot (when slot is set), also when the scope throws.
+class StepClock {
+public:
+  explicit StepClock(double* slot) : slot_(slot), start_(std::chrono::steady_clock::now()) {}
+  ~StepClock() {
+    if (slot_) *slot_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  StepClock(const StepClock&) = delete;
+  StepClock& operator=(const StepClock&) = delete;
+
+private:
+  double* slot_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+SynthesisParams synthesis_params(const Config& config) {
+  SynthesisParams params;
+  params.fit.iterations = config.proxies.fit_iterations;
+  params.stitch.shrink = config.proxies.stitch_shrink;
+  return params;
+}
+
+double StepTimes::total() const {
+  double sum = 0;
+  for (double s : seconds) sum += s;
+  return sum;
+}
+
+StepTimes& StepTimes::operator+=(const StepTimes& other) {
+  for (int s = 0; s < kRegionSteps; ++s) seconds[s] += other.seconds[s];
+  return *this;
+}
+
+void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
+  switch (step) {
+    case RegionStep::flatten:
+      job.flat = flatten(in.surface, in.region, in.params.flatten);
+      break;
+    case RegionStep::fit:
+      job.fit = fit(in.proxy, job.flat, in.params.fit).similarity;
+      break;
+    case RegionStep::cut:
+      job.cut = cut(in.proxy, job.flat, job.fit, in.params.cut);
+      break;
+    case RegionStep::stitch:
+      job.stitched = stitch(job.cut, job.flat, job.fit, in.params.stitch);
+      job.cut = ScaleMesh{};
+      break;
+    case RegionStep::deform:
+      job.patch = deform(job.stitched, job.flat, job.fit, in.proxy, in.params.deform);
+      job.patch.region_id = job.region_id;
+      job.patch.proxy_id = static_cast<std::uint8_t>(in.proxy.id);
+      break;
+  }
+}
+
+ScalePatch synthesize_region(const TriMesh& surface, const Region& region, const PreparedProxy& proxy,
+                             const SynthesisParams& params, StepTimes* times) {
+  const RegionInputs in{surface, region, proxy, params};
+  RegionJob job;
+  job.region_id = region.id;
+  for (RegionStep step : kRegionStepOrder) {
+    const StepClock clock(times ? &(*times)[step] : nullptr);
+    run_region_step(step, in, job);
+  }
+  return std::move(job.patch);
+}
+
+}  // namespace scales

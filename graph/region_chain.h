@@ -1,0 +1,84 @@
+#pragma once
+//! The per-region chain of paper section 4, written once: flatten -> fit ->
+//! cut -> stitch -> deform. The flow graph's region nodes, the serial
+//! baseline, the proxy padding and the intersection resolution all run these
+//! steps with the parameters synthesis_params() makes from the config.
+
+#include "engine/config/config.h"
+#include "engine/core/mesh.h"
+#include "engine/core/scale_types.h"
+#include "engine/core/squamation.h"
+#include "stages/region/cut.h"
+#include "stages/region/deform.h"
+#include "stages/region/fit.h"
+#include "stages/region/flatten.h"
+#include "stages/region/stitch.h"
+
+#include <array>
+#include <optional>
+
+namespace scales {
+
+//! The parameters of the five steps.
+struct SynthesisParams {
+  FlattenParams flatten;
+  FitParams fit;
+  CutParams cut;
+  StitchParams stitch;
+  DeformParams deform;
+};
+
+//! The run's parameters of the steps: the config's `proxies` keys over the
+//! stages' defaults. Every caller of the chain takes them from here.
+SynthesisParams synthesis_params(const Config& config);
+
+//! The steps, in chain order, and their names (reports, failures, hooks).
+enum class RegionStep { flatten, fit, cut, stitch, deform };
+inline constexpr int kRegionSteps = 5;
+inline constexpr std::array<const char*, kRegionSteps> kRegionStepNames = {"flatten", "fit", "cut", "stitch", "deform"};
+inline constexpr std::array<RegionStep, kRegionSteps> kRegionStepOrder = {
+    RegionStep::flatten, RegionStep::fit, RegionStep::cut, RegionStep::stitch, RegionStep::deform};
+inline const char* step_name(RegionStep step) { return kRegionStepNames[static_cast<int>(step)]; }
+
+//! Seconds per step (wall time, summed over the regions it covers).
+struct StepTimes {
+  std::array<double, kRegionSteps> seconds{};
+  double& operator[](RegionStep step) { return seconds[static_cast<int>(step)]; }
+  double operator[](RegionStep step) const { return seconds[static_cast<int>(step)]; }
+  double total() const;
+  StepTimes& operator+=(const StepTimes& other);
+};
+
+//! One region on its way through the chain: each step fills its part.
+struct RegionJob {
+  int region_id = -1;
+  FlatRegion flat;
+  Similarity2 fit;
+  ScaleMesh cut;
+  ScaleMesh stitched;
+  ScalePatch patch;
+  std::optional<RegionFailure> failure;   //!< set by the first step that fails; later steps pass it on
+};
+
+//! What every step of one region reads: the refined surface, the region, its
+//! proxy and the parameters. All of it outlives the step and is not modified.
+struct RegionInputs {
+  const TriMesh& surface;
+  const Region& region;
+  const PreparedProxy& proxy;
+  const SynthesisParams& params;
+};
+
+//! Runs one step of `job`. Stitch frees the cut (memory stays flat however
+//! many regions are in flight); deform sets the patch's region and proxy ids.
+//! \pre the steps before `step` have run on `job`.
+//! \throw RegionError (or another exception) from the stage that fails.
+void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job);
+
+//! The whole chain for one region. When `times` is given, every step that ran
+//! adds its wall time (also the one that failed).
+//! \throw RegionError from the step that failed (its stage() names it).
+ScalePatch synthesize_region(const TriMesh& surface, const Region& region, const PreparedProxy& proxy,
+                             const SynthesisParams& params = {}, StepTimes* times = nullptr);
+
+}  // namespace scales
