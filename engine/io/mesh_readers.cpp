@@ -112,6 +112,19 @@ private:
   std::size_t pos_ = 0, number_ = 0;
 };
 
+//! The error for `what` at the line `lines` has just returned, in file `name`.
+InvalidInput line_error(const std::string& name, const Lines& lines, const std::string& what) {
+  return InvalidInput(name + ": line " + std::to_string(lines.number()) + ": " + what);
+}
+
+//! A soup for file `name` whose face lines count vertices from `index_base`.
+PolygonSoup empty_soup(const std::string& name, int index_base) {
+  PolygonSoup soup;
+  soup.file = name;
+  soup.index_base = index_base;
+  return soup;
+}
+
 std::uint8_t color_channel(double value, bool unit_range) {
   const double scaled = unit_range ? value * 255.0 : value;
   if (!(scaled > 0)) return 0;  // also NaN
@@ -265,15 +278,11 @@ PolygonSoup parse_obj_mesh(const std::string& name, std::string_view text) {
 // OFF (Geomview): [ST][C][N]OFF, counts, vertex lines, face lines; '#' comments.
 
 PolygonSoup parse_off(const std::string& name, std::string_view text) {
-  PolygonSoup soup;
-  soup.file = name;
-  soup.index_base = 0;
+  PolygonSoup soup = empty_soup(name, 0);
   Lines lines(text);
   std::string_view line;
   std::vector<std::string_view> tokens;
-  auto fail = [&](const std::string& what) -> void {
-    throw InvalidInput(name + ": line " + std::to_string(lines.number()) + ": " + what);
-  };
+  auto fail = [&](const std::string& what) -> void { throw line_error(name, lines, what); };
   auto next_tokens = [&] {
     while (lines.next(line)) {
       split(strip_comment(line), tokens);
@@ -615,15 +624,11 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
 }
 
 PolygonSoup parse_ply(const std::string& name, std::string_view bytes) {
-  PolygonSoup soup;
-  soup.file = name;
-  soup.index_base = 0;
+  PolygonSoup soup = empty_soup(name, 0);
   Lines lines(bytes);
   std::string_view line;
   std::vector<std::string_view> tokens;
-  auto fail = [&](const std::string& what) -> void {
-    throw InvalidInput(name + ": line " + std::to_string(lines.number()) + ": " + what);
-  };
+  auto fail = [&](const std::string& what) -> void { throw line_error(name, lines, what); };
   if (lines.next(line)) split(line, tokens);
   if (tokens.size() != 1 || tokens[0] != "ply")
     throw InvalidInput(name + ": not a PLY file (it does not start with 'ply')");
@@ -716,9 +721,7 @@ private:
 bool finite(const Vec3d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 PolygonSoup parse_stl_binary(const std::string& name, std::string_view bytes, std::uint32_t n_facets) {
-  PolygonSoup soup;
-  soup.file = name;
-  soup.index_base = 1;
+  PolygonSoup soup = empty_soup(name, 1);
   soup.numbered_vertices = false;
   PositionMerger merger(soup);
   soup.polygons.reserve(n_facets, 3 * static_cast<std::size_t>(n_facets));
@@ -744,17 +747,13 @@ PolygonSoup parse_stl_binary(const std::string& name, std::string_view bytes, st
 }
 
 PolygonSoup parse_stl_ascii(const std::string& name, std::string_view text) {
-  PolygonSoup soup;
-  soup.file = name;
-  soup.index_base = 1;
+  PolygonSoup soup = empty_soup(name, 1);
   soup.numbered_vertices = false;
   PositionMerger merger(soup);
   Lines lines(text);
   std::string_view line;
   std::vector<std::string_view> tokens;
-  auto fail = [&](const std::string& what) -> void {
-    throw InvalidInput(name + ": line " + std::to_string(lines.number()) + ": " + what);
-  };
+  auto fail = [&](const std::string& what) -> void { throw line_error(name, lines, what); };
   bool in_facet = false;
   std::size_t facet_line = 0;
   std::vector<long long> corners;

@@ -154,20 +154,24 @@ void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const Byte
   });
 }
 
+//! Appends "x y z\n" (shortest round-trip numbers).
+void append_point_line(std::string& out, const Vec3d& p) {
+  append_number(out, p[0]);
+  out += ' ';
+  append_number(out, p[1]);
+  out += ' ';
+  append_number(out, p[2]);
+  out += '\n';
+}
+
 std::string obj_bytes(const TriMesh& mesh, const FaceAttributes& attributes) {
   int n_vertices = 0;
   const std::vector<int> number = vertex_numbers(mesh, n_vertices);
   std::string out = "# written by scales\n";
   out.reserve(64 * static_cast<std::size_t>(n_vertices) + 24 * mesh.n_faces());
   for (const VertexHandle vh : mesh.vertices()) {
-    const Vec3d& p = mesh.point(vh);
     out += "v ";
-    append_number(out, p[0]);
-    out += ' ';
-    append_number(out, p[1]);
-    out += ' ';
-    append_number(out, p[2]);
-    out += '\n';
+    append_point_line(out, mesh.point(vh));
   }
   // Texture coordinates: one `vt` per corner of each face that has them.
   const bool uv = !attributes.has_uv.empty();
@@ -222,13 +226,7 @@ std::string off_bytes(const TriMesh& mesh) {
   std::string out = "OFF\n" + std::to_string(n_vertices) + " " + std::to_string(live_faces(mesh)) + " 0\n";
   out.reserve(64 * static_cast<std::size_t>(n_vertices) + 24 * mesh.n_faces());
   for (const VertexHandle vh : mesh.vertices()) {
-    const Vec3d& p = mesh.point(vh);
-    append_number(out, p[0]);
-    out += ' ';
-    append_number(out, p[1]);
-    out += ' ';
-    append_number(out, p[2]);
-    out += '\n';
+    append_point_line(out, mesh.point(vh));
   }
   for (const FaceHandle fh : mesh.faces()) {
     int valence = 0;

@@ -7,6 +7,7 @@
 
 #include "engine/core/errors.h"
 #include "engine/mesh/ring_zip.h"
+#include "engine/mesh/triangle_soup.h"
 
 #include <algorithm>
 #include <cmath>
@@ -21,31 +22,7 @@ using Tri = std::array<int, 3>;
 constexpr double kPi = M_PI;
 constexpr double kHuge = 1e9;
 
-//! Points and triangles before they become a TriMesh.
-struct Soup {
-  std::vector<Vec3d> points;
-  std::vector<Tri> tris;
-  int add(const Vec3d& p) {
-    points.push_back(p);
-    return static_cast<int>(points.size()) - 1;
-  }
-};
-
-TriMesh to_mesh(const Soup& soup, const std::string& shape) {
-  TriMesh mesh;
-  mesh.reserve(soup.points.size(), soup.points.size() * 3, soup.tris.size());
-  std::vector<VertexHandle> vh;
-  vh.reserve(soup.points.size());
-  for (const Vec3d& p : soup.points) vh.push_back(mesh.add_vertex(p));
-  for (std::size_t f = 0; f < soup.tris.size(); ++f) {
-    const Tri& t = soup.tris[f];
-    if (!mesh.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid()) {
-      throw InternalError("builtin shape '" + shape + "': triangle " + std::to_string(f) +
-                          " cannot be added (non-manifold or flipped)");
-    }
-  }
-  return mesh;
-}
+using Soup = TriangleSoup;
 
 //! A ring of `n` points p(angle) at angles 2 pi (i + offset) / n, offset in [0, 1).
 template <class PointAt>
@@ -193,7 +170,7 @@ TriMesh sphere(const Params& p) {
     soup.tris = std::move(next);
   }
   for (Vec3d& v : soup.points) v *= r;
-  return to_mesh(soup, "sphere");
+  return to_mesh(soup, "builtin shape 'sphere'");
 }
 
 //! Bands along an axis of `length` so that triangles with `segments` vertices
@@ -249,7 +226,7 @@ TriMesh cylinder(const Params& p) {
   const int m = p.count("rings") > 0 ? p.count("rings") : auto_rings(r, h, n);
   Soup soup = capped_tube(r, h, n, m);
   for (Vec3d& v : soup.points) v[2] -= 0.5 * h;
-  return to_mesh(soup, "cylinder");
+  return to_mesh(soup, "builtin shape 'cylinder'");
 }
 
 TriMesh bent_cylinder(const Params& p) {
@@ -272,7 +249,7 @@ TriMesh bent_cylinder(const Params& p) {
     const Vec3d inward(std::cos(phi), 0.0, -std::sin(phi));
     v = axis + v[0] * inward + Vec3d(0.0, v[1], 0.0);
   }
-  return to_mesh(soup, "bent_cylinder");
+  return to_mesh(soup, "builtin shape 'bent_cylinder'");
 }
 
 TriMesh torus(const Params& p) {
@@ -300,7 +277,7 @@ TriMesh torus(const Params& p) {
     }));
   }
   for (int k = 0; k < nu; ++k) zip_rings(rings[k], rings[(k + 1) % nu], soup.tris);
-  return to_mesh(soup, "torus");
+  return to_mesh(soup, "builtin shape 'torus'");
 }
 
 //! A (n+1) x (n+1) grid over the square of side `size`, cells split along
@@ -328,7 +305,7 @@ TriMesh grid(double size, int n, Height height, const std::string& shape) {
       }
     }
   }
-  return to_mesh(soup, shape);
+  return to_mesh(soup, "builtin shape '" + shape + "'");
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/graded_mesh_criteria.h"
 #include "engine/mesh/ring_zip.h"
+#include "engine/mesh/triangle_soup.h"
 #include "engine/mesh/validation.h"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
@@ -62,15 +63,7 @@ constexpr int kMinRing = 8;             // loft rings keep this many vertices un
 // room for jagged cells, the fit's moves and its margin.
 constexpr double kReach = 3.6;
 
-//! Points and triangles before they become a TriMesh.
-struct Soup {
-  std::vector<Vec3d> points;
-  std::vector<Tri> tris;
-  int add(const Vec3d& p) {
-    points.push_back(p);
-    return static_cast<int>(points.size()) - 1;
-  }
-};
+using Soup = TriangleSoup;
 
 // -------------------------------------------------------------------- lofts
 
@@ -348,17 +341,8 @@ Proxy finish(const std::string& name, const Soup& soup, int genus) {
   Proxy proxy;
   proxy.name = name;
   proxy.genus = genus;
+  proxy.mesh = to_mesh(soup, "built-in proxy '" + name + "'");
   TriMesh& mesh = proxy.mesh;
-  mesh.reserve(soup.points.size(), soup.points.size() * 3, soup.tris.size());
-  std::vector<VertexHandle> vh;
-  for (const Vec3d& p : soup.points) vh.push_back(mesh.add_vertex(p));
-  for (std::size_t f = 0; f < soup.tris.size(); ++f) {
-    const Tri& t = soup.tris[f];
-    if (!mesh.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid()) {
-      throw InternalError("built-in proxy '" + name + "': triangle " + std::to_string(f) +
-                          " cannot be added (non-manifold or flipped)");
-    }
-  }
   // Planar UVs, per corner: the central tile [-1, 1]^2, which holds the raised
   // part, onto [0, 1]^2; the outer skirt runs past [0, 1] (skin, not scale).
   mesh.request_halfedge_texcoords2D();

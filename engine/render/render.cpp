@@ -18,6 +18,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <csetjmp>
@@ -26,6 +27,7 @@
 #include <mutex>
 #include <new>
 #include <string>
+#include <utility>
 
 namespace scales {
 namespace {
@@ -268,21 +270,17 @@ void set_lights() {
   const GLfloat fill[4] = {0.18f, 0.18f, 0.18f, 1};
   const GLfloat head_dir[4] = {0, 0, 1, 0};
   const GLfloat head[4] = {0.14f, 0.14f, 0.14f, 1};
-  glLightfv(GL_LIGHT0, GL_POSITION, key_dir);
-  glLightfv(GL_LIGHT0, GL_DIFFUSE, key);
-  glLightfv(GL_LIGHT0, GL_AMBIENT, no_light);
-  glLightfv(GL_LIGHT0, GL_SPECULAR, no_light);
-  glLightfv(GL_LIGHT1, GL_POSITION, fill_dir);
-  glLightfv(GL_LIGHT1, GL_DIFFUSE, fill);
-  glLightfv(GL_LIGHT1, GL_AMBIENT, no_light);
-  glLightfv(GL_LIGHT1, GL_SPECULAR, no_light);
-  glLightfv(GL_LIGHT2, GL_POSITION, head_dir);
-  glLightfv(GL_LIGHT2, GL_DIFFUSE, head);
-  glLightfv(GL_LIGHT2, GL_AMBIENT, no_light);
-  glLightfv(GL_LIGHT2, GL_SPECULAR, no_light);
-  glEnable(GL_LIGHT0);
-  glEnable(GL_LIGHT1);
-  glEnable(GL_LIGHT2);
+  // A diffuse directional light each: key, fill and a head light.
+  const std::array<std::pair<const GLfloat*, const GLfloat*>, 3> lights = {
+      {{key_dir, key}, {fill_dir, fill}, {head_dir, head}}};
+  for (int i = 0; i < 3; ++i) {
+    const GLenum light = GL_LIGHT0 + i;
+    glLightfv(light, GL_POSITION, lights[i].first);
+    glLightfv(light, GL_DIFFUSE, lights[i].second);
+    glLightfv(light, GL_AMBIENT, no_light);
+    glLightfv(light, GL_SPECULAR, no_light);
+    glEnable(light);
+  }
   glEnable(GL_LIGHTING);
   const GLfloat black[4] = {0, 0, 0, 1};
   glMaterialfv(GL_FRONT_AND_BACK, GL_SPECULAR, black);
