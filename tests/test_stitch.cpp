@@ -3,6 +3,7 @@
 //! Euler characteristic of the cut.
 
 #include "engine/config/config.h"
+#include "engine/core/geometry2d.h"
 #include "engine/core/region_error.h"
 #include "engine/proxies/proxy.h"
 #include "graph/run_state.h"
@@ -320,6 +321,187 @@ TEST(Stitch, Failures) {
     if (i == 3) i = -1;
   }
   expect_stitch_failure(missing, hex, Similarity2{}, "region boundary vertex 3 is not on the cut boundary");
+}
+
+TEST(Stitch, InputFailures) {
+  // The cut of a hexagon stitched to regions or boundary maps it does not fit.
+  const PreparedProxy proxy = test::grid_proxy();
+  const std::vector<Vec2d> hex_uv = regular_polygon(6, 1.2);
+  const FlatRegion hex = test::polygon_region(hex_uv);
+  const ScaleMesh good = cut(proxy, hex, Similarity2{}, {});
+  StitchParams zero_shrink;
+  zero_shrink.shrink = 0.0;
+  expect_stitch_failure(good, hex, Similarity2{}, "shrink", zero_shrink);
+
+  ScaleMesh short_map = good;  // one boundary_region_index entry short
+  short_map.boundary_region_index.pop_back();
+  expect_stitch_failure(short_map, hex, Similarity2{}, "does not match the region's boundary");
+  expect_stitch_failure(good, test::polygon_region({{0, 0}, {1, 0}}), Similarity2{},
+                        "does not match the region's boundary");
+
+  ScaleMesh out_of_range = good, twice = good;
+  for (std::size_t j = 0; j < good.boundary_region_index.size(); ++j) {
+    if (good.boundary_region_index[j] == 2) out_of_range.boundary_region_index[j] = 6;
+    if (good.boundary_region_index[j] == 3) twice.boundary_region_index[j] = 1;
+  }
+  expect_stitch_failure(out_of_range, hex, Similarity2{}, "twice or out of range");
+  expect_stitch_failure(twice, hex, Similarity2{}, "twice or out of range");
+
+  // Ring 1 from another polygon with as many vertices: two of them coincide;
+  // one turns back along its edge (exactly antiparallel edges at vertex 4).
+  std::vector<Vec2d> coincide = hex_uv;
+  coincide[2] = coincide[1];
+  expect_stitch_failure(good, test::polygon_region(coincide), Similarity2{},
+                        "region boundary vertices 1 and 2 coincide");
+  const std::vector<Vec2d> spike = {{1, 0}, {0.5, 1}, {-0.5, 1}, {-1, 0}, {0.5, 0}, {0, 0}};
+  expect_stitch_failure(good, test::polygon_region(spike), Similarity2{},
+                        "folds back on itself at boundary vertex 4");
+}
+
+//! The copy of region vertex i on ring 2 (an index into s.points).
+int copy_of(const ScaleMesh& c, int n, int i) {
+  for (std::size_t j = 0; j < c.boundary.size(); ++j) {
+    if (c.boundary_region_index[j] == i) return c.boundary[j] + n;
+  }
+  return -1;
+}
+
+TEST(Stitch, TheInsetIsTheFullWidthWhereThereIsRoom) {
+  // Convex polygons far wider than the inset: every copy lies (1 - shrink) R
+  // from the lines of both region edges at its vertex (the mitre point), and
+  // every split between two copies on the segment joining them, at its
+  // fraction of the region edge.
+  const PreparedProxy proxy = test::grid_proxy();
+  const std::vector<std::pair<std::vector<Vec2d>, Similarity2>> cases = {
+      {regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}},
+      {regular_polygon(17, 1.4, 0.05), Similarity2{}},
+      {{{-0.75, -0.75}, {0.75, -0.75}, {0.75, 0.75}, {-0.75, 0.75}}, Similarity2{}}};
+  for (const StitchParams& params : {StitchParams{}, StitchParams{0.9}}) {
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+      SCOPED_TRACE("case " + std::to_string(k) + ", shrink " + std::to_string(params.shrink));
+      const FlatRegion region = test::polygon_region(cases[k].first);
+      const Similarity2& sim = cases[k].second;
+      const ScaleMesh c = cut(proxy, region, sim, {});
+      const ScaleMesh s = stitch(c, region, sim, params);
+      const std::vector<Vec2d> b = test::fitted_polygon(region, sim);
+      const int n = static_cast<int>(b.size()), m = static_cast<int>(c.boundary.size());
+      double radius = 0;
+      for (const Vec2d& q : b) radius += (q - sim.apply(Vec2d(0, 0))).norm();
+      radius /= n;
+      const double inset = (1 - params.shrink) * radius;
+      // Signed distance of q from the line of region edge i, positive inside.
+      auto height = [&](int i, const Vec2d& q) {
+        const Vec2d e = b[(i + 1) % n] - b[i];
+        return cross2(e, q - b[i]) / e.norm();
+      };
+      for (int i = 0; i < n; ++i) {
+        const Vec2d w = xy_of(s.points[copy_of(c, n, i)]);
+        EXPECT_NEAR(height((i + n - 1) % n, w), inset, 1e-12 * radius) << "copy of region vertex " << i;
+        EXPECT_NEAR(height(i, w), inset, 1e-12 * radius) << "copy of region vertex " << i;
+      }
+      for (int j = 0, i = -1; j < m; ++j) {
+        const int r = c.boundary_region_index[j];
+        if (r >= 0) i = r;
+        if (r >= 0 || i < 0) continue;  // a copy, or a split before the first copy (none: entry 0 is one)
+        const Vec2d e = b[(i + 1) % n] - b[i];
+        const double u = ((xy_of(c.points[c.boundary[j]]) - b[i]) | (e / e.norm())) / e.norm();
+        const Vec2d w0 = xy_of(s.points[copy_of(c, n, i)]), w1 = xy_of(s.points[copy_of(c, n, (i + 1) % n)]);
+        const Vec2d expected = w0 + u * (w1 - w0);
+        EXPECT_NEAR((xy_of(s.points[c.boundary[j] + n]) - expected).norm(), 0, 1e-12 * radius) << "split " << j;
+      }
+    }
+  }
+}
+
+TEST(Stitch, EveryRingEdgeHasOneRingFace) {
+  // The strip: one ring face on each ring-1 edge (i, i + 1) and one on each
+  // ring-2 edge, reversed; each joins its edge to a vertex of the other ring.
+  const PreparedProxy proxy = test::grid_proxy();
+  const std::vector<Vec2d> hook = {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0},
+                                   {1.0, 0.7},   {0.7, 0.7},  {0.6, 1.5}, {-1.5, 1.5}};
+  for (const std::vector<Vec2d>& uv : {regular_polygon(6, 1.0), hook}) {
+    const FlatRegion region = test::polygon_region(uv);
+    const ScaleMesh c = cut(proxy, region, Similarity2{}, {});
+    const ScaleMesh s = stitch(c, region, Similarity2{}, {});
+    const int n = static_cast<int>(uv.size()), m = static_cast<int>(c.boundary.size());
+    ASSERT_EQ(s.triangles.size(), c.triangles.size() + n + m);
+    std::map<std::pair<int, int>, int> ring_edges;  // directed edge of a ring face -> its third vertex
+    for (std::size_t f = c.triangles.size(); f < s.triangles.size(); ++f) {
+      const Tri& t = s.triangles[f];
+      for (int k = 0; k < 3; ++k) ring_edges[{t[k], t[(k + 1) % 3]}] = t[(k + 2) % 3];
+    }
+    for (int i = 0; i < n; ++i) {
+      const auto it = ring_edges.find({i, (i + 1) % n});
+      ASSERT_NE(it, ring_edges.end()) << "ring-1 edge " << i;
+      EXPECT_GE(it->second, n) << "ring-1 edge " << i;
+    }
+    for (int j = 0; j < m; ++j) {
+      const int a = c.boundary[j] + n, b = c.boundary[(j + 1) % m] + n;
+      const auto it = ring_edges.find({b, a});
+      ASSERT_NE(it, ring_edges.end()) << "ring-2 edge " << j;
+      EXPECT_LT(it->second, n) << "ring-2 edge " << j;
+    }
+  }
+}
+
+TEST(Stitch, RingFacesCarryTheUVsOfTheCutBoundary) {
+  // A ring-2 corner has the UV of its cut vertex in the first cut face that
+  // holds it; a ring-1 corner that of its own copy.
+  const PreparedProxy proxy = test::grid_proxy();
+  const FlatRegion region = test::polygon_region(regular_polygon(17, 1.0, 0.05));
+  const Similarity2 sim{1.2, Vec2d(0.02, 0.01)};
+  const ScaleMesh c = cut(proxy, region, sim, {});
+  const ScaleMesh s = stitch(c, region, sim, {});
+  const int n = 17;
+  std::map<int, Vec2d> first_uv;  // cut vertex -> its UV in the first cut face that holds it
+  for (std::size_t f = 0; f < c.triangles.size(); ++f) {
+    for (int k = 0; k < 3; ++k) first_uv.emplace(c.triangles[f][k], c.face_uv[f][k]);
+  }
+  ASSERT_EQ(s.face_uv.size(), s.triangles.size());
+  for (std::size_t f = c.triangles.size(); f < s.triangles.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const int v = s.triangles[f][k];
+      const int cut_vertex = v >= n ? v - n : copy_of(c, n, v) - n;
+      EXPECT_EQ(s.face_uv[f][k], first_uv.at(cut_vertex)) << "ring face " << f << ", corner " << k;
+    }
+  }
+}
+
+TEST(Stitch, WithoutABandOnlyRingTwoMoves) {
+  // band_rings = band_width = 0: no cut vertex but ring 2 moves (stitch_and_check
+  // holds every other one where it was), and the ring is still CCW.
+  StitchParams no_band;
+  no_band.band_rings = 0;
+  no_band.band_width = 0;
+  stitch_and_check(regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}, false, no_band);
+  StitchParams no_sweeps;
+  no_sweeps.band_sweeps = 0;
+  stitch_and_check(regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}, false, no_sweeps);
+}
+
+TEST(Stitch, OneStitchLeavesNothingForTheNext) {
+  // The workspace reused from one call to the next carries no state: a
+  // region stitched after a larger one gives the same mesh as before it.
+  const PreparedProxy proxy = test::grid_proxy();
+  const FlatRegion small = test::polygon_region(regular_polygon(6, 1.0));
+  std::vector<Vec2d> star;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 2 * std::numbers::pi * i / 12, r = i % 2 ? 0.95 : 1.6;
+    star.emplace_back(r * std::cos(a), r * std::sin(a));
+  }
+  const FlatRegion large = test::polygon_region(star);
+  const Similarity2 sim{1.1, Vec2d(0.01, -0.02)};
+  const ScaleMesh cs = cut(proxy, small, sim, {}), cl = cut(proxy, large, sim, {});
+  const ScaleMesh first = stitch(cs, small, sim, {});
+  (void)stitch(cl, large, sim, {});
+  const ScaleMesh again = stitch(cs, small, sim, {});
+  EXPECT_EQ(again.points, first.points);
+  EXPECT_EQ(again.triangles, first.triangles);
+  EXPECT_EQ(again.face_uv, first.face_uv);
+  EXPECT_EQ(again.source_face, first.source_face);
+  EXPECT_EQ(again.point_over, first.point_over);
+  EXPECT_EQ(again.boundary, first.boundary);
+  EXPECT_EQ(again.ring2, first.ring2);
 }
 
 //! The regions of a real run: the barrier stages of `config_file` (section 3).

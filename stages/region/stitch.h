@@ -1,36 +1,11 @@
 #pragma once
-//! Stitching the cut proxy to the region's boundary (paper 4.1, Fig. 9 bottom
-//! right): the cut proxy's boundary moves a little inward and a ring of
-//! triangles joins it to the region's boundary vertices, so that the scale's
-//! outer boundary is exactly the region's loop, with no vertex added.
-//!
-//! Against the paper's text. The paper scales "the cut proxy model to be
-//! slightly smaller" and then connects each region boundary vertex to its own
-//! copy. A uniform scaling about the site folds the ring wherever the boundary
-//! is not star-shaped about the site, and restricted-Voronoi boundaries (a
-//! zig-zag through a refined mesh) often are not: 15-20 % of the regions of a
-//! run. Here only the cut's boundary (ring 2) and a thin band of cut
-//! vertices next to it move: an inward offset of the region polygon, mitred at the region
-//! vertices (each region vertex's copy moves along the inward angle bisector)
-//! and linear along each region edge (the edge splits between two region
-//! vertices stay on the segment joining their copies). The offset distance is
-//! the paper's shrink read as a width, (1 - shrink) times the mean distance of
-//! the boundary from the site, capped by a fraction of the local feature size,
-//! so that it holds for every simple polygon. The strip between ring 1 and
-//! ring 2 is then triangulated as in the paper.
-//!
-//! Wide strip first. Capping the inset by the cut's own triangles bounds it
-//! by the slivers the cut leaves where the boundary crosses proxy edges next
-//! to proxy vertices (down to 1e-7 R), and a strip that thin makes faces
-//! intersect near the welded boundary after deform and subdivision. So ring 2
-//! first goes to the full (1 - shrink) R inset, capped only by the polygon
-//! (the cot cap below), the splits at their fraction of the region edge, and
-//! the cut vertices within band_rings edges or band_width insets of the
-//! boundary are relaxed with it (uniform Laplacian of displacement or
-//! position, Gauss-Seidel); every moved cut face and ring face is checked
-//! exactly and, where one folds, the inset is halved at the region vertices
-//! involved only (up to 10 rounds). The feature-capped inset described next
-//! is the fallback when that does not settle (a safety net).
+//! Stitching the cut proxy to the region's boundary (paper section 4.1,
+//! Fig. 9 bottom right): the cut's boundary (ring 2) moves inward and a ring
+//! of triangles joins it to the region's boundary vertices (ring 1), so that
+//! the scale's outer boundary is exactly the region's loop, with no vertex
+//! added. Where the paper scales the cut about the site (which folds the ring
+//! where the boundary is not star-shaped about it), ring 2 here is an inward
+//! offset of the region polygon, and the cut vertices next to it follow.
 
 #include "engine/core/scale_types.h"
 
@@ -59,27 +34,29 @@ struct StitchParams {
 
 //! Returns a mesh whose first n = region.boundary.size() points are ring 1,
 //! the region boundary vertices at (fit.apply(uv), 0) in loop order, followed
-//! by the cut points (cut vertex v becomes n + v): interior ones unchanged,
-//! boundary ones (ring 2) moved inward in xy (z kept).
+//! by the cut points (cut vertex v becomes n + v): ring 2 (the cut boundary)
+//! and the band of cut vertices next to it (band_rings, band_width) moved
+//! inward in xy (z kept), the others unchanged.
 //!
 //! Ring 2: with b_i the region vertices, theta_i the interior angle at b_i
 //! and delta_i > 0 the offset there, the copy of b_i goes to the mitre point
 //! b_i + delta_i / sin(theta_i / 2) along the inward bisector, and each cut
-//! vertex between b_i and b_{i+1} to the point of the segment joining the two
-//! copies that has its abscissa along b_i b_{i+1}. delta_i is the smallest of
-//! (1 - shrink) R; f h sin(theta_i / 2) for the copy's feature size h;
-//! f h over the cut vertices of the two edges at b_i; and, for each of those
-//! edges with cot(theta) summed over its two ends positive, half its length
-//! over that sum (f = feature_fraction). Then every cut vertex moves by at
-//! most f of its feature size, both region vertices of an edge lie strictly
-//! on the outer side of the inner chain, and every ring triangle is positive
-//! whatever the split; the boundary triangles of the cut are checked too.
+//! vertex between b_i and b_{i+1} onto the segment joining the two copies, at
+//! its fraction of the region edge. delta_i is (1 - shrink) R, capped by half
+//! the length of each edge at b_i over cot(theta / 2) summed over its two
+//! ends where that sum is positive, and halved locally where a moved face or
+//! the strip folds. Should that not settle, the band stays in place, delta_i
+//! is also capped by f h sin(theta_i / 2) for the copy's feature size h and
+//! by f h over the cut vertices of the two edges at b_i (f =
+//! feature_fraction), the cut vertices keep their abscissa along the edge,
+//! and the whole inset is halved (up to 12 times) until nothing folds.
 //!
 //! Between two consecutive region vertices i and i + 1 the strip to their
 //! copies is triangulated with the cut-boundary vertices in between (edge
-//! splits) fanned to the closer of the two (another split if that would fold);
-//! every ring triangle and every cut triangle at ring 2 is checked CCW with
-//! exact orientation, and the inset is halved (up to 12 times) if any is not.
+//! splits) fanned to the closer of the two (another split if that would fold).
+//! The cut faces come first, as they are (vertices shifted by n), then the
+//! n + m ring faces (m = cut.boundary.size()); every ring face, and every cut
+//! face that was CCW and has a moved vertex, is CCW (exact orientation).
 //! `boundary` = 0..n-1, `boundary_region_index[i]` = i, `ring2` = the moved
 //! cut boundary; ring faces have source_face -1 and, when the cut has UVs,
 //! the UVs of the cut-boundary corners they join.
