@@ -279,3 +279,179 @@ TEST(Deform, FailsOnAnUnconstrainedPartOrBadRing) {
     EXPECT_THROW(deform(bad, f, r.similarity, p), RegionError);
   }
 }
+
+namespace {
+
+//! `c` moved rigidly: every surface point, the site and its frame turned by
+//! `r` and shifted by `t`.
+RegionCase moved(RegionCase c, const Eigen::Matrix3d& r, const Vec3d& t) {
+  auto apply = [&](const Vec3d& p) {
+    const Eigen::Vector3d q = r * Eigen::Vector3d(p[0], p[1], p[2]);
+    return Vec3d(q.x(), q.y(), q.z());
+  };
+  for (auto v : c.surface.vertices()) c.surface.set_point(v, apply(c.surface.point(v)) + t);
+  c.region.site.position = apply(c.region.site.position) + t;
+  c.region.site.frame.ox = apply(c.region.site.frame.ox);
+  c.region.site.frame.oy = apply(c.region.site.frame.oy);
+  c.region.site.frame.oz = apply(c.region.site.frame.oz);
+  return c;
+}
+
+}  // namespace
+
+TEST(Deform, TiltedPlaneGivesTheSimilarityImageAtEveryHeightScale) {
+  // On any plane the Umeyama similarity is the region's own frame, and the
+  // constraints agree with the mapped scale, so the patch is the proxy point
+  // q taken to site + uv_x o_x + uv_y o_y + (q_z height_scale / s) o_z.
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const RegionCase c = moved(hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0)), r, Vec3d(0.3, -0.2, 1.1));
+  const Frame& f = c.region.site.frame;
+  for (double height : {1.0, 0.5, 0.0}) {
+    SCOPED_TRACE(height);
+    Deformed d;
+    d.flat = flatten(c.surface, c.region);
+    d.fit = fit(p, d.flat);
+    d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+    DeformParams dp;
+    dp.height_scale = height;
+    d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
+    expect_valid_patch(d, c.region, 0);
+    const Similarity2& s = d.fit.similarity;
+    double err = 0, top = 0;
+    for (std::size_t i = 0; i < d.patch.points.size(); ++i) {
+      const Vec3d& q = d.stitched.points[i];
+      const Vec2d uv = s.invert(Vec2d(q[0], q[1]));
+      const Vec3d expect = c.region.site.position + uv[0] * f.ox + uv[1] * f.oy + (q[2] * height / s.scale) * f.oz;
+      err = std::max(err, (d.patch.points[i] - expect).norm());
+      top = std::max(top, (d.patch.points[i] - c.region.site.position) | f.oz);
+    }
+    EXPECT_LT(err, 1e-9);
+    EXPECT_NEAR(top, height * kHeight / s.scale, 1e-9);
+  }
+}
+
+TEST(Deform, PinnedSkirtLiesOnTheSurface) {
+  // With pin_skirt every flat skirt point (proxy z = 0) is held at its image
+  // through the flattened region, like ring 2; without it the membrane lifts
+  // them off the cap.
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = cap_case(4, 0.1);
+  Deformed d = run(c, p);
+  const std::size_t nb = c.region.boundary.size();
+  // The ring inside ring 2 flat too: a wider skirt.
+  for (std::size_t i = 2 * nb; i < 3 * nb; ++i) d.stitched.points[i][2] = 0;
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+  auto off_surface = [&](std::size_t i) {
+    const Vec3d& q = d.stitched.points[i];
+    return (d.patch.points[i] - map_to_surface(d.flat, d.fit.similarity.invert(Vec2d(q[0], q[1])))).norm();
+  };
+  double free_off = 0;
+  for (std::size_t i = 2 * nb; i < d.stitched.points.size(); ++i)
+    if (d.stitched.points[i][2] == 0) free_off = std::max(free_off, off_surface(i));
+  EXPECT_GT(free_off, 1e-6);
+  DeformParams dp;
+  dp.pin_skirt = true;
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
+  expect_valid_patch(d, c.region, 0);
+  int pinned = 0;
+  for (std::size_t i = 2 * nb; i < d.stitched.points.size(); ++i) {
+    if (d.stitched.points[i][2] != 0) continue;
+    EXPECT_LT(off_surface(i), 1e-9) << "skirt point " << i;
+    ++pinned;
+  }
+  EXPECT_EQ(pinned, static_cast<int>(nb));
+}
+
+TEST(Deform, OverhangPointsStayOutOfTheGroundSolve) {
+  // Points marked as over another part are left out of the Laplacian: the
+  // ground layer does not depend on where they are, bit for bit, and on a
+  // plane (no correction of the ground) they keep their similarity image.
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  for (const RegionCase& c : {hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0)), cap_case(4, 0.1)}) {
+    Deformed d;
+    d.flat = flatten(c.surface, c.region);
+    d.fit = fit(p, d.flat);
+    d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+    const int n = static_cast<int>(d.stitched.points.size());
+    const int nb = static_cast<int>(c.region.boundary.size());
+    d.stitched.point_over.assign(n, 0);
+    for (int i = n - 1 - nb; i < n; ++i) d.stitched.point_over[i] = 1;  // the innermost ring and the centre
+    d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+    expect_valid_patch(d, c.region, 0);
+    ScaleMesh raised = d.stitched;
+    for (int i = 0; i < n; ++i)
+      if (raised.point_over[i]) raised.points[i][2] += 0.2;
+    const ScalePatch r = deform(raised, d.flat, d.fit.similarity, p);
+    for (int i = 0; i < n; ++i) {
+      if (d.stitched.point_over[i]) {
+        EXPECT_GT((r.points[i] - d.patch.points[i]).norm(), 0.1 / d.fit.similarity.scale);
+      } else {
+        EXPECT_EQ(r.points[i], d.patch.points[i]) << "ground point " << i;
+      }
+    }
+  }
+  {
+    const RegionCase c = hexagon_case(4, 1.0, Vec3d(0.05, 0.02, 0));
+    Deformed d;
+    d.flat = flatten(c.surface, c.region);
+    d.fit = fit(p, d.flat);
+    d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+    const int n = static_cast<int>(d.stitched.points.size());
+    d.stitched.point_over.assign(n, 0);
+    d.stitched.point_over[n - 1] = 1;
+    d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+    const Similarity2& s = d.fit.similarity;
+    const Vec3d& q = d.stitched.points[n - 1];
+    const Vec2d uv = s.invert(Vec2d(q[0], q[1]));
+    const Vec3d expect(uv[0] + c.region.site.position[0], uv[1] + c.region.site.position[1], q[2] / s.scale);
+    EXPECT_LT((d.patch.points[n - 1] - expect).norm(), 1e-9);
+  }
+}
+
+TEST(Deform, RejectsBadInputWithItsReason) {
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = hexagon_case(3);
+  const FlatRegion f = flatten(c.surface, c.region);
+  const FitResult r = fit(p, f);
+  const ScaleMesh m = synthetic_stitch(f, r.similarity);
+  auto reason = [&](const ScaleMesh& s, const Similarity2& fit, const DeformParams& dp) -> std::string {
+    try {
+      deform(s, f, fit, p, dp);
+    } catch (const RegionError& e) {
+      EXPECT_EQ(e.stage(), "deform");
+      EXPECT_EQ(e.region_id(), c.region.id);
+      return e.reason();
+    }
+    return "";
+  };
+  auto expect_reason = [](const std::string& got, const std::string& part) {
+    EXPECT_NE(got.find(part), std::string::npos) << got;
+  };
+  {
+    ScaleMesh repeated = m;
+    repeated.ring2.push_back(m.ring2.front());
+    expect_reason(reason(repeated, r.similarity, {}), "repeated");
+    ScaleMesh outside = m;
+    outside.ring2.push_back(static_cast<int>(m.points.size()));
+    expect_reason(reason(outside, r.similarity, {}), "out of range");
+  }
+  {
+    ScaleMesh degenerate = m;
+    degenerate.triangles.back()[2] = degenerate.triangles.back()[1];
+    expect_reason(reason(degenerate, r.similarity, {}), "invalid triangle");
+    ScaleMesh too_few = m;
+    too_few.points.resize(f.boundary.size() - 1);
+    expect_reason(reason(too_few, r.similarity, {}), "fewer points");
+  }
+  {
+    Similarity2 flat = r.similarity;
+    flat.scale = 0;
+    expect_reason(reason(m, flat, {}), "scale");
+    DeformParams dp;
+    dp.height_scale = -1;
+    expect_reason(reason(m, r.similarity, dp), "height scale");
+    dp.height_scale = std::nan("");
+    expect_reason(reason(m, r.similarity, dp), "height scale");
+  }
+}

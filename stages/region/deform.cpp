@@ -232,115 +232,9 @@ private:
   Eigen::SimplicialLDLT<SpMat> amd_ldlt_;
 };
 
-//! Overhangs (a roof tile's underside over its skirt, a horn bent over it):
-//! under and over an overhang the layers must move together to keep their
-//! order. The correction x - x0 of the ground layer (the Laplacian's, on the
-//! skin alone) is fitted by a quadratic in proxy xy over the overhang's box
-//! (the box of its points, 10 % larger), and every point in that box that no
-//! ring holds, skin and overhang alike, moves by it: a smooth shear, which
-//! keeps any two points of one vertical line in order. The ground's own
-//! piecewise-linear correction bends at its edges (most near the pinned
-//! rings), and a thin overhang over several of its triangles would fold.
-//! Too few skin points in the box (< 12): the correction of the ground
-//! triangle below each overhang point instead.
-void follow_ground(const ScaleMesh& stitched, const PreparedProxy& proxy, const std::vector<char>& fixed,
-                   const std::vector<Eigen::Vector3d>& x0, std::vector<Eigen::Vector3d>& x) {
-  const std::size_t n = stitched.points.size();
-  std::vector<Eigen::Vector3d> h(n);
-  for (std::size_t i = 0; i < n; ++i) h[i] = x[i] - x0[i];
-  std::vector<int> ground;
-  std::vector<char> on_ground(n, 0);
-  for (std::size_t t = 0; t < stitched.triangles.size(); ++t) {
-    const int s = stitched.source_face[t];
-    if (s >= 0 && !proxy.face_ground[s]) continue;
-    ground.push_back(static_cast<int>(t));
-    for (int v : stitched.triangles[t]) on_ground[v] = 1;
-  }
-  if (ground.empty()) return;
-  auto xy = [&](std::size_t v) { return Vec2d(stitched.points[v][0], stitched.points[v][1]); };
-  Vec2d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  for (std::size_t v = 0; v < n; ++v) {
-    if (!stitched.point_over[v]) continue;
-    lo.minimize(xy(v));
-    hi.maximize(xy(v));
-  }
-  const Vec2d pad = 0.1 * (hi - lo);
-  lo -= pad;
-  hi += pad;
-  auto in_box = [&](const Vec2d& p) { return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1]; };
-  auto basis = [](const Vec2d& p) {
-    Eigen::Matrix<double, 6, 1> b;
-    b << 1, p[0], p[1], p[0] * p[0], p[0] * p[1], p[1] * p[1];
-    return b;
-  };
-  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 3> atb = Eigen::Matrix<double, 6, 3>::Zero();
-  int samples = 0;
-  for (std::size_t v = 0; v < n; ++v) {
-    if (!on_ground[v] || stitched.point_over[v] || !in_box(xy(v))) continue;
-    const auto b = basis(xy(v));
-    ata += b * b.transpose();
-    atb += b * h[v].transpose();
-    ++samples;
-  }
-  if (samples >= 12) {
-    const Eigen::Matrix<double, 6, 3> quadratic = ata.ldlt().solve(atb);
-    if (quadratic.allFinite()) {
-      for (std::size_t v = 0; v < n; ++v) {
-        if (!fixed[v] || stitched.point_over[v]) {
-          if (in_box(xy(v))) x[v] = x0[v] + quadratic.transpose() * basis(xy(v));
-        }
-      }
-      return;
-    }
-  }
-  for (std::size_t v = 0; v < n; ++v) {
-    if (!stitched.point_over[v]) continue;
-    const Vec2d p = xy(v);
-    double best = std::numeric_limits<double>::infinity();
-    Vec3d best_l(1, 0, 0);
-    int best_t = ground[0];
-    for (const int t : ground) {
-      const Tri& f = stitched.triangles[t];
-      Vec3d l;
-      const double d = closest_barycentric(p, xy(f[0]), xy(f[1]), xy(f[2]), l);
-      if (d < best) best = d, best_l = l, best_t = t;
-      if (d == 0) break;
-    }
-    const Tri& f = stitched.triangles[best_t];
-    x[v] = x0[v] + best_l[0] * h[f[0]] + best_l[1] * h[f[1]] + best_l[2] * h[f[2]];
-  }
-}
-
-//! The points held before the Laplacian solve besides the rings: with
-//! params.pin_skirt every flat skirt point on the surface at its image
-//! through the flattened region; for a proxy with overhangs (see
-//! follow_ground) the overhang points at their mapped place, out of the
-//! Laplacian, to be placed after it. Returns the held set before the
-//! overhangs (ring 1, ring 2, the pinned skirt) when the scale has
-//! overhangs, an empty vector otherwise.
-std::vector<char> hold_skirt_and_overhangs(const ScaleMesh& stitched, const Similarity2& fit,
-                                           const DeformParams& params, const Locator& locator,
-                                           const std::vector<Eigen::Vector3d>& x0, std::vector<char>& fixed,
-                                           std::vector<Eigen::Vector3d>& x) {
-  const int n = static_cast<int>(fixed.size());
-  const bool over = !stitched.point_over.empty() &&
-                    std::count(stitched.point_over.begin(), stitched.point_over.end(), 1) > 0;
-  if (params.pin_skirt) {
-    for (int i = 0; i < n; ++i) {
-      if (fixed[i] || stitched.points[i][2] != 0 || (over && stitched.point_over[i])) continue;
-      const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[i][0], stitched.points[i][1])));
-      fixed[i] = 1;
-      x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
-    }
-  }
-  if (!over) return {};
-  std::vector<char> held = fixed;
-  for (int i = 0; i < n; ++i) {
-    if (stitched.point_over[i] && !fixed[i]) fixed[i] = 1, x[i] = x0[i];
-  }
-  return held;
-}
+//! The two ends of an edge key (smaller << 32 | larger).
+inline int edge_lower(std::uint64_t e) { return static_cast<int>(e >> 32); }
+inline int edge_upper(std::uint64_t e) { return static_cast<int>(e & 0xffffffffu); }
 
 //! How many points reach no held point through the edges (each edge a
 //! (smaller << 32 | larger) key; degree: per point, its edge count).
@@ -351,7 +245,7 @@ long unconstrained_points(const std::vector<std::uint64_t>& edges, const std::ve
   for (int i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
   std::vector<int> fill(start.begin(), start.end() - 1);
   for (std::uint64_t e : edges) {
-    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
+    const int a = edge_lower(e), b = edge_upper(e);
     adj[fill[a]++] = b;
     adj[fill[b]++] = a;
   }
@@ -373,6 +267,428 @@ long unconstrained_points(const std::vector<std::uint64_t>& edges, const std::ve
   return static_cast<long>(std::count(reached.begin(), reached.end(), 0));
 }
 
+//! One call of deform (paper 4.2), phase by phase: run() lists them. Each
+//! phase reads what the earlier ones left in the members; any of them may
+//! throw RegionError (stage "deform").
+class Deformer {
+public:
+  Deformer(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
+           const PreparedProxy& proxy, const DeformParams& params)
+      : stitched_(stitched), region_(region), fit_(fit), proxy_(proxy), params_(params),
+        nb_(static_cast<int>(region.boundary.size())), n_(static_cast<int>(stitched.points.size())),
+        least_squares_(params.energy == DeformParams::Energy::least_squares) {}
+
+  //! The deformed scale: see deform() in deform.h.
+  ScalePatch run() {
+    check_input();
+    mark_rings();
+    map_by_similarity();
+    const Locator locator(region_);
+    place_rings(locator);
+    hold_skirt_and_overhangs(locator);
+    collect_edges();
+    laplacian_coordinates();
+    check_reachable();
+    number_free_points();
+    if (nf_ > 0) solve_laplacian();
+    if (layered_) follow_ground();
+    return make_patch();
+  }
+
+private:
+  [[noreturn]] void fail(const std::string& reason) const {
+    throw RegionError(region_.region_id, "deform", reason);
+  }
+
+  //! Rejects a region of fewer than 3 vertices, a stitched scale with fewer
+  //! points than ring 1, a non-positive fit scale or a bad height scale.
+  void check_input() const {
+    if (nb_ < 3 || region_.positions.size() < 3) fail("the region has fewer than 3 vertices");
+    if (n_ < nb_) fail("the stitched scale has fewer points than the region boundary");
+    if (!(fit_.scale > 0) || !std::isfinite(fit_.scale)) fail("the fit's scale is not positive and finite");
+    if (!(params_.height_scale >= 0) || !std::isfinite(params_.height_scale))
+      fail("the height scale is not finite and >= 0");
+  }
+
+  //! fixed_: 1 on ring 1 (the first nb points) and ring 2 (stitched.ring2).
+  //! \throw on a ring-2 point in ring 1, out of range or repeated.
+  void mark_rings() {
+    fixed_.assign(n_, 0);
+    std::fill(fixed_.begin(), fixed_.begin() + nb_, 1);
+    for (int v : stitched_.ring2) {
+      if (v < nb_ || v >= n_ || fixed_[v]) fail("ring-2 vertex " + std::to_string(v) + " is out of range or repeated");
+      fixed_[v] = 1;
+    }
+  }
+
+  //! (a) x0_: every point mapped to scale space (xy by fit.invert, z by
+  //! height_scale / fit.scale), then through the best similarity (Umeyama,
+  //! with scaling) of the flattened region (uv, 0) onto its surface positions.
+  //! \throw when the similarity is not finite.
+  void map_by_similarity() {
+    const int nr = static_cast<int>(region_.positions.size());
+    Eigen::Matrix3Xd src(3, nr), dst(3, nr);
+    for (int i = 0; i < nr; ++i) {
+      src.col(i) << region_.uv[i][0], region_.uv[i][1], 0;
+      dst.col(i) << region_.positions[i][0], region_.positions[i][1], region_.positions[i][2];
+    }
+    const Eigen::Matrix4d sim = Eigen::umeyama(src, dst, true);
+    if (!sim.allFinite()) fail("the similarity from the flattened region to the surface is not finite");
+    const Eigen::Matrix3d sr = sim.topLeftCorner<3, 3>();
+    const Eigen::Vector3d st = sim.topRightCorner<3, 1>();
+    x0_.resize(n_);
+    x_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      const Vec3d& q = stitched_.points[i];
+      const Vec2d uv = fit_.invert(Vec2d(q[0], q[1]));
+      x0_[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] * params_.height_scale / fit_.scale) + st;
+    }
+  }
+
+  //! The surface point of proxy point `i` through the flattened region.
+  Eigen::Vector3d surface_image(const Locator& locator, int i) const {
+    const Vec3d p = locator.map(fit_.invert(Vec2d(stitched_.points[i][0], stitched_.points[i][1])));
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+
+  //! The hard constraints of paper 4.2: ring 1 at the region's boundary
+  //! vertices, ring 2 at its barycentric images in the flattened triangles.
+  void place_rings(const Locator& locator) {
+    for (int i = 0; i < nb_; ++i) {
+      const Vec3d& p = region_.positions[region_.boundary[i]];
+      x_[i] = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+    for (int v : stitched_.ring2) x_[v] = surface_image(locator, v);
+  }
+
+  //! The points held besides the rings. With params.pin_skirt every flat
+  //! skirt point (z = 0, not over an overhang) at its surface image. With
+  //! overhangs (layered_): ring_fixed_ keeps the held set so far, and every
+  //! overhang point is held at x0_, out of the Laplacian, which then runs on
+  //! the layer below alone; follow_ground places the overhangs after it.
+  void hold_skirt_and_overhangs(const Locator& locator) {
+    const auto& over = stitched_.point_over;
+    layered_ = !over.empty() && std::count(over.begin(), over.end(), 1) > 0;
+    if (params_.pin_skirt) {
+      for (int i = 0; i < n_; ++i) {
+        if (fixed_[i] || stitched_.points[i][2] != 0 || (layered_ && over[i])) continue;
+        const Eigen::Vector3d p = surface_image(locator, i);
+        fixed_[i] = 1;
+        x_[i] = p;
+      }
+    }
+    if (!layered_) return;
+    ring_fixed_ = fixed_;
+    for (int i = 0; i < n_; ++i) {
+      if (over[i] && !fixed_[i]) fixed_[i] = 1, x_[i] = x0_[i];
+    }
+  }
+
+  //! Whether edge (a, b) is in the Laplacian: with overhangs, only the edges
+  //! between points of the ground layer.
+  bool in_laplacian(int a, int b) const {
+    return !layered_ || (!stitched_.point_over[a] && !stitched_.point_over[b]);
+  }
+
+  //! edges_: the stitched mesh's edges in the Laplacian, unique, sorted by
+  //! (smaller, larger) end. A counting sort on the smaller end, then each
+  //! point's few larger neighbours in place (std::sort of all the face edges
+  //! cost a tenth of this stage). \throw on a triangle with an invalid corner.
+  void collect_edges() {
+    std::vector<int> lower_start(n_ + 1, 0);
+    for (const Tri& t : stitched_.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (a < 0 || b < 0 || a >= n_ || b >= n_ || a == b) fail("the stitched scale has an invalid triangle");
+        if (in_laplacian(a, b)) ++lower_start[std::min(a, b) + 1];
+      }
+    }
+    for (int i = 0; i < n_; ++i) lower_start[i + 1] += lower_start[i];
+    std::vector<int> upper(lower_start[n_]), cursor(lower_start.begin(), lower_start.end() - 1);
+    for (const Tri& t : stitched_.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (in_laplacian(a, b)) upper[cursor[std::min(a, b)]++] = std::max(a, b);
+      }
+    edges_.reserve(upper.size());
+    for (int a = 0; a < n_; ++a) {
+      const auto begin = upper.begin() + lower_start[a], end = upper.begin() + lower_start[a + 1];
+      std::sort(begin, end);
+      for (auto b = begin; b != end; ++b)
+        if (b == begin || *b != *(b - 1))
+          edges_.push_back((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(*b));
+    }
+  }
+
+  //! degree_ and delta_ = L x0_ for the uniform Laplacian L = D - A of edges_:
+  //! the Laplacian coordinates the solve reproduces.
+  void laplacian_coordinates() {
+    degree_.assign(n_, 0);
+    delta_.assign(n_, Eigen::Vector3d::Zero());
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      ++degree_[a];
+      ++degree_[b];
+      delta_[a] += x0_[a] - x0_[b];
+      delta_[b] += x0_[b] - x0_[a];
+    }
+  }
+
+  //! \throw unless every point reaches a held one: L_ff is singular otherwise.
+  void check_reachable() const {
+    const long unreached = unconstrained_points(edges_, degree_, fixed_);
+    if (unreached > 0) {
+      fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
+    }
+  }
+
+  //! free_index_: per point, its unknown (in point order), -1 when held; nf_
+  //! the number of unknowns.
+  void number_free_points() {
+    free_index_.assign(n_, -1);
+    for (int i = 0; i < n_; ++i) {
+      if (!fixed_[i]) free_index_[i] = nf_++;
+    }
+  }
+
+  //! (b, c) x_ on the free points: the Laplacian system (DeformParams::energy)
+  //! factored once, solved for delta_, then once per rotation round.
+  //! \pre nf_ > 0. \throw on a failed factorisation or solve.
+  void solve_laplacian() {
+    move_held_to_rhs();
+    assemble_system();
+    const LaplacianSolver ldlt(system_);
+    if (!ldlt.ok()) fail("the Laplacian factorisation failed");
+    rhs_.resize(nf_, 3);
+    if (least_squares_) target_.resize(n_, 3);
+    solve(ldlt, delta_);
+    rotate_and_solve(ldlt);
+  }
+
+  //! fixed_part_: per row of L, the sum over its held columns of L_ij x_j.
+  void move_held_to_rhs() {
+    fixed_part_.assign(n_, Eigen::Vector3d::Zero());
+    for (int i = 0; i < n_; ++i) {
+      if (free_index_[i] < 0) fixed_part_[i] += degree_[i] * x_[i];
+    }
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      if (free_index_[b] < 0) fixed_part_[a] -= x_[b];
+      if (free_index_[a] < 0) fixed_part_[b] -= x_[a];
+    }
+  }
+
+  //! system_: the membrane's L_ff (free rows and columns), or SCOL*04's least
+  //! squares A^T A with A = L[:, free] (every row; at_ = A^T), the
+  //! bi-Laplacian on the free points. Both SPD once every point reaches a
+  //! held one (check_reachable).
+  void assemble_system() {
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(n_ + 2 * edges_.size());
+    auto row = [&](int i) { return least_squares_ ? i : free_index_[i]; };
+    for (int i = 0; i < n_; ++i) {
+      if (free_index_[i] >= 0) trip.emplace_back(row(i), free_index_[i], degree_[i]);
+    }
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      if (free_index_[b] >= 0 && (least_squares_ || free_index_[a] >= 0)) trip.emplace_back(row(a), free_index_[b], -1.0);
+      if (free_index_[a] >= 0 && (least_squares_ || free_index_[b] >= 0)) trip.emplace_back(row(b), free_index_[a], -1.0);
+    }
+    if (least_squares_) {
+      Eigen::SparseMatrix<double> a_full(n_, nf_);
+      a_full.setFromTriplets(trip.begin(), trip.end());
+      at_ = a_full.transpose();
+      system_ = at_ * a_full;
+    } else {
+      system_.resize(nf_, nf_);
+      system_.setFromTriplets(trip.begin(), trip.end());
+    }
+  }
+
+  //! x_ on the free points for Laplacian coordinates d (per point).
+  //! \pre rhs_ (and, for least squares, target_) sized. \throw on a failed
+  //! or non-finite solve.
+  void solve(const LaplacianSolver& ldlt, const std::vector<Eigen::Vector3d>& d) {
+    for (int i = 0; i < n_; ++i) {
+      if (least_squares_) {
+        target_.row(i) = (d[i] - fixed_part_[i]).transpose();
+      } else if (free_index_[i] >= 0) {
+        rhs_.row(free_index_[i]) = (d[i] - fixed_part_[i]).transpose();
+      }
+    }
+    if (least_squares_) rhs_ = at_ * target_;
+    sol_ = ldlt.solve(rhs_);
+    if (!ldlt.ok() || !sol_.allFinite()) fail("the Laplacian solve failed or is not finite");
+    for (int i = 0; i < n_; ++i) {
+      if (free_index_[i] >= 0) x_[i] = sol_.row(free_index_[i]).transpose();
+    }
+  }
+
+  //! Implicit optimisation [SCOL*04] (DeformParams::rotation_rounds, opt-in):
+  //! per round each Laplacian coordinate turns by the minimal rotation of its
+  //! vertex normal from x0_ to the last solve, and the same factorisation
+  //! solves again. No isotropic scale: estimated from one-ring lengths it
+  //! feeds back and overshoots.
+  void rotate_and_solve(const LaplacianSolver& ldlt) {
+    std::vector<Eigen::Vector3d> n0, n1, rotated;
+    if (params_.rotation_rounds > 0) {
+      vertex_normals(x0_, stitched_.triangles, n0);
+      rotated.resize(n_);
+    }
+    for (int round = 0; round < params_.rotation_rounds; ++round) {
+      vertex_normals(x_, stitched_.triangles, n1);
+      for (int i = 0; i < n_; ++i) {
+        rotated[i] = delta_[i];
+        const double a = n0[i].norm(), b = n1[i].norm();
+        if (!(a > 0) || !(b > 0)) continue;
+        rotated[i] = minimal_rotation(n0[i] / a, n1[i] / b) * delta_[i];
+      }
+      solve(ldlt, rotated);
+    }
+  }
+
+  Vec2d xy(std::size_t v) const { return Vec2d(stitched_.points[v][0], stitched_.points[v][1]); }
+
+  //! Overhangs (a roof tile's underside over its skirt, a horn bent over it):
+  //! the layers under and over an overhang must move together to keep their
+  //! order. The correction h = x_ - x0_ of the ground layer (solved alone) is
+  //! carried to the overhang by shear_over_box, or, where that has too few
+  //! samples, by follow_ground_triangles. \pre layered_, after the solve.
+  void follow_ground() {
+    const std::size_t n = stitched_.points.size();
+    std::vector<Eigen::Vector3d> h(n);
+    for (std::size_t i = 0; i < n; ++i) h[i] = x_[i] - x0_[i];
+    std::vector<int> ground;
+    std::vector<char> on_ground(n, 0);
+    for (std::size_t t = 0; t < stitched_.triangles.size(); ++t) {
+      const int s = stitched_.source_face[t];
+      if (s >= 0 && !proxy_.face_ground[s]) continue;
+      ground.push_back(static_cast<int>(t));
+      for (int v : stitched_.triangles[t]) on_ground[v] = 1;
+    }
+    if (ground.empty()) return;
+    if (shear_over_box(h, on_ground)) return;
+    follow_ground_triangles(h, ground);
+  }
+
+  //! The ground's correction h fitted by a quadratic in proxy xy over the
+  //! overhangs' box (the box of their points, 10 % larger); every point in the
+  //! box that no ring holds (ring_fixed_), skin and overhang alike, moves by
+  //! it: a smooth shear keeps any two points of one vertical line in order,
+  //! where the ground's piecewise-linear correction would bend at its edges
+  //! and fold a thin overhang. Returns false, changing nothing, with fewer
+  //! than 12 ground points in the box or a non-finite fit.
+  bool shear_over_box(const std::vector<Eigen::Vector3d>& h, const std::vector<char>& on_ground) {
+    const std::size_t n = stitched_.points.size();
+    Vec2d lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!stitched_.point_over[v]) continue;
+      lo.minimize(xy(v));
+      hi.maximize(xy(v));
+    }
+    const Vec2d pad = 0.1 * (hi - lo);
+    lo -= pad;
+    hi += pad;
+    auto in_box = [&](const Vec2d& p) { return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1]; };
+    auto basis = [](const Vec2d& p) {
+      Eigen::Matrix<double, 6, 1> b;
+      b << 1, p[0], p[1], p[0] * p[0], p[0] * p[1], p[1] * p[1];
+      return b;
+    };
+    Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 3> atb = Eigen::Matrix<double, 6, 3>::Zero();
+    int samples = 0;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!on_ground[v] || stitched_.point_over[v] || !in_box(xy(v))) continue;
+      const auto b = basis(xy(v));
+      ata += b * b.transpose();
+      atb += b * h[v].transpose();
+      ++samples;
+    }
+    if (samples < 12) return false;
+    const Eigen::Matrix<double, 6, 3> quadratic = ata.ldlt().solve(atb);
+    if (!quadratic.allFinite()) return false;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!ring_fixed_[v] || stitched_.point_over[v]) {
+        if (in_box(xy(v))) x_[v] = x0_[v] + quadratic.transpose() * basis(xy(v));
+      }
+    }
+    return true;
+  }
+
+  //! Every overhang point moves by the ground's correction h interpolated in
+  //! the ground triangle (of `ground`) nearest to it in proxy xy.
+  void follow_ground_triangles(const std::vector<Eigen::Vector3d>& h, const std::vector<int>& ground) {
+    const std::size_t n = stitched_.points.size();
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!stitched_.point_over[v]) continue;
+      const Vec2d p = xy(v);
+      double best = std::numeric_limits<double>::infinity();
+      Vec3d best_l(1, 0, 0);
+      int best_t = ground[0];
+      for (const int t : ground) {
+        const Tri& f = stitched_.triangles[t];
+        Vec3d l;
+        const double d = closest_barycentric(p, xy(f[0]), xy(f[1]), xy(f[2]), l);
+        if (d < best) best = d, best_l = l, best_t = t;
+        if (d == 0) break;
+      }
+      const Tri& f = stitched_.triangles[best_t];
+      x_[v] = x0_[v] + best_l[0] * h[f[0]] + best_l[1] * h[f[1]] + best_l[2] * h[f[2]];
+    }
+  }
+
+  //! The patch: x_ with ring 1 replaced by the surface positions bit for bit
+  //! and their global ids (-1 elsewhere), the stitched triangles and corner
+  //! uvs, and the genus from the Euler characteristic of a one-loop surface.
+  ScalePatch make_patch() const {
+    ScalePatch patch;
+    patch.region_id = region_.region_id;
+    patch.proxy_id = static_cast<std::uint8_t>(proxy_.id);
+    // With overhangs some edges are not in the Laplacian: count them from the
+    // faces (each interior edge twice, the nb edges of ring 1 once).
+    const long n_edges = layered_ ? (3 * static_cast<long>(stitched_.triangles.size()) + nb_) / 2
+                                  : static_cast<long>(edges_.size());
+    const long chi = static_cast<long>(n_) - n_edges + static_cast<long>(stitched_.triangles.size());
+    patch.genus = static_cast<int>((1 - chi) / 2);
+    patch.points.resize(n_);
+    patch.global_id.assign(n_, -1);
+    for (int i = 0; i < n_; ++i) patch.points[i] = Vec3d(x_[i].x(), x_[i].y(), x_[i].z());
+    for (int i = 0; i < nb_; ++i) {
+      patch.points[i] = region_.positions[region_.boundary[i]];  // bit for bit
+      patch.global_id[i] = region_.global_ids[region_.boundary[i]];
+    }
+    patch.triangles = stitched_.triangles;
+    patch.face_uv.resize(stitched_.face_uv.size());
+    for (std::size_t t = 0; t < stitched_.face_uv.size(); ++t)
+      for (int k = 0; k < 3; ++k)
+        patch.face_uv[t][k] = Vec2f(static_cast<float>(stitched_.face_uv[t][k][0]),
+                                    static_cast<float>(stitched_.face_uv[t][k][1]));
+    return patch;
+  }
+
+  const ScaleMesh& stitched_;
+  const FlatRegion& region_;
+  const Similarity2& fit_;
+  const PreparedProxy& proxy_;
+  const DeformParams& params_;
+  const int nb_, n_;                  // ring-1 points, all points
+  const bool least_squares_;
+  std::vector<char> fixed_;           // per point: held in the solve
+  std::vector<char> ring_fixed_;      // with overhangs: held before them
+  bool layered_ = false;              // the scale has overhangs
+  std::vector<Eigen::Vector3d> x0_;   // the similarity-mapped scale
+  std::vector<Eigen::Vector3d> x_;    // held positions, then the solution
+  std::vector<std::uint64_t> edges_;  // (smaller << 32 | larger)
+  std::vector<int> degree_;
+  std::vector<Eigen::Vector3d> delta_;  // L x0_
+  std::vector<int> free_index_;
+  int nf_ = 0;
+  std::vector<Eigen::Vector3d> fixed_part_;
+  Eigen::SparseMatrix<double> at_, system_;
+  Eigen::MatrixXd target_, rhs_, sol_;
+};
+
 }  // namespace
 
 Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
@@ -382,222 +698,7 @@ Vec3d map_to_surface(const FlatRegion& region, const Vec2d& uv) {
 
 ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
                   const PreparedProxy& proxy, const DeformParams& params) {
-  auto fail = [&](const std::string& reason) -> void { throw RegionError(region.region_id, "deform", reason); };
-  const int nb = static_cast<int>(region.boundary.size());
-  const int n = static_cast<int>(stitched.points.size());
-  if (nb < 3 || region.positions.size() < 3) fail("the region has fewer than 3 vertices");
-  if (n < nb) fail("the stitched scale has fewer points than the region boundary");
-  if (!(fit.scale > 0) || !std::isfinite(fit.scale)) fail("the fit's scale is not positive and finite");
-  if (!(params.height_scale >= 0) || !std::isfinite(params.height_scale)) fail("the height scale is not finite and >= 0");
-
-  // Constrained points: ring 1 (the first nb), ring 2.
-  std::vector<char> fixed(n, 0);
-  std::fill(fixed.begin(), fixed.begin() + nb, 1);
-  for (int v : stitched.ring2) {
-    if (v < nb || v >= n || fixed[v]) fail("ring-2 vertex " + std::to_string(v) + " is out of range or repeated");
-    fixed[v] = 1;
-  }
-
-  // (a) Best similarity (uv, 0) -> surface positions; the scale mapped to scale space through it.
-  const int nr = static_cast<int>(region.positions.size());
-  Eigen::Matrix3Xd src(3, nr), dst(3, nr);
-  for (int i = 0; i < nr; ++i) {
-    src.col(i) << region.uv[i][0], region.uv[i][1], 0;
-    dst.col(i) << region.positions[i][0], region.positions[i][1], region.positions[i][2];
-  }
-  const Eigen::Matrix4d sim = Eigen::umeyama(src, dst, true);
-  if (!sim.allFinite()) fail("the similarity from the flattened region to the surface is not finite");
-  const Eigen::Matrix3d sr = sim.topLeftCorner<3, 3>();
-  const Eigen::Vector3d st = sim.topRightCorner<3, 1>();
-
-  std::vector<Eigen::Vector3d> x0(n), x(n);
-  for (int i = 0; i < n; ++i) {
-    const Vec3d& q = stitched.points[i];
-    const Vec2d uv = fit.invert(Vec2d(q[0], q[1]));
-    x0[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] * params.height_scale / fit.scale) + st;
-  }
-
-  // Hard constraints: ring 1 the surface vertices, ring 2 their barycentric images.
-  const Locator locator(region);
-  for (int i = 0; i < nb; ++i) {
-    const Vec3d& p = region.positions[region.boundary[i]];
-    x[i] = Eigen::Vector3d(p[0], p[1], p[2]);
-  }
-  for (int v : stitched.ring2) {
-    const Vec3d p = locator.map(fit.invert(Vec2d(stitched.points[v][0], stitched.points[v][1])));
-    x[v] = Eigen::Vector3d(p[0], p[1], p[2]);
-  }
-
-  // Overhangs: the Laplacian runs on the layer below them alone (see
-  // follow_ground), so that a raised part lying over the skin does not bend
-  // the skin under it; they are placed after the solve.
-  const std::vector<char> ring_fixed = hold_skirt_and_overhangs(stitched, fit, params, locator, x0, fixed, x);
-  const bool layered = ring_fixed.size() == fixed.size();
-  auto in_laplacian = [&](int a, int b) { return !layered || (!stitched.point_over[a] && !stitched.point_over[b]); };
-
-  // Edges of the stitched mesh (undirected, unique, sorted by (min, max)) ->
-  // uniform Laplacian. A counting sort on the smaller end, then each vertex's
-  // few larger neighbours in place: std::sort of all the face edges was a
-  // tenth of this stage.
-  std::vector<int> lower_start(n + 1, 0);
-  for (const Tri& t : stitched.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      const int a = t[k], b = t[(k + 1) % 3];
-      if (a < 0 || b < 0 || a >= n || b >= n || a == b) fail("the stitched scale has an invalid triangle");
-      if (in_laplacian(a, b)) ++lower_start[std::min(a, b) + 1];
-    }
-  }
-  for (int i = 0; i < n; ++i) lower_start[i + 1] += lower_start[i];
-  std::vector<int> upper(lower_start[n]), cursor(lower_start.begin(), lower_start.end() - 1);
-  for (const Tri& t : stitched.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int a = t[k], b = t[(k + 1) % 3];
-      if (in_laplacian(a, b)) upper[cursor[std::min(a, b)]++] = std::max(a, b);
-    }
-  std::vector<std::uint64_t> edges;
-  edges.reserve(upper.size());
-  for (int a = 0; a < n; ++a) {
-    const auto begin = upper.begin() + lower_start[a], end = upper.begin() + lower_start[a + 1];
-    std::sort(begin, end);
-    for (auto b = begin; b != end; ++b)
-      if (b == begin || *b != *(b - 1))
-        edges.push_back((static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(*b));
-  }
-
-  std::vector<int> degree(n, 0);
-  std::vector<Eigen::Vector3d> delta(n, Eigen::Vector3d::Zero());  // L x0, L = D - A
-  for (std::uint64_t e : edges) {
-    const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-    ++degree[a];
-    ++degree[b];
-    delta[a] += x0[a] - x0[b];
-    delta[b] += x0[b] - x0[a];
-  }
-
-  // Every part of the scale must reach a constraint, or L_ff is singular there.
-  const long unreached = unconstrained_points(edges, degree, fixed);
-  if (unreached > 0) {
-    fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
-  }
-
-  std::vector<int> free_index(n, -1);
-  int nf = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!fixed[i]) free_index[i] = nf++;
-  }
-
-  ScalePatch patch;
-  patch.region_id = region.region_id;
-  patch.proxy_id = static_cast<std::uint8_t>(proxy.id);
-  {
-    // With overhangs some edges are not in the Laplacian: count them from the
-    // faces (each interior edge twice, the nb edges of ring 1 once).
-    const long n_edges = layered ? (3 * static_cast<long>(stitched.triangles.size()) + nb) / 2
-                                 : static_cast<long>(edges.size());
-    const long chi = static_cast<long>(n) - n_edges + static_cast<long>(stitched.triangles.size());
-    patch.genus = static_cast<int>((1 - chi) / 2);  // one boundary loop
-  }
-
-  if (nf > 0) {
-    // (b, c) The constrained vertices moved to the right-hand side. SCOL*04's
-    // least squares over every row of L (A = L[:, free]; A^T A is the
-    // bi-Laplacian on the free vertices: the scale continues the surface's
-    // curvature across the two rings) or the membrane L_ff x_f = ... (the
-    // harmonic interpolant, flatter, cheaper). Both SPD once every part
-    // reaches a constraint (checked above).
-    const bool least_squares = params.energy == DeformParams::Energy::least_squares;
-    // fixed_part: per row of L, the sum over its constrained columns of L_ij x_j.
-    std::vector<Eigen::Vector3d> fixed_part(n, Eigen::Vector3d::Zero());
-    for (int i = 0; i < n; ++i) {
-      if (free_index[i] < 0) fixed_part[i] += degree[i] * x[i];
-    }
-    for (std::uint64_t e : edges) {
-      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-      if (free_index[b] < 0) fixed_part[a] -= x[b];
-      if (free_index[a] < 0) fixed_part[b] -= x[a];
-    }
-    // least squares: A = L[:, free] (all rows); membrane: L_ff (free rows only).
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(n + 2 * edges.size());
-    auto row = [&](int i) { return least_squares ? i : free_index[i]; };
-    for (int i = 0; i < n; ++i) {
-      if (free_index[i] >= 0) trip.emplace_back(row(i), free_index[i], degree[i]);
-    }
-    for (std::uint64_t e : edges) {
-      const int a = static_cast<int>(e >> 32), b = static_cast<int>(e & 0xffffffffu);
-      if (free_index[b] >= 0 && (least_squares || free_index[a] >= 0)) trip.emplace_back(row(a), free_index[b], -1.0);
-      if (free_index[a] >= 0 && (least_squares || free_index[b] >= 0)) trip.emplace_back(row(b), free_index[a], -1.0);
-    }
-    Eigen::SparseMatrix<double> a_full, at, system;
-    if (least_squares) {
-      a_full.resize(n, nf);
-      a_full.setFromTriplets(trip.begin(), trip.end());
-      at = a_full.transpose();
-      system = at * a_full;
-    } else {
-      system.resize(nf, nf);
-      system.setFromTriplets(trip.begin(), trip.end());
-    }
-    const LaplacianSolver ldlt(system);
-    if (!ldlt.ok()) fail("the Laplacian factorisation failed");
-
-    Eigen::MatrixXd target, rhs(nf, 3), sol;
-    if (least_squares) target.resize(n, 3);
-    auto solve = [&](const std::vector<Eigen::Vector3d>& d) {
-      for (int i = 0; i < n; ++i) {
-        if (least_squares) {
-          target.row(i) = (d[i] - fixed_part[i]).transpose();
-        } else if (free_index[i] >= 0) {
-          rhs.row(free_index[i]) = (d[i] - fixed_part[i]).transpose();
-        }
-      }
-      if (least_squares) rhs = at * target;
-      sol = ldlt.solve(rhs);
-      if (!ldlt.ok() || !sol.allFinite()) fail("the Laplacian solve failed or is not finite");
-      for (int i = 0; i < n; ++i) {
-        if (free_index[i] >= 0) x[i] = sol.row(free_index[i]).transpose();
-      }
-    };
-    solve(delta);
-
-    // Implicit optimisation (opt-in, see DeformParams::rotation_rounds): each
-    // Laplacian coordinate follows the rotation of its vertex normal from the
-    // mapped scale to the last solve (the minimal rotation between them), then
-    // the same factorisation solves again. No isotropic scale: estimated from
-    // one-ring lengths it feeds back and overshoots.
-    std::vector<Eigen::Vector3d> n0, n1, rotated;
-    if (params.rotation_rounds > 0) {
-      vertex_normals(x0, stitched.triangles, n0);
-      rotated.resize(n);
-    }
-    for (int round = 0; round < params.rotation_rounds; ++round) {
-      vertex_normals(x, stitched.triangles, n1);
-      for (int i = 0; i < n; ++i) {
-        rotated[i] = delta[i];
-        const double a = n0[i].norm(), b = n1[i].norm();
-        if (!(a > 0) || !(b > 0)) continue;
-        rotated[i] = minimal_rotation(n0[i] / a, n1[i] / b) * delta[i];
-      }
-      solve(rotated);
-    }
-  }
-
-  if (layered) follow_ground(stitched, proxy, ring_fixed, x0, x);
-
-  patch.points.resize(n);
-  patch.global_id.assign(n, -1);
-  for (int i = 0; i < n; ++i) patch.points[i] = Vec3d(x[i].x(), x[i].y(), x[i].z());
-  for (int i = 0; i < nb; ++i) {
-    patch.points[i] = region.positions[region.boundary[i]];  // bit for bit
-    patch.global_id[i] = region.global_ids[region.boundary[i]];
-  }
-  patch.triangles = stitched.triangles;
-  patch.face_uv.resize(stitched.face_uv.size());
-  for (std::size_t t = 0; t < stitched.face_uv.size(); ++t)
-    for (int k = 0; k < 3; ++k)
-      patch.face_uv[t][k] = Vec2f(static_cast<float>(stitched.face_uv[t][k][0]),
-                                  static_cast<float>(stitched.face_uv[t][k][1]));
-  return patch;
+  return Deformer(stitched, region, fit, proxy, params).run();
 }
 
 }  // namespace scales

@@ -9,71 +9,55 @@
 namespace scales {
 
 struct DeformParams {
-  //! Rounds of the implicit optimisation: the Laplacian coordinates are
-  //! rotated by the per-vertex rotation (normal to normal) estimated from the
-  //! previous solve and re-solved with the same factorisation. 0 (default):
-  //! plain Laplacian editing of the similarity-mapped scale (the paper's
-  //! similarity keeps its rotations small). A round does not pay: the uniform
-  //! Laplacian coordinates of the proxy's irregular skirt are mostly
-  //! tangential, and where ring 2 is pinned through the foot of the raised
-  //! part the first solve tilts the faces there, so the rotated coordinates
-  //! push the skirt out of the surface by about |delta| sin(tilt), into the
-  //! ring strips of its own and the neighbouring scales. With one round the
-  //! assembled sphere of configs/example_sphere.yaml has 31 self-intersecting
-  //! face pairs (gamma 0.15 to 0.3: 40 to 69), the built-in cylinder (gamma
-  //! 0.25) 24 and the torus (0.3) 230; with none, 0 on all of them. It gains
-  //! 1 % of height there and costs a second solve.
+  //! Rounds of the implicit optimisation [SCOL*04]: the Laplacian coordinates
+  //! are turned by the per-vertex rotation (normal to normal) of the previous
+  //! solve and solved again with the same factorisation. 0 (default): plain
+  //! Laplacian editing of the similarity-mapped scale. Rounds tilt the skirt
+  //! where ring 2 is pinned through the foot of the raised part and push it
+  //! out of the surface, into the neighbouring scales.
   int rotation_rounds = 0;
   //! membrane (default): L_ff x_f = delta_f - L_fc x_c on the free vertices.
-  //! Its correction to the mapped scale is discrete-harmonic, so it obeys the
-  //! maximum principle: where ring 2 is cut through the foot of the raised
-  //! part (z up to the safety height) and pinned to the surface, the mismatch
-  //! spreads without overshoot and no skirt face flips. On a curved region the
-  //! skirt's interior stays nearly flat (a cap of 0.4 rad: the scale stands
-  //! 27 % lower than its height).
-  //! least_squares: SCOL*04's min over all vertices of |L x - delta|^2, i.e.
-  //! L^T L on the free vertices, a bi-Laplacian that carries the surface's
-  //! curvature across the two rings (with two rotation rounds the height on
-  //! that cap is within 2 %) but overshoots a ring-2 mismatch (faces flip on
-  //! the built-in plate and four_prong), and costs about 3 times more.
+  //! Its correction to the mapped scale is discrete-harmonic (maximum
+  //! principle: a ring-2 mismatch spreads without overshoot, no skirt face
+  //! flips), but on a curved region the skirt's interior stays nearly flat
+  //! and the scale stands lower than its height.
+  //! least_squares: SCOL*04's min over all vertices of |L x - delta|^2 (L^T L
+  //! on the free vertices, a bi-Laplacian): carries the surface's curvature
+  //! across the two rings, but overshoots a ring-2 mismatch and costs more.
   enum class Energy { membrane, least_squares };
   Energy energy = Energy::membrane;
-  //! Factor on the stitched scale's height (its proxy z) before the mapping:
-  //! 1 keeps the proxy's proportions. The resolution of intersections between
-  //! scales (graph/resolve_intersections.h) lowers a scale that intersects its
-  //! neighbours by re-synthesising it with a smaller factor; the two fixed
-  //! rings do not move, so the topology and the welds stay the same.
+  //! Factor on the stitched scale's height (proxy z) before the mapping; 1
+  //! keeps the proxy's proportions. The resolution of intersections
+  //! (graph/resolve_intersections.h) lowers a scale with it; the two fixed
+  //! rings do not move.
   double height_scale = 1.0;
-  //! true: every flat skirt point (proxy z = 0, not under an overhang) is
-  //! held on the surface at its image through the flattened region, like
-  //! ring 2, and only the raised part is solved. The skirt then cannot fold
-  //! where the surface bends strongly within the region (a region whose
-  //! projection folds); the resolution of intersections uses it for the
-  //! scales that still intersect themselves after lowering.
+  //! true: every flat skirt point (proxy z = 0, not under an overhang) is held
+  //! on the surface at its image through the flattened region, like ring 2,
+  //! and only the raised part is solved, so the skirt cannot fold where the
+  //! surface bends strongly within the region.
   bool pin_skirt = false;
 };
 
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region
-//! `region` was flattened from.
+//! `region` was flattened from (paper 4.2).
 //!
-//! The stitched mesh is first mapped back to scale space (xy by fit.invert, z
-//! divided by fit.scale, so the scale keeps its proportions relative to the
-//! region) and through the Umeyama similarity of (uv, 0) onto the region's
-//! positions. Then the uniform (graph) Laplacian L = D - A of the stitched mesh
-//! is solved (see DeformParams::energy) with ring 1 (the first region.boundary.size() points) fixed at the
-//! region's surface vertices and ring 2 (stitched.ring2) fixed at their
-//! barycentric images in the flattened triangles. Uniform weights keep L
-//! symmetric positive definite on the free vertices whatever slivers the cut
-//! leaves (cotan weights turn negative on obtuse triangles); with the
-//! Laplacian coordinates taken from the mapped mesh itself they reproduce it
-//! exactly where the constraints agree. One SimplicialLDLT factorisation, the
-//! three coordinates as right-hand sides, reused by every rotation round.
+//! The scale is mapped back to scale space (xy by fit.invert, z times
+//! height_scale / fit.scale) and through the best similarity (Umeyama) of
+//! (uv, 0) onto the region's positions. Then the uniform Laplacian L = D - A
+//! of the stitched mesh, with the mapped scale's Laplacian coordinates, is
+//! solved (DeformParams::energy) with ring 1 (the first
+//! region.boundary.size() points) held at the region's boundary vertices and
+//! ring 2 (stitched.ring2) at their barycentric images in the flattened
+//! triangles. Overhang points (stitched.point_over) are left out of the
+//! Laplacian and follow the ground layer's correction.
 //!
-//! Ring-1 points equal the surface positions bit for bit and carry their
-//! global ids; every other point has global_id -1. Triangles keep the stitched
-//! order, which is oriented like the surface.
 //! \pre stitched's first region.boundary.size() points are the region's
 //!      boundary vertices in loop order; ring2 lists distinct other points.
+//! \post ring-1 points equal the surface positions bit for bit and carry their
+//!       global ids; every other point has global_id -1. Triangles keep the
+//!       stitched order, which is oriented like the surface. Where the
+//!       constraints agree with the mapped scale (a planar region), the
+//!       result is the mapped scale.
 //! \throw RegionError (stage "deform") on an inconsistent stitched mesh, a
 //!        degenerate region, a failed factorisation or non-finite results.
 ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
