@@ -257,6 +257,50 @@ TEST(SiteField, FlatLatticeWithEqualHeldDirectionsBecomesConstant) {
   for (const auto& s : sites) EXPECT_LT((s.frame.ox - Vec3d(1, 0, 0)).norm(), 1e-6);
 }
 
+TEST(SiteField, NothingToSolveWhenEverySiteIsHeldOrIsolated) {
+  // No unknowns (every site lateral, or no edges): converged in 0 steps, and
+  // the held directions are kept bit for bit.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 1.0}});
+  std::mt19937 rng(3);
+  std::vector<Site> sites = sphere_sites(mesh, rng);
+  for (Site& s : sites) s.lateral = true;
+  const std::vector<Site> before = sites;
+  const FieldResult held = smooth_site_directions(sites, graph_of(mesh), {});
+  EXPECT_TRUE(held.converged);
+  EXPECT_EQ(held.iterations, 0);
+  EXPECT_EQ(held.energy_after, held.energy_before);
+  for (size_t i = 0; i < sites.size(); ++i) EXPECT_EQ(sites[i].frame.ox, before[i].frame.ox);
+  for (Site& s : sites) s.lateral = false;
+  const FieldResult isolated = smooth_site_directions(sites, SiteGraph{}, {});
+  EXPECT_TRUE(isolated.converged);
+  EXPECT_EQ(isolated.iterations, 0);
+}
+
+TEST(SiteField, NoStepRaisesTheEnergy) {
+  // Every accepted step (Newton, or Gauss-Newton with halving) lowers the
+  // Dirichlet energy up to the rounding noise of its sum: the energy after k
+  // steps does not rise with k, and a step limit is kept.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(11);
+  const std::vector<Site> start = sphere_sites(mesh, rng);
+  const SiteGraph graph = graph_of(mesh);
+  double previous = 0;
+  for (int steps = 0; steps <= 6; ++steps) {
+    std::vector<Site> sites = start;
+    FieldParams params;
+    params.iterations = steps;
+    params.tolerance = 1e-14;
+    const FieldResult r = smooth_site_directions(sites, graph, params);
+    EXPECT_LE(r.iterations, steps);
+    if (steps == 0) {
+      EXPECT_EQ(r.energy_after, r.energy_before);
+    } else {
+      EXPECT_LE(r.energy_after, previous * (1 + 1e-12)) << steps << " steps";
+    }
+    previous = r.energy_after;
+  }
+}
+
 TEST(SiteField, RejectsBadIds) {
   std::vector<Site> sites(3);
   SiteGraph graph;

@@ -164,6 +164,208 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
   return it;
 }
 
+//! The unknowns of smooth: per node its row (-1: held, or without a
+//! neighbour), per row its node, in node order.
+void number_unknowns(const Graph& g, const std::vector<char>& held, int n, std::vector<int>& row,
+                     std::vector<int>& node) {
+  row.assign(n, -1);
+  for (int i = 0; i < n; ++i)
+    if (!held[i] && g.offset[i] != g.offset[i + 1]) {
+      row[i] = static_cast<int>(node.size());
+      node.push_back(i);
+    }
+}
+
+//! The Newton iteration of smooth on one field (see smooth for the method):
+//! the matrix's storage, set up once, then per step assemble(), solve() and a
+//! line search along the solution (descend()). run() lists the steps.
+class NewtonSmoother {
+public:
+  using SpMat = Eigen::SparseMatrix<double>;
+
+  //! \pre row and node from number_unknowns, node not empty.
+  NewtonSmoother(const Graph& g, const std::vector<Vec3d>& normals, std::vector<Vec3d>& dir,
+                 const FieldParams& params, LinearSolve how, std::vector<int> row, std::vector<int> node)
+      : g_(g), normals_(normals), dir_(dir), params_(params), how_(how),
+        n_(static_cast<int>(dir.size())), m_(static_cast<int>(node.size())),
+        row_(std::move(row)), node_(std::move(node)),
+        h_(m_, m_), slot_value_(g.neighbour.size(), -1), diag_value_(m_), slot_row_(g.neighbour.size()),
+        offdiag_(how == LinearSolve::iterative ? g.neighbour.size() : 0), t_(n_), trial_(n_), rhs_(m_),
+        delta_(m_), weight_sum_(m_), weight_dot_(m_), diag_(m_) {
+    if (how_ == LinearSolve::direct) {
+      index_lower_triangle();
+      solver_.analyzePattern(h_);
+    }
+    // The iterative solve reads the matrix off the graph: per slot, the row of
+    // its neighbour's unknown and the off-diagonal entry.
+    for (size_t k = 0; k < g_.neighbour.size(); ++k) slot_row_[k] = row_[g_.neighbour[k]];
+  }
+
+  //! Steps until the largest rotation is below params.tolerance (or, for the
+  //! iterative solve, the energy settles), no step lowers the energy, or
+  //! params.iterations steps. dir holds the last accepted field.
+  SmoothOutcome run() {
+    SmoothOutcome out;
+    double energy = dirichlet_energy_parallel(g_, dir_);
+    double lambda = how_ == LinearSolve::direct ? params_.damping : std::max(params_.initial_damping, params_.damping);
+    for (int it = 0; it < params_.iterations; ++it) {
+      assemble();
+      double energy_trial = energy, max_angle = 0;
+      if (!descend(lambda, energy, energy_trial, max_angle)) break;  // no descent: stop unconverged
+      dir_.swap(trial_);
+      const double energy_before_step = energy;
+      energy = energy_trial;
+      out.iterations = it + 1;
+      lambda = std::max(lambda * 0.25, params_.damping);
+      const bool energy_settled =
+          how_ == LinearSolve::iterative && energy_before_step - energy <= params_.energy_tolerance * energy;
+      if (max_angle < params_.tolerance || energy_settled) {
+        out.converged = true;
+        break;
+      }
+    }
+    return out;
+  }
+
+private:
+  //! Direct solve: h_ gets the pattern of H's lower triangle (diagonal
+  //! included), slot_value_[k] the index of graph slot k's entry in it (i -> j
+  //! with row[j] < row[i]; -1 otherwise), diag_value_[r] the diagonal's
+  //! (first in its column).
+  void index_lower_triangle() {
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(g_.neighbour.size() / 2 + m_);
+    for (int r = 0; r < m_; ++r) {
+      triplets.emplace_back(r, r, 1.0);
+      const int i = node_[r];
+      for (int k = g_.offset[i]; k < g_.offset[i + 1]; ++k) {
+        const int c = row_[g_.neighbour[k]];
+        if (c >= 0 && c < r) triplets.emplace_back(r, c, 1.0);
+      }
+    }
+    h_.setFromTriplets(triplets.begin(), triplets.end());
+    for (int r = 0; r < m_; ++r) {
+      const int i = node_[r];
+      for (int k = g_.offset[i]; k < g_.offset[i + 1]; ++k) {
+        const int c = row_[g_.neighbour[k]];
+        if (c < 0 || c >= r) continue;
+        const int* begin = h_.innerIndexPtr() + h_.outerIndexPtr()[c];
+        const int* end = h_.innerIndexPtr() + h_.outerIndexPtr()[c + 1];
+        slot_value_[k] = static_cast<int>(std::lower_bound(begin, end, r) - h_.innerIndexPtr());
+      }
+    }
+    for (int c = 0; c < m_; ++c) diag_value_[c] = h_.outerIndexPtr()[c];
+  }
+
+  //! For the current dir: t_ = n x d per unknown, and per row r its weight
+  //! sum, sum w_ij d_i.d_j, the residual rhs_ and H's off-diagonal entries
+  //! (into h_ or offdiag_). Every entry of row r is written by row r's task
+  //! only: no race, and a fixed order of sums.
+  void assemble() {
+    if (how_ == LinearSolve::direct) std::fill(h_.valuePtr(), h_.valuePtr() + h_.nonZeros(), 0.0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, m_, 2048), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) t_[node_[r]] = OpenMesh::cross(normals_[node_[r]], dir_[node_[r]]);
+    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, m_, 2048), [&](const tbb::blocked_range<int>& range) {
+      for (int r = range.begin(); r != range.end(); ++r) {
+        const int i = node_[r];
+        double wsum = 0, wdot = 0, b = 0;
+        for (int k = g_.offset[i]; k < g_.offset[i + 1]; ++k) {
+          const int j = g_.neighbour[k];
+          wsum += g_.weight[k];
+          wdot += g_.weight[k] * OpenMesh::dot(dir_[i], dir_[j]);
+          b += g_.weight[k] * OpenMesh::dot(dir_[j], t_[i]);
+          if (slot_row_[k] < 0) continue;
+          const double hij = -g_.weight[k] * OpenMesh::dot(t_[i], t_[j]);
+          if (how_ == LinearSolve::iterative) offdiag_[k] = hij;
+          else if (slot_value_[k] >= 0) h_.valuePtr()[slot_value_[k]] += hij;
+        }
+        weight_sum_[r] = wsum;
+        weight_dot_[r] = wdot;
+        rhs_[r] = b;
+      }
+    });
+  }
+
+  //! delta_ = H^-1 rhs_ with Newton's diagonal (clamped to half the weight
+  //! sum) or Gauss-Newton's, plus lambda times the weight sum. False when H
+  //! is not positive definite or delta_ is not finite.
+  bool solve(bool newton, double lambda) {
+    for (int r = 0; r < m_; ++r)
+      diag_[r] = (newton ? std::max(weight_dot_[r], 0.5 * weight_sum_[r]) : weight_sum_[r]) + lambda * weight_sum_[r];
+    if (how_ == LinearSolve::iterative) {
+      conjugate_gradients(g_, node_, slot_row_, offdiag_, diag_, rhs_, delta_, params_.cg_iterations,
+                          params_.cg_tolerance);
+      return delta_.allFinite();
+    }
+    for (int r = 0; r < m_; ++r) h_.valuePtr()[diag_value_[r]] = diag_[r];
+    solver_.factorize(h_);
+    if (solver_.info() != Eigen::Success || !(solver_.vectorD().minCoeff() > 0)) return false;
+    delta_ = solver_.solve(rhs_);
+    return delta_.allFinite();
+  }
+
+  //! trial_: every free direction turned by s delta_i in its tangent plane
+  //! (d cos + t sin, reprojected and renormalised so that rounding never
+  //! drifts off the plane), held ones copied. Returns its energy; max_angle
+  //! gets the largest rotation.
+  double try_step(double s, double& max_angle) {
+    max_angle = tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<int>(0, n_, 2048), 0.0,
+        [&](const tbb::blocked_range<int>& range, double local) {
+          for (int i = range.begin(); i != range.end(); ++i) {
+            if (row_[i] < 0) {
+              trial_[i] = dir_[i];
+              continue;
+            }
+            const double a = s * delta_[row_[i]];
+            const Vec3d v = tangent_unit(std::cos(a) * dir_[i] + std::sin(a) * t_[i], normals_[i]);
+            trial_[i] = v.sqrnorm() > 0 ? v : dir_[i];
+            local = std::max(local, std::abs(a));
+          }
+          return local;
+        },
+        [](double a, double b) { return std::max(a, b); });
+    return dirichlet_energy_parallel(g_, trial_);
+  }
+
+  //! One step from the assembled system: Newton first (quadratic convergence
+  //! near the solution; direct solve only, CG needs a positive definite
+  //! matrix), then Gauss-Newton (always positive definite) where Newton's
+  //! solve fails or its step does not lower the energy; each halved up to 30
+  //! times until the energy does not rise beyond the rounding noise of its
+  //! sum. True when a step was accepted: trial_ holds it, energy_trial its
+  //! energy, max_angle its largest rotation.
+  bool descend(double lambda, double energy, double& energy_trial, double& max_angle) {
+    constexpr double noise = 1e-12;
+    bool accepted = false;
+    for (int attempt = how_ == LinearSolve::direct ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
+      if (!solve(attempt == 0, lambda)) continue;
+      double s = 1.0;
+      for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
+        energy_trial = try_step(s, max_angle);
+        accepted = energy_trial <= energy * (1 + noise);
+      }
+    }
+    return accepted;
+  }
+
+  const Graph& g_;
+  const std::vector<Vec3d>& normals_;
+  std::vector<Vec3d>& dir_;
+  const FieldParams& params_;
+  const LinearSolve how_;
+  const int n_, m_;                      // nodes, unknowns
+  const std::vector<int> row_, node_;    // node -> unknown (-1: none), unknown -> node
+  SpMat h_;                              // direct: H's lower triangle
+  std::vector<int> slot_value_, diag_value_;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> solver_;
+  std::vector<int> slot_row_;            // per graph slot: its neighbour's unknown
+  std::vector<double> offdiag_;          // iterative: per graph slot, H's entry
+  std::vector<Vec3d> t_, trial_;         // per node: n x d; the trial field
+  Eigen::VectorXd rhs_, delta_, weight_sum_, weight_dot_, diag_;
+};
+
 //! The constrained smoothing of paper 3.2 run to its limit. The paper's step
 //! (each free node takes the cotan-weighted mean of its neighbours, reprojected
 //! into its tangent plane and renormalised, held nodes fixed) is a fixed-point
@@ -185,162 +387,10 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
 //! count.
 SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<char>& held,
                      std::vector<Vec3d>& dir, const FieldParams& params, LinearSolve how) {
-  using SpMat = Eigen::SparseMatrix<double>;
-  const int n = static_cast<int>(dir.size());
-  SmoothOutcome out;
-
-  // Unknowns: the free nodes (not held, with a neighbour), numbered in node order.
-  std::vector<int> row(n, -1), node;
-  for (int i = 0; i < n; ++i)
-    if (!held[i] && g.offset[i] != g.offset[i + 1]) {
-      row[i] = static_cast<int>(node.size());
-      node.push_back(i);
-    }
-  const int m = static_cast<int>(node.size());
-  if (m == 0) {
-    out.converged = true;
-    return out;
-  }
-
-  // The pattern of H's lower triangle; `slot_value[k]` is the stored entry of
-  // graph slot k (i -> j with row[j] < row[i]), `diag_value[r]` the diagonal's.
-  // Direct solve: the pattern of H's lower triangle; `slot_value[k]` is the
-  // stored entry of graph slot k (i -> j with row[j] < row[i]), `diag_value[r]`
-  // the diagonal's (first in its column).
-  SpMat h(m, m);
-  std::vector<int> slot_value(g.neighbour.size(), -1), diag_value(m);
-  if (how == LinearSolve::direct) {
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(g.neighbour.size() / 2 + m);
-    for (int r = 0; r < m; ++r) {
-      triplets.emplace_back(r, r, 1.0);
-      const int i = node[r];
-      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
-        const int c = row[g.neighbour[k]];
-        if (c >= 0 && c < r) triplets.emplace_back(r, c, 1.0);
-      }
-    }
-    h.setFromTriplets(triplets.begin(), triplets.end());
-    for (int r = 0; r < m; ++r) {
-      const int i = node[r];
-      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
-        const int c = row[g.neighbour[k]];
-        if (c < 0 || c >= r) continue;
-        const int* begin = h.innerIndexPtr() + h.outerIndexPtr()[c];
-        const int* end = h.innerIndexPtr() + h.outerIndexPtr()[c + 1];
-        slot_value[k] = static_cast<int>(std::lower_bound(begin, end, r) - h.innerIndexPtr());
-      }
-    }
-    for (int c = 0; c < m; ++c) diag_value[c] = h.outerIndexPtr()[c];
-  }
-
-  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> solver;
-  if (how == LinearSolve::direct) solver.analyzePattern(h);
-  // The iterative solve reads the matrix off the graph: per slot, the row of
-  // its neighbour's unknown and the off-diagonal entry.
-  std::vector<int> slot_row(g.neighbour.size());
-  for (size_t k = 0; k < g.neighbour.size(); ++k) slot_row[k] = row[g.neighbour[k]];
-  std::vector<double> offdiag(how == LinearSolve::iterative ? g.neighbour.size() : 0);
-
-  std::vector<Vec3d> t(n), trial(n);
-  Eigen::VectorXd rhs(m), delta(m), weight_sum(m), weight_dot(m), diag(m);
-  // A step along delta, its largest rotation and its energy: every free
-  // direction turns by angle s delta_i in its tangent plane (d cos + t sin).
-  auto try_step = [&](double s, double& max_angle) {
-    max_angle = tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<int>(0, n, 2048), 0.0,
-        [&](const tbb::blocked_range<int>& range, double local) {
-          for (int i = range.begin(); i != range.end(); ++i) {
-            if (row[i] < 0) {
-              trial[i] = dir[i];
-              continue;
-            }
-            const double a = s * delta[row[i]];
-            // Reprojected and renormalised, so rounding never drifts off the tangent plane.
-            const Vec3d v = tangent_unit(std::cos(a) * dir[i] + std::sin(a) * t[i], normals[i]);
-            trial[i] = v.sqrnorm() > 0 ? v : dir[i];
-            local = std::max(local, std::abs(a));
-          }
-          return local;
-        },
-        [](double a, double b) { return std::max(a, b); });
-    return dirichlet_energy_parallel(g, trial);
-  };
-  // Solves with the given diagonal; false when H is not positive definite.
-  auto solve = [&](bool newton, double lambda) {
-    for (int r = 0; r < m; ++r)
-      diag[r] = (newton ? std::max(weight_dot[r], 0.5 * weight_sum[r]) : weight_sum[r]) + lambda * weight_sum[r];
-    if (how == LinearSolve::iterative) {
-      conjugate_gradients(g, node, slot_row, offdiag, diag, rhs, delta, params.cg_iterations,
-                                     params.cg_tolerance);
-      return delta.allFinite();
-    }
-    for (int r = 0; r < m; ++r) h.valuePtr()[diag_value[r]] = diag[r];
-    solver.factorize(h);
-    if (solver.info() != Eigen::Success || !(solver.vectorD().minCoeff() > 0)) return false;
-    delta = solver.solve(rhs);
-    return delta.allFinite();
-  };
-
-  double energy = dirichlet_energy_parallel(g, dir);
-  // The energy may not rise beyond the rounding noise of its own sum.
-  const double noise = 1e-12;
-  double lambda = how == LinearSolve::direct ? params.damping : std::max(params.initial_damping, params.damping);
-  for (int it = 0; it < params.iterations; ++it) {
-    // Assemble H and r for the current directions. Every entry of row r is
-    // written by row r's task only: no race, and a fixed order of sums.
-    if (how == LinearSolve::direct) std::fill(h.valuePtr(), h.valuePtr() + h.nonZeros(), 0.0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
-      for (int r = range.begin(); r != range.end(); ++r) t[node[r]] = OpenMesh::cross(normals[node[r]], dir[node[r]]);
-    });
-    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
-      for (int r = range.begin(); r != range.end(); ++r) {
-        const int i = node[r];
-        double wsum = 0, wdot = 0, b = 0;
-        for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
-          const int j = g.neighbour[k];
-          wsum += g.weight[k];
-          wdot += g.weight[k] * OpenMesh::dot(dir[i], dir[j]);
-          b += g.weight[k] * OpenMesh::dot(dir[j], t[i]);
-          if (slot_row[k] < 0) continue;
-          const double hij = -g.weight[k] * OpenMesh::dot(t[i], t[j]);
-          if (how == LinearSolve::iterative) offdiag[k] = hij;
-          else if (slot_value[k] >= 0) h.valuePtr()[slot_value[k]] += hij;
-        }
-        weight_sum[r] = wsum;
-        weight_dot[r] = wdot;
-        rhs[r] = b;
-      }
-    });
-
-    // Newton first (quadratic convergence near the solution); where its
-    // Hessian is indefinite (near singularities) or its step does not lower
-    // the energy, the Gauss-Newton matrix, which is always positive definite.
-    bool accepted = false;
-    double energy_trial = energy, max_angle = 0;
-    // CG needs a positive definite matrix: Gauss-Newton only.
-    for (int attempt = how == LinearSolve::direct ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
-      if (!solve(attempt == 0, lambda)) continue;
-      double s = 1.0;
-      for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
-        energy_trial = try_step(s, max_angle);
-        accepted = energy_trial <= energy * (1 + noise);
-      }
-    }
-    if (!accepted) break;  // no descent in either direction: stop unconverged
-    dir.swap(trial);
-    const double energy_before_step = energy;
-    energy = energy_trial;
-    out.iterations = it + 1;
-    lambda = std::max(lambda * 0.25, params.damping);
-    const bool energy_settled =
-        how == LinearSolve::iterative && energy_before_step - energy <= params.energy_tolerance * energy;
-    if (max_angle < params.tolerance || energy_settled) {
-      out.converged = true;
-      break;
-    }
-  }
-  return out;
+  std::vector<int> row, node;
+  number_unknowns(g, held, static_cast<int>(dir.size()), row, node);
+  if (node.empty()) return SmoothOutcome{0, true};
+  return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node)).run();
 }
 
 //! Angle-weighted unit vertex normals.
