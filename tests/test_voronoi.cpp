@@ -315,6 +315,89 @@ TEST(Voronoi, SubdivisionIsWatertightAndEveryPieceHasOneSite) {
   }
 }
 
+TEST(Voronoi, SubdivisionPiecesFollowTheSplitEdges) {
+  // The phases' contracts, face by face: an edge is split when it is
+  // bicoloured and touches a growth face, at a point within [0.1, 0.9] of it
+  // (split vertices in edge order, after the input's), a face with k split
+  // edges gives 1, 2, 3 or 6 pieces in face order, a face with three gets a
+  // centre vertex at the mean of its split points, and pieces of faces
+  // outside the growth region have region -1.
+  const TriMesh mesh = sphere_mesh(2);
+  const std::vector<Site> sites = fibonacci_sites(12, 1.0, 0.2);
+  const auto in_region = upper_region(mesh, -0.2);
+  const VoronoiColoring c = color_vertices(mesh, in_region, sites, 0.1);
+  const RestrictedVoronoi rvd = subdivide_by_coloring(mesh, in_region, c, sites, 0.1);
+  const int nv = static_cast<int>(mesh.n_vertices());
+  std::vector<int> edge_vertex(mesh.n_edges(), -1);
+  int next = nv;
+  for (auto e : mesh.edges()) {
+    const auto h = mesh.halfedge_handle(e, 0);
+    const auto f0 = mesh.face_handle(h), f1 = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+    const bool growth = (f0.is_valid() && in_region[f0.idx()]) || (f1.is_valid() && in_region[f1.idx()]);
+    const int a = c.site[mesh.from_vertex_handle(h).idx()], b = c.site[mesh.to_vertex_handle(h).idx()];
+    if (!growth || a < 0 || b < 0 || a == b) continue;
+    edge_vertex[e.idx()] = next;
+    const Vec3d p = mesh.point(mesh.from_vertex_handle(h)), q = mesh.point(mesh.to_vertex_handle(h));
+    const Vec3d x = rvd.mesh.point(VertexHandle(next));
+    const double t = OpenMesh::dot(x - p, q - p) / (q - p).sqrnorm();
+    EXPECT_GE(t, 0.1 - 1e-12);
+    EXPECT_LE(t, 0.9 + 1e-12);
+    EXPECT_LT((p + t * (q - p) - x).norm(), 1e-12);
+    EXPECT_EQ(rvd.vertex_site[next], std::min(a, b));
+    ++next;
+  }
+  EXPECT_EQ(next - nv, rvd.split_edges);
+  ASSERT_GT(rvd.split_edges, 0);
+  static constexpr int kPieces[4] = {1, 2, 3, 6};
+  int piece = 0, centres = 0, outside_split = 0;
+  std::array<int, 4> by_splits{};
+  for (auto f : mesh.faces()) {
+    std::vector<int> m;
+    for (auto h : mesh.fh_range(f))
+      if (edge_vertex[mesh.edge_handle(h).idx()] >= 0) m.push_back(edge_vertex[mesh.edge_handle(h).idx()]);
+    ++by_splits[m.size()];
+    outside_split += !in_region[f.idx()] && !m.empty();
+    if (m.size() == 3) {
+      const int centre = nv + rvd.split_edges + centres++;
+      const Vec3d mean = (rvd.mesh.point(VertexHandle(m[0])) + rvd.mesh.point(VertexHandle(m[1])) +
+                          rvd.mesh.point(VertexHandle(m[2]))) / 3.0;
+      EXPECT_LT((rvd.mesh.point(VertexHandle(centre)) - mean).norm(), 1e-15);
+    }
+    double area = 0;
+    for (int k = 0; k < kPieces[m.size()]; ++k, ++piece) {
+      ASSERT_LT(piece, static_cast<int>(rvd.mesh.n_faces()));
+      area += face_area(rvd.mesh, FaceHandle(piece));
+      if (!in_region[f.idx()]) {
+        EXPECT_EQ(rvd.face_region[piece], -1);
+      } else {
+        EXPECT_GE(rvd.face_region[piece], 0);
+      }
+    }
+    EXPECT_NEAR(area, face_area(mesh, f), 1e-12);
+  }
+  EXPECT_EQ(piece, static_cast<int>(rvd.mesh.n_faces()));
+  EXPECT_EQ(centres, rvd.centre_vertices);
+  for (int k = 0; k < 4; ++k) EXPECT_GT(by_splits[k], 0) << k << " split edges";
+  EXPECT_GT(outside_split, 0);  // split conformingly along a growth neighbour's edge
+}
+
+TEST(Voronoi, SubdivisionRejectsMismatchedInputs) {
+  const TriMesh mesh = sphere_mesh(1);
+  const std::vector<Site> sites = fibonacci_sites(5);
+  const std::vector<char> all(mesh.n_faces(), 1);
+  const VoronoiColoring c = color_vertices(mesh, all, sites, 0.0);
+  EXPECT_THROW(subdivide_by_coloring(mesh, std::vector<char>(2, 1), c, sites, 0.0), InvalidInput);
+  VoronoiColoring short_coloring = c;
+  short_coloring.site.pop_back();
+  EXPECT_THROW(subdivide_by_coloring(mesh, all, short_coloring, sites, 0.0), InvalidInput);
+  VoronoiColoring unknown_site = c;
+  unknown_site.site[0] = static_cast<int>(sites.size());
+  EXPECT_THROW(subdivide_by_coloring(mesh, all, unknown_site, sites, 0.0), InvalidInput);
+  VoronoiColoring uncoloured = c;
+  uncoloured.site[0] = -1;
+  EXPECT_THROW(subdivide_by_coloring(mesh, all, uncoloured, sites, 0.0), InternalError);
+}
+
 // --- Incremental recolouring (the CVT's Lloyd steps) -------------------------
 
 //! Coloured vertices of a colouring.

@@ -47,27 +47,31 @@ SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring) {
   return g;
 }
 
-RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
-                                        const std::vector<char>& face_in_region,
-                                        const VoronoiColoring& coloring,
-                                        const std::vector<Site>& sites, double alpha) {
+namespace {
+
+//! Rejects flags, a coloring or site ids that do not fit the surface and sites.
+void check_subdivision_input(const TriMesh& surface, const std::vector<char>& face_in_region,
+                             const VoronoiColoring& coloring, const std::vector<Site>& sites) {
   check_face_flags(surface, face_in_region, "subdivide_by_coloring");
   const int nv = static_cast<int>(surface.n_vertices());
-  const int ne = static_cast<int>(surface.n_edges());
-  const int nf = static_cast<int>(surface.n_faces());
   if (static_cast<int>(coloring.site.size()) != nv)
     throw InvalidInput("subdivide_by_coloring: the coloring has " +
                        std::to_string(coloring.site.size()) + " entries for a mesh of " +
                        std::to_string(nv) + " vertices");
-  const auto& col = coloring.site;
-  for (int c : col)
+  for (int c : coloring.site)
     if (c >= static_cast<int>(sites.size()))
       throw InvalidInput("subdivide_by_coloring: the coloring names site " + std::to_string(c) +
                          " of " + std::to_string(sites.size()));
+}
 
-  // 1. Bicoloured edges of growth faces: where the two distances are equal.
+//! Per edge: where along it (from halfedge 0's start) the two sites'
+//! distances are equal, by bisection, clamped to [0.1, 0.9]; -1 for an edge
+//! that is not bicoloured or touches no growth face.
+std::vector<double> split_parameters(const TriMesh& surface, const std::vector<char>& face_in_region,
+                                     const std::vector<int>& col, const std::vector<Site>& sites, double alpha) {
   constexpr double kClampLo = 0.1, kClampHi = 0.9;
   constexpr int kBisections = 30;
+  const int ne = static_cast<int>(surface.n_edges());
   std::vector<double> edge_t(ne, -1.0);
   tbb::parallel_for(tbb::blocked_range<int>(0, ne, 512), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
@@ -91,10 +95,17 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
       edge_t[i] = std::clamp(0.5 * (lo + hi), kClampLo, kClampHi);
     }
   });
+  return edge_t;
+}
 
-  RestrictedVoronoi out;
-  std::vector<Vec3d> points;
-  points.reserve(nv);
+//! points: the surface's vertices, then one per split edge (in edge order),
+//! with out.vertex_site (a split point: the lower of its two sites) and
+//! out.split_edges. Returns per edge its split point, -1 when unsplit.
+std::vector<int> add_split_points(const TriMesh& surface, const std::vector<int>& col,
+                                  const std::vector<double>& edge_t, std::vector<Vec3d>& points,
+                                  RestrictedVoronoi& out) {
+  const int ne = static_cast<int>(surface.n_edges());
+  points.reserve(surface.n_vertices());
   for (auto v : surface.vertices()) points.push_back(surface.point(v));
   out.vertex_site.assign(col.begin(), col.end());
   std::vector<int> edge_vertex(ne, -1);
@@ -107,12 +118,20 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
     out.vertex_site.push_back(std::min(col[va.idx()], col[vb.idx()]));
     ++out.split_edges;
   }
+  return edge_vertex;
+}
 
-  // 2. Per face: its corners, their split points, the pieces' count.
-  struct FaceSplit {
-    std::array<int, 3> v, m;
-    int splits = 0;
-  };
+//! One face to subdivide: its corners v (in halfedge order from the face's
+//! halfedge), the split point m[k] of its edge v_k v_k+1 (-1: none), and how
+//! many edges are split.
+struct FaceSplit {
+  std::array<int, 3> v, m;
+  int splits = 0;
+};
+
+//! Per face, its FaceSplit.
+std::vector<FaceSplit> face_splits(const TriMesh& surface, const std::vector<int>& edge_vertex) {
+  const int nf = static_cast<int>(surface.n_faces());
   std::vector<FaceSplit> fs(nf);
   tbb::parallel_for(tbb::blocked_range<int>(0, nf, 1024), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
@@ -125,9 +144,20 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
       }
     }
   });
-  // Serial, in face order: piece offsets and centre vertices get stable ids.
-  std::vector<int> face_offset(nf + 1, 0);
-  std::vector<int> centre(nf, -1);
+  return fs;
+}
+
+//! Serial, in face order, so that the ids are stable: face_offset (per face,
+//! its first piece; nf + 1 entries) and, per face with three split edges, a
+//! centre point at the mean of its split points (`centre`, -1 elsewhere;
+//! appended to points and out.vertex_site, counted in out.centre_vertices).
+//! \throw InternalError when a growth face has a corner without a site.
+void number_pieces(const std::vector<char>& face_in_region, const std::vector<int>& col,
+                   const std::vector<FaceSplit>& fs, std::vector<Vec3d>& points, RestrictedVoronoi& out,
+                   std::vector<int>& face_offset, std::vector<int>& centre) {
+  const int nf = static_cast<int>(fs.size());
+  face_offset.assign(nf + 1, 0);
+  centre.assign(nf, -1);
   for (int i = 0; i < nf; ++i) {
     const FaceSplit& s = fs[i];
     if (face_in_region[i])
@@ -146,9 +176,17 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
       ++out.centre_vertices;
     }
   }
+}
 
-  // 3. The pieces, in the input's orientation (each listed counter-clockwise
-  //    like its face); a piece's region is the colour of its original corner.
+//! The pieces, from face_offset on, in the input's orientation (each listed
+//! counter-clockwise like its face), with out.face_region: a piece's region
+//! is the colour of its original corner, -1 outside the growth region. A
+//! face with two split edges cuts its quad along the shorter diagonal.
+std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& face_in_region, const std::vector<int>& col,
+                                          const std::vector<FaceSplit>& fs, const std::vector<Vec3d>& points,
+                                          const std::vector<int>& face_offset, const std::vector<int>& centre,
+                                          RestrictedVoronoi& out) {
+  const int nf = static_cast<int>(fs.size());
   const int n_out = face_offset[nf];
   std::vector<std::array<int, 3>> tris(n_out);
   out.face_region.assign(n_out, -1);
@@ -193,11 +231,17 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
       }
     }
   });
+  return tris;
+}
 
-  // 4. The mesh: input vertices keep their ids, new ones follow. In one pass
-  //    over the half-edges (the same mesh add_face makes, without its serial
-  //    fan updates); add_face only to name the piece when that declines.
-  if (build_trimesh(points, tris, out.mesh)) return out;
+//! out.mesh from points and pieces: input vertices keep their ids, new ones
+//! follow. In one pass over the half-edges (the same mesh add_face makes,
+//! without its serial fan updates); add_face only to name the piece when
+//! that declines. \throw InternalError on a non-manifold subdivision.
+void build_subdivided_mesh(const std::vector<Vec3d>& points, const std::vector<std::array<int, 3>>& tris,
+                           RestrictedVoronoi& out) {
+  if (build_trimesh(points, tris, out.mesh)) return;
+  const int n_out = static_cast<int>(tris.size());
   out.mesh.reserve(points.size(), points.size() + n_out, n_out);
   for (const auto& p : points) out.mesh.add_vertex(p);
   for (int i = 0; i < n_out; ++i) {
@@ -207,6 +251,25 @@ RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
       throw InternalError("subdivide_by_coloring: piece " + std::to_string(i) +
                           " could not be added (non-manifold subdivision)");
   }
+}
+
+}  // namespace
+
+RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
+                                        const std::vector<char>& face_in_region,
+                                        const VoronoiColoring& coloring,
+                                        const std::vector<Site>& sites, double alpha) {
+  check_subdivision_input(surface, face_in_region, coloring, sites);
+  const auto& col = coloring.site;
+  const std::vector<double> edge_t = split_parameters(surface, face_in_region, col, sites, alpha);
+  RestrictedVoronoi out;
+  std::vector<Vec3d> points;
+  const std::vector<int> edge_vertex = add_split_points(surface, col, edge_t, points, out);
+  const std::vector<FaceSplit> fs = face_splits(surface, edge_vertex);
+  std::vector<int> face_offset, centre;
+  number_pieces(face_in_region, col, fs, points, out, face_offset, centre);
+  const std::vector<std::array<int, 3>> tris = cut_faces(face_in_region, col, fs, points, face_offset, centre, out);
+  build_subdivided_mesh(points, tris, out);
   return out;
 }
 
