@@ -12,7 +12,7 @@
 namespace scales {
 
 MeshAssembler::MeshAssembler(const Regions& regions)
-    : regions_(regions), patches_(regions.regions.size()), failures_(regions.regions.size()) {}
+    : regions_(regions), patches_(regions.size()), failures_(regions.size()) {}
 
 void MeshAssembler::add(ScalePatch patch) {
   const int id = patch.region_id;
@@ -64,7 +64,7 @@ void MeshAssembler::fall_back(RegionFailure failure) {
 
 AssembledMesh MeshAssembler::assemble() const {
   const TriMesh& surface = regions_.surface;
-  const int n_regions = static_cast<int>(regions_.regions.size());
+  const int n_regions = static_cast<int>(regions_.size());
   const int n_surface_vertices = static_cast<int>(surface.n_vertices());
   for (int r = 0; r < n_regions; ++r)
     if (!patches_[r] && !failures_[r])
@@ -108,7 +108,7 @@ AssembledMesh MeshAssembler::assemble() const {
       ++out.scales_placed;
       out.genus_added += patches_[r]->genus;
     } else {
-      faces = static_cast<int>(regions_.regions[r].faces.size());  // fallback: its surface patch
+      faces = static_cast<int>(regions_[r].faces.size());  // fallback: its surface patch
       ++out.scales_failed;
     }
     vertex_offset[r + 1] = vertex_offset[r] + own;
@@ -151,7 +151,7 @@ AssembledMesh MeshAssembler::assemble() const {
     for (int r = range.begin(); r != range.end(); ++r) {
       int face = face_offset[r];
       if (!patches_[r]) {
-        for (int f : regions_.regions[r].faces) triangles[face++] = surface_triangle(f);
+        for (int f : regions_[r].faces) triangles[face++] = surface_triangle(f);
         continue;
       }
       const ScalePatch& patch = *patches_[r];

@@ -11,6 +11,7 @@
 #include "engine/proxies/proxy.h"
 #include "graph/interrupt.h"
 #include "graph/region_chain.h"
+#include "graph/report.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/direction_field.h"
@@ -60,12 +61,6 @@ void run_barrier_stage(RunState& state, const char* name, const std::function<vo
 
 namespace {
 
-Json topology_json(const Topology& t) {
-  return Json::object()
-      .set("vertices", t.vertices).set("faces", t.faces).set("edges", t.edges)
-      .set("boundary_loops", t.boundary_loops).set("components", t.components)
-      .set("euler", t.euler).set("genus", t.genus).set("closed", t.closed).set("manifold", t.manifold);
-}
 
 Proxy load_role_proxy(const ProxySpec& spec, double safety_height, const char* key) {
   Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin) : load_proxy(spec.path, safety_height);
@@ -114,7 +109,7 @@ std::vector<std::vector<Vec3d>> lateral_polylines(const Config& config, std::siz
 //! refinement: the attribute itself, or the field evaluated on the input mesh
 //! with the lateral lines traced on it (the refined surface has the same
 //! geometry, so the lines and their parameter agree up to rounding).
-std::vector<double> input_sizing(const RunState& state, const std::vector<char>& selected) {
+std::vector<double> input_sizing(const RunState& state, const std::vector<char>& input_growth_faces) {
   const Config& config = state.config;
   const SizingSpec& spec = config.sizing;
   const TriMesh& mesh = state.input.mesh;
@@ -133,7 +128,7 @@ std::vector<double> input_sizing(const RunState& state, const std::vector<char>&
     }
     inputs.lines = &lines;
   }
-  return build_sizing_field(mesh, selected, spec, inputs).factor;
+  return build_sizing_field(mesh, input_growth_faces, spec, inputs).factor;
 }
 
 FieldParams field_params(const Config& config, int iterations) {
@@ -156,7 +151,7 @@ FieldParams field_params(const Config& config, int iterations) {
 constexpr double kMaxReach = 64.0;
 
 Json pad_proxies(RunState& state) {
-  const std::vector<Region>& regions = state.regions.regions;
+  const Regions& regions = state.regions;
   SynthesisParams params = synthesis_params(state.config);
   params.fit.check_footprint = false;
   Json padding = Json::array();
@@ -246,37 +241,28 @@ void load_stage(RunState& state) {
   state.proxies.clear();
   state.proxies.push_back(prepare_proxy(lateral, static_cast<int>(ProxyRole::lateral), safety));
   state.proxies.push_back(prepare_proxy(other, static_cast<int>(ProxyRole::other), safety));
-  Json proxies = Json::array();
-  for (const auto& p : state.proxies)
-    proxies.push(Json::object().set("id", p.id).set("name", p.name).set("triangles", p.triangles.size())
-                     .set("genus", p.genus));
-  state.report.set("proxies", std::move(proxies));
+  state.report.set("proxies", proxies_json(state.proxies));
 }
 
 void growth_stage(RunState& state) {
   const Config& config = state.config;
-  const std::vector<char> selected = select_growth_faces(state.input, config.growth_region, config.mesh.path);
-  const int selected_faces = static_cast<int>(std::count(selected.begin(), selected.end(), 1));
+  const std::vector<char> input_growth_faces = select_growth_faces(state.input, config.growth_region, config.mesh.path);
+  const int input_growth_count = static_cast<int>(std::count(input_growth_faces.begin(), input_growth_faces.end(), 1));
 
   // Refine so that every region has enough resolution for a clean boundary;
   // with a sizing field, graded: the target edge follows the local spacing.
   std::vector<double> input_factor;
-  if (config.sizing.active()) input_factor = input_sizing(state, selected);
-  RefineResult refined = refine_surface(state.input.mesh, selected, config.cvt.edge_length * config.gamma,
+  if (config.sizing.active()) input_factor = input_sizing(state, input_growth_faces);
+  RefineResult refined = refine_surface(state.input.mesh, input_growth_faces, config.cvt.edge_length * config.gamma,
                                         config.sizing.active() ? &input_factor : nullptr);
   state.refined_scale = std::move(refined.vertex_scale);
   state.surface = std::move(refined.mesh);
-  state.growth_faces = std::move(refined.face_in_region);
+  state.growth_faces = std::move(refined.growth_faces);
   state.query = std::make_unique<SurfaceQuery>(state.surface);
   spdlog::info("growth region: {} of {} input faces; refined surface {} vertices, {} faces",
-               selected_faces, state.input.mesh.n_faces(), state.surface.n_vertices(),
+               input_growth_count, state.input.mesh.n_faces(), state.surface.n_vertices(),
                state.surface.n_faces());
-  state.report.set("growth", Json::object()
-                                 .set("input_faces", selected_faces)
-                                 .set("refined_vertices", state.surface.n_vertices())
-                                 .set("refined_faces", state.surface.n_faces())
-                                 .set("edge_splits", refined.splits)
-                                 .set("max_edge_in_region", refined.max_edge_in_region));
+  state.report.set("growth", growth_json(input_growth_count, state.surface, refined));
 }
 
 void sites_stage(RunState& state) {
@@ -317,25 +303,15 @@ void sites_stage(RunState& state) {
   spdlog::info("sites: {} lateral, {} spawned, {} re-seeded ({} of {} growth components re-seeded)",
                spawned.lateral_seeds, spawned.spawned, spawned.reseeds, spawned.reseeded_components,
                spawned.components);
-  state.report.set("sites", Json::object()
-                                .set("lateral", spawned.lateral_seeds)
-                                .set("spawned", spawned.spawned)
-                                .set("reseeded", spawned.reseeds)
-                                .set("growth_components", spawned.components)
-                                .set("reseeded_components", spawned.reseeded_components)
-                                .set("total", state.sites.size()));
+  state.report.set("sites", sites_json(spawned, state.sites.size()));
   if (state.sizing.active()) {
     static const char* kKinds[] = {"none", "vertex_attribute", "lateral_distance", "expression"};
     const double expected = hexagonal_site_count(state.surface, state.growth_faces, state.sizing, config.gamma);
     spdlog::info("sizing: {}, factor {:.4g} .. {:.4g} over the growth region, {} sites (hexagonal packing {:.0f})",
                  kKinds[static_cast<int>(config.sizing.kind)], state.sizing.min_factor, state.sizing.max_factor,
                  state.sites.size(), expected);
-    state.report.set("sizing", Json::object()
-                                   .set("kind", kKinds[static_cast<int>(config.sizing.kind)])
-                                   .set("min_factor", state.sizing.min_factor)
-                                   .set("max_factor", state.sizing.max_factor)
-                                   .set("sites", state.sites.size())
-                                   .set("hexagonal_sites", expected));
+    state.report.set("sizing", sizing_json(kKinds[static_cast<int>(config.sizing.kind)], state.sizing,
+                                           state.sites.size(), expected));
   }
 }
 
@@ -370,18 +346,7 @@ void field_stage(RunState& state) {
   spdlog::info("field: sites {} steps (energy {:.4g} -> {:.4g}), surface {} steps (energy {:.4g} -> {:.4g})",
                level1.iterations, level1.energy_before, level1.energy_after, state.field.iterations,
                state.field.energy_before, state.field.energy_after);
-  state.report.set("field", Json::object()
-                                .set("site_graph_edges", graph.edges.size())
-                                .set("site_graph_triangles", graph.triangles.size())
-                                .set("site_iterations", level1.iterations)
-                                .set("site_converged", level1.converged)
-                                .set("site_energy_before", level1.energy_before)
-                                .set("site_energy_after", level1.energy_after)
-                                .set("surface_iterations", state.field.iterations)
-                                .set("surface_converged", state.field.converged)
-                                .set("surface_energy_before", state.field.energy_before)
-                                .set("surface_energy_after", state.field.energy_after)
-                                .set("held_vertices", held.vertices.size()));
+  state.report.set("field", field_json(graph, level1, state.field, held.vertices.size()));
 }
 
 void cvt_stage(RunState& state) {
@@ -395,17 +360,10 @@ void cvt_stage(RunState& state) {
     return sample_field(state.surface, state.field, at, normal);
   };
   CvtResult cvt = run_cvt(state.surface, state.growth_faces, state.sites, *state.query, direction_at, params);
-  Json energy = Json::array();
-  for (double e : cvt.energy) energy.push(e);
   spdlog::info("cvt: {} Lloyd steps, energy {:.6g} -> {:.6g}{}", cvt.iterations,
                cvt.energy.empty() ? 0.0 : cvt.energy.front(), cvt.energy.empty() ? 0.0 : cvt.energy.back(),
                cvt.converged ? " (converged)" : "");
-  state.report.set("cvt", Json::object()
-                              .set("iterations", cvt.iterations)
-                              .set("converged", cvt.converged)
-                              .set("rejected_moves", cvt.rejected_moves)
-                              .set("empty_sites", cvt.empty_sites)
-                              .set("energy", std::move(energy)));
+  state.report.set("cvt", cvt_json(cvt));
   state.coloring = std::move(cvt.coloring);
 }
 
@@ -417,20 +375,9 @@ void regions_stage(RunState& state) {
   RegionsResult result = extract_regions(rvd, state.sites);
   state.regions = std::move(result.regions);
   const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;
-  spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.regions.size(),
+  spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.size(),
                state.regions.surface.n_faces(), repaired, result.empty_dropped);
-  state.report.set("regions", Json::object()
-                                  .set("count", state.regions.regions.size())
-                                  .set("surface_vertices", state.regions.surface.n_vertices())
-                                  .set("surface_faces", state.regions.surface.n_faces())
-                                  .set("split_edges", split_edges)
-                                  .set("centre_vertices", centre_vertices)
-                                  .set("repaired_split", result.split_components)
-                                  .set("repaired_annuli", result.annuli)
-                                  .set("repaired_pinched", result.pinched)
-                                  .set("repaired_handles", result.bad_euler)
-                                  .set("faces_reassigned", result.faces_reassigned)
-                                  .set("empty_sites_dropped", result.empty_dropped));
+  state.report.set("regions", regions_json(state.regions, result, split_edges, centre_vertices));
   state.report.set("proxy_padding", pad_proxies(state));
 }
 

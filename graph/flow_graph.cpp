@@ -44,7 +44,7 @@ RegionJobPtr run_step(RegionContext& context, RegionStep step, RegionJobPtr job)
     return job;
   }
   const Regions& regions = context.state.regions;
-  const Region& region = regions.regions[job->region_id];
+  const Region& region = regions[job->region_id];
   const RegionInputs in{regions.surface, region, context.state.proxies[static_cast<int>(region.proxy)],
                         context.params};
   const auto start = Clock::now();
@@ -136,7 +136,7 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
   continue_node<continue_msg> start_regions(g, [&](const continue_msg&) {
     if (state.stopped) return;
     throw_if_interrupted("regions");
-    n_regions = static_cast<int>(state.regions.regions.size());
+    n_regions = static_cast<int>(state.regions.size());
     if (start == GraphStart::load) release_barrier_data(state);  // the caller's state otherwise
     region_start = Clock::now();
     assembler = std::make_unique<MeshAssembler>(state.regions);
@@ -169,7 +169,7 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
 RegionPhaseFigures run_region_phase_serial(const RunState& state, MeshAssembler& assembler) {
   RegionContext context{state, synthesis_params(state.config)};
   const auto start = Clock::now();
-  const int n_regions = static_cast<int>(state.regions.regions.size());
+  const int n_regions = static_cast<int>(state.regions.size());
   for (int region = 0; region < n_regions; ++region) {
     auto job = std::make_shared<RegionJob>();
     job->region_id = region;

@@ -12,6 +12,7 @@
 #include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
 #include "graph/interrupt.h"
+#include "graph/report.h"
 #include "graph/resolve_intersections.h"
 #include "graph/stage_table.h"
 
@@ -23,10 +24,8 @@
 #include <sys/resource.h>
 
 #include <chrono>
-#include <fstream>
 #include <functional>
 #include <optional>
-#include <sstream>
 
 namespace scales {
 namespace {
@@ -37,30 +36,7 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-//! FNV-1a of the config file's bytes and the overrides: identifies the run's settings.
-std::string config_hash(const Config& config) {
-  std::uint64_t hash = 1469598103934665603ull;
-  auto mix = [&](const std::string& bytes) {
-    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
-  };
-  if (!config.file.empty()) {
-    std::ifstream in(config.file, std::ios::binary);
-    std::ostringstream bytes;
-    bytes << in.rdbuf();
-    mix(bytes.str());
-  }
-  mix(config.output.path.string());
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(hash));
-  return buf;
-}
 
-Json validation_json(const MeshValidation& v) {
-  return Json::object()
-      .set("closed", v.closed).set("manifold", v.manifold).set("components", v.components)
-      .set("euler", v.euler).set("boundary_edges", v.boundary_edges)
-      .set("self_intersections", v.self_intersections);
-}
 
 //! What the assembled mesh must be: closed where the input was, manifold, as
 //! many components as the input, and chi = chi_input - 2 * sum of scale genera.
@@ -86,35 +62,6 @@ long peak_memory_kb() {
   return usage.ru_maxrss;
 }
 
-//! The report's "scales" section: counts, the bare regions (summary and
-//! list, each with its cause and likely fix), the region phase's figures.
-Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
-                 const FailureSummary& bare, const std::vector<RegionFailure>& failures) {
-  Json failure_list = Json::array();
-  for (const RegionFailure& f : failures) {
-    const FailureCause cause = classify_failure(f);
-    failure_list.push(Json::object()
-                          .set("region", f.region_id)
-                          .set("stage", f.stage)
-                          .set("reason", f.reason)
-                          .set("cause", cause.cause)
-                          .set("fix", cause.fix));
-  }
-  Json steps = Json::object();
-  for (RegionStep step : kRegionStepOrder) steps.set(step_name(step), figures.step_seconds[step]);
-  return Json::object()
-      .set("regions", bare.regions)
-      .set("placed", out.scales_placed)
-      .set("failed", out.scales_failed)
-      .set("failed_by_resolve", resolved.flattened)
-      .set("bare", bare.json())
-      .set("genus_added", out.genus_added)
-      .set("fallback_flattenings", figures.fallback_flattenings)
-      .set("region_phase_seconds", figures.seconds)
-      .set("scales_per_second", figures.seconds > 0 ? bare.regions / figures.seconds : 0.0)
-      .set("step_cpu_seconds", std::move(steps))
-      .set("failures", std::move(failure_list));
-}
 
 //! The post stages of a run, on what the flow graph leaves: the intersection
 //! resolution (paper 5), the assembly, the validation, Loop subdivision and
@@ -155,9 +102,9 @@ private:
                    classify_failure(f).fix);
     }
     state_.timings.set("assemble", seconds_since(start));
-    const int n_regions = static_cast<int>(state_.regions.regions.size());
+    const int n_regions = static_cast<int>(state_.regions.size());
     std::vector<char> lateral(n_regions, 0);
-    for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions.regions[r].proxy == ProxyRole::lateral;
+    for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].proxy == ProxyRole::lateral;
     const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
     report_.set("scales", scales_json(out_, resolved_, figures_, bare, failures));
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out_.scales_placed, bare.line(), figures_.seconds);
@@ -275,10 +222,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   std::unique_ptr<MeshAssembler> assembler;
   const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
 
-  Json report = Json::object();
-  report.set("program", Json::object().set("name", "scales").set("version", SCALES_VERSION));
-  report.set("config", Json::object().set("file", config.file.string()).set("hash", config_hash(config)));
-  report.set("threads", threads);
+  Json report = report_header(config, threads);
   for (auto& [key, value] : std::get<Json::Object>(state.report.raw())) report.set(key, value);
 
   // The report is written at the end of a run, and also when the run fails

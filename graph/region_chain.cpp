@@ -46,17 +46,17 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
       job.flat = flatten(in.surface, in.region, in.params.flatten);
       break;
     case RegionStep::fit:
-      job.fit = fit(in.proxy, job.flat, in.params.fit).similarity;
+      job.placement = fit(in.proxy, job.flat, in.params.fit).similarity;
       break;
     case RegionStep::cut:
-      job.cut = cut(in.proxy, job.flat, job.fit, in.params.cut);
+      job.cut_proxy = cut(in.proxy, job.flat, job.placement, in.params.cut);
       break;
     case RegionStep::stitch:
-      job.stitched = stitch(job.cut, job.flat, job.fit, in.params.stitch);
-      job.cut = ScaleMesh{};
+      job.stitched = stitch(job.cut_proxy, job.flat, job.placement, in.params.stitch);
+      job.cut_proxy = ScaleMesh{};
       break;
     case RegionStep::deform:
-      job.patch = deform(job.stitched, job.flat, job.fit, in.proxy, in.params.deform);
+      job.patch = deform(job.stitched, job.flat, job.placement, in.proxy, in.params.deform);
       job.patch.region_id = job.region_id;
       job.patch.proxy_id = static_cast<std::uint8_t>(in.proxy.id);
       break;

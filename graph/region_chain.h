@@ -53,8 +53,8 @@ struct StepTimes {
 struct RegionJob {
   int region_id = -1;
   FlatRegion flat;
-  Similarity2 fit;
-  ScaleMesh cut;
+  Similarity2 placement;                  //!< the fit: the proxy's similarity into the flat region
+  ScaleMesh cut_proxy;
   ScaleMesh stitched;
   ScalePatch patch;
   std::optional<RegionFailure> failure;   //!< set by the first step that fails; later steps pass it on

@@ -98,7 +98,7 @@ class Resolver {
 public:
   Resolver(const RunState& state, MeshAssembler& assembler)
       : state_(state), regions_(state.regions), assembler_(assembler),
-        n_(static_cast<int>(state.regions.regions.size())), patches_(n_), height_(n_, 1.0),
+        n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0),
         params_(synthesis_params(state.config)) {
     for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
   }
@@ -305,7 +305,7 @@ public:
   }
 
 private:
-  const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_.regions[r].proxy)]; }
+  const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_[r].proxy)]; }
 
   //! Region r's chain again, with the scale's height multiplied by `height`
   //! (and its skirt held on the surface with `pin_skirt`).
@@ -313,7 +313,7 @@ private:
     SynthesisParams params = params_;
     params.deform.height_scale = height;
     params.deform.pin_skirt = pin_skirt;
-    return synthesize_region(regions_.surface, regions_.regions[r], proxy_of(r), params);
+    return synthesize_region(regions_.surface, regions_[r], proxy_of(r), params);
   }
 
   void take_back(int r, const std::string& reason) {
@@ -330,7 +330,7 @@ private:
     if (!gone.empty()) {
       std::vector<Aabb> back(gone.size());
       for (std::size_t i = 0; i < gone.size(); ++i)
-        for (int f : regions_.regions[gone[i]].faces)
+        for (int f : regions_[gone[i]].faces)
           for (auto v : regions_.surface.fv_range(FaceHandle(f))) back[i].add(regions_.surface.point(v));
       for (int r = 0; r < n_; ++r) {
         if (!patches_[r] || dirty[r]) continue;

@@ -46,7 +46,7 @@ Case& get_case(const std::string& config_file) {
     slot->state = std::make_unique<RunState>(slot->config, slot->options, slot->hooks);
     run_squamation(*slot->state);
     build_and_run_graph(*slot->state, slot->assembler, GraphStart::regions);
-    for (int r = 0; r < static_cast<int>(slot->state->regions.regions.size()); ++r)
+    for (int r = 0; r < static_cast<int>(slot->state->regions.size()); ++r)
       slot->patches.push_back(slot->assembler->patch(r));
     slot->assembled = slot->assembler->assemble().mesh;
   }

@@ -72,7 +72,7 @@ Prepared& prepared() {
     std::unique_ptr<MeshAssembler> unused;
     build_and_run_graph(*p.state, unused);
     p.state->stopped = false;
-    p.regions = static_cast<int>(p.state->regions.regions.size());
+    p.regions = static_cast<int>(p.state->regions.size());
   }
   return p;
 }

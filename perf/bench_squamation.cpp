@@ -82,7 +82,7 @@ void BM_Squamation(benchmark::State& bench) {
     refined_vertices = run.state->surface.n_vertices();
     refined_faces = run.state->surface.n_faces();
     sites = run.state->sites.size();
-    regions = run.state->regions.regions.size();
+    regions = run.state->regions.size();
     region_faces = run.state->regions.surface.n_faces();
     bench.PauseTiming();
     run.state.reset();  // freeing the meshes is not part of any stage

@@ -36,7 +36,7 @@ struct Scene {
 void make_scene(Scene& s, const TriMesh& input, std::vector<Site> sites, double edge) {
   const RefineResult r = refine_surface(input, std::vector<char>(input.n_faces(), 1), edge);
   s.surface = r.mesh;
-  s.in_region = r.face_in_region;
+  s.in_region = r.growth_faces;
   s.query = std::make_unique<SurfaceQuery>(s.surface);
   for (Site& site : sites) {
     const SurfacePoint p = s.query->closest_point(site.position);

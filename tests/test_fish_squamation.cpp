@@ -74,13 +74,13 @@ TEST(FishSquamation, AboutThreeThousandThreeHundredDiskRegions) {
   regions_stage(state);
 
   const Regions& regions = state.regions;
-  const int n = static_cast<int>(regions.regions.size());
+  const int n = static_cast<int>(regions.size());
   EXPECT_NEAR(n, 3300, 0.15 * 3300) << "regions on the fish";
 
   // Every growth face of the final surface lies in exactly one region, and
   // each region's face list matches face_region.
   std::vector<int> owner(regions.surface.n_faces(), -1);
-  for (const Region& r : regions.regions)
+  for (const Region& r : regions)
     for (int f : r.faces) {
       ASSERT_EQ(owner[f], -1) << "face " << f << " in two regions";
       owner[f] = r.id;
@@ -89,7 +89,7 @@ TEST(FishSquamation, AboutThreeThousandThreeHundredDiskRegions) {
 
   // Every region is a disk: chi = 1 and one boundary loop, of the listed length.
   int not_disks = 0;
-  for (const Region& r : regions.regions) {
+  for (const Region& r : regions) {
     const PatchFigures figures = patch_figures(regions.surface, r.faces);
     if (figures.euler != 1 || figures.boundary_loops != 1) ++not_disks;
     EXPECT_GE(r.boundary.size(), 3u);

@@ -182,11 +182,11 @@ Regions strip(bool left, bool right) {
   regions.face_region = {-1, -1, -1, -1};
   auto add = [&](std::vector<int> faces, std::vector<int> boundary) {
     Region r;
-    r.id = static_cast<int>(regions.regions.size());
+    r.id = static_cast<int>(regions.size());
     for (int f : faces) regions.face_region[f] = r.id;
     r.faces = std::move(faces);
     r.boundary = std::move(boundary);
-    regions.regions.push_back(std::move(r));
+    regions.list.push_back(std::move(r));
   };
   if (left) add({0, 1}, {0, 1, 4, 3});
   if (right) add({2, 3}, {1, 2, 5, 4});
@@ -197,7 +197,7 @@ Regions strip(bool left, bool right) {
 ScalePatch pyramid(const Regions& regions, int id, const Vec3d& apex) {
   ScalePatch p;
   p.region_id = id;
-  const std::vector<int>& loop = regions.regions[id].boundary;
+  const std::vector<int>& loop = regions[id].boundary;
   for (int g : loop) {
     p.points.push_back(regions.surface.point(VertexHandle(g)));
     p.global_id.push_back(g);
@@ -449,7 +449,7 @@ std::unique_ptr<Squamated> squamate(const Config& config) {
 
 std::vector<const ScalePatch*> patches_of(const Squamated& s) {
   std::vector<const ScalePatch*> out;
-  for (int r = 0; r < static_cast<int>(s.state->regions.regions.size()); ++r) out.push_back(s.assembler->patch(r));
+  for (int r = 0; r < static_cast<int>(s.state->regions.size()); ++r) out.push_back(s.assembler->patch(r));
   return out;
 }
 
@@ -467,7 +467,7 @@ void expect_certificates_sound(const Regions& regions, const std::vector<const S
   }
   EXPECT_EQ(found.scales_embedded, certified);
   EXPECT_GE(certified, min_certified);
-  EXPECT_LE(certified, static_cast<int>(regions.regions.size()));
+  EXPECT_LE(certified, static_cast<int>(regions.size()));
 }
 
 TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
@@ -478,10 +478,10 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
 
   // Before resolution: the per-scale count is CGAL's on the whole mesh.
   const IntersectionResult found = detect_intersections(regions, patches);
-  EXPECT_EQ(found.scales_checked, static_cast<int>(regions.regions.size()));
+  EXPECT_EQ(found.scales_checked, static_cast<int>(regions.size()));
   EXPECT_GT(found.face_pairs(), 100);
   // The saddle's spikes: most are certified; those that meet themselves are not.
-  expect_certificates_sound(regions, patches, found, static_cast<int>(regions.regions.size()) / 2);
+  expect_certificates_sound(regions, patches, found, static_cast<int>(regions.size()) / 2);
   const AssembledMesh before = s->assembler->assemble();
   EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
 
@@ -490,8 +490,8 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   params.fit.iterations = s->config.proxies.fit_iterations;
   params.stitch.shrink = s->config.proxies.stitch_shrink;
   const int r0 = found.records.front().scale;
-  const ScalePatch again = synthesize_region(regions.surface, regions.regions[r0],
-                                             s->state->proxies[static_cast<int>(regions.regions[r0].proxy)], params);
+  const ScalePatch again = synthesize_region(regions.surface, regions[r0],
+                                             s->state->proxies[static_cast<int>(regions[r0].proxy)], params);
   EXPECT_EQ(again.points, patches[r0]->points);
   EXPECT_EQ(again.triangles, patches[r0]->triangles);
 
@@ -553,7 +553,7 @@ TEST(IntersectionsOnRuns, PlatesOnTheSphereAreCertifiedAndMatchTheWholeMeshCheck
   const IntersectionResult found = detect_intersections(s->state->regions, patches_of(*s));
   EXPECT_EQ(found.face_pairs(), validate_mesh(s->assembler->assemble().mesh).self_intersections);
   // Plates on a smooth sphere: nearly all of them.
-  const int n = static_cast<int>(s->state->regions.regions.size());
+  const int n = static_cast<int>(s->state->regions.size());
   expect_certificates_sound(s->state->regions, patches_of(*s), found, n * 9 / 10);
 }
 

@@ -26,7 +26,7 @@ namespace {
 //! region on its left, counter-clockwise against the region's normals.
 void expect_disk(const Regions& regions, int k) {
   const TriMesh& m = regions.surface;
-  const Region& reg = regions.regions[k];
+  const Region& reg = regions[k];
   SCOPED_TRACE("region " + std::to_string(k));
   ASSERT_FALSE(reg.faces.empty());
   std::set<int> verts;
@@ -67,9 +67,9 @@ void expect_all_disks(const RegionsResult& r, const std::vector<char>& growth) {
   const Regions& g = r.regions;
   ASSERT_EQ(g.face_region.size(), g.surface.n_faces());
   std::vector<int> owners(g.surface.n_faces(), 0);
-  for (std::size_t k = 0; k < g.regions.size(); ++k) {
-    EXPECT_EQ(g.regions[k].id, static_cast<int>(k));
-    for (int f : g.regions[k].faces) ++owners[f];
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    EXPECT_EQ(g[k].id, static_cast<int>(k));
+    for (int f : g[k].faces) ++owners[f];
     expect_disk(g, static_cast<int>(k));
   }
   for (std::size_t f = 0; f < owners.size(); ++f) {
@@ -104,12 +104,12 @@ TEST(Regions, SphereRegionsAreDisksWithCounterClockwiseLoops) {
         ++dropped;
         continue;
       }
-      ASSERT_LT(k, r.regions.regions.size());
-      const Region& reg = r.regions.regions[k++];
+      ASSERT_LT(k, r.regions.size());
+      const Region& reg = r.regions[k++];
       EXPECT_EQ(reg.site.position, sites[s].position);
       EXPECT_EQ(reg.proxy, sites[s].lateral ? ProxyRole::lateral : ProxyRole::other);
     }
-    EXPECT_EQ(k, r.regions.regions.size());
+    EXPECT_EQ(k, r.regions.size());
     EXPECT_EQ(dropped, r.empty_dropped);
     EXPECT_GT(dropped, 10);  // the sites below z = -0.6 have no growth faces
 
@@ -155,9 +155,9 @@ TEST(Regions, TwoPieceRegionHandsTheStrayPieceToItsNeighbour) {
   EXPECT_EQ(r.split_components, 1);
   EXPECT_EQ(r.faces_reassigned, island);
   EXPECT_EQ(r.orphaned_faces, 0);
-  ASSERT_EQ(r.regions.regions.size(), 3u);
+  ASSERT_EQ(r.regions.size(), 3u);
   expect_all_disks(r, std::vector<char>(rvd.mesh.n_faces(), 1));
-  EXPECT_EQ(r.regions.regions[1].faces.size(), 12u * 4 * 2);  // the whole middle column
+  EXPECT_EQ(r.regions[1].faces.size(), 12u * 4 * 2);  // the whole middle column
 }
 
 TEST(Regions, PinchedRegionIsRepaired) {
@@ -175,7 +175,7 @@ TEST(Regions, PinchedRegionIsRepaired) {
   EXPECT_GE(r.pinched, 1);
   EXPECT_GE(r.split_components, 1);
   EXPECT_GT(r.faces_reassigned, 0);
-  ASSERT_EQ(r.regions.regions.size(), 2u);
+  ASSERT_EQ(r.regions.size(), 2u);
   expect_all_disks(r, std::vector<char>(rvd.mesh.n_faces(), 1));
 }
 
@@ -200,7 +200,7 @@ TEST(Regions, AnnuliAroundTheTorusHandleAreCut) {
   EXPECT_EQ(r.annuli, n);
   EXPECT_GT(r.faces_reassigned, 0);
   EXPECT_EQ(r.orphaned_faces, 0);
-  ASSERT_EQ(r.regions.regions.size(), static_cast<std::size_t>(n));
+  ASSERT_EQ(r.regions.size(), static_cast<std::size_t>(n));
   expect_all_disks(r, std::vector<char>(rvd.mesh.n_faces(), 1));
 }
 

@@ -223,7 +223,7 @@ TEST(SizingAttribute, ReadFromPlyAndCarriedThroughTheRefinement) {
   ASSERT_EQ(refined.vertex_scale.size(), refined.mesh.n_vertices());
   SizingInputs inputs;
   inputs.vertex_values = &refined.vertex_scale;
-  const SizingField field = build_sizing_field(refined.mesh, refined.face_in_region, spec, inputs);
+  const SizingField field = build_sizing_field(refined.mesh, refined.growth_faces, spec, inputs);
   EXPECT_DOUBLE_EQ(field.min_factor, 0.3);
   EXPECT_DOUBLE_EQ(field.max_factor, 1.0);
   for (auto v : refined.mesh.vertices()) {
@@ -385,7 +385,7 @@ TEST(SizingSpawn, SitesPerAreaFollowTheFactor) {
   SpawnParams params;
   params.gamma = gamma;
   params.factor = &factor;
-  const SpawnResult spawned = spawn_sites(query, r.face_in_region, {seed}, params);
+  const SpawnResult spawned = spawn_sites(query, r.growth_faces, {seed}, params);
   for (const Site& s : spawned.sites)
     ASSERT_NEAR(s.size, s.position[0] < -0.05 ? 1.0 : (s.position[0] > 0.05 ? 0.5 : s.size), 1e-12);
   // Away from the step and the rim: hexagonal densities 1 / (sqrt(3)/2 (gamma f)^2).
@@ -401,8 +401,8 @@ TEST(SizingSpawn, SitesPerAreaFollowTheFactor) {
   for (auto v : r.mesh.vertices()) factor[v.idx()] = 0.75 - 0.125 * r.mesh.point(v)[0];  // 1 .. 0.5
   SizingField field;
   field.factor = factor;
-  const double expected = hexagonal_site_count(r.mesh, r.face_in_region, field, gamma);
-  const SpawnResult linear = spawn_sites(query, r.face_in_region, {seed}, params);
+  const double expected = hexagonal_site_count(r.mesh, r.growth_faces, field, gamma);
+  const SpawnResult linear = spawn_sites(query, r.growth_faces, {seed}, params);
   std::cout << "spawn, linear factor: " << linear.sites.size() << " sites, hexagonal packing " << expected << "\n";
   EXPECT_NEAR(linear.sites.size() / expected, 0.95, 0.1);  // uniform spawning on a patch gives ~0.95 too (rim)
 }
@@ -423,7 +423,7 @@ void make_graded_patch(Scene& s, double gamma, double jitter) {
   const TriMesh patch = make_builtin_shape("flat_patch", {{"size", 4.0}, {"resolution", 24}});
   const RefineResult r = refine_surface(patch, std::vector<char>(patch.n_faces(), 1), 0.25 * gamma * 0.4);
   s.surface = r.mesh;
-  s.in_region = r.face_in_region;
+  s.in_region = r.growth_faces;
   s.query = std::make_unique<SurfaceQuery>(s.surface);
   s.factor.resize(s.surface.n_vertices());
   for (auto v : s.surface.vertices()) s.factor[v.idx()] = 0.7 - 0.15 * s.surface.point(v)[0];
@@ -592,7 +592,7 @@ TEST(SizingGradedLizard, RegionAreaFallsAlongTheLateralLine) {
   constexpr int kBins = 4;
   double sum[kBins] = {0}, t_sum[kBins] = {0};
   int count[kBins] = {0};
-  for (const Region& r : regions.regions) {
+  for (const Region& r : regions) {
     bool rim = false;
     for (int v : r.boundary) rim = rim || m.is_boundary(VertexHandle(v));
     if (rim) continue;
@@ -604,7 +604,7 @@ TEST(SizingGradedLizard, RegionAreaFallsAlongTheLateralLine) {
     t_sum[bin] += t;
     ++count[bin];
   }
-  std::cout << "graded lizard: " << regions.regions.size() << " regions; interior mean area by t bin:";
+  std::cout << "graded lizard: " << regions.size() << " regions; interior mean area by t bin:";
   double mean[kBins];
   for (int b = 0; b < kBins; ++b) {
     ASSERT_GT(count[b], 10) << "bin " << b;

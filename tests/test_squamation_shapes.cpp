@@ -27,7 +27,7 @@ double mean_nearest_neighbour(const std::vector<Site>& sites) {
 
 //! Per region, the regions it shares an edge with, read off the final surface.
 std::vector<std::set<int>> region_neighbours(const Regions& regions) {
-  std::vector<std::set<int>> out(regions.regions.size());
+  std::vector<std::set<int>> out(regions.size());
   const TriMesh& mesh = regions.surface;
   for (auto e : mesh.edges()) {
     if (mesh.is_boundary(e)) continue;
@@ -62,7 +62,7 @@ TEST_P(SquamationShapes, SitesAreGammaApartAndRegionsMostlyHexagons) {
 
   const auto neighbours = region_neighbours(state.regions);
   int interior = 0, hexagons = 0;
-  for (const Region& r : state.regions.regions) {
+  for (const Region& r : state.regions) {
     if (r.site.lateral) continue;  // lateral sites are pinned to the line: not CVT cells
     ++interior;
     hexagons += neighbours[r.id].size() == 6;

@@ -529,7 +529,7 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
   // about the site; every region must still flatten, fit, cut and stitch.
   const RealRun& run = sphere_run();
   const Regions& regions = run.state->regions;
-  ASSERT_GT(regions.regions.size(), 300u);
+  ASSERT_GT(regions.size(), 300u);
   FitParams fit_params;
   fit_params.iterations = run.config.proxies.fit_iterations;
   StitchParams stitch_params;
@@ -538,7 +538,7 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
   std::map<std::string, int> failures;  // stage: count
   std::vector<double> stitch_seconds;
   int checked = 0;
-  for (const Region& r : regions.regions) {
+  for (const Region& r : regions) {
     const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
     ASSERT_EQ(proxy.name, "plate");
     ScaleMesh c, s;
@@ -574,7 +574,7 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
     ++checked;
   }
   EXPECT_TRUE(failures.empty());
-  EXPECT_EQ(checked, static_cast<int>(regions.regions.size()));
+  EXPECT_EQ(checked, static_cast<int>(regions.size()));
   if (!stitch_seconds.empty()) {
     std::sort(stitch_seconds.begin(), stitch_seconds.end());
     double sum = 0;
@@ -603,7 +603,7 @@ TEST(StitchRealRegions, TheStripIsWideAtEveryCorner) {
   stitch_params.shrink = run.config.proxies.stitch_shrink;
   std::vector<double> smallest;  // per region: min over corners of width / w
   int corners = 0, narrow = 0, below_floor = 0;
-  for (const Region& r : regions.regions) {
+  for (const Region& r : regions) {
     const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
     const FlatRegion flat = flatten(regions.surface, r);
     const Similarity2 sim = fit(proxy, flat, fit_params).similarity;

@@ -209,7 +209,7 @@ TEST(Synthesis, SphereSquamationIsFreeOfSelfIntersections) {
   RunState state(config, options, hooks);
   run_squamation(state);
   const Regions& regions = state.regions;
-  const int n = static_cast<int>(regions.regions.size());
+  const int n = static_cast<int>(regions.size());
   ASSERT_GT(n, 250);
 
   // The chain as the flow graph runs it (the config's fit and stitch figures).
@@ -220,7 +220,7 @@ TEST(Synthesis, SphereSquamationIsFreeOfSelfIntersections) {
   std::vector<std::optional<Chain>> chains(n);
   std::vector<std::string> failures(n);
   tbb::parallel_for(0, n, [&](int r) {
-    const Region& region = regions.regions[r];
+    const Region& region = regions[r];
     const PreparedProxy& proxy = state.proxies[static_cast<int>(region.proxy)];
     try {
       Chain ch;
@@ -254,7 +254,7 @@ TEST(Synthesis, SphereSquamationIsFreeOfSelfIntersections) {
     EXPECT_TRUE(t.manifold);
     EXPECT_EQ(t.boundary_loops, 1);
     EXPECT_EQ(t.euler, 1);
-    const std::vector<int>& loop = regions.regions[r].boundary;
+    const std::vector<int>& loop = regions[r].boundary;
     const std::vector<int> patch_loop = triangle_boundary_from(s.triangles, 0);
     ASSERT_EQ(patch_loop.size(), loop.size());
     for (std::size_t i = 0; i < loop.size(); ++i) {

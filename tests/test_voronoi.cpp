@@ -61,7 +61,7 @@ TEST(Refine, KeepsTheSurfaceAndBoundsEdgesInTheRegion) {
   const RefineResult r = refine_surface(input, in_region, target);
 
   ASSERT_EQ(r.face_origin.size(), r.mesh.n_faces());
-  ASSERT_EQ(r.face_in_region.size(), r.mesh.n_faces());
+  ASSERT_EQ(r.growth_faces.size(), r.mesh.n_faces());
   EXPECT_GT(r.splits, 0);
   EXPECT_EQ(r.mesh.n_vertices(), input.n_vertices() + r.splits);
   // Input vertices keep their ids and positions.
@@ -77,14 +77,14 @@ TEST(Refine, KeepsTheSurfaceAndBoundsEdgesInTheRegion) {
   for (auto f : r.mesh.faces()) {
     const int o = r.face_origin[f.idx()];
     ASSERT_GE(o, 0);
-    ASSERT_EQ(r.face_in_region[f.idx()], in_region[o]);
+    ASSERT_EQ(r.growth_faces[f.idx()], in_region[o]);
     area[o] += face_area(r.mesh, f);
     const Vec3d n_in = input.calc_face_normal(FaceHandle(o));
     const Vec3d p0 = input.point(input.from_vertex_handle(input.halfedge_handle(FaceHandle(o))));
     for (auto v : r.mesh.fv_range(f)) ASSERT_NEAR(OpenMesh::dot(r.mesh.point(v) - p0, n_in), 0.0, 1e-12);
     EXPECT_GT(OpenMesh::dot(r.mesh.calc_face_normal(f), n_in), 0.999);  // orientation kept
     refined_min_angle = std::min(refined_min_angle, min_angle(r.mesh, f));
-    if (r.face_in_region[f.idx()]) {
+    if (r.growth_faces[f.idx()]) {
       for (auto e : r.mesh.fe_range(f)) ASSERT_LE(r.mesh.calc_edge_length(e), target + 1e-12);
     }
   }

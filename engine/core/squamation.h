@@ -61,10 +61,17 @@ struct Region {
 };
 
 //! The result of the squamation: what section 4 receives.
+//! Reads as the list of its regions: regions[id], regions.size(), a range.
 struct Regions {
   TriMesh surface;                  //!< the refined surface (region boundaries along its edges)
   std::vector<int> face_region;     //!< per face of `surface`: region id, -1 outside the growth region
-  std::vector<Region> regions;      //!< indexed by region id
+  std::vector<Region> list;         //!< indexed by region id
+
+  std::size_t size() const { return list.size(); }
+  const Region& operator[](std::size_t id) const { return list[id]; }
+  Region& operator[](std::size_t id) { return list[id]; }
+  std::vector<Region>::const_iterator begin() const { return list.begin(); }
+  std::vector<Region>::const_iterator end() const { return list.end(); }
 };
 
 //! The discrete restricted Voronoi diagram of the sites (paper 3, after

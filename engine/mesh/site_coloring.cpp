@@ -16,11 +16,11 @@
 
 namespace scales {
 
-void check_face_flags(const TriMesh& surface, const std::vector<char>& face_in_region,
+void check_face_flags(const TriMesh& surface, const std::vector<char>& growth_faces,
                       const char* what) {
-  if (face_in_region.size() != surface.n_faces())
+  if (growth_faces.size() != surface.n_faces())
     throw InvalidInput(std::string(what) + ": the growth-region flags have " +
-                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(growth_faces.size()) + " entries for a mesh of " +
                        std::to_string(surface.n_faces()) + " faces");
 }
 
@@ -206,10 +206,10 @@ Vec3d face_area_normal(const TriMesh& m, FaceHandle f) {
 
 }  // namespace
 
-IncrementalColoring::IncrementalColoring(const TriMesh& surface, const std::vector<char>& face_in_region,
+IncrementalColoring::IncrementalColoring(const TriMesh& surface, const std::vector<char>& growth_faces,
                                          double alpha)
-    : surface_(surface), face_in_region_(face_in_region), alpha_(alpha) {
-  check_face_flags(surface, face_in_region, "color_vertices");
+    : surface_(surface), growth_faces_(growth_faces), alpha_(alpha) {
+  check_face_flags(surface, growth_faces, "color_vertices");
   const int nv = static_cast<int>(surface.n_vertices());
   coloring_.site.assign(nv, -1);
   coloring_.distance.assign(nv, 0.0);
@@ -226,13 +226,13 @@ IncrementalColoring::IncrementalColoring(const TriMesh& surface, const std::vect
       if (!surface.status(FaceHandle(f)).deleted()) face_normal[f] = face_area_normal(surface, FaceHandle(f));
   });
   for (auto f : surface.faces())
-    if (face_in_region[f.idx()]) area_ += 0.5 * face_normal[f.idx()].norm();
+    if (growth_faces[f.idx()]) area_ += 0.5 * face_normal[f.idx()].norm();
   // Per vertex, once: whether it is coloured, and its normal for the guard.
   tbb::parallel_for(tbb::blocked_range<int>(0, nv, 1024), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
       Vec3d n(0, 0, 0);
       for (auto f : surface.vf_range(VertexHandle(i))) {
-        touches_[i] = touches_[i] || face_in_region[f.idx()];
+        touches_[i] = touches_[i] || growth_faces[f.idx()];
         n += face_normal[f.idx()];
       }
       const double len = n.norm();
@@ -299,9 +299,9 @@ const VoronoiColoring& IncrementalColoring::update(const std::vector<Site>& site
   return coloring_;
 }
 
-VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
+VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& growth_faces,
                                const std::vector<Site>& sites, double alpha) {
-  IncrementalColoring coloring(surface, face_in_region, alpha);
+  IncrementalColoring coloring(surface, growth_faces, alpha);
   return coloring.update(sites);
 }
 

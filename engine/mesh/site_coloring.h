@@ -37,10 +37,10 @@ double site_distance(const Vec3d& x, const Site& site, double alpha);
 //! site (see the file comment for the distance and the normal guard). Uses a
 //! uniform grid over the sites' segments; parallel over vertices, the result
 //! is the same for any thread count.
-//! \pre face_in_region has one entry per face; sites is not empty when any face
+//! \pre growth_faces has one entry per face; sites is not empty when any face
 //! is in the region; alpha >= 0. \throw InvalidInput when the sizes disagree
 //! or sites is empty while the region is not.
-VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& face_in_region,
+VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& growth_faces,
                                const std::vector<Site>& sites, double alpha);
 
 //! The colouring of a site set that moves step by step (Lloyd's algorithm,
@@ -59,10 +59,10 @@ VoronoiColoring color_vertices(const TriMesh& surface, const std::vector<char>& 
 //! kept site is then the unique nearest, so the result is the full colouring's.
 class IncrementalColoring {
 public:
-  //! \pre face_in_region has one entry per face; alpha >= 0; `surface` and
-  //! `face_in_region` outlive this object and do not change.
+  //! \pre growth_faces has one entry per face; alpha >= 0; `surface` and
+  //! `growth_faces` outlive this object and do not change.
   //! \throw InvalidInput when the sizes disagree.
-  IncrementalColoring(const TriMesh& surface, const std::vector<char>& face_in_region, double alpha);
+  IncrementalColoring(const TriMesh& surface, const std::vector<char>& growth_faces, double alpha);
 
   //! Colours for `sites`: a full search the first time or when the number of
   //! sites changed, else incrementally from the previous call's sites.
@@ -75,7 +75,7 @@ public:
 
 private:
   const TriMesh& surface_;
-  const std::vector<char>& face_in_region_;
+  const std::vector<char>& growth_faces_;
   double alpha_;
   double area_ = 0;                  //!< growth region area (sets the grid cell)
   std::vector<Vec3d> normal_;        //!< unit area-weighted vertex normals
@@ -88,9 +88,9 @@ private:
   long searched_ = 0;
 };
 
-//! \throw InvalidInput naming `what` when face_in_region does not have one
+//! \throw InvalidInput naming `what` when growth_faces does not have one
 //! entry per face of `surface`.
-void check_face_flags(const TriMesh& surface, const std::vector<char>& face_in_region,
+void check_face_flags(const TriMesh& surface, const std::vector<char>& growth_faces,
                       const char* what);
 
 }  // namespace scales

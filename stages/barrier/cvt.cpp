@@ -19,10 +19,10 @@ namespace scales {
 namespace {
 
 //! A third of each growth face's area to each of its corners.
-std::vector<double> vertex_masses(const TriMesh& surface, const std::vector<char>& face_in_region) {
+std::vector<double> vertex_masses(const TriMesh& surface, const std::vector<char>& growth_faces) {
   std::vector<double> mass(surface.n_vertices(), 0.0);
   for (auto f : surface.faces()) {
-    if (!face_in_region[f.idx()]) continue;
+    if (!growth_faces[f.idx()]) continue;
     auto h = surface.halfedge_handle(f);
     const Vec3d a = surface.point(surface.from_vertex_handle(h));
     const Vec3d b = surface.point(surface.to_vertex_handle(h));
@@ -56,26 +56,26 @@ Vec3d tangent_unit(const Vec3d& d, const Vec3d& fallback, const Vec3d& n, bool& 
 
 }  // namespace
 
-double cvt_energy(const TriMesh& surface, const std::vector<char>& face_in_region,
+double cvt_energy(const TriMesh& surface, const std::vector<char>& growth_faces,
                   const VoronoiColoring& coloring) {
-  if (face_in_region.size() != surface.n_faces() || coloring.site.size() != surface.n_vertices())
+  if (growth_faces.size() != surface.n_faces() || coloring.site.size() != surface.n_vertices())
     throw InvalidInput("cvt_energy: the region flags or the coloring do not match the mesh");
-  return energy_of(vertex_masses(surface, face_in_region), coloring);
+  return energy_of(vertex_masses(surface, growth_faces), coloring);
 }
 
-CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_region,
+CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& growth_faces,
                   std::vector<Site>& sites, const SurfaceQuery& query,
                   const DirectionAt& direction_at, const CvtParams& params) {
-  if (face_in_region.size() != surface.n_faces())
+  if (growth_faces.size() != surface.n_faces())
     throw InvalidInput("run_cvt: the growth-region flags have " +
-                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(growth_faces.size()) + " entries for a mesh of " +
                        std::to_string(surface.n_faces()) + " faces");
   if (sites.empty()) throw InvalidInput("run_cvt: no scale-sites");
   if (!(params.alpha >= 0)) throw InvalidInput("run_cvt: alpha must be >= 0");
   if (params.factor && params.factor->size() != surface.n_vertices())
     throw InvalidInput("run_cvt: the sizing field has " + std::to_string(params.factor->size()) +
                        " values for a mesh of " + std::to_string(surface.n_vertices()) + " vertices");
-  std::vector<double> mass = vertex_masses(surface, face_in_region);
+  std::vector<double> mass = vertex_masses(surface, growth_faces);
   if (params.factor)  // the weighted CVT of section 6: density f^-4
     for (std::size_t v = 0; v < mass.size(); ++v) {
       const double f2 = (*params.factor)[v] * (*params.factor)[v];
@@ -86,7 +86,7 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_regio
 
   CvtResult out;
   // Recolouring after a step searches only where a site could have changed.
-  IncrementalColoring coloring(surface, face_in_region, params.alpha);
+  IncrementalColoring coloring(surface, growth_faces, params.alpha);
   const VoronoiColoring& colors = coloring.update(sites);
   out.energy.push_back(energy_of(mass, colors));
   if (!(out.energy.back() > 0)) throw InvalidInput("run_cvt: the growth region has no area");

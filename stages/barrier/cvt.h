@@ -63,12 +63,12 @@ using DirectionAt = std::function<Vec3d(const SurfacePoint&, const Vec3d& normal
 //! site whose region kept exactly its vertices reuses its last projection.
 //! \pre `query` is built on `surface` (or on a surface with the same geometry).
 //! \throw InvalidInput when sizes disagree, the region is empty or has no site.
-CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& face_in_region,
+CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& growth_faces,
                   std::vector<Site>& sites, const SurfaceQuery& query,
                   const DirectionAt& direction_at, const CvtParams& params);
 
 //! The energy E = sum_v m_v d(x_v, site(v))^2 of a colouring (vertex-lumped areas).
-double cvt_energy(const TriMesh& surface, const std::vector<char>& face_in_region,
+double cvt_energy(const TriMesh& surface, const std::vector<char>& growth_faces,
                   const VoronoiColoring& coloring);
 
 }  // namespace scales

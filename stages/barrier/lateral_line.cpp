@@ -128,7 +128,7 @@ LateralLine trace_lateral_line(const SurfaceQuery& surface, const std::vector<Ve
 }
 
 std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const LateralLine& line,
-                                      const std::vector<char>& face_in_region, double gamma,
+                                      const std::vector<char>& growth_faces, double gamma,
                                       int line_index, const std::vector<double>* factor) {
   if (!(gamma > 0)) throw ConfigError("gamma must be > 0");
   std::vector<Site> sites;
@@ -176,7 +176,7 @@ std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const Lateral
     const SurfacePoint sp = surface.closest_point(position_at(line, s));
     const double size = factor ? factor_at(sp) : 1.0;
     const double h = 0.25 * gamma * size;  // half-width of the difference quotient for the derivative
-    if (!face_in_region[sp.face.idx()]) continue;
+    if (!growth_faces[sp.face.idx()]) continue;
     const Vec3d n = surface.normal_at(sp);
     const double s0 = std::max(0.0, s - h), s1 = std::min(length, s + h);
     Vec3d ox = tangent_unit(position_at(line, s1) - position_at(line, s0), n);

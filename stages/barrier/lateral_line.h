@@ -46,10 +46,10 @@ LateralLine trace_lateral_line(const SurfaceQuery& surface, const std::vector<Ve
 //! the sites are spaced gamma * f along the line: at equal steps of
 //! N(s) = integral of ds / (gamma f(s)) (trapezoids over the line's points),
 //! centred like the uniform ones; each site's `size` is f there.
-//! \pre face_in_region has one entry per face of surface.mesh().
+//! \pre growth_faces has one entry per face of surface.mesh().
 //! \throw ConfigError naming `gamma` when gamma <= 0.
 std::vector<Site> place_lateral_sites(const SurfaceQuery& surface, const LateralLine& line,
-                                      const std::vector<char>& face_in_region, double gamma,
+                                      const std::vector<char>& growth_faces, double gamma,
                                       int line_index, const std::vector<double>* factor = nullptr);
 
 //! The surface vertices held by the second level of the direction field

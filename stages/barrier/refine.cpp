@@ -13,16 +13,16 @@
 
 namespace scales {
 
-RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& growth_faces,
                             double max_edge_length) {
-  return refine_surface(input, face_in_region, max_edge_length, nullptr);
+  return refine_surface(input, growth_faces, max_edge_length, nullptr);
 }
 
-RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& growth_faces,
                             double max_edge_length, const std::vector<double>* vertex_scale) {
-  if (face_in_region.size() != input.n_faces())
+  if (growth_faces.size() != input.n_faces())
     throw InvalidInput("refine_surface: the growth-region flags have " +
-                       std::to_string(face_in_region.size()) + " entries for a mesh of " +
+                       std::to_string(growth_faces.size()) + " entries for a mesh of " +
                        std::to_string(input.n_faces()) + " faces");
   if (!(max_edge_length > 0) || !std::isfinite(max_edge_length))
     throw InvalidInput("refine_surface: the target edge length must be > 0 (got " +
@@ -46,7 +46,7 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
   // so that the region's boundary edges and their neighbourhood are fine too.
   std::vector<char> vertex_touch(input.n_vertices(), 0);
   for (auto f : input.faces())
-    if (face_in_region[f.idx()])
+    if (growth_faces[f.idx()])
       for (auto v : input.fv_range(f)) vertex_touch[v.idx()] = 1;
   std::vector<char> origin_refined(input.n_faces(), 0);
   for (auto f : input.faces())
@@ -133,12 +133,12 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
   }
 
   out.face_origin.resize(m.n_faces());
-  out.face_in_region.resize(m.n_faces());
+  out.growth_faces.resize(m.n_faces());
   for (auto f : m.faces()) {
     const int o = m.property(origin, f);
     out.face_origin[f.idx()] = o;
-    out.face_in_region[f.idx()] = face_in_region[o];
-    if (face_in_region[o])
+    out.growth_faces[f.idx()] = growth_faces[o];
+    if (growth_faces[o])
       for (auto e : m.fe_range(f))
         out.max_edge_in_region = std::max(out.max_edge_in_region, m.calc_edge_length(e));
   }

@@ -16,7 +16,7 @@ namespace scales {
 struct RefineResult {
   TriMesh mesh;                        //!< input vertices first (same ids), new ones appended
   std::vector<int> face_origin;        //!< per refined face: the input face it lies in
-  std::vector<char> face_in_region;    //!< per refined face: the growth flag of its origin
+  std::vector<char> growth_faces;      //!< per refined face: the growth flag of its origin
   int splits = 0;                      //!< edges bisected
   double max_edge_in_region = 0;       //!< longest edge of a refined growth face afterwards
   //! Per refined vertex: the input's vertex_scale, linear along every split
@@ -29,9 +29,9 @@ struct RefineResult {
 //! Splitting the globally longest eligible edge first splits each triangle's
 //! longest edge, so angles stay bounded below (no slivers). Serial and
 //! deterministic.
-//! \pre face_in_region has one entry per input face.
+//! \pre growth_faces has one entry per input face.
 //! \throw InvalidInput when sizes disagree or max_edge_length is not > 0.
-RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& growth_faces,
                             double max_edge_length);
 
 //! The same, graded (paper section 6): an edge is split while longer than
@@ -40,7 +40,7 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_
 //! vertices linearly (RefineResult::vertex_scale). A null `vertex_scale` is
 //! the uniform refinement above, bit for bit.
 //! \throw InvalidInput also when vertex_scale has the wrong size or a value <= 0.
-RefineResult refine_surface(const TriMesh& input, const std::vector<char>& face_in_region,
+RefineResult refine_surface(const TriMesh& input, const std::vector<char>& growth_faces,
                             double max_edge_length, const std::vector<double>* vertex_scale);
 
 }  // namespace scales

@@ -403,18 +403,18 @@ RegionsResult extract(const RestrictedVoronoi& rvd, const std::vector<Site>& sit
       ++out.empty_dropped;
       continue;
     }
-    id_of[s] = static_cast<int>(regions.regions.size());
+    id_of[s] = static_cast<int>(regions.size());
     Region reg;
     reg.id = id_of[s];
     reg.site = sites[s];
     reg.proxy = sites[s].lateral ? ProxyRole::lateral : ProxyRole::other;
-    regions.regions.push_back(std::move(reg));
+    regions.list.push_back(std::move(reg));
   }
   tbb::parallel_for(tbb::blocked_range<int>(0, ns, 8), [&](const tbb::blocked_range<int>& r) {
     Scratch& w = scratch.local();
     for (int s = r.begin(); s != r.end(); ++s) {
       if (id_of[s] < 0) continue;
-      Region& reg = regions.regions[id_of[s]];
+      Region& reg = regions[id_of[s]];
       reg.faces.assign(builder.faces().begin() + builder.start()[s],
                        builder.faces().begin() + builder.start()[s + 1]);
       reg.boundary = builder.loop(s, w);

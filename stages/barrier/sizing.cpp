@@ -116,7 +116,7 @@ std::vector<double> lateral_parameter(const TriMesh& surface, const std::vector<
   return t;
 }
 
-SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& face_in_region,
+SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& growth_faces,
                                const SizingSpec& spec, const SizingInputs& inputs) {
   using Kind = SizingSpec::Kind;
   SizingField field;
@@ -168,7 +168,7 @@ SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& 
   field.max_factor = spec.min;
   bool any = false;
   for (auto face : surface.faces()) {
-    if (!face_in_region[face.idx()]) continue;
+    if (!growth_faces[face.idx()]) continue;
     for (auto v : surface.fv_range(face)) {
       field.min_factor = std::min(field.min_factor, f[v.idx()]);
       field.max_factor = std::max(field.max_factor, f[v.idx()]);
@@ -179,12 +179,12 @@ SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& 
   return field;
 }
 
-double hexagonal_site_count(const TriMesh& surface, const std::vector<char>& face_in_region,
+double hexagonal_site_count(const TriMesh& surface, const std::vector<char>& growth_faces,
                             const SizingField& field, double gamma) {
   const double cell = std::sqrt(3.0) / 2 * gamma * gamma;
   double count = 0;  // serial, in face order
   for (auto face : surface.faces()) {
-    if (!face_in_region[face.idx()]) continue;
+    if (!growth_faces[face.idx()]) continue;
     double inv2 = 1;
     if (field.active()) {
       inv2 = 0;

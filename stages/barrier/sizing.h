@@ -51,13 +51,13 @@ std::vector<double> lateral_parameter(const TriMesh& surface, const std::vector<
 //! \throw InvalidInput when an input the kind needs is missing or has the wrong size.
 //! \throw ConfigError naming scales.sizing.expression and the vertex when the
 //! expression is not a finite number there.
-SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& face_in_region,
+SizingField build_sizing_field(const TriMesh& surface, const std::vector<char>& growth_faces,
                                const SizingSpec& spec, const SizingInputs& inputs);
 
 //! The number of sites of a hexagonal packing of local spacing gamma * f over
 //! the growth region: sum over growth faces of area / (sqrt(3)/2 gamma^2 f^2),
 //! with 1/f^2 averaged over the face's corners (f = 1 when inactive).
-double hexagonal_site_count(const TriMesh& surface, const std::vector<char>& face_in_region,
+double hexagonal_site_count(const TriMesh& surface, const std::vector<char>& growth_faces,
                             const SizingField& field, double gamma);
 
 }  // namespace scales

@@ -238,7 +238,7 @@ private:
 
 }  // namespace
 
-SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& face_in_region,
+SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& growth_faces,
                         std::vector<Site> seeds, const SpawnParams& params) {
   if (!(params.gamma > 0)) throw ConfigError("gamma must be > 0");
   const TriMesh& mesh = surface.mesh();
@@ -249,7 +249,7 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
   SpawnResult result;
   double weighted_area = 0, grid_factor = 1;  // area / f^2 (corner mean); the grid cell / gamma
   for (auto f : mesh.faces())
-    if (face_in_region[f.idx()]) {
+    if (growth_faces[f.idx()]) {
       const double area = mesh.calc_face_area(f);
       result.region_area += area;
       if (params.factor) {
@@ -279,13 +279,13 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
                       std::to_string(params.max_sites) + ")");
 
   int n_components = 0;
-  const std::vector<int> comp = growth_components(mesh, face_in_region, &n_components);
+  const std::vector<int> comp = growth_components(mesh, growth_faces, &n_components);
   result.components = n_components;
   std::vector<char> comp_has_site(n_components, 0);
 
   result.sites.reserve(seeds.size() + static_cast<size_t>(estimate * 1.2) + 16);
   result.lateral_seeds = static_cast<int>(seeds.size());
-  Spawner spawner(surface, face_in_region, params, grid_factor, result);
+  Spawner spawner(surface, growth_faces, params, grid_factor, result);
   for (Site& s : seeds) {
     const SurfacePoint at = surface.closest_point(s.position);
     const int f = at.face.idx();
@@ -297,7 +297,7 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& fa
 
   // Re-seed wherever a growth face is farther than gamma from every site.
   for (auto f : mesh.faces()) {
-    if (!face_in_region[f.idx()]) continue;
+    if (!growth_faces[f.idx()]) continue;
     SurfacePoint at;
     at.face = f;
     at.barycentric = Vec3d(1.0 / 3, 1.0 / 3, 1.0 / 3);

@@ -68,10 +68,10 @@ struct SpawnResult {
 //! projected into the tangent plane; the field reorients it later), and the
 //! expansion runs again from it. This covers other components of the growth
 //! region, parts cut off from the lateral line, and holes the expansion left.
-//! \pre face_in_region has one entry per face of surface.mesh(); seeds lie on the surface.
+//! \pre growth_faces has one entry per face of surface.mesh(); seeds lie on the surface.
 //! \throw ConfigError naming `gamma` when gamma <= 0 or so small that more
 //! than params.max_sites sites would be needed.
-SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& face_in_region,
+SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& growth_faces,
                         std::vector<Site> seeds, const SpawnParams& params);
 
 }  // namespace scales

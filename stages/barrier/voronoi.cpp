@@ -50,9 +50,9 @@ SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring) {
 namespace {
 
 //! Rejects flags, a coloring or site ids that do not fit the surface and sites.
-void check_subdivision_input(const TriMesh& surface, const std::vector<char>& face_in_region,
+void check_subdivision_input(const TriMesh& surface, const std::vector<char>& growth_faces,
                              const VoronoiColoring& coloring, const std::vector<Site>& sites) {
-  check_face_flags(surface, face_in_region, "subdivide_by_coloring");
+  check_face_flags(surface, growth_faces, "subdivide_by_coloring");
   const int nv = static_cast<int>(surface.n_vertices());
   if (static_cast<int>(coloring.site.size()) != nv)
     throw InvalidInput("subdivide_by_coloring: the coloring has " +
@@ -67,7 +67,7 @@ void check_subdivision_input(const TriMesh& surface, const std::vector<char>& fa
 //! Per edge: where along it (from halfedge 0's start) the two sites'
 //! distances are equal, by bisection, clamped to [0.1, 0.9]; -1 for an edge
 //! that is not bicoloured or touches no growth face.
-std::vector<double> split_parameters(const TriMesh& surface, const std::vector<char>& face_in_region,
+std::vector<double> split_parameters(const TriMesh& surface, const std::vector<char>& growth_faces,
                                      const std::vector<int>& col, const std::vector<Site>& sites, double alpha) {
   constexpr double kClampLo = 0.1, kClampHi = 0.9;
   constexpr int kBisections = 30;
@@ -78,8 +78,8 @@ std::vector<double> split_parameters(const TriMesh& surface, const std::vector<c
       const EdgeHandle e(i);
       const auto h0 = surface.halfedge_handle(e, 0), h1 = surface.halfedge_handle(e, 1);
       const auto f0 = surface.face_handle(h0), f1 = surface.face_handle(h1);
-      const bool growth = (f0.is_valid() && face_in_region[f0.idx()]) ||
-                          (f1.is_valid() && face_in_region[f1.idx()]);
+      const bool growth = (f0.is_valid() && growth_faces[f0.idx()]) ||
+                          (f1.is_valid() && growth_faces[f1.idx()]);
       const int a = col[surface.from_vertex_handle(h0).idx()];
       const int b = col[surface.to_vertex_handle(h0).idx()];
       if (!growth || a < 0 || b < 0 || a == b) continue;
@@ -152,7 +152,7 @@ std::vector<FaceSplit> face_splits(const TriMesh& surface, const std::vector<int
 //! centre point at the mean of its split points (`centre`, -1 elsewhere;
 //! appended to points and out.vertex_site, counted in out.centre_vertices).
 //! \throw InternalError when a growth face has a corner without a site.
-void number_pieces(const std::vector<char>& face_in_region, const std::vector<int>& col,
+void number_pieces(const std::vector<char>& growth_faces, const std::vector<int>& col,
                    const std::vector<FaceSplit>& fs, std::vector<Vec3d>& points, RestrictedVoronoi& out,
                    std::vector<int>& face_offset, std::vector<int>& centre) {
   const int nf = static_cast<int>(fs.size());
@@ -160,7 +160,7 @@ void number_pieces(const std::vector<char>& face_in_region, const std::vector<in
   centre.assign(nf, -1);
   for (int i = 0; i < nf; ++i) {
     const FaceSplit& s = fs[i];
-    if (face_in_region[i])
+    if (growth_faces[i])
       for (int k = 0; k < 3; ++k)
         if (col[s.v[k]] < 0)
           throw InternalError("subdivide_by_coloring: vertex " + std::to_string(s.v[k]) +
@@ -170,7 +170,7 @@ void number_pieces(const std::vector<char>& face_in_region, const std::vector<in
     if (s.splits == 3) {
       centre[i] = static_cast<int>(points.size());
       points.push_back((points[s.m[0]] + points[s.m[1]] + points[s.m[2]]) / 3.0);
-      const bool g = face_in_region[i];
+      const bool g = growth_faces[i];
       out.vertex_site.push_back(
           g ? std::min({col[s.v[0]], col[s.v[1]], col[s.v[2]]}) : -1);
       ++out.centre_vertices;
@@ -182,7 +182,7 @@ void number_pieces(const std::vector<char>& face_in_region, const std::vector<in
 //! counter-clockwise like its face), with out.face_region: a piece's region
 //! is the colour of its original corner, -1 outside the growth region. A
 //! face with two split edges cuts its quad along the shorter diagonal.
-std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& face_in_region, const std::vector<int>& col,
+std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& growth_faces, const std::vector<int>& col,
                                           const std::vector<FaceSplit>& fs, const std::vector<Vec3d>& points,
                                           const std::vector<int>& face_offset, const std::vector<int>& centre,
                                           RestrictedVoronoi& out) {
@@ -193,7 +193,7 @@ std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& face_in_regio
   tbb::parallel_for(tbb::blocked_range<int>(0, nf, 512), [&](const tbb::blocked_range<int>& r) {
     for (int i = r.begin(); i != r.end(); ++i) {
       const FaceSplit& s = fs[i];
-      const bool g = face_in_region[i];
+      const bool g = growth_faces[i];
       int o = face_offset[i];
       auto emit = [&](int a, int b, int c, int colour_vertex) {
         tris[o] = {a, b, c};
@@ -256,19 +256,19 @@ void build_subdivided_mesh(const std::vector<Vec3d>& points, const std::vector<s
 }  // namespace
 
 RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
-                                        const std::vector<char>& face_in_region,
+                                        const std::vector<char>& growth_faces,
                                         const VoronoiColoring& coloring,
                                         const std::vector<Site>& sites, double alpha) {
-  check_subdivision_input(surface, face_in_region, coloring, sites);
+  check_subdivision_input(surface, growth_faces, coloring, sites);
   const auto& col = coloring.site;
-  const std::vector<double> edge_t = split_parameters(surface, face_in_region, col, sites, alpha);
+  const std::vector<double> edge_t = split_parameters(surface, growth_faces, col, sites, alpha);
   RestrictedVoronoi out;
   std::vector<Vec3d> points;
   const std::vector<int> edge_vertex = add_split_points(surface, col, edge_t, points, out);
   const std::vector<FaceSplit> fs = face_splits(surface, edge_vertex);
   std::vector<int> face_offset, centre;
-  number_pieces(face_in_region, col, fs, points, out, face_offset, centre);
-  const std::vector<std::array<int, 3>> tris = cut_faces(face_in_region, col, fs, points, face_offset, centre, out);
+  number_pieces(growth_faces, col, fs, points, out, face_offset, centre);
+  const std::vector<std::array<int, 3>> tris = cut_faces(growth_faces, col, fs, points, face_offset, centre, out);
   build_subdivided_mesh(points, tris, out);
   return out;
 }

@@ -29,7 +29,7 @@ SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring);
 //! \throw InvalidInput when sizes disagree; InternalError when a growth face
 //! has an uncoloured vertex.
 RestrictedVoronoi subdivide_by_coloring(const TriMesh& surface,
-                                        const std::vector<char>& face_in_region,
+                                        const std::vector<char>& growth_faces,
                                         const VoronoiColoring& coloring,
                                         const std::vector<Site>& sites, double alpha);
 

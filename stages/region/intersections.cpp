@@ -527,7 +527,7 @@ bool scale_certainly_embedded(const ScalePatch& patch) {
 
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
                                         const std::vector<char>& check_in, ScaleBoxes* cache) {
-  const int n = static_cast<int>(regions.regions.size());
+  const int n = static_cast<int>(regions.size());
   if (static_cast<int>(patches.size()) != n)
     throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
                         std::to_string(n) + " regions");

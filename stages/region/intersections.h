@@ -96,7 +96,7 @@ bool scale_certainly_embedded(const ScalePatch& patch);
 //! exactly once; pairs of two unchecked scales are not looked at.
 //! Parallel over the checked scales (TBB), each into its own slot: the result
 //! does not depend on the thread count.
-//! \pre patches.size() == regions.regions.size(); every scale is welded to
+//! \pre patches.size() == regions.size(); every scale is welded to
 //!      the surface by global id as the assembler does.
 //!
 //! `boxes`, when given, keeps the scales' bounding boxes (min xyz, max xyz)

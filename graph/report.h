@@ -1,0 +1,53 @@
+#pragma once
+//! The run report (`--report run.json`): every stage's figures struct turned
+//! into its JSON section, in one place. The stages return figures; the graph
+//! wiring (barrier_stages.cpp, pipeline.cpp) passes them here.
+
+#include "engine/config/config.h"
+#include "engine/core/squamation.h"
+#include "engine/core/surface_field.h"
+#include "engine/mesh/topology.h"
+#include "engine/mesh/validation.h"
+#include "graph/assembler.h"
+#include "graph/failure_summary.h"
+#include "graph/flow_graph.h"
+#include "graph/json.h"
+#include "graph/resolve_intersections.h"
+#include "stages/barrier/cvt.h"
+#include "stages/barrier/direction_field.h"
+#include "stages/barrier/refine.h"
+#include "stages/barrier/regions.h"
+#include "stages/barrier/spawn.h"
+#include "stages/region/prepare_proxy.h"
+
+#include <string>
+#include <vector>
+
+namespace scales {
+
+//! The program, the config (file and hash) and the thread count.
+Json report_header(const Config& config, int threads);
+
+//! FNV-1a of the config file's bytes and the output path: identifies the run's settings.
+std::string config_hash(const Config& config);
+
+// load, growth, sites, field, cvt, regions (paper 3, 3.1-3.3, 6)
+Json topology_json(const Topology& topology);
+Json proxies_json(const std::vector<PreparedProxy>& proxies);
+Json growth_json(int input_growth_faces, const TriMesh& surface, const RefineResult& refined);
+Json sites_json(const SpawnResult& spawned, std::size_t total_sites);
+Json sizing_json(const char* kind, const SizingField& sizing, std::size_t sites, double hexagonal_sites);
+Json field_json(const SiteGraph& graph, const FieldResult& site_level, const SurfaceField& surface_level,
+                std::size_t held_vertices);
+Json cvt_json(const CvtResult& cvt);
+Json regions_json(const Regions& regions, const RegionsResult& result, int split_edges, int centre_vertices);
+
+//! The "scales" section: counts, the bare regions (summary and list, each
+//! with its cause and likely fix), the region phase's figures.
+Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
+                 const FailureSummary& bare, const std::vector<RegionFailure>& failures);
+
+//! The validation figures of the output mesh.
+Json validation_json(const MeshValidation& validation);
+
+}  // namespace scales
