@@ -147,14 +147,14 @@ FieldParams field_params(const Config& config, int iterations) {
 //! all, whatever the order and the thread count. The skirt is padded to it
 //! plus 2 %. The reach
 //! is capped at kMaxReach safety-hull radii: a region beyond it fails at the
-//! fit with a message saying so.
+//! fit with a message saying so. Returns the figures of each proxy.
 constexpr double kMaxReach = 64.0;
 
-Json pad_proxies(RunState& state) {
+std::vector<ProxyPadding> pad_proxies(RunState& state) {
   const Regions& regions = state.regions;
   SynthesisParams params = synthesis_params(state.config);
   params.fit.check_footprint = false;
-  Json padding = Json::array();
+  std::vector<ProxyPadding> padding;
   for (PreparedProxy& proxy : state.proxies) {
     const double hull_radius = safety_hull_radius(proxy), clearance = footprint_clearance(proxy);
     std::vector<std::pair<double, int>> bounds;  // (bound, region), largest first
@@ -200,15 +200,7 @@ Json pad_proxies(RunState& state) {
       spdlog::info("proxy '{}': skirt padded from clearance {:.3g} to radius {:.3g} ({} flat triangles added)",
                    proxy.name, clearance, pad.radius, pad.added_triangles);
     }
-    padding.push(Json::object()
-                     .set("id", proxy.id)
-                     .set("name", proxy.name)
-                     .set("clearance", clearance)
-                     .set("regions_measured", measured)
-                     .set("needed_radius", needed)
-                     .set("padded", pad.padded)
-                     .set("radius", pad.radius)
-                     .set("added_triangles", pad.added_triangles));
+    padding.push_back(ProxyPadding{proxy.id, proxy.name, clearance, static_cast<int>(measured), needed, pad});
   }
   return padding;
 }
@@ -378,7 +370,7 @@ void regions_stage(RunState& state) {
   spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.size(),
                state.regions.surface.n_faces(), repaired, result.empty_dropped);
   state.report.set("regions", regions_json(state.regions, result, split_edges, centre_vertices));
-  state.report.set("proxy_padding", pad_proxies(state));
+  state.report.set("proxy_padding", padding_json(pad_proxies(state)));
 }
 
 void release_barrier_data(RunState& state) {

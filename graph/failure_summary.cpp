@@ -2,6 +2,8 @@
 
 #include "graph/failure_summary.h"
 
+#include "graph/region_chain.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <map>
@@ -11,13 +13,13 @@ namespace {
 
 bool has(const std::string& text, const char* part) { return text.find(part) != std::string::npos; }
 
-//! Pipeline order of the stages that can leave a region bare.
+//! Pipeline order of the stages that can leave a region bare: the region
+//! steps, then the intersection resolution.
 int stage_rank(const std::string& stage) {
-  static const char* order[] = {"flatten", "fit", "cut", "stitch", "deform", "resolve"};
-  for (int i = 0; i < 6; ++i) {
-    if (stage == order[i]) return i;
+  for (int i = 0; i < kRegionSteps; ++i) {
+    if (stage == kRegionStepNames[i]) return i;
   }
-  return 6;
+  return stage == "resolve" ? kRegionSteps : kRegionSteps + 1;
 }
 
 }  // namespace
@@ -108,32 +110,6 @@ std::string FailureSummary::line() const {
            (groups[i].count == 1 ? "" : "s") + " (" + groups[i].cause.cause + "; " + groups[i].cause.fix + ")";
   }
   return out;
-}
-
-Json FailureSummary::json() const {
-  Json by_stage = Json::object();
-  std::map<std::string, int> stages;
-  for (const Group& g : groups) stages[g.cause.stage] += g.count;
-  for (const Group& g : groups) {
-    if (stages.count(g.cause.stage)) {
-      by_stage.set(g.cause.stage, stages[g.cause.stage]);
-      stages.erase(g.cause.stage);
-    }
-  }
-  Json causes = Json::array();
-  for (const Group& g : groups) {
-    causes.push(Json::object()
-                    .set("stage", g.cause.stage)
-                    .set("cause", g.cause.cause)
-                    .set("fix", g.cause.fix)
-                    .set("regions", g.count));
-  }
-  return Json::object()
-      .set("bare", bare)
-      .set("fraction", regions > 0 ? static_cast<double>(bare) / regions : 0.0)
-      .set("by_stage", std::move(by_stage))
-      .set("causes", std::move(causes))
-      .set("lateral", Json::object().set("regions", lateral_regions).set("bare", lateral_bare));
 }
 
 std::string failure_budget_error(const FailureSummary& s, double max_failed_fraction, bool strict) {

@@ -5,7 +5,6 @@
 //! lateral proxy's own share).
 
 #include "engine/core/scale_types.h"
-#include "graph/json.h"
 
 #include <string>
 #include <vector>
@@ -35,8 +34,6 @@ struct FailureSummary {
 
   //! "12 of 675 regions bare (1.8 %): resolve 10 (...), fit 2 (...)".
   std::string line() const;
-  //! {"bare", "fraction", "by_stage": {...}, "causes": [...], "lateral": {...}}.
-  Json json() const;
 };
 
 //! Groups `failures` (ordered by region id) by cause. `lateral[r]` is 1 for a

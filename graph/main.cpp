@@ -242,7 +242,7 @@ void add_config_options(CLI::App& sub, RunArgs& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  scales::configure_allocator(argv);  // huge pages for the heap, freed memory kept (engine/memory.h)
+  scales::configure_allocator(argv);  // huge pages for the heap, freed memory kept (engine/system/memory.h)
   CLI::App app{"scales: scales and scale-like structures on triangle meshes\n"
                "(Landreneau & Schaefer, \"Scales and Scale-like Structures\")",
                "scales"};

@@ -75,10 +75,10 @@ public:
 
   void run() {
     resolve();
-    assemble();
-    validate_and_stage();
-    if (config_.output.subdivision_levels > 0) subdivide();
-    commit();
+    AssembledMesh out = assemble();  // built in place: a TriMesh has no move, assigning it copies
+    validate_and_stage(out);
+    if (config_.output.subdivision_levels > 0) subdivide(out);
+    commit(out);
   }
 
 private:
@@ -88,14 +88,14 @@ private:
     throw_if_interrupted("intersections");
     resolved_ = resolve_intersections(state_, assembler_);
     state_.timings.set("intersections", resolved_.seconds);
-    report_.set("intersections", resolved_.report);
+    report_.set("intersections", intersections_json(resolved_));
   }
 
   //! The welded mesh, the bare regions and the failure budget: every bare
   //! region counts, whatever the stage that left it bare.
-  void assemble() {
+  AssembledMesh assemble() {
     const auto start = Clock::now();
-    out_ = assembler_.assemble();
+    AssembledMesh out = assembler_.assemble();
     const std::vector<RegionFailure> failures = assembler_.failures();
     for (const RegionFailure& f : failures) {
       spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
@@ -106,33 +106,34 @@ private:
     std::vector<char> lateral(n_regions, 0);
     for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].proxy == ProxyRole::lateral;
     const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
-    report_.set("scales", scales_json(out_, resolved_, figures_, bare, failures));
-    spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out_.scales_placed, bare.line(), figures_.seconds);
+    report_.set("scales", scales_json(out, resolved_, figures_, bare, failures));
+    spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures_.seconds);
     const std::string budget = failure_budget_error(bare, config_.max_failed_fraction, state_.options.strict);
     if (!budget.empty()) {
       finish_report_("failed", budget);
       throw InternalError(budget);
     }
+    return out;
   }
 
   //! Validates the assembled mesh. Without subdivision it is the output: it
   //! is written to a temporary beside the target while it is validated (both
   //! only read it), and put in place only once the validation lets it; their
   //! wall times are reported each, and overlap.
-  void validate_and_stage() {
+  void validate_and_stage(const AssembledMesh& out) {
     throw_if_interrupted("validation");
     using SelfIntersections = ValidationSpec::SelfIntersections;
     const SelfIntersections self_check = config_.validation.self_intersections;
     MeshValidation validation;
     auto validate = [&] {
       const auto start = Clock::now();
-      validation = validate_mesh(out_.mesh, self_check == SelfIntersections::full);
+      validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
       if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved_.face_pairs_left;
       state_.timings.set("validate", seconds_since(start));
     };
     if (config_.output.subdivision_levels > 0) validate();
-    else tbb::parallel_invoke(validate, [&] { stage_output(); });
-    const std::vector<std::string> defects = validation_defects(validation, state_.input_topology, out_.genus_added);
+    else tbb::parallel_invoke(validate, [&] { stage_output(out); });
+    const std::vector<std::string> defects = validation_defects(validation, state_.input_topology, out.genus_added);
     Json defect_list = Json::array();
     for (const auto& d : defects) {
       spdlog::warn("validation: {}", d);
@@ -150,11 +151,11 @@ private:
   }
 
   //! Loop subdivision of the whole output; it must stay closed where the input is.
-  void subdivide() {
+  void subdivide(AssembledMesh& out) {
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
-    loop_subdivide(out_.mesh, out_.attributes, config_.output.subdivision_levels);
-    const MeshValidation after = validate_mesh(out_.mesh, false);
+    loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
+    const MeshValidation after = validate_mesh(out.mesh, false);
     state_.timings.set("subdivide", seconds_since(start));
     report_.set("subdivision", Json::object()
                                    .set("levels", config_.output.subdivision_levels)
@@ -166,23 +167,23 @@ private:
 
   //! Writes the output to its temporary (unless validation already did) and
   //! puts it in place.
-  void commit() {
+  void commit(const AssembledMesh& out) {
     throw_if_interrupted("writing");
-    if (!staged_) stage_output();
+    if (!staged_) stage_output(out);
     const auto start = Clock::now();
     staged_->commit();
     state_.timings.set("write", write_seconds_ + seconds_since(start));
     report_.set("output", Json::object()
                               .set("path", config_.output.path.string())
-                              .set("vertices", out_.mesh.n_vertices())
-                              .set("faces", out_.mesh.n_faces()));
-    spdlog::info("wrote {} ({} vertices, {} faces)", config_.output.path.string(), out_.mesh.n_vertices(),
-                 out_.mesh.n_faces());
+                              .set("vertices", out.mesh.n_vertices())
+                              .set("faces", out.mesh.n_faces()));
+    spdlog::info("wrote {} ({} vertices, {} faces)", config_.output.path.string(), out.mesh.n_vertices(),
+                 out.mesh.n_faces());
   }
 
-  void stage_output() {
+  void stage_output(const AssembledMesh& out) {
     const auto start = Clock::now();
-    staged_.emplace(stage_mesh(config_.output.path, out_.mesh, out_.attributes));
+    staged_.emplace(stage_mesh(config_.output.path, out.mesh, out.attributes));
     write_seconds_ += seconds_since(start);
   }
 
@@ -193,7 +194,6 @@ private:
   Json& report_;
   const std::function<void(const char*, const std::string&)>& finish_report_;
   ResolveOutcome resolved_;
-  AssembledMesh out_;
   std::optional<StagedFile> staged_;
   double write_seconds_ = 0;
 };

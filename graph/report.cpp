@@ -1,6 +1,7 @@
 #include "graph/report.h"
 
 #include <cstdio>
+#include <map>
 #include <fstream>
 #include <sstream>
 
@@ -116,6 +117,47 @@ Json regions_json(const Regions& regions, const RegionsResult& result, int split
       .set("empty_sites_dropped", result.empty_dropped);
 }
 
+Json padding_json(const std::vector<ProxyPadding>& padding) {
+  Json list = Json::array();
+  for (const ProxyPadding& p : padding)
+    list.push(Json::object()
+                  .set("id", p.id)
+                  .set("name", p.name)
+                  .set("clearance", p.clearance)
+                  .set("regions_measured", p.regions_measured)
+                  .set("needed_radius", p.needed_radius)
+                  .set("padded", p.pad.padded)
+                  .set("radius", p.pad.radius)
+                  .set("added_triangles", p.pad.added_triangles));
+  return list;
+}
+
+Json bare_json(const FailureSummary& summary) {
+  Json by_stage = Json::object();
+  std::map<std::string, int> stages;
+  for (const auto& g : summary.groups) stages[g.cause.stage] += g.count;
+  for (const auto& g : summary.groups) {
+    if (stages.count(g.cause.stage)) {
+      by_stage.set(g.cause.stage, stages[g.cause.stage]);
+      stages.erase(g.cause.stage);
+    }
+  }
+  Json causes = Json::array();
+  for (const auto& g : summary.groups) {
+    causes.push(Json::object()
+                    .set("stage", g.cause.stage)
+                    .set("cause", g.cause.cause)
+                    .set("fix", g.cause.fix)
+                    .set("regions", g.count));
+  }
+  return Json::object()
+      .set("bare", summary.bare)
+      .set("fraction", summary.regions > 0 ? static_cast<double>(summary.bare) / summary.regions : 0.0)
+      .set("by_stage", std::move(by_stage))
+      .set("causes", std::move(causes))
+      .set("lateral", Json::object().set("regions", summary.lateral_regions).set("bare", summary.lateral_bare));
+}
+
 Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures) {
   Json failure_list = Json::array();
@@ -135,7 +177,7 @@ Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const
       .set("placed", out.scales_placed)
       .set("failed", out.scales_failed)
       .set("failed_by_resolve", resolved.flattened)
-      .set("bare", bare.json())
+      .set("bare", bare_json(bare))
       .set("genus_added", out.genus_added)
       .set("fallback_flattenings", figures.fallback_flattenings)
       .set("region_phase_seconds", figures.seconds)
@@ -149,6 +191,63 @@ Json validation_json(const MeshValidation& v) {
       .set("closed", v.closed).set("manifold", v.manifold).set("components", v.components)
       .set("euler", v.euler).set("boundary_edges", v.boundary_edges)
       .set("self_intersections", v.self_intersections);
+}
+
+Json intersections_json(const ResolveOutcome& out) {
+  if (!out.detected) return Json::object().set("resolve", false).set("detection", "off");
+  const PairFigures& found = out.found;
+  Json rounds = Json::array();
+  for (const LoweringRound& r : out.rounds)
+    rounds.push(Json::object()
+                    .set("round", r.round)
+                    .set("height_factor", r.height_factor)
+                    .set("lowered", r.lowered)
+                    .set("failed", r.failed)
+                    .set("face_pairs_left", r.face_pairs_left)
+                    .set("scales_left", r.scales_left)
+                    .set("synthesize_seconds", r.synthesize_seconds)
+                    .set("detect_seconds", r.detect_seconds));
+  Json factors = Json::array();
+  for (const auto& [factor, scales] : out.height_factors)
+    factors.push(Json::object().set("height_factor", factor).set("scales", scales));
+  Json pin_rounds = Json::array();
+  for (const SkirtPinRound& r : out.pin_rounds)
+    pin_rounds.push(Json::object()
+                        .set("height", r.full_height ? "full" : "lowered")
+                        .set("pinned", r.pinned)
+                        .set("face_pairs_left", r.face_pairs_left)
+                        .set("scales_left", r.scales_left)
+                        .set("synthesize_seconds", r.synthesize_seconds)
+                        .set("detect_seconds", r.detect_seconds));
+  Json flattened = Json::array();
+  for (int r : out.flattened_regions) flattened.push(r);
+  return Json::object()
+      .set("detection", "per scale: itself, the scales whose boxes overlap it, the kept surface near it")
+      .set("resolve", out.resolve)
+      .set("found", Json::object()
+                        .set("face_pairs", found.face_pairs)
+                        .set("scales", found.scales)
+                        .set("scale_pairs", found.scale_pairs)
+                        .set("scales_self_intersecting", found.scales_self_intersecting)
+                        .set("face_pairs_within_scales", found.face_pairs_within_scales)
+                        .set("scales_against_surface", found.scales_against_surface)
+                        .set("face_pairs_with_surface", found.face_pairs_with_surface))
+      .set("rounds", std::move(rounds))
+      .set("adjusted", out.lowered)
+      .set("min_height_factor", out.min_height_factor)
+      .set("height_factors", std::move(factors))
+      .set("skirt_pinned_rounds", std::move(pin_rounds))
+      .set("skirt_pinned", out.skirt_pinned)
+      .set("fallback_passes", out.fallback_passes)
+      .set("flattened", out.flattened)
+      .set("flattened_regions", std::move(flattened))
+      .set("face_pairs_left", out.face_pairs_left)
+      .set("face_tests", out.face_tests)
+      .set("scales_certified_embedded", out.scales_certified_embedded)
+      .set("first_detect_seconds", out.first_detect_seconds)
+      .set("detect_seconds", out.detect_seconds)
+      .set("synthesize_seconds", out.synthesize_seconds)
+      .set("seconds", out.seconds);
 }
 
 }  // namespace scales

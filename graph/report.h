@@ -18,6 +18,7 @@
 #include "stages/barrier/refine.h"
 #include "stages/barrier/regions.h"
 #include "stages/barrier/spawn.h"
+#include "stages/region/pad_proxy.h"
 #include "stages/region/prepare_proxy.h"
 
 #include <string>
@@ -42,10 +43,27 @@ Json field_json(const SiteGraph& graph, const FieldResult& site_level, const Sur
 Json cvt_json(const CvtResult& cvt);
 Json regions_json(const Regions& regions, const RegionsResult& result, int split_edges, int centre_vertices);
 
+//! What the padding of one proxy's skirt measured and did (graph/barrier_stages.cpp).
+struct ProxyPadding {
+  int id = 0;
+  std::string name;
+  double clearance = 0;       //!< the skirt's clearance before (footprint_clearance)
+  int regions_measured = 0;   //!< regions flattened and fitted to find the reach
+  double needed_radius = 0;   //!< the radius padded to (1.02 x the reach, capped)
+  PadResult pad;
+};
+Json padding_json(const std::vector<ProxyPadding>& padding);
+
+//! The bare regions: {"bare", "fraction", "by_stage": {...}, "causes": [...], "lateral": {...}}.
+Json bare_json(const FailureSummary& summary);
+
 //! The "scales" section: counts, the bare regions (summary and list, each
 //! with its cause and likely fix), the region phase's figures.
 Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures);
+
+//! The "intersections" section: the detection, every round, the fallback.
+Json intersections_json(const ResolveOutcome& outcome);
 
 //! The validation figures of the output mesh.
 Json validation_json(const MeshValidation& validation);

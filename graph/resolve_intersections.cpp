@@ -4,8 +4,8 @@
 #include "graph/resolve_intersections.h"
 
 #include "engine/core/region_error.h"
-#include "stages/region/intersections.h"
 #include "graph/region_chain.h"
+#include "stages/region/intersections.h"
 
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
@@ -30,7 +30,7 @@ double seconds_since(Clock::time_point start) {
 }
 
 //! Summary figures of a record set, for the report.
-Json records_json(const std::vector<IntersectionRecord>& records) {
+PairFigures pair_figures(const std::vector<IntersectionRecord>& records) {
   std::int64_t face_pairs = 0, within = 0, surface = 0;
   int scale_pairs = 0, surface_pairs = 0, self_scales = 0;
   std::vector<int> scales;
@@ -50,14 +50,8 @@ Json records_json(const std::vector<IntersectionRecord>& records) {
   }
   std::sort(scales.begin(), scales.end());
   scales.erase(std::unique(scales.begin(), scales.end()), scales.end());
-  return Json::object()
-      .set("face_pairs", face_pairs)
-      .set("scales", static_cast<int>(scales.size()))
-      .set("scale_pairs", scale_pairs)
-      .set("scales_self_intersecting", self_scales)
-      .set("face_pairs_within_scales", within)
-      .set("scales_against_surface", surface_pairs)
-      .set("face_pairs_with_surface", surface);
+  return PairFigures{face_pairs, static_cast<int>(scales.size()), scale_pairs, self_scales, within, surface_pairs,
+                     surface};
 }
 
 //! The scales in some record, ascending.
@@ -117,8 +111,7 @@ public:
   const std::vector<IntersectionRecord>& records() const { return records_; }
 
   //! One lowering round: every scale in a pair synthesised again, lower.
-  //! Returns its report line.
-  Json lower_round(int round, double factor) {
+  LoweringRound lower_round(int round, double factor) {
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
@@ -155,15 +148,14 @@ public:
     }
     for (int r : involved) patches_[r] = assembler_.patch(r);
     update(changed, gone);
-    return Json::object()
-        .set("round", round)
-        .set("height_factor", std::pow(factor, round))
-        .set("lowered", static_cast<int>(involved.size()) - failed)
-        .set("failed", failed)
-        .set("face_pairs_left", face_pairs_of(records_))
-        .set("scales_left", static_cast<int>(involved_scales(records_).size()))
-        .set("synthesize_seconds", synthesize)
-        .set("detect_seconds", detect_seconds_ - detect_before);
+    return LoweringRound{round,
+                         std::pow(factor, round),
+                         static_cast<int>(involved.size()) - failed,
+                         failed,
+                         face_pairs_of(records_),
+                         static_cast<int>(involved_scales(records_).size()),
+                         synthesize,
+                         detect_seconds_ - detect_before};
   }
 
   //! The rounds after the lowering: every scale still in a pair is
@@ -173,7 +165,7 @@ public:
   //! skirt that folds where the surface bends strongly within its region,
   //! this does. A scale whose synthesis fails keeps its last scale for the
   //! fallback passes.
-  Json pin_round(bool full_height) {
+  SkirtPinRound pin_round(bool full_height) {
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
@@ -217,13 +209,12 @@ public:
       }
     }
     if (std::find(reverted.begin(), reverted.end(), 1) != reverted.end()) update(reverted, {});
-    return Json::object()
-        .set("height", full_height ? "full" : "lowered")
-        .set("pinned", count)
-        .set("face_pairs_left", face_pairs_of(records_))
-        .set("scales_left", static_cast<int>(involved_scales(records_).size()))
-        .set("synthesize_seconds", synthesize_time)
-        .set("detect_seconds", detect_seconds_ - detect_before);
+    return SkirtPinRound{full_height,
+                         count,
+                         face_pairs_of(records_),
+                         static_cast<int>(involved_scales(records_).size()),
+                         synthesize_time,
+                         detect_seconds_ - detect_before};
   }
 
   //! One pass of the final fallback: a scale that intersects itself or the
@@ -263,45 +254,28 @@ public:
     return static_cast<int>(gone.size());
   }
 
-  //! Fills the outcome's figures and report.
-  void finish(ResolveOutcome& out, Json rounds, Json pin_rounds, const Json& found, int fallback_passes) const {
+  //! Fills the outcome's figures from the resolver's final state.
+  void finish(ResolveOutcome& out) const {
     out.detected = true;
     out.face_pairs_left = face_pairs_of(records_);
     out.flattened = static_cast<int>(flattened_.size());
     std::map<int, int> by_rounds;  // times lowered -> kept scales
-    double min_factor = 1.0;
     for (int r = 0; r < n_; ++r) {
       if (!patches_[r] || height_[r] == 1.0) continue;
       ++out.lowered;
       ++by_rounds[static_cast<int>(std::lround(std::log(height_[r]) / std::log(state_.config.resolve.height_factor)))];
-      min_factor = std::min(min_factor, height_[r]);
+      out.min_height_factor = std::min(out.min_height_factor, height_[r]);
     }
-    Json factors = Json::array();
     for (const auto& [k, count] : by_rounds)
-      factors.push(Json::object()
-                       .set("height_factor", std::pow(state_.config.resolve.height_factor, k))
-                       .set("scales", count));
-    Json flattened = Json::array();
-    for (int r : flattened_) flattened.push(r);
-    out.report.set("detection", "per scale: itself, the scales whose boxes overlap it, the kept surface near it")
-        .set("resolve", state_.config.resolve.enabled)
-        .set("found", found)
-        .set("rounds", std::move(rounds))
-        .set("adjusted", out.lowered)
-        .set("min_height_factor", min_factor)
-        .set("height_factors", std::move(factors))
-        .set("skirt_pinned_rounds", std::move(pin_rounds))
-        .set("skirt_pinned", static_cast<int>(std::count_if(pinned_.begin(), pinned_.end(),
-                                                            [&](int r) { return patches_[r] != nullptr; })))
-        .set("fallback_passes", fallback_passes)
-        .set("flattened", out.flattened)
-        .set("flattened_regions", std::move(flattened))
-        .set("face_pairs_left", out.face_pairs_left)
-        .set("face_tests", face_tests_)
-        .set("scales_certified_embedded", scales_embedded_)
-        .set("first_detect_seconds", first_detect_seconds_)
-        .set("detect_seconds", detect_seconds_)
-        .set("synthesize_seconds", synthesize_seconds_);
+      out.height_factors.emplace_back(std::pow(state_.config.resolve.height_factor, k), count);
+    out.skirt_pinned = static_cast<int>(
+        std::count_if(pinned_.begin(), pinned_.end(), [&](int r) { return patches_[r] != nullptr; }));
+    out.flattened_regions = flattened_;
+    out.face_tests = face_tests_;
+    out.scales_certified_embedded = scales_embedded_;
+    out.first_detect_seconds = first_detect_seconds_;
+    out.detect_seconds = detect_seconds_;
+    out.synthesize_seconds = synthesize_seconds_;
   }
 
 private:
@@ -384,35 +358,30 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
   const auto start = Clock::now();
   ResolveOutcome out;
   const ResolveSpec& spec = state.config.resolve;
+  out.resolve = spec.enabled;
   const bool count = state.config.validation.self_intersections == ValidationSpec::SelfIntersections::neighbours;
-  if (!spec.enabled && !count) {
-    out.report.set("resolve", false).set("detection", "off");
-    return out;
-  }
+  if (!spec.enabled && !count) return out;
 
   Resolver resolver(state, assembler);
   resolver.detect_all();
   out.face_pairs_found = face_pairs_of(resolver.records());
-  const Json found = records_json(resolver.records());
+  out.found = pair_figures(resolver.records());
   spdlog::info("intersections: {} face pairs between or within {} scales", out.face_pairs_found,
                static_cast<int>(involved_scales(resolver.records()).size()));
 
-  Json rounds = Json::array(), pin_rounds = Json::array();
-  int fallback_passes = 0;
   if (spec.enabled) {
     for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
-      rounds.push(resolver.lower_round(round, spec.height_factor));
+      out.rounds.push_back(resolver.lower_round(round, spec.height_factor));
     for (const bool full : {true, false}) {
-      if (!resolver.records().empty()) pin_rounds.push(resolver.pin_round(full));
+      if (!resolver.records().empty()) out.pin_rounds.push_back(resolver.pin_round(full));
     }
     while (!resolver.records().empty()) {
       resolver.fallback_pass(spec.max_rounds);
-      ++fallback_passes;
+      ++out.fallback_passes;
     }
   }
-  resolver.finish(out, std::move(rounds), std::move(pin_rounds), found, fallback_passes);
+  resolver.finish(out);
   out.seconds = seconds_since(start);
-  out.report.set("seconds", out.seconds);
   if (spec.enabled)
     spdlog::info("intersections: {} scales lowered, {} kept their surface patch, {} face pairs left ({:.3f} s)",
                  out.lowered, out.flattened, out.face_pairs_left, out.seconds);

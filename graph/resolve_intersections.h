@@ -4,23 +4,65 @@
 //! between scales"), between the region phase and the assembly.
 
 #include "graph/assembler.h"
-#include "graph/json.h"
 #include "graph/run_state.h"
 
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 namespace scales {
 
+//! A set of intersecting pairs, summed up.
+struct PairFigures {
+  std::int64_t face_pairs = 0;
+  int scales = 0;                          //!< scales in any pair
+  int scale_pairs = 0;                     //!< pairs of two scales
+  int scales_self_intersecting = 0;
+  std::int64_t face_pairs_within_scales = 0;
+  int scales_against_surface = 0;          //!< pairs of a scale and the kept surface
+  std::int64_t face_pairs_with_surface = 0;
+};
+
+//! One lowering round (every scale in a pair synthesised again, lower).
+struct LoweringRound {
+  int round = 0;
+  double height_factor = 1;                //!< resolve.height_factor ^ round
+  int lowered = 0, failed = 0;
+  std::int64_t face_pairs_left = 0;
+  int scales_left = 0;
+  double synthesize_seconds = 0, detect_seconds = 0;
+};
+
+//! One round with the skirt held on the surface (at full or at the lowered height).
+struct SkirtPinRound {
+  bool full_height = true;
+  int pinned = 0;                          //!< scales kept with the skirt held
+  std::int64_t face_pairs_left = 0;
+  int scales_left = 0;
+  double synthesize_seconds = 0, detect_seconds = 0;
+};
+
+//! The figures of the resolution (the report's "intersections" section).
 struct ResolveOutcome {
   bool detected = false;            //!< the detection ran (resolve enabled, or validation `neighbours`)
+  bool resolve = false;             //!< config resolve.enabled
   std::int64_t face_pairs_found = 0;  //!< intersecting face pairs before resolution
   std::int64_t face_pairs_left = 0;   //!< after: the validation's `neighbours` count
   int lowered = 0;                  //!< scales kept with a lower height
   int flattened = 0;                //!< regions taken back to their surface patch by the resolution
   double seconds = 0;
-  Json report = Json::object();     //!< the run report's "intersections" section
+  PairFigures found;                //!< the pairs of the first detection
+  std::vector<LoweringRound> rounds;
+  double min_height_factor = 1;     //!< over the lowered scales kept
+  std::vector<std::pair<double, int>> height_factors;  //!< (height factor, scales kept at it), ascending rounds
+  std::vector<SkirtPinRound> pin_rounds;
+  int skirt_pinned = 0;             //!< scales kept with their skirt held
+  int fallback_passes = 0;
+  std::vector<int> flattened_regions;
+  std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
+  int scales_certified_embedded = 0;
+  double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
 };
-
 //! Detects the intersecting face pairs of the placed scales (see
 //! detect_intersections: each scale against itself, the scales whose boxes
 //! overlap its own, and the kept surface near it) and, when
@@ -42,8 +84,7 @@ struct ResolveOutcome {
 //!
 //! A scale whose re-synthesis throws also keeps its surface patch. The
 //! regions taken back (`flattened`) are listed among the failures with stage
-//! "resolve" but are a decision of this stage, not a failure of the
-//! synthesis: the pipeline does not count them against max_failed_fraction.
+//! "resolve" and count as bare against max_failed_fraction.
 //! Every step is a function of the previous state alone (parallel work goes
 //! to per-scale slots, applied in region order): the same result for any
 //! thread count.

@@ -1,4 +1,4 @@
-// `scales render` and engine/render.h: pictures read back with libpng. Size
+// `scales render` and engine/render/render.h: pictures read back with libpng. Size
 // and background, the disc an automatically framed sphere covers (computed
 // from the camera), colours per scale id (hue kept by the white, specular-free
 // lighting), view directions, OBJ scale groups, exit codes, atomic replacement

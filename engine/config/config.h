@@ -95,7 +95,7 @@ struct SizingSpec {
   std::filesystem::path file;       //!< vertex_attribute: a PLY; empty = the mesh file itself
   std::string property = "size";    //!< vertex_attribute: the PLY vertex property
   double from = 1, to = 1;          //!< lateral_distance: the factor at the line's start and end
-  std::string expression;           //!< expression: in x, y, z, t (engine/expression.h)
+  std::string expression;           //!< expression: in x, y, z, t (engine/config/expression.h)
   double min = 0.1, max = 10;       //!< the factor is clamped to [min, max]
   bool active() const { return kind != Kind::none; }
 };

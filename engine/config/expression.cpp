@@ -1,4 +1,4 @@
-// Recursive-descent parser and postfix evaluator of engine/expression.h.
+// Recursive-descent parser and postfix evaluator of engine/config/expression.h.
 // Hand-written: the sizing field's expressions are tiny and must report the
 // exact character of an error; no library on the project's list does that.
 

@@ -75,15 +75,16 @@ struct Regions {
 };
 
 //! The discrete restricted Voronoi diagram of the sites (paper 3, after
-//! [TT97]; stages/barrier/voronoi computes it). First the colouring: per
-//! vertex, the nearest site and its distance.
+//! [TT97]). First the colouring (engine/mesh/site_coloring): per vertex, the
+//! nearest site and its distance.
 struct VoronoiColoring {
   std::vector<int> site;          //!< per vertex: site id, -1 for vertices touching no growth face
   std::vector<double> distance;   //!< per vertex: anisotropic distance to that site (0 where -1)
   int fallback_vertices = 0;      //!< vertices where every site opposed the normal (nearest taken)
 };
 
-//! Then the subdivision of the surface in which every face belongs to one site.
+//! Then the subdivision of the surface in which every face belongs to one
+//! site (stages/barrier/voronoi).
 struct RestrictedVoronoi {
   TriMesh mesh;                   //!< the input's vertices first (same ids), split vertices appended
   std::vector<int> face_region;   //!< per face of `mesh`: site id, -1 outside the growth region

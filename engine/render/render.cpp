@@ -34,7 +34,7 @@ namespace {
 
 // OSMesa is opened when the first picture is drawn, not linked: it brings in
 // Mesa's LLVM, whose loading cost every start of `scales` 60 ms (twice a run,
-// which re-executes itself for its allocator, engine/memory.h) for a command
+// which re-executes itself for its allocator, engine/system/memory.h) for a command
 // most runs never use. Each GL and OSMesa entry point used here is looked up
 // once by name; these pointers shadow the headers' declarations in this file.
 #define SCALES_OSMESA_FUNCTIONS(X) \

@@ -1,6 +1,7 @@
 #pragma once
 //! The anisotropic centroidal Voronoi tessellation of paper 3.3: Lloyd's
-//! algorithm on the discrete restricted Voronoi diagram of voronoi.h.
+//! algorithm on the discrete restricted Voronoi diagram (the nearest-site
+//! colouring of engine/mesh/site_coloring).
 //!
 //! Measure. The growth region's area is lumped to its vertices (a third of
 //! each growth face's area to each corner), so a region's mass and centroid
