@@ -196,29 +196,29 @@ Json validation_json(const MeshValidation& v) {
 Json intersections_json(const ResolveOutcome& out) {
   if (!out.detected) return Json::object().set("resolve", false).set("detection", "off");
   const PairFigures& found = out.found;
+  // Each round's line ends with what it left and what it cost.
+  auto with_outcome = [](Json line, const RoundOutcome& o) {
+    line.set("face_pairs_left", o.face_pairs_left)
+        .set("scales_left", o.scales_left)
+        .set("synthesize_seconds", o.synthesize_seconds)
+        .set("detect_seconds", o.detect_seconds);
+    return line;
+  };
   Json rounds = Json::array();
   for (const LoweringRound& r : out.rounds)
-    rounds.push(Json::object()
-                    .set("round", r.round)
-                    .set("height_factor", r.height_factor)
-                    .set("lowered", r.lowered)
-                    .set("failed", r.failed)
-                    .set("face_pairs_left", r.face_pairs_left)
-                    .set("scales_left", r.scales_left)
-                    .set("synthesize_seconds", r.synthesize_seconds)
-                    .set("detect_seconds", r.detect_seconds));
+    rounds.push(with_outcome(Json::object()
+                                 .set("round", r.round)
+                                 .set("height_factor", r.height_factor)
+                                 .set("lowered", r.lowered)
+                                 .set("failed", r.failed),
+                             r.outcome));
   Json factors = Json::array();
   for (const auto& [factor, scales] : out.height_factors)
     factors.push(Json::object().set("height_factor", factor).set("scales", scales));
   Json pin_rounds = Json::array();
   for (const SkirtPinRound& r : out.pin_rounds)
-    pin_rounds.push(Json::object()
-                        .set("height", r.full_height ? "full" : "lowered")
-                        .set("pinned", r.pinned)
-                        .set("face_pairs_left", r.face_pairs_left)
-                        .set("scales_left", r.scales_left)
-                        .set("synthesize_seconds", r.synthesize_seconds)
-                        .set("detect_seconds", r.detect_seconds));
+    pin_rounds.push(with_outcome(
+        Json::object().set("height", r.full_height ? "full" : "lowered").set("pinned", r.pinned), r.outcome));
   Json flattened = Json::array();
   for (int r : out.flattened_regions) flattened.push(r);
   return Json::object()

@@ -148,14 +148,8 @@ public:
     }
     for (int r : involved) patches_[r] = assembler_.patch(r);
     update(changed, gone);
-    return LoweringRound{round,
-                         std::pow(factor, round),
-                         static_cast<int>(involved.size()) - failed,
-                         failed,
-                         face_pairs_of(records_),
-                         static_cast<int>(involved_scales(records_).size()),
-                         synthesize,
-                         detect_seconds_ - detect_before};
+    return LoweringRound{round, std::pow(factor, round), static_cast<int>(involved.size()) - failed, failed,
+                         round_outcome(synthesize, detect_seconds_ - detect_before)};
   }
 
   //! The rounds after the lowering: every scale still in a pair is
@@ -209,12 +203,7 @@ public:
       }
     }
     if (std::find(reverted.begin(), reverted.end(), 1) != reverted.end()) update(reverted, {});
-    return SkirtPinRound{full_height,
-                         count,
-                         face_pairs_of(records_),
-                         static_cast<int>(involved_scales(records_).size()),
-                         synthesize_time,
-                         detect_seconds_ - detect_before};
+    return SkirtPinRound{full_height, count, round_outcome(synthesize_time, detect_seconds_ - detect_before)};
   }
 
   //! One pass of the final fallback: a scale that intersects itself or the
@@ -279,6 +268,12 @@ public:
   }
 
 private:
+  //! The pairs left after a round, with the round's synthesis and detection times.
+  RoundOutcome round_outcome(double synthesize_seconds, double detect_seconds) const {
+    return RoundOutcome{face_pairs_of(records_), static_cast<int>(involved_scales(records_).size()),
+                        synthesize_seconds, detect_seconds};
+  }
+
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_[r].proxy)]; }
 
   //! Region r's chain again, with the scale's height multiplied by `height`

@@ -23,23 +23,26 @@ struct PairFigures {
   std::int64_t face_pairs_with_surface = 0;
 };
 
+//! What a round of the resolution leaves, and what it cost.
+struct RoundOutcome {
+  std::int64_t face_pairs_left = 0;
+  int scales_left = 0;
+  double synthesize_seconds = 0, detect_seconds = 0;
+};
+
 //! One lowering round (every scale in a pair synthesised again, lower).
 struct LoweringRound {
   int round = 0;
   double height_factor = 1;                //!< resolve.height_factor ^ round
   int lowered = 0, failed = 0;
-  std::int64_t face_pairs_left = 0;
-  int scales_left = 0;
-  double synthesize_seconds = 0, detect_seconds = 0;
+  RoundOutcome outcome;
 };
 
 //! One round with the skirt held on the surface (at full or at the lowered height).
 struct SkirtPinRound {
   bool full_height = true;
   int pinned = 0;                          //!< scales kept with the skirt held
-  std::int64_t face_pairs_left = 0;
-  int scales_left = 0;
-  double synthesize_seconds = 0, detect_seconds = 0;
+  RoundOutcome outcome;
 };
 
 //! The figures of the resolution (the report's "intersections" section).
