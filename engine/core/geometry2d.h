@@ -1,6 +1,7 @@
 #pragma once
 //! Plane geometry shared by the stages that work in a region's flat domain or
-//! in a proxy's xy plane: cross product, polygon area, exact orientation.
+//! in a proxy's xy plane: cross product and polygon area. (Exact predicates
+//! come from CGAL, in the .cpp files that need them.)
 
 #include "engine/core/mesh.h"
 
@@ -17,9 +18,5 @@ inline double signed_area(const std::vector<Vec2d>& polygon) {
   for (std::size_t i = 0, n = polygon.size(); i < n; ++i) area += cross2(polygon[i], polygon[(i + 1) % n]);
   return 0.5 * area;
 }
-
-//! Exact sign of the orientation of (a, b, c) (CGAL's filtered predicate):
-//! +1 counter-clockwise, 0 collinear, -1 clockwise.
-int orient2d(const Vec2d& a, const Vec2d& b, const Vec2d& c);
 
 }  // namespace scales

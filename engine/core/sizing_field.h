@@ -17,7 +17,13 @@ struct SizingField {
   double max_factor = 1;
   bool active() const { return !factor.empty(); }
   //! f at a surface point (barycentric in the face's circulation order); 1 when inactive.
-  double at(const TriMesh& surface, const SurfacePoint& p) const;
+  double at(const TriMesh& surface, const SurfacePoint& p) const {
+    if (factor.empty()) return 1.0;
+    double f = 0;
+    int k = 0;
+    for (auto v : surface.fv_range(p.face)) f += p.barycentric[k++] * factor[v.idx()];
+    return f;
+  }
 };
 
 }  // namespace scales

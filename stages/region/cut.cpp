@@ -30,6 +30,11 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 
 K::Point_2 kp(const Vec2d& p) { return K::Point_2(p[0], p[1]); }
 
+//! Exact sign of the orientation of (a, b, c): +1 CCW, 0 collinear, -1 CW.
+int orient2d(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
+  return static_cast<int>(CGAL::orientation(kp(a), kp(b), kp(c)));
+}
+
 //! Exact: q lies strictly between p and r. \pre p, q, r collinear.
 bool strictly_between(const Vec2d& p, const Vec2d& q, const Vec2d& r) {
   return CGAL::collinear_are_strictly_ordered_along_line(kp(p), kp(q), kp(r));
