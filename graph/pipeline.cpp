@@ -144,6 +144,7 @@ private:
                                                                : "neighbours";
     report_.set("validation", validation_json(validation)
                                   .set("self_intersections_check", check)
+                                  .set("angles", angles_json(angle_figures(out.mesh)))
                                   .set("defects", std::move(defect_list)));
     state_.progress.update(kValidationDone);
     if (state_.options.strict && !defects.empty())  // the staged output is removed with `staged_`
@@ -161,7 +162,8 @@ private:
                                    .set("levels", config_.output.subdivision_levels)
                                    .set("closed", after.closed)
                                    .set("manifold", after.manifold)
-                                   .set("euler", after.euler));
+                                   .set("euler", after.euler)
+                                   .set("angles", angles_json(angle_figures(out.mesh))));
     if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
   }
 

@@ -193,6 +193,14 @@ Json validation_json(const MeshValidation& v) {
       .set("self_intersections", v.self_intersections);
 }
 
+Json angles_json(const AngleFigures& a) {
+  return Json::object()
+      .set("min_degrees", a.min_degrees).set("p1_min_degrees", a.p1_min_degrees)
+      .set("median_min_degrees", a.median_min_degrees)
+      .set("below_1_degree", static_cast<std::int64_t>(a.below_1_degree))
+      .set("below_10_degrees", static_cast<std::int64_t>(a.below_10_degrees));
+}
+
 Json intersections_json(const ResolveOutcome& out) {
   if (!out.detected) return Json::object().set("resolve", false).set("detection", "off");
   const PairFigures& found = out.found;

@@ -6,6 +6,7 @@
 #include "engine/config/config.h"
 #include "engine/core/squamation.h"
 #include "engine/core/surface_field.h"
+#include "engine/mesh/quality.h"
 #include "engine/mesh/topology.h"
 #include "engine/mesh/validation.h"
 #include "graph/assembler.h"
@@ -67,5 +68,8 @@ Json intersections_json(const ResolveOutcome& outcome);
 
 //! The validation figures of the output mesh.
 Json validation_json(const MeshValidation& validation);
+
+//! The triangles' smallest angles (engine/mesh/quality.h).
+Json angles_json(const AngleFigures& angles);
 
 }  // namespace scales

@@ -13,6 +13,7 @@
 //   build/perf/bench_user_proxies --reports=DIR         # keeps each run's config and report (MESH_PROXY_ALPHA.yaml/.json)
 
 #include "../tests/user_proxies.h"
+#include "bench_common.h"
 #include "engine/config/config.h"
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/topology.h"
@@ -37,27 +38,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace scales;
 
-//! A number from the run report: the n-th `"key": value` after `"section"`.
-double report_number(const std::string& report, const std::string& section, const std::string& key, int n = 0) {
-  std::size_t at = report.find("\"" + section + "\": {");
-  if (at == std::string::npos) at = report.find("\"" + section + "\": [");
-  if (at == std::string::npos) return -1;
-  const std::regex pattern("\"" + key + "\": *(-?[0-9.eE+-]+)");
-  auto it = std::sregex_iterator(report.begin() + static_cast<std::ptrdiff_t>(at), report.end(), pattern);
-  for (int i = 0; i < n && it != std::sregex_iterator(); ++i) ++it;
-  return it == std::sregex_iterator() ? -1 : std::stod((*it)[1]);
-}
-
-double surface_area(const TriMesh& mesh) {
-  double area = 0;
-  for (auto f : mesh.faces()) {
-    Vec3d p[3];
-    int i = 0;
-    for (auto v : mesh.fv_range(f)) p[i++] = mesh.point(v);
-    area += 0.5 * ((p[1] - p[0]) % (p[2] - p[0])).norm();
-  }
-  return area;
-}
+using bench::report_number;
 
 }  // namespace
 
@@ -98,29 +79,16 @@ int main(int argc, char** argv) {
     const fs::path mesh_file = fs::path(SCALES_SOURCE_DIR) / "configs" / "meshes" / (mesh_name + ".obj");
     const MeshData input = read_mesh(mesh_file);
     const Topology input_topology = compute_topology(input.mesh);
-    const double gamma = std::sqrt(surface_area(input.mesh) / (target * std::sqrt(3.0) / 2));
-    Vec3d lo = input.mesh.point(VertexHandle(0)), hi = lo;
-    for (auto v : input.mesh.vertices()) lo.minimize(input.mesh.point(v)), hi.maximize(input.mesh.point(v));
+    const double gamma = bench::gamma_for(input.mesh, target);
     for (std::size_t k = 0; k < proxies.size(); ++k) {
       for (const double alpha_factor : {0.0, 0.75, 1.5}) {
         char alpha_name[16];
         std::snprintf(alpha_name, sizeof alpha_name, "%.2fg", alpha_factor);
         const std::string key = mesh_name + " " + proxies[k].name + " " + alpha_name;
         if (!only.empty() && key.find(only) == std::string::npos) continue;
-        // The lateral line: along the longest bounding-box axis, above the top.
         std::ostringstream yaml;
-        const Vec3d d = hi - lo;
-        int axis = 0;
-        for (int a = 1; a < 3; ++a) axis = d[a] > d[axis] ? a : axis;
-        const int up = (axis + 1) % 3;
-        yaml << "mesh: " << mesh_file.string() << "\nlateral_line:\n  polyline: [";
-        for (int s = 0; s <= 8; ++s) {
-          Vec3d p = 0.5 * (lo + hi);
-          p[axis] = lo[axis] + d[axis] * (0.25 + 0.5 * s / 8.0);
-          p[up] = hi[up] + 0.05 * d[up];
-          yaml << (s ? ", " : "") << "[" << p[0] << ", " << p[1] << ", " << p[2] << "]";
-        }
-        yaml << "]\nscales: {gamma: " << gamma << ", alpha: " << alpha_factor * gamma << "}\n"
+        yaml << "mesh: " << mesh_file.string() << "\n" << bench::lateral_line_yaml(input.mesh);
+        yaml << "scales: {gamma: " << gamma << ", alpha: " << alpha_factor * gamma << "}\n"
              << "proxies: {lateral: " << files[k].string() << ", other: " << files[k].string() << "}\n"
              << "validation: {self_intersections: full}\nmax_failed_fraction: 1\n";
         const Config config = parse_config(yaml.str(), scratch, {}, key);
