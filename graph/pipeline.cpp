@@ -151,19 +151,36 @@ private:
       throw InternalError("--strict: the output has defects: " + defects.front());
   }
 
-  //! Loop subdivision of the whole output; it must stay closed where the input is.
+  //! Loop subdivision of the whole output; it must stay closed where the
+  //! input is. Loop's scheme approximates: it moves every vertex, and pulls
+  //! thin parts of the scales into each other, so the subdivided output is
+  //! checked again with CGAL's whole-mesh test (unless validation is off) and
+  //! its pairs are reported beside those before subdivision.
   void subdivide(AssembledMesh& out) {
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
     loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
     const MeshValidation after = validate_mesh(out.mesh, false);
     state_.timings.set("subdivide", seconds_since(start));
-    report_.set("subdivision", Json::object()
-                                   .set("levels", config_.output.subdivision_levels)
-                                   .set("closed", after.closed)
-                                   .set("manifold", after.manifold)
-                                   .set("euler", after.euler)
-                                   .set("angles", angles_json(angle_figures(out.mesh))));
+    Json section = Json::object()
+                       .set("levels", config_.output.subdivision_levels)
+                       .set("closed", after.closed)
+                       .set("manifold", after.manifold)
+                       .set("euler", after.euler)
+                       .set("angles", angles_json(angle_figures(out.mesh)));
+    if (config_.validation.self_intersections != ValidationSpec::SelfIntersections::off) {
+      const auto check_start = Clock::now();
+      const MeshValidation pairs = validate_mesh(out.mesh, true);
+      state_.timings.set("validate_subdivided", seconds_since(check_start));
+      section.set("self_intersections", pairs.self_intersections);
+      if (pairs.self_intersections > 0) {
+        const std::string defect =
+            std::to_string(pairs.self_intersections) + " self-intersecting face pairs after subdivision";
+        spdlog::warn("validation: {}", defect);
+        if (state_.options.strict) throw InternalError("--strict: the output has defects: " + defect);
+      }
+    }
+    report_.set("subdivision", std::move(section));
     if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
   }
 

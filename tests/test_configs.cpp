@@ -217,10 +217,15 @@ TEST(ShippedConfigFigures, ForeheadIsSubdividedAndStillWatertight) {
   const ConfigRun& r = config_run("forehead");
   EXPECT_EQ(r.run.report["subdivision"]["levels"].integer(), 1);
   EXPECT_TRUE(r.run.report["subdivision"]["closed"].boolean());
-  const MeshValidation v = validate_mesh(r.output.mesh, false);
+  const MeshValidation v = validate_mesh(r.output.mesh, true);
   EXPECT_TRUE(v.closed);
   EXPECT_TRUE(v.manifold);
   EXPECT_EQ(v.euler, 2);
+  // The report counts the subdivided output's intersecting pairs (Loop pulls
+  // thin parts of the scales together), as CGAL's whole-mesh test on the file
+  // does; the figures before subdivision stay in "validation".
+  EXPECT_EQ(r.run.report["subdivision"]["self_intersections"].integer(), v.self_intersections);
+  EXPECT_GT(r.run.report["subdivision"]["angles"]["median_min_degrees"].number(), 30);
   // The painted part is small: most of the head and body stays bare.
   const auto& ids = r.output.face_properties.at("scale_id");
   int bare = 0;
