@@ -160,22 +160,22 @@ private:
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
     loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
-    const MeshValidation after = validate_mesh(out.mesh, false);
     state_.timings.set("subdivide", seconds_since(start));
+    const bool check = config_.validation.self_intersections != ValidationSpec::SelfIntersections::off;
+    const auto check_start = Clock::now();
+    const MeshValidation after = validate_mesh(out.mesh, check);
+    state_.timings.set("validate_subdivided", seconds_since(check_start));
     Json section = Json::object()
                        .set("levels", config_.output.subdivision_levels)
                        .set("closed", after.closed)
                        .set("manifold", after.manifold)
                        .set("euler", after.euler)
                        .set("angles", angles_json(angle_figures(out.mesh)));
-    if (config_.validation.self_intersections != ValidationSpec::SelfIntersections::off) {
-      const auto check_start = Clock::now();
-      const MeshValidation pairs = validate_mesh(out.mesh, true);
-      state_.timings.set("validate_subdivided", seconds_since(check_start));
-      section.set("self_intersections", pairs.self_intersections);
-      if (pairs.self_intersections > 0) {
+    if (check) {
+      section.set("self_intersections", after.self_intersections);
+      if (after.self_intersections > 0) {
         const std::string defect =
-            std::to_string(pairs.self_intersections) + " self-intersecting face pairs after subdivision";
+            std::to_string(after.self_intersections) + " self-intersecting face pairs after subdivision";
         spdlog::warn("validation: {}", defect);
         if (state_.options.strict) throw InternalError("--strict: the output has defects: " + defect);
       }
