@@ -381,6 +381,83 @@ TEST(Voronoi, SubdivisionPiecesFollowTheSplitEdges) {
   EXPECT_GT(outside_split, 0);  // split conformingly along a growth neighbour's edge
 }
 
+//! The smallest angle (radians) of the 3D triangle (a, b, c).
+double min_angle_of(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const std::array<Vec3d, 3> p = {a, b, c};
+  double best = M_PI;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3d u = (p[(i + 1) % 3] - p[i]).normalized(), v = (p[(i + 2) % 3] - p[i]).normalized();
+    best = std::min(best, std::acos(std::clamp(OpenMesh::dot(u, v), -1.0, 1.0)));
+  }
+  return best;
+}
+
+//! The better smallest angle of the two triangulations of the convex quad (a, b, c, d).
+double best_quad_split(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
+  return std::max(std::min(min_angle_of(a, b, c), min_angle_of(a, c, d)),
+                  std::min(min_angle_of(a, b, d), min_angle_of(b, c, d)));
+}
+
+TEST(Voronoi, QuadPiecesTakeTheDiagonalWithTheLargerSmallestAngle) {
+  // A face with two split edges leaves a quad (a triangle less a corner), a
+  // face with three a quad at each corner (its vertex, its two splits and the
+  // centre): each is cut along the diagonal whose two triangles have the
+  // larger smallest angle (the surface patch of a bare region and the kept
+  // surface are made of these pieces). The shorter diagonal, the rule before,
+  // left a worse angle on some of them.
+  const TriMesh mesh = sphere_mesh(2);
+  const std::vector<Site> sites = fibonacci_sites(12, 1.0, 0.2);
+  const auto in_region = upper_region(mesh, -0.2);
+  const VoronoiColoring c = color_vertices(mesh, in_region, sites, 0.1);
+  const RestrictedVoronoi rvd = subdivide_by_coloring(mesh, in_region, c, sites, 0.1);
+  // Split point of each input edge: the split vertices follow the input's, in edge order.
+  std::vector<int> edge_vertex(mesh.n_edges(), -1);
+  int next = static_cast<int>(mesh.n_vertices());
+  for (auto e : mesh.edges()) {
+    const auto h = mesh.halfedge_handle(e, 0);
+    const auto f0 = mesh.face_handle(h), f1 = mesh.face_handle(mesh.opposite_halfedge_handle(h));
+    const bool growth = (f0.is_valid() && in_region[f0.idx()]) || (f1.is_valid() && in_region[f1.idx()]);
+    const int a = c.site[mesh.from_vertex_handle(h).idx()], b = c.site[mesh.to_vertex_handle(h).idx()];
+    if (growth && a >= 0 && b >= 0 && a != b) edge_vertex[e.idx()] = next++;
+  }
+  auto point = [&](int v) { return rvd.mesh.point(VertexHandle(v)); };
+  auto piece_angle = [&](int piece) { return min_angle(rvd.mesh, FaceHandle(piece)); };
+  static constexpr int kPieces[4] = {1, 2, 3, 6};
+  int piece = 0, centres = 0, quads = 0, shorter_worse = 0;
+  const int first_centre = static_cast<int>(mesh.n_vertices()) + rvd.split_edges;
+  for (auto f : mesh.faces()) {
+    std::array<int, 3> v{}, m{};
+    int k = 0, splits = 0;
+    for (auto h : mesh.fh_range(f)) {
+      v[k] = mesh.from_vertex_handle(h).idx();
+      m[k] = edge_vertex[mesh.edge_handle(h).idx()];
+      splits += m[k++] >= 0;
+    }
+    if (splits == 2) {
+      const int u = m[0] < 0 ? 0 : (m[1] < 0 ? 1 : 2);  // the unsplit edge v_u v_u+1
+      const Vec3d a = point(v[u]), b = point(v[(u + 1) % 3]), mbc = point(m[(u + 1) % 3]), mca = point(m[(u + 2) % 3]);
+      const double got = std::min(piece_angle(piece + 1), piece_angle(piece + 2));
+      EXPECT_NEAR(got, best_quad_split(a, b, mbc, mca), 1e-12);
+      const bool first_shorter = (a - mbc).sqrnorm() <= (b - mca).sqrnorm();
+      const double shorter = first_shorter ? std::min(min_angle_of(a, b, mbc), min_angle_of(a, mbc, mca))
+                                           : std::min(min_angle_of(a, b, mca), min_angle_of(b, mbc, mca));
+      shorter_worse += shorter < got - 1e-12;
+      ++quads;
+    } else if (splits == 3) {
+      const Vec3d centre = point(first_centre + centres++);
+      for (int q = 0; q < 3; ++q) {
+        const double got = std::min(piece_angle(piece + 2 * q), piece_angle(piece + 2 * q + 1));
+        EXPECT_NEAR(got, best_quad_split(point(v[q]), point(m[q]), centre, point(m[(q + 2) % 3])), 1e-12);
+        ++quads;
+      }
+    }
+    piece += kPieces[splits];
+  }
+  EXPECT_EQ(piece, static_cast<int>(rvd.mesh.n_faces()));
+  EXPECT_GT(quads, 100);
+  EXPECT_GT(shorter_worse, 0) << "no face where the rule matters";
+}
+
 TEST(Voronoi, SubdivisionRejectsMismatchedInputs) {
   const TriMesh mesh = sphere_mesh(1);
   const std::vector<Site> sites = fibonacci_sites(5);

@@ -178,10 +178,29 @@ void number_pieces(const std::vector<char>& growth_faces, const std::vector<int>
   }
 }
 
+//! The cosine of the smallest angle of the 3D triangle (a, b, c), the one
+//! opposite its shortest edge (1 when an edge has no length).
+double cos_smallest_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double la = (b - c).sqrnorm(), lb = (c - a).sqrnorm(), lc = (a - b).sqrnorm();
+  const double s = std::min({la, lb, lc});
+  if (!(s > 0)) return 1;
+  return (la + lb + lc - 2 * s) / (2 * std::sqrt(la * lb * lc / s));
+}
+
+//! For the convex quad (p0, p1, p2, p3): whether the diagonal p0 p2 gives
+//! triangles with a larger smallest angle than p1 p3 (ties: p0 p2).
+bool first_diagonal_better(const std::vector<Vec3d>& points, int p0, int p1, int p2, int p3) {
+  const Vec3d &a = points[p0], &b = points[p1], &c = points[p2], &d = points[p3];
+  const double first = std::max(cos_smallest_angle(a, b, c), cos_smallest_angle(a, c, d));
+  const double second = std::max(cos_smallest_angle(a, b, d), cos_smallest_angle(b, c, d));
+  return first <= second;
+}
+
 //! The pieces, from face_offset on, in the input's orientation (each listed
 //! counter-clockwise like its face), with out.face_region: a piece's region
 //! is the colour of its original corner, -1 outside the growth region. A
-//! face with two split edges cuts its quad along the shorter diagonal.
+//! face with two split edges cuts its quad along the diagonal with the larger
+//! smallest angle, and so does each corner quad of a face with three.
 std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& growth_faces, const std::vector<int>& col,
                                           const std::vector<FaceSplit>& fs, const std::vector<Vec3d>& points,
                                           const std::vector<int>& face_offset, const std::vector<int>& centre,
@@ -214,8 +233,9 @@ std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& growth_faces,
         const int a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3];
         const int mbc = m[(k + 1) % 3], mca = m[(k + 2) % 3];
         emit(mbc, c, mca, c);
-        // The quad a b mbc mca, cut along its shorter diagonal.
-        if ((points[a] - points[mbc]).sqrnorm() <= (points[b] - points[mca]).sqrnorm()) {
+        // The quad a b mbc mca (convex: a triangle less a corner), cut along
+        // the diagonal whose two triangles have the larger smallest angle.
+        if (first_diagonal_better(points, a, b, mbc, mca)) {
           emit(a, b, mbc, a);
           emit(a, mbc, mca, a);
         } else {
@@ -223,10 +243,19 @@ std::vector<std::array<int, 3>> cut_faces(const std::vector<char>& growth_faces,
           emit(b, mbc, mca, b);
         }
       } else {
+        // Each corner's quad v_k m_k c m_{k-1} (convex: c is the centroid of
+        // the splits), cut along v_k c or along m_{k-1} m_k, whichever
+        // leaves the larger smallest angle: the region boundary m c m stays.
         const int c = centre[i];
         for (int k = 0; k < 3; ++k) {
-          emit(v[k], m[k], c, v[k]);
-          emit(m[k], v[(k + 1) % 3], c, v[(k + 1) % 3]);
+          const int mp = m[(k + 2) % 3];
+          if (first_diagonal_better(points, v[k], m[k], c, mp)) {
+            emit(v[k], m[k], c, v[k]);
+            emit(v[k], c, mp, v[k]);
+          } else {
+            emit(v[k], m[k], mp, v[k]);
+            emit(m[k], c, mp, v[k]);
+          }
         }
       }
     }

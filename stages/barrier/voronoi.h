@@ -22,7 +22,9 @@ SiteGraph site_graph(const TriMesh& surface, const VoronoiColoring& coloring);
 //! two sites' anisotropic distances are equal (bisection on the edge, clamped
 //! to [0.1, 0.9] of it so that no slivers appear), gives every tricoloured face
 //! a centre vertex, and triangulates each face's pieces with the input's
-//! orientation. Faces outside the growth region are copied, or split
+//! orientation (where a piece is a quad, along the diagonal that leaves the
+//! larger smallest angle: the pieces are the surface patch of a region that
+//! keeps its surface, and of the kept surface). Faces outside the growth region are copied, or split
 //! conformingly where a neighbour's split edge runs along them (region -1).
 //! The result is closed / manifold where the input is.
 //! \pre coloring was computed on `surface` with the same region and sites.
