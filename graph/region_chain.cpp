@@ -26,6 +26,8 @@ SynthesisParams synthesis_params(const Config& config) {
   SynthesisParams params;
   params.fit.iterations = config.proxies.fit_iterations;
   params.stitch.shrink = config.proxies.stitch_shrink;
+  // The cut sizes its band after the stitch's strip, (1 - shrink) R wide.
+  params.cut.strip_inset = 1 - config.proxies.stitch_shrink;
   return params;
 }
 

@@ -124,6 +124,19 @@ inline double xy_area(const ScaleMesh& m, const Tri& t) {
   return 0.5 * cross2(xy_of(m.points[t[1]]) - xy_of(m.points[t[0]]), xy_of(m.points[t[2]]) - xy_of(m.points[t[0]]));
 }
 
+//! The smallest angle of triangle t of m in xy, in degrees (0 without area).
+inline double smallest_angle_xy(const ScaleMesh& m, const Tri& t) {
+  double smallest = 180;
+  for (int k = 0; k < 3; ++k) {
+    const Vec2d a = xy_of(m.points[t[k]]);
+    const Vec2d u = xy_of(m.points[t[(k + 1) % 3]]) - a, v = xy_of(m.points[t[(k + 2) % 3]]) - a;
+    const double nu = u.norm(), nv = v.norm();
+    if (!(nu > 0) || !(nv > 0)) return 0;
+    smallest = std::min(smallest, std::atan2(std::abs(cross2(u, v)), u | v) * 180 / 3.14159265358979323846);
+  }
+  return smallest;
+}
+
 //! Topological figures of a ScaleMesh, checked to be an oriented 2-manifold
 //! (edge- and vertex-manifold) whose boundary half-edges form exactly the loop
 //! m.boundary, in its order.

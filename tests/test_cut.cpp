@@ -18,6 +18,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <algorithm>
 #include <string>
 
 namespace scales {
@@ -170,11 +171,15 @@ TEST(Cut, VerticesOnProxyVerticesEdgesAlongAndThroughProxyEdges) {
   // across two cell diagonals at their midpoints.
   const std::vector<Vec2d> uv = {{-1, -0.5}, {-0.5, -1}, {0.5, -1}, {1, -0.5},
                                  {1, 0.5},   {0.5, 1},   {-0.5, 1}, {-1, 0.5}};
+  // The walk's own placement: without the band's re-meshing, which takes
+  // the crossings out again (CutBand below).
+  CutParams walk_only;
+  walk_only.band_angle_degrees = 0;
   const PreparedProxy proxy = test::grid_proxy();
   const FlatRegion region = test::polygon_region(uv);
   const Similarity2 fit{1.0, Vec2d(0, 0)};
-  const ScaleMesh m = cut(proxy, region, fit, {});
-  check_cut(proxy, region, fit, m, {});
+  const ScaleMesh m = cut(proxy, region, fit, walk_only);
+  check_cut(proxy, region, fit, m, walk_only);
   EXPECT_EQ(m.boundary.size(), 8u + 4 * 3 + 2 * 1 + 2 * 3);
   int new_points = 0;
   for (const Vec3d& p : m.points) {
@@ -213,11 +218,14 @@ TEST(Cut, VerticesOnProxyEdges) {
 TEST(Cut, EdgesThroughProxyVertices) {
   // Directions (2, -1) and (1, 2) from grid vertices pass exactly through
   // grid vertices between cell crossings.
+  // The walk's own placement (without the band's re-meshing, see above).
   const std::vector<Vec2d> uv = {{-1.5, -0.75}, {0.5, -1.75}, {1.5, 0.25}, {-0.25, 1.5}};
+  CutParams walk_only;
+  walk_only.band_angle_degrees = 0;
   const PreparedProxy proxy = test::grid_proxy();
   const FlatRegion region = test::polygon_region(uv);
-  const ScaleMesh m = cut(proxy, region, Similarity2{}, {});
-  check_cut(proxy, region, Similarity2{}, m, {});
+  const ScaleMesh m = cut(proxy, region, Similarity2{}, walk_only);
+  check_cut(proxy, region, Similarity2{}, m, walk_only);
   for (const Vec2d& through : {Vec2d(-1, -1), Vec2d(-0.5, -1.25), Vec2d(0, -1.5), Vec2d(1, -0.75)}) {
     int hits = 0;
     for (std::size_t j = 0; j < m.boundary.size(); ++j) {
@@ -362,6 +370,189 @@ TEST(Cut, BuiltinProxies) {
       }
     }
     EXPECT_GE(cuts[name], 3) << name << ": the fit placed fewer than 3 of the 4 shapes";
+  }
+}
+
+//! The skirt faces of a cut (those from a safe proxy face): their smallest
+//! angle in xy, and how many have one below `bound` degrees.
+struct BandAngles {
+  double smallest = 180;
+  int below = 0, faces = 0;
+};
+
+BandAngles band_angles(const PreparedProxy& proxy, const ScaleMesh& m, double bound) {
+  BandAngles a;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    if (!proxy.face_safe[m.source_face[f]]) continue;
+    const double angle = test::smallest_angle_xy(m, m.triangles[f]);
+    a.smallest = std::min(a.smallest, angle);
+    a.below += angle < bound ? 1 : 0;
+    ++a.faces;
+  }
+  return a;
+}
+
+//! The smallest interior angle of the polygon, in degrees.
+double sharpest_corner(const std::vector<Vec2d>& poly) {
+  double smallest = 360;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2d u = poly[(i + n - 1) % n] - poly[i], v = poly[(i + 1) % n] - poly[i];
+    double a = std::atan2(cross2(v, u), u | v) * 180 / std::numbers::pi;
+    if (a < 0) a += 360;
+    smallest = std::min(smallest, a);
+  }
+  return smallest;
+}
+
+std::vector<std::pair<std::vector<Vec2d>, Similarity2>> band_cases() {
+  std::vector<Vec2d> star;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 2 * std::numbers::pi * i / 12, r = i % 2 ? 0.95 : 1.6;
+    star.emplace_back(r * std::cos(a), r * std::sin(a));
+  }
+  std::vector<std::pair<std::vector<Vec2d>, Similarity2>> cases = {
+      {regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}},
+      {regular_polygon(9, 1.2, 0.3), Similarity2{}},
+      {regular_polygon(40, 1.3, 0.01), Similarity2{1.0, Vec2d(0.004, -0.003)}},
+      {star, Similarity2{1.0, Vec2d(0.0123, -0.0071)}},
+      {kNearlyHorizontal, Similarity2{}},
+      {kNearlyDiagonal, Similarity2{}},
+      {{{-1, -0.5}, {-0.5, -1}, {0.5, -1}, {1, -0.5}, {1, 0.5}, {0.5, 1}, {-0.5, 1}, {-1, 0.5}}, Similarity2{}}};
+  std::mt19937 rng(777);
+  std::uniform_real_distribution<double> jitter(-0.2, 0.2), shift(-0.1, 0.1);
+  for (int trial = 0; trial < 8; ++trial) {
+    const int n = 12 + 5 * trial;
+    std::vector<Vec2d> uv;
+    for (int i = 0; i < n; ++i) {
+      const double a = 2 * std::numbers::pi * (i + 0.5 + jitter(rng)) / n;
+      uv.emplace_back(1.5 * std::cos(a), 1.25 * std::sin(a));
+    }
+    cases.emplace_back(uv, Similarity2{1.0, Vec2d(shift(rng), shift(rng))});
+  }
+  return cases;
+}
+
+TEST(CutBand, TheSkirtAlongBHasNoSlivers) {
+  // Polygons whose edges cross grid edges next to grid vertices, run along
+  // grid lines and diagonals and graze them (the walk's slivers, down to
+  // 1e-10 degrees): re-meshed, no skirt triangle has an angle below 15
+  // degrees unless the region's own corner there is sharper.
+  const PreparedProxy proxy = test::grid_proxy();
+  CutParams walk_only;
+  walk_only.band_angle_degrees = 0;
+  int walk_slivers = 0;
+  for (const auto& [uv, sim] : band_cases()) {
+    SCOPED_TRACE(std::to_string(uv.size()) + " vertices");
+    const FlatRegion region = test::polygon_region(uv);
+    const ScaleMesh m = cut(proxy, region, sim, {});
+    check_cut(proxy, region, sim, m, {});
+    const BandAngles a = band_angles(proxy, m, 15);
+    const double corner = sharpest_corner(test::fitted_polygon(region, sim));
+    std::printf("[ band ] %zu vertices: smallest %.2f deg (sharpest corner %.1f), %d of %d below 15\n", uv.size(),
+                a.smallest, corner, a.below, a.faces);
+    EXPECT_GE(a.smallest, std::min(15.0, corner - 1e-9));
+    walk_slivers += band_angles(proxy, cut(proxy, region, sim, walk_only), 1).below;
+  }
+  EXPECT_GT(walk_slivers, 0) << "the cases no longer exercise the walk's slivers";
+}
+
+TEST(CutBand, RegionVerticesStayInOrderAndBGetsOnlyMiddles) {
+  // The boundary loop is the region's vertices, in order, where B has them
+  // (to the walk's snapping distance), with only points on B between them:
+  // B's edges longer than 1.5 strip widths split at their middle, pieces
+  // split again at their middle, none shorter than the smaller of its edge
+  // and 0.75 strip widths (the walk's crossings are gone).
+  const PreparedProxy proxy = test::grid_proxy();
+  const double tol = CutParams{}.snap * (proxy.bbox_max - proxy.bbox_min).norm();
+  for (const auto& [uv, sim] : band_cases()) {
+    SCOPED_TRACE(std::to_string(uv.size()) + " vertices");
+    const FlatRegion region = test::polygon_region(uv);
+    const ScaleMesh m = cut(proxy, region, sim, {});
+    const std::vector<Vec2d> b = test::fitted_polygon(region, sim);
+    const int n = static_cast<int>(b.size());
+    double radius = 0;
+    for (const Vec2d& q : b) radius += (q - sim.apply(Vec2d(0, 0))).norm();
+    const double strip = CutParams{}.strip_inset * radius / n;
+    ASSERT_EQ(m.boundary_region_index[0], 0);
+    int expect = 0;
+    for (std::size_t j = 0; j < m.boundary.size(); ++j) {
+      const int i = m.boundary_region_index[j];
+      const Vec2d p = xy_of(m.points[m.boundary[j]]);
+      if (i >= 0) {
+        EXPECT_EQ(i, expect++);
+        EXPECT_LE((p - b[i]).norm(), tol) << "region vertex " << i << " moved";
+        continue;
+      }
+      const int e = expect - 1;
+      EXPECT_LE(test::segment_distance(p, b[e], b[(e + 1) % n]), tol) << "entry " << j << " is not on B";
+    }
+    EXPECT_EQ(expect, n);
+    for (std::size_t j = 0, e = 0; j < m.boundary.size(); ++j) {
+      if (m.boundary_region_index[j] >= 0) e = m.boundary_region_index[j];
+      const double edge = (b[(e + 1) % n] - b[e]).norm();
+      const double piece = (xy_of(m.points[m.boundary[(j + 1) % m.boundary.size()]]) - xy_of(m.points[m.boundary[j]])).norm();
+      EXPECT_GE(piece, std::min(edge, 0.75 * strip) - 2 * tol) << "piece " << j;
+      if (edge <= 1.5 * strip) {
+        EXPECT_NEAR(piece, edge, 2 * tol) << "a short edge split at " << j;
+      }
+    }
+  }
+}
+
+TEST(CutBand, BuiltinProxiesKeepTheRaisedPartAndTheirUVs) {
+  // Every built-in proxy, fitted like the chain fits it: the raised faces
+  // come through unchanged (same points), the skirt's UVs are its planar
+  // projection at every corner of every new face, and at most 1 % of the
+  // skirt's triangles are below 10 degrees, none below 4 (20 is the
+  // refinement's bound; where B runs along the spines' narrow skirt a few
+  // crossings cannot go. The walk left slivers of ~0 degrees).
+  std::vector<std::vector<Vec2d>> shapes = {regular_polygon(6, 1.0), regular_polygon(17, 1.0, 0.05),
+                                            regular_polygon(45, 1.0, 0.02)};
+  for (const std::string& name : builtin_proxy_names()) {
+    const PreparedProxy proxy = prepare_proxy(make_builtin_proxy(name), 0, 0.05);
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+      SCOPED_TRACE(name + ", shape " + std::to_string(k));
+      const FlatRegion region = test::polygon_region(shapes[k]);
+      FitParams fp;
+      fp.margin = 0.05;
+      Similarity2 sim;
+      try {
+        sim = fit(proxy, region, fp).similarity;
+      } catch (const RegionError&) {
+        continue;
+      }
+      const ScaleMesh m = cut(proxy, region, sim, {});
+      std::map<int, int> raised;  // proxy face -> times kept
+      for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+        const int sf = m.source_face[f];
+        for (int c = 0; c < 3; ++c) {
+          const Vec3d& p = m.points[m.triangles[f][c]];
+          EXPECT_NEAR(m.face_uv[f][c][0], 0.5 * (p[0] + 1), 1e-9);
+          EXPECT_NEAR(m.face_uv[f][c][1], 0.5 * (p[1] + 1), 1e-9);
+        }
+        if (proxy.face_safe[sf]) continue;
+        ++raised[sf];
+        std::vector<Vec3d> corners, original;
+        for (int c = 0; c < 3; ++c) {
+          corners.push_back(m.points[m.triangles[f][c]]);
+          original.push_back(proxy.points[proxy.triangles[sf][c]]);
+        }
+        EXPECT_TRUE(std::is_permutation(corners.begin(), corners.end(), original.begin(),
+                                        [](const Vec3d& a, const Vec3d& b) { return a == b; }))
+            << "raised face " << sf << " changed";
+      }
+      for (std::size_t f = 0; f < proxy.triangles.size(); ++f) {
+        if (!proxy.face_safe[f]) {
+          EXPECT_EQ(raised[static_cast<int>(f)], 1) << "raised face " << f;
+        }
+      }
+      const BandAngles a = band_angles(proxy, m, 10);
+      std::printf("[ band ] %s, shape %zu: smallest %.2f deg, %d of %d below 10\n", name.c_str(), k, a.smallest,
+                  a.below, a.faces);
+      EXPECT_LE(100 * a.below, a.faces);
+      EXPECT_GE(a.smallest, 4.0);
+    }
   }
 }
 
