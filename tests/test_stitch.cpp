@@ -197,30 +197,60 @@ TEST(Stitch, GenusOneProxyKeepsItsHandle) {
   stitch_and_check(regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}, true);
 }
 
-TEST(Stitch, SplitVerticesGoToTheCloserRegionVertex) {
-  // A square along grid lines: each side is split at 5 proxy vertices, the
-  // first half fanned to its start, the second to its end.
-  const std::vector<Vec2d> uv = {{-0.75, -0.75}, {0.75, -0.75}, {0.75, 0.75}, {-0.75, 0.75}};
+//! The smallest angle (degrees, xy) of triangle (a, b, c), or -1 when it is
+//! not CCW (exact).
+double strip_face_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  ScaleMesh m;
+  m.points = {a, b, c};
+  if (!exactly_ccw(m, Tri{0, 1, 2})) return -1;
+  return test::smallest_angle_xy(m, Tri{0, 1, 2});
+}
+
+TEST(Stitch, EachRegionEdgesStripTakesItsBestSplit) {
+  // Between region vertices i and i + 1 the strip fans the cut-boundary
+  // entries before a split to b_i and those after it to b_{i+1}, and joins
+  // the ring-1 edge to the split: of the splits whose faces are all CCW, the
+  // one with the largest smallest angle (the paper's "closer region vertex"
+  // leaves slivers where ring 2 is dense). Checked by trying every split, on
+  // cuts with the walk's dense boundaries (no band re-meshing) and without.
+  CutParams walk_only;
+  walk_only.band_angle_degrees = 0;
+  const std::vector<Vec2d> hook = {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0},
+                                   {1.0, 0.7},   {0.7, 0.7},  {0.6, 1.5}, {-1.5, 1.5}};
   const PreparedProxy proxy = test::grid_proxy();
-  const FlatRegion region = test::polygon_region(uv);
-  const ScaleMesh c = cut(proxy, region, Similarity2{}, {});
-  ASSERT_EQ(c.boundary.size(), 4u * 6);
-  const ScaleMesh s = stitch(c, region, Similarity2{}, {});
-  const int n = 4;
-  for (std::size_t f = c.triangles.size(); f < s.triangles.size(); ++f) {
-    const Tri& t = s.triangles[f];
-    int outer = -1, inner_count = 0;
-    for (const int v : t) {
-      if (v < n) outer = v; else ++inner_count;
-    }
-    if (inner_count != 2) continue;  // the triangle on a ring-1 edge
-    for (const int v : t) {
-      if (v < n) continue;
-      const Vec2d p = xy_of(s.points[v]);
-      // Closer (or as close) to its own outer vertex than to any other region vertex.
+  for (const CutParams& cp : {walk_only, CutParams{}}) {
+    for (const std::vector<Vec2d>& uv : {regular_polygon(6, 1.0), regular_polygon(17, 1.4, 0.05), hook}) {
+      SCOPED_TRACE(std::to_string(uv.size()) + " vertices, band " + std::to_string(cp.band_angle_degrees));
+      const FlatRegion region = test::polygon_region(uv);
+      const ScaleMesh c = cut(proxy, region, Similarity2{}, cp);
+      const ScaleMesh s = stitch(c, region, Similarity2{}, {});
+      const int n = static_cast<int>(uv.size()), m = static_cast<int>(c.boundary.size());
+      int j0 = 0;
+      while (c.boundary_region_index[j0] != 0) ++j0;
+      std::size_t f = c.triangles.size();  // the ring faces, region edge by region edge
       for (int i = 0; i < n; ++i) {
-        EXPECT_LE((p - xy_of(s.points[outer])).norm(), (p - xy_of(s.points[i])).norm() + 1e-12) << "face " << f;
+        int j1 = j0 + 1;
+        while (c.boundary_region_index[j1 % m] < 0) ++j1;
+        auto inner = [&](int j) { return s.points[c.boundary[j % m] + n]; };
+        const Vec3d &bi = s.points[i], &bi1 = s.points[(i + 1) % n];
+        double best = -1;
+        for (int split = j0; split <= j1; ++split) {
+          double worst = strip_face_angle(bi, bi1, inner(split));
+          for (int j = j0; j < j1 && worst >= 0; ++j) {
+            const double a = strip_face_angle(inner(j + 1), inner(j), j < split ? bi : bi1);
+            worst = a < 0 ? -1 : std::min(worst, a);
+          }
+          best = std::max(best, worst);
+        }
+        double got = 180;
+        for (int k = 0; k <= j1 - j0; ++k, ++f) {
+          const Tri& t = s.triangles[f];
+          got = std::min(got, strip_face_angle(s.points[t[0]], s.points[t[1]], s.points[t[2]]));
+        }
+        EXPECT_NEAR(got, best, 1e-9) << "region edge " << i;
+        j0 = j1;
       }
+      EXPECT_EQ(f, s.triangles.size());
     }
   }
 }

@@ -2,7 +2,8 @@
 //! section 4.1 and Fig. 9 (bottom right): move the cut proxy's boundary
 //! inward, connect each region boundary vertex to its own copy on the moved
 //! boundary and the remaining cut-boundary vertices to the closest region
-//! boundary vertex.
+//! boundary vertex (here: to the one of the two that gives the better
+//! triangles, see strip_split).
 //!
 //! Ring 2 is an inset of the region polygon, not the paper's scaled copy: a
 //! uniform scaling about the site folds the ring wherever the boundary is not
@@ -61,6 +62,9 @@ constexpr int kHalvings = 12;
 //! Rounds of local narrowing tried for the wide strip before falling back
 //! to the inset capped by the cut's triangles.
 constexpr int kWideRounds = 10;
+//! Rounds of pinning the band vertices of folded faces before a fold
+//! narrows the strip.
+constexpr int kPinRounds = 4;
 
 //! Region boundary vertex k of ring 1: its outgoing edge and interior angle.
 struct Corner {
@@ -92,7 +96,7 @@ struct Workspace {
   // Per cut vertex: its cut-boundary entry (-1), its faces (CSR), its BFS
   // depth, the cut-boundary vertex it was reached from, how it relaxes.
   std::vector<int> pos, vf_start, vf, depth, source;
-  std::vector<char> by_position;
+  std::vector<char> by_position, in_band, pinned;
   // The positive cut faces at the boundary (checked for the capped inset),
   // the BFS frontiers, the band in BFS order, every face with a moved vertex
   // (checked for the wide strip) and the faces' marks (0 unseen, 1 positive, 2 not).
@@ -101,6 +105,8 @@ struct Workspace {
   // Per band vertex: its neighbours (CSR) and the mean of their cut positions.
   std::vector<int> nb_start, nb;
   std::vector<Vec2d> nb_mean;
+  // Per split of one region edge: the worst fan face before and after it.
+  std::vector<double> split_start, split_end;
 };
 
 //! One stitch of `cut` to `region`'s boundary: run() builds ring 1, moves ring
@@ -445,6 +451,9 @@ private:
       nb_mean[b] /= static_cast<double>(nb_start[b + 1] - nb_start[b]);
     }
     w_.by_position.assign(np_, 0);
+    w_.in_band.assign(np_, 0);
+    for (const int v : band) w_.in_band[v] = 1;
+    w_.pinned.assign(np_, 0);
   }
 
   //! Ring 2 for the corner offsets scaled by `scale`: the mitre point of
@@ -510,6 +519,23 @@ private:
     return ok;
   }
 
+  //! Pins (holds at their cut positions) the band vertices of every moved
+  //! face that folds, so that the next relaxation goes around them: a band
+  //! vertex next to a fixed one (the raised part) must not be pushed past
+  //! it. Returns whether it pinned any.
+  bool pin_folded() {
+    bool any = false;
+    for (const int fc : w_.moved_faces) {
+      const Tri& t = out_.triangles[fc];
+      if (ccw(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]])) continue;
+      for (const int v : t) {
+        const int c = v - n_;
+        if (w_.in_band[c] && !w_.pinned[c]) w_.pinned[c] = 1, any = true;
+      }
+    }
+    return any;
+  }
+
   //! Marks both region vertices of region edge i for narrowing.
   void hit_edge(int i) { w_.hit[i] = w_.hit[(i + 1) % n_] = 1; }
 
@@ -541,6 +567,7 @@ private:
     for (int sweep = 0; sweep < params_.band_sweeps; ++sweep) {
       for (std::size_t b = 0; b < band.size(); ++b) {
         const int v = band[b];
+        if (w_.pinned[v]) continue;
         double sx = 0, sy = 0;
         for (int k = w_.nb_start[b]; k < w_.nb_start[b + 1]; ++k) {
           const Vec3d& q = out_.points[n_ + w_.nb[k]];
@@ -560,37 +587,49 @@ private:
     }
   }
 
-  //! Pre: ring 2 placed. The strip of region edge i with the cut-boundary
-  //! entries first(i) .. split fanned to b_i and split .. last(i) to b_{i+1}
-  //! is CCW (exact).
-  bool strip_ok(int i, int split) const {
-    const int j0 = first(i), j1 = last(i);
+  //! Pre: ring 2 placed. The split of region edge i: the cut-boundary entries
+  //! first(i) .. split - 1 fanned to b_i, split .. last(i) - 1 to b_{i+1}
+  //! (each ring-2 edge to a region vertex) and the ring-1 edge to entry
+  //! `split`. Of the splits whose faces are all CCW (exact), the one whose
+  //! smallest angle is the largest (the paper fans each entry to the closer
+  //! region vertex, which leaves slivers where ring 2 is dense or the ring-1
+  //! edge long); -1 when every split folds. O(entries) with prefix and suffix
+  //! bounds over the fans.
+  int strip_split(int i) {
+    const int j0 = first(i), j1 = last(i), k = j1 - j0;
     const Vec3d& bi = out_.points[i];
     const Vec3d& bi1 = out_.points[(i + 1) % n_];
-    for (int j = j0; j < j1; ++j) {
-      const Vec3d& b = j < split ? bi : bi1;
-      if (!ccw(out_.points[inner(j + 1)], out_.points[inner(j)], b)) return false;
+    // to_start[s]: worst cosine (2: a fold) of the fans j0 .. j0 + s - 1 to b_i;
+    // to_end[s]: of the fans j0 + s .. j1 - 1 to b_{i+1}.
+    std::vector<double>& to_start = w_.split_start;
+    std::vector<double>& to_end = w_.split_end;
+    to_start.assign(k + 1, -1);
+    to_end.assign(k + 1, -1);
+    for (int s = 1; s <= k; ++s) {
+      const int j = j0 + s - 1;
+      to_start[s] = std::max(to_start[s - 1], face_cost(out_.points[inner(j + 1)], out_.points[inner(j)], bi));
     }
-    return ccw(bi, bi1, out_.points[inner(split)]);
+    for (int s = k - 1; s >= 0; --s) {
+      const int j = j0 + s;
+      to_end[s] = std::max(to_end[s + 1], face_cost(out_.points[inner(j + 1)], out_.points[inner(j)], bi1));
+    }
+    int best = -1;
+    double best_cost = 2;
+    for (int s = 0; s <= k; ++s) {
+      const double c = std::max({to_start[s], to_end[s], face_cost(bi, bi1, out_.points[inner(j0 + s)])});
+      if (c < best_cost) best_cost = c, best = j0 + s;
+    }
+    return best;
   }
 
-  //! The split of region edge i: each cut-boundary entry fanned to the closer
-  //! region vertex (the paper's rule), else the first split whose strip does
-  //! not fold; -1 when every split folds.
-  int strip_split(int i) const {
-    const int j0 = first(i), j1 = last(i);
-    const Vec3d& bi = out_.points[i];
-    const Vec3d& bi1 = out_.points[(i + 1) % n_];
-    int split = j0;
-    while (split + 1 < j1 &&
-           dist2_xy(out_.points[inner(split + 1)], bi) <= dist2_xy(out_.points[inner(split + 1)], bi1)) {
-      ++split;
-    }
-    if (strip_ok(i, split)) return split;
-    for (int k = j0; k <= j1; ++k) {
-      if (strip_ok(i, k)) return k;
-    }
-    return -1;
+  //! The cosine of the smallest angle of the triangle (a, b, c) in xy, or 2
+  //! when it is not CCW (exact).
+  static double face_cost(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    if (!ccw(a, b, c)) return 2;
+    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
+    const double s = std::min({la, lb, lc});
+    if (!(s > 0)) return 2;
+    return (la + lb + lc - 2 * s) / (2 * std::sqrt(la * lb * lc / s));
   }
 
   //! Appends ring face (a, b, d) with source_face -1 and, with UVs, those of
@@ -629,12 +668,21 @@ private:
 
   //! One round of the wide strip at the current offsets, ring 2 placed: the
   //! band relaxed in modes 0, 1, 2 in turn until the moved faces and the strip
-  //! are all CCW. Mode 0's folds mark region vertices for narrowing. True
-  //! (ring faces appended) when one mode succeeds.
+  //! are all CCW, each mode retried with the band vertices of its folded faces
+  //! pinned (up to kPinRounds times). Mode 0's remaining folds mark region
+  //! vertices for narrowing. True (ring faces appended) when one mode succeeds.
   bool wide_round() {
     for (const int mode : {0, 1, 2}) {
-      relax_band(mode);
-      if (!moved_faces_ok(mode == 0)) continue;
+      bool ok = false;
+      for (int attempt = 0;; ++attempt) {
+        relax_band(mode);
+        ok = moved_faces_ok(false);
+        if (ok || attempt == kPinRounds || !pin_folded()) break;
+      }
+      if (!ok) {
+        if (mode == 0) moved_faces_ok(true);  // blame the region vertices around the folds
+        continue;
+      }
       const int folded_edge = triangulate_strips();
       if (folded_edge < 0) return true;
       drop_ring();

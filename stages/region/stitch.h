@@ -45,7 +45,9 @@ struct StitchParams {
 //! its fraction of the region edge. delta_i is (1 - shrink) R, capped by half
 //! the length of each edge at b_i over cot(theta / 2) summed over its two
 //! ends where that sum is positive, and halved locally where a moved face or
-//! the strip folds. Should that not settle, the band stays in place, delta_i
+//! the strip folds (a band vertex of a folding face is first held at its cut
+//! position, up to 4 times, since a fold next to a vertex the band does not
+//! move is the band's doing, not the strip's). Should that not settle, the band stays in place, delta_i
 //! is also capped by f h sin(theta_i / 2) for the copy's feature size h and
 //! by f h over the cut vertices of the two edges at b_i (f =
 //! feature_fraction), the cut vertices keep their abscissa along the edge,
@@ -53,7 +55,11 @@ struct StitchParams {
 //!
 //! Between two consecutive region vertices i and i + 1 the strip to their
 //! copies is triangulated with the cut-boundary vertices in between (edge
-//! splits) fanned to the closer of the two (another split if that would fold).
+//! splits) fanned to b_i up to a split entry and to b_{i+1} after it, the
+//! ring-1 edge joined to the split entry: of the splits that leave every
+//! face CCW, the one whose smallest angle is the largest (the paper fans
+//! each to the closer of the two, which leaves slivers where ring 2 is dense
+//! or the region edge long).
 //! The cut faces come first, as they are (vertices shifted by n), then the
 //! n + m ring faces (m = cut.boundary.size()); every ring face, and every cut
 //! face that was CCW and has a moved vertex, is CCW (exact orientation).
