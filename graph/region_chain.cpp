@@ -1,5 +1,6 @@
 #include "graph/region_chain.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace scales {
@@ -26,8 +27,13 @@ SynthesisParams synthesis_params(const Config& config) {
   SynthesisParams params;
   params.fit.iterations = config.proxies.fit_iterations;
   params.stitch.shrink = config.proxies.stitch_shrink;
-  // The cut sizes its band after the stitch's strip, (1 - shrink) R wide.
+  // The cut sizes its band after the stitch's strip, (1 - shrink) R wide; the
+  // fit leaves that much more room between the raised part and the boundary
+  // (ring 2 lies there), up to what the skirt padding allows for (1.15 reach,
+  // stages/region/pad_proxy.h): a raised part within the strip folds the
+  // moved faces, the strip narrows there and its faces become slivers.
   params.cut.strip_inset = 1 - config.proxies.stitch_shrink;
+  params.fit.margin = std::min(0.09, params.fit.margin + 1.3 * params.cut.strip_inset);
   return params;
 }
 

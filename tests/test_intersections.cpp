@@ -485,10 +485,10 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   const AssembledMesh before = s->assembler->assemble();
   EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
 
-  // Re-synthesis at full height is the region phase's scale, bit for bit.
-  SynthesisParams params;
-  params.fit.iterations = s->config.proxies.fit_iterations;
-  params.stitch.shrink = s->config.proxies.stitch_shrink;
+  // Re-synthesis at full height is the region phase's scale, bit for bit
+  // (with the chain's own parameters: the config's, the fit's room for the
+  // strip and the cut's band, all from synthesis_params).
+  const SynthesisParams params = synthesis_params(s->config);
   const int r0 = found.records.front().scale;
   const ScalePatch again = synthesize_region(regions.surface, regions[r0],
                                              s->state->proxies[static_cast<int>(regions[r0].proxy)], params);

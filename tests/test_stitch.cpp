@@ -6,6 +6,7 @@
 #include "engine/core/geometry2d.h"
 #include "engine/core/region_error.h"
 #include "engine/proxies/proxy.h"
+#include "graph/region_chain.h"
 #include "graph/run_state.h"
 #include "stages/region/cut.h"
 #include "stages/region/fit.h"
@@ -613,6 +614,39 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
                 stitch_seconds.size(), 1e6 * stitch_seconds[stitch_seconds.size() / 2],
                 1e6 * sum / stitch_seconds.size(), 1e6 * stitch_seconds.back());
   }
+}
+
+TEST(StitchRealRegions, TheCutBandAndTheStripHaveNoSlivers) {
+  // configs/example_sphere.yaml's regions through the chain's own parameters
+  // (synthesis_params: the fit's room for the strip, the cut's band): the
+  // stitched scales in scale space, skirt and strip, have fewer than 1 % of
+  // their triangles below 10 degrees and none below 1 degree (the walk's cut
+  // and the paper's fan left 14 % below 10 and 1.5 % below 1 degree).
+  const RealRun& run = sphere_run();
+  const Regions& regions = run.state->regions;
+  const SynthesisParams params = synthesis_params(run.config);
+  long faces = 0, below10 = 0, below1 = 0, ring_below10 = 0;
+  double smallest = 180;
+  for (const Region& r : regions) {
+    const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
+    const FlatRegion flat = flatten(regions.surface, r);
+    const Similarity2 sim = fit(proxy, flat, params.fit).similarity;
+    const ScaleMesh s = stitch(cut(proxy, flat, sim, params.cut), flat, sim, params.stitch);
+    for (std::size_t f = 0; f < s.triangles.size(); ++f) {
+      const int sf = s.source_face[f];
+      if (sf >= 0 && !proxy.face_safe[sf]) continue;  // the raised part: the proxy's own triangles
+      const double a = test::smallest_angle_xy(s, s.triangles[f]);
+      ++faces;
+      below10 += a < 10 ? 1 : 0;
+      below1 += a < 1 ? 1 : 0;
+      ring_below10 += a < 10 && sf < 0 ? 1 : 0;
+      smallest = std::min(smallest, a);
+    }
+  }
+  std::printf("[ slivers  ] %ld skirt and strip faces: %ld below 10 degrees (%ld in the strip), %ld below 1, "
+              "smallest %.3f\n", faces, below10, ring_below10, below1, smallest);
+  EXPECT_LT(below10, faces / 100);
+  EXPECT_EQ(below1, 0);
 }
 
 TEST(StitchRealRegions, TheStripIsWideAtEveryCorner) {
