@@ -221,16 +221,35 @@ TEST(ShippedConfigFigures, ForeheadIsSubdividedAndStillWatertight) {
   EXPECT_TRUE(v.closed);
   EXPECT_TRUE(v.manifold);
   EXPECT_EQ(v.euler, 2);
-  // The report counts the subdivided output's intersecting pairs (Loop pulls
-  // thin parts of the scales together), as CGAL's whole-mesh test on the file
-  // does; the figures before subdivision stay in "validation".
+  // The report counts the subdivided output's intersecting pairs as CGAL's
+  // whole-mesh test on the file does. Loop pulls slivers and thin parts of
+  // the scales into each other (394 pairs before the sliver-free cut and
+  // stitch); now there are none.
   EXPECT_EQ(r.run.report["subdivision"]["self_intersections"].integer(), v.self_intersections);
+  EXPECT_EQ(v.self_intersections, 0);
   EXPECT_GT(r.run.report["subdivision"]["angles"]["median_min_degrees"].number(), 30);
   // The painted part is small: most of the head and body stays bare.
   const auto& ids = r.output.face_properties.at("scale_id");
   int bare = 0;
   for (const double id : ids) bare += id < 0;
   EXPECT_GE(bare, 4 * (r.input_topology.faces - r.run.report["growth"]["input_faces"].integer()));
+}
+
+TEST(ShippedConfigFigures, SubdividedSphereHasNoIntersectingPairs) {
+  // One and two levels of Loop on the sample sphere: closed, and CGAL's
+  // whole-mesh test finds no pair in the file (1,293 and 2,569 with the
+  // slivers the cut and stitch used to make).
+  TempDir dir;
+  for (const char* levels : {"output.subdivision_levels=1", "output.subdivision_levels=2"}) {
+    SCOPED_TRACE(levels);
+    const Config config = load_config(test::source_path("configs/example_sphere.yaml"), {levels});
+    const test::EngineRun run = test::run_engine(config, dir, levels[sizeof("output.subdivision_levels=") - 1] == '1'
+                                                                  ? "one_level" : "two_levels");
+    const MeshValidation v = validate_mesh(read_mesh(run.output).mesh, true);
+    EXPECT_TRUE(v.closed);
+    EXPECT_EQ(v.self_intersections, 0);
+    EXPECT_EQ(run.report["subdivision"]["self_intersections"].integer(), 0);
+  }
 }
 
 TEST(ShippedConfigFigures, TwoStrokesEachSeedAndOrientTheirOwnSide) {
