@@ -9,13 +9,14 @@
 #include "engine/mesh/site_coloring.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
-#include "graph/interrupt.h"
+#include "engine/system/interrupt.h"
 #include "graph/region_chain.h"
 #include "graph/report.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/direction_field.h"
 #include "stages/barrier/growth_region.h"
+#include "stages/barrier/input_mesh.h"
 #include "stages/barrier/lateral_line.h"
 #include "stages/barrier/refine.h"
 #include "stages/barrier/regions.h"
@@ -36,6 +37,7 @@ namespace scales {
 
 void run_barrier_stage(RunState& state, const char* name, const std::function<void()>& body) {
   if (state.stopped) return;
+  state.current_stage = name;
   throw_if_interrupted(name);
   const auto start = std::chrono::steady_clock::now();
   body();
@@ -46,17 +48,14 @@ void run_barrier_stage(RunState& state, const char* name, const std::function<vo
     state.stopped = true;
     spdlog::info("stopping after '{}' (--stop-after)", name);
   }
-  // Dumps are written as soon as what they show is final for this run.
   const std::string stage = name;
   const bool sites_final = stage == "cvt" || (state.stopped && (stage == "sites" || stage == "field"));
-  if (sites_final && state.options.dump_sites) {
-    write_sites_ply(*state.options.dump_sites, state.sites);
-    spdlog::info("wrote sites to {}", state.options.dump_sites->string());
-  }
-  if (stage == "regions" && state.options.dump_regions) {
-    write_regions_ply(*state.options.dump_regions, state.regions);
-    spdlog::info("wrote regions to {}", state.options.dump_regions->string());
-  }
+  // Dumps are staged as soon as what they show is final for this run, and
+  // put in place with the run's other outputs at the end.
+  if (sites_final && state.options.dump_sites)
+    state.outputs.stage(kDumpSitesRole, stage_sites_ply(state.outputs.target(kDumpSitesRole), state.sites));
+  if (stage == "regions" && state.options.dump_regions)
+    state.outputs.stage(kDumpRegionsRole, stage_regions_ply(state.outputs.target(kDumpRegionsRole), state.regions));
 }
 
 namespace {
@@ -213,15 +212,16 @@ void load_stage(RunState& state) {
     state.input.mesh = make_builtin_shape(config.mesh.builtin, config.mesh.params);
   } else {
     state.input = read_mesh(config.mesh.path);
-    if (state.input.removed_degenerate_faces > 0)
-      spdlog::warn("{}: removed {} degenerate faces", config.mesh.path.string(),
-                   state.input.removed_degenerate_faces);
   }
+  const InputMeshRepairs repairs =
+      check_input_mesh(state.input, config.repair, config.mesh.is_builtin() ? config.mesh.source : config.mesh.path.string());
   state.input_topology = compute_topology(state.input.mesh);
   spdlog::info("mesh: {} vertices, {} faces, genus {}, {}", state.input_topology.vertices,
                state.input_topology.faces, state.input_topology.genus,
                state.input_topology.closed ? "closed" : "open");
-  state.report.set("input", topology_json(state.input_topology));
+  state.report.set("input", topology_json(state.input_topology)
+                                .set("removed_degenerate_faces", repairs.removed_degenerate_faces)
+                                .set("flipped_inside_out", repairs.flipped));
 
   const double safety = config.proxies.safety_height;
   Proxy lateral = load_role_proxy(config.proxies.lateral, safety, "proxies.lateral");

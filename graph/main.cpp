@@ -8,6 +8,7 @@
 #include "engine/mesh/topology.h"
 #include "engine/proxies/proxy.h"
 #include "engine/render/render.h"
+#include "engine/system/interrupt.h"
 #include "engine/system/memory.h"
 #include "graph/pipeline.h"
 #include "graph/stage_table.h"
@@ -111,6 +112,7 @@ int cmd_run(const RunArgs& args) {
 int cmd_validate(const RunArgs& args) {
   const scales::Config config = scales::load_config(args.config, args.sets);
   scales::validate_inputs(config);
+  scales::throw_if_interrupted("validate");
   std::cout << "ok: " << args.config << " (mesh " << config.mesh.source << ", " << config.lateral_lines.size()
             << " lateral line" << (config.lateral_lines.size() == 1 ? "" : "s") << ", proxies "
             << config.proxies.lateral.source << " / " << config.proxies.other.source << ", gamma "
@@ -121,6 +123,7 @@ int cmd_validate(const RunArgs& args) {
 int cmd_info(const InfoArgs& args) {
   const scales::MeshData data = scales::read_mesh(args.mesh);
   const scales::Topology t = scales::compute_topology(data.mesh);
+  scales::throw_if_interrupted("info");
   int boundary_edges = 0;
   for (const auto e : data.mesh.edges()) boundary_edges += data.mesh.is_boundary(e) ? 1 : 0;
   auto vec = [](const std::array<double, 3>& v, const char* sep) {
@@ -169,6 +172,7 @@ int cmd_proxy(const ProxyArgs& args) {
       attributes.face_uv.push_back(uv);
       attributes.has_uv.push_back(1);
     }
+  scales::throw_if_interrupted("proxy");
   scales::write_mesh(args.output, proxy.mesh, attributes);
   std::cout << "wrote " << args.output << ": proxy " << proxy.name << ", " << proxy.mesh.n_vertices()
             << " vertices, " << proxy.mesh.n_faces() << " faces\n";
@@ -226,6 +230,7 @@ int cmd_render(RenderArgs& args) {
   }
   const scales::MeshData data = scales::read_mesh(args.mesh);
   const scales::Image image = scales::render_mesh(data, o, args.mesh);
+  scales::throw_if_interrupted("render");
   scales::write_png(args.output, image);
   std::cout << "wrote " << args.output << ": " << image.width << "x" << image.height << ", "
             << data.mesh.n_faces() << " triangles\n";
@@ -343,6 +348,15 @@ int main(int argc, char** argv) {
   }
 
   setup_logging(verbose, quiet);
+  // Every command stops on SIGINT / SIGTERM with 75; whatever fails while a
+  // signal is pending (a read cut short, a stage that polled it) is the
+  // interruption, not a bad input.
+  scales::install_interrupt_handlers();
+  auto interrupted_exit = [](const std::string& what) {
+    std::cerr << "error: interrupted by " << scales::interrupt_signal_name() << " (" << what
+              << "); no output written\n";
+    return static_cast<int>(scales::ExitCode::interrupted);
+  };
   try {
     if (run->parsed()) return cmd_run(run_args);
     if (validate->parsed()) return cmd_validate(validate_args);
@@ -350,12 +364,15 @@ int main(int argc, char** argv) {
     if (render->parsed()) return cmd_render(render_args);
     return cmd_proxy(proxy_args);
   } catch (const scales::Error& e) {
+    if (scales::interrupted() && e.code() != scales::ExitCode::interrupted) return interrupted_exit(e.what());
     std::cerr << "error: " << e.what() << "\n";
     return e.exit_code();
   } catch (const std::bad_alloc&) {
+    if (scales::interrupted()) return interrupted_exit("out of memory");
     std::cerr << "internal error: out of memory\n";
     return static_cast<int>(scales::ExitCode::internal);
   } catch (const std::exception& e) {
+    if (scales::interrupted()) return interrupted_exit(e.what());
     std::cerr << "internal error: " << e.what() << "\n";
     return static_cast<int>(scales::ExitCode::internal);
   }

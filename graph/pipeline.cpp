@@ -7,11 +7,12 @@
 
 #include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
+#include "engine/io/output_files.h"
 #include "engine/mesh/subdivision.h"
 #include "engine/mesh/validation.h"
 #include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
-#include "graph/interrupt.h"
+#include "engine/system/interrupt.h"
 #include "graph/report.h"
 #include "graph/resolve_intersections.h"
 #include "graph/stage_table.h"
@@ -68,23 +69,23 @@ long peak_memory_kb() {
 //! the write, each a method that adds its figures to the report.
 class PostStages {
 public:
-  PostStages(RunState& state, MeshAssembler& assembler, const RegionPhaseFigures& figures, Json& report,
-             const std::function<void(const char*, const std::string&)>& finish_report)
-      : state_(state), config_(state.config), assembler_(assembler), figures_(figures), report_(report),
-        finish_report_(finish_report) {}
+  PostStages(RunState& state, MeshAssembler& assembler, const RegionPhaseFigures& figures, Json& report)
+      : state_(state), config_(state.config), assembler_(assembler), figures_(figures), report_(report) {}
 
+  //! Leaves the output staged in state.outputs; the run commits it.
   void run() {
     resolve();
     AssembledMesh out = assemble();  // built in place: a TriMesh has no move, assigning it copies
     validate_and_stage(out);
     if (config_.output.subdivision_levels > 0) subdivide(out);
-    commit(out);
+    finish_output(out);
   }
 
 private:
   //! Intersections between scales: detected per scale and resolved by
   //! lowering, before the assembly.
   void resolve() {
+    state_.current_stage = "intersections";
     throw_if_interrupted("intersections");
     resolved_ = resolve_intersections(state_, assembler_);
     state_.timings.set("intersections", resolved_.seconds);
@@ -94,6 +95,8 @@ private:
   //! The welded mesh, the bare regions and the failure budget: every bare
   //! region counts, whatever the stage that left it bare.
   AssembledMesh assemble() {
+    state_.current_stage = "assembly";
+    throw_if_interrupted("assembly");
     const auto start = Clock::now();
     AssembledMesh out = assembler_.assemble();
     const std::vector<RegionFailure> failures = assembler_.failures();
@@ -109,10 +112,7 @@ private:
     report_.set("scales", scales_json(out, resolved_, figures_, bare, failures));
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures_.seconds);
     const std::string budget = failure_budget_error(bare, config_.max_failed_fraction, state_.options.strict);
-    if (!budget.empty()) {
-      finish_report_("failed", budget);
-      throw InternalError(budget);
-    }
+    if (!budget.empty()) throw InternalError(budget);
     return out;
   }
 
@@ -121,6 +121,7 @@ private:
   //! only read it), and put in place only once the validation lets it; their
   //! wall times are reported each, and overlap.
   void validate_and_stage(const AssembledMesh& out) {
+    state_.current_stage = "validation";
     throw_if_interrupted("validation");
     using SelfIntersections = ValidationSpec::SelfIntersections;
     const SelfIntersections self_check = config_.validation.self_intersections;
@@ -147,7 +148,7 @@ private:
                                   .set("angles", angles_json(angle_figures(out.mesh)))
                                   .set("defects", std::move(defect_list)));
     state_.progress.update(kValidationDone);
-    if (state_.options.strict && !defects.empty())  // the staged output is removed with `staged_`
+    if (state_.options.strict && !defects.empty())  // the staged output is removed with the run's outputs
       throw InternalError("--strict: the output has defects: " + defects.front());
   }
 
@@ -157,6 +158,7 @@ private:
   //! checked again with CGAL's whole-mesh test (unless validation is off) and
   //! its pairs are reported beside those before subdivision.
   void subdivide(AssembledMesh& out) {
+    state_.current_stage = "subdivision";
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
     loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
@@ -184,25 +186,22 @@ private:
     if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
   }
 
-  //! Writes the output to its temporary (unless validation already did) and
-  //! puts it in place.
-  void commit(const AssembledMesh& out) {
+  //! Writes the output to its temporary, unless validation already did.
+  void finish_output(const AssembledMesh& out) {
+    state_.current_stage = "writing";
     throw_if_interrupted("writing");
     if (!staged_) stage_output(out);
-    const auto start = Clock::now();
-    staged_->commit();
-    state_.timings.set("write", write_seconds_ + seconds_since(start));
+    state_.timings.set("write", write_seconds_);
     report_.set("output", Json::object()
                               .set("path", config_.output.path.string())
                               .set("vertices", out.mesh.n_vertices())
                               .set("faces", out.mesh.n_faces()));
-    spdlog::info("wrote {} ({} vertices, {} faces)", config_.output.path.string(), out.mesh.n_vertices(),
-                 out.mesh.n_faces());
   }
 
   void stage_output(const AssembledMesh& out) {
     const auto start = Clock::now();
-    staged_.emplace(stage_mesh(config_.output.path, out.mesh, out.attributes));
+    state_.outputs.stage(kOutputRole, stage_mesh(state_.outputs.target(kOutputRole), out.mesh, out.attributes));
+    staged_ = true;
     write_seconds_ += seconds_since(start);
   }
 
@@ -211,9 +210,8 @@ private:
   MeshAssembler& assembler_;
   const RegionPhaseFigures& figures_;
   Json& report_;
-  const std::function<void(const char*, const std::string&)>& finish_report_;
   ResolveOutcome resolved_;
-  std::optional<StagedFile> staged_;
+  bool staged_ = false;
   double write_seconds_ = 0;
 };
 
@@ -226,37 +224,63 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   if (options.output) config.output.path = *options.output;
   if (options.threads) config.threads = *options.threads;
   if (config.threads < 0) throw UsageError("--threads: must be >= 0 (0 = all cores)");
-  if (!options.stop_after.empty() && !is_barrier_stage(options.stop_after)) {
-    std::string stages;
-    for (const BarrierStage& stage : kBarrierStages) stages += std::string(stages.empty() ? "" : ", ") + stage.name;
-    throw UsageError("--stop-after: '" + options.stop_after + "' is not a stage (" + stages + ")");
-  }
-  check_output_path(config);
+  check_run_options(options);
+  OutputFiles outputs = plan_outputs(config, options);
+  if (const int stale = outputs.remove_stale_temporaries(); stale > 0)
+    spdlog::info("removed {} stale temporar{} of killed runs", stale, stale == 1 ? "y" : "ies");
 
   const int threads = config.threads > 0 ? config.threads : tbb::info::default_concurrency();
   tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   spdlog::info("scales {}: {} with {} threads", SCALES_VERSION, config.file.string(), threads);
 
   RunState state(config, options, hooks);
-  std::unique_ptr<MeshAssembler> assembler;
-  const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
-
+  state.outputs = std::move(outputs);
   Json report = report_header(config, threads);
-  for (auto& [key, value] : std::get<Json::Object>(state.report.raw())) report.set(key, value);
-
-  // The report is written at the end of a run, and also when the run fails
-  // because too many regions failed (so the farm can see which and why).
-  const std::function<void(const char*, const std::string&)> finish_report = [&](const char* status,
-                                                                                 const std::string& error) {
+  // The report of a run, also of one that fails (status, stage, reason), so
+  // that the farm can see where and why. It is staged like every output;
+  // a failed run commits it alone.
+  auto stage_report = [&](const char* status, const std::string& error, int exit_code) {
+    if (!options.report) return;
+    for (auto& [key, value] : std::get<Json::Object>(state.report.raw())) report.set(key, value);
     state.timings.set("total", seconds_since(run_start));
     report.set("status", status);
-    if (!error.empty()) report.set("error", error);
+    if (!error.empty())
+      report.set("error", Json::object()
+                              .set("stage", state.current_stage)
+                              .set("reason", error)
+                              .set("exit_code", exit_code));
     report.set("stage_seconds", state.timings);
     report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
-    if (options.report) write_file_atomically(*options.report, report.dump());
+    state.outputs.stage(kReportRole, stage_bytes(state.outputs.target(kReportRole), report.dump()));
   };
-  if (assembler) PostStages(state, *assembler, figures, report, finish_report).run();
-  finish_report("ok", "");
+  auto fail = [&](const char* status, const std::string& error, int exit_code) {
+    try {
+      stage_report(status, error, exit_code);
+      if (options.report) state.outputs.commit(kReportRole);
+    } catch (const std::exception& e) {
+      spdlog::warn("the report of the failed run was not written: {}", e.what());
+    }
+  };
+  try {
+    std::unique_ptr<MeshAssembler> assembler;
+    const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
+    if (assembler) PostStages(state, *assembler, figures, report).run();
+    state.current_stage = "writing";
+    throw_if_interrupted("writing");
+    stage_report("ok", "", 0);
+    for (const auto& path : state.outputs.commit_all())  // everything in place together, or nothing
+      spdlog::info("wrote {}", path.string());
+  } catch (const Error& e) {
+    const bool signal = e.code() == ExitCode::interrupted || interrupted();
+    fail(signal ? "interrupted" : "failed", e.what(), signal ? static_cast<int>(ExitCode::interrupted) : e.exit_code());
+    throw;
+  } catch (const std::bad_alloc&) {
+    fail("failed", "out of memory", static_cast<int>(ExitCode::internal));
+    throw;
+  } catch (const std::exception& e) {
+    fail("failed", e.what(), static_cast<int>(ExitCode::internal));
+    throw;
+  }
   state.progress.finish();  // 100% only once the run has completed
 }
 

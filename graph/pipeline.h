@@ -3,6 +3,7 @@
 //! (section 4), assembly, validation, write. `scales run` calls this.
 
 #include "engine/config/config.h"
+#include "engine/io/output_files.h"
 
 #include <filesystem>
 #include <functional>
@@ -37,9 +38,23 @@ struct PipelineHooks {
   std::function<void(int, const char*)> before_region_stage;
 };
 
-//! Checks that the output can be written and is none of the inputs (cheap;
-//! run before any heavy work). \throw CannotWrite, ConfigError.
+//! The roles of the run's outputs in OutputFiles (engine/io/output_files.h).
+inline constexpr const char* kOutputRole = "output.path";
+inline constexpr const char* kReportRole = "--report";
+inline constexpr const char* kDumpSitesRole = "--dump-sites";
+inline constexpr const char* kDumpRegionsRole = "--dump-regions";
+
+//! Every file the run will write, checked against its inputs and each other
+//! (cheap; run before any heavy work). \throw CannotWrite, ConfigError.
+OutputFiles plan_outputs(const Config& config, const RunOptions& options);
+
+//! The output check `scales validate` makes: plan_outputs without options.
 void check_output_path(const Config& config);
+
+//! The command-line options that contradict each other or the stages
+//! (--stop-after names no stage; a dump of what a stopped run never makes).
+//! \throw UsageError.
+void check_run_options(const RunOptions& options);
 
 //! Runs the whole pipeline. \throw Error with the documented exit code.
 void run_pipeline(const Config& config, const RunOptions& options, const PipelineHooks& hooks = {});

@@ -4,6 +4,7 @@
 #include "graph/resolve_intersections.h"
 
 #include "engine/core/region_error.h"
+#include "engine/system/interrupt.h"
 #include "graph/region_chain.h"
 #include "stages/region/intersections.h"
 
@@ -112,6 +113,7 @@ public:
 
   //! One lowering round: every scale in a pair synthesised again, lower.
   LoweringRound lower_round(int round, double factor) {
+    throw_if_interrupted("intersections");
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
@@ -160,6 +162,7 @@ public:
   //! this does. A scale whose synthesis fails keeps its last scale for the
   //! fallback passes.
   SkirtPinRound pin_round(bool full_height) {
+    throw_if_interrupted("intersections");
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();

@@ -8,6 +8,7 @@
 #include "engine/core/squamation.h"
 #include "engine/core/surface_field.h"
 #include "engine/io/mesh_io.h"
+#include "engine/io/output_files.h"
 #include "engine/mesh/surface_query.h"
 #include "engine/mesh/topology.h"
 #include "graph/json.h"
@@ -34,6 +35,8 @@ struct RunState {
   Json report = Json::object();        //!< per-stage figures, in stage order
   Json timings = Json::object();       //!< per-stage wall seconds
   bool stopped = false;                //!< --stop-after reached: later stages do nothing
+  std::string current_stage = "setup"; //!< for the report of a failed run
+  OutputFiles outputs;                 //!< every file the run writes (plan_outputs), staged until the end
 
   // load
   MeshData input;

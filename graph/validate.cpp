@@ -1,21 +1,24 @@
-// `scales validate` (validate_inputs), and the output check every run makes
-// first (check_output_path). Nothing heavy runs: the output can be written and
-// is not an input, the mesh reads, the growth region selects faces, the
+// `scales validate` (validate_inputs), and the checks every run makes first
+// (plan_outputs, check_run_options). Nothing heavy runs: the outputs can be
+// written and are none of the inputs nor each other, the mesh reads, the growth region selects faces, the
 // lateral-line files read, and both proxies load and pass their checks.
 
 #include "graph/pipeline.h"
+#include "graph/stage_table.h"
 #include "stages/region/prepare_proxy.h"
 
 #include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
+#include "engine/io/output_files.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
 #include "stages/barrier/growth_region.h"
+#include "stages/barrier/input_mesh.h"
 #include "stages/barrier/sizing.h"
 
-#include <unistd.h>
-
+#include <cctype>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <utility>
 #include <vector>
@@ -24,18 +27,6 @@ namespace scales {
 namespace {
 
 namespace fs = std::filesystem;
-
-//! True when `a` and `b` name the same file (through links and `..` too).
-bool same_file(const fs::path& a, const fs::path& b) {
-  std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec)) {
-    const bool same = fs::equivalent(a, b, ec);
-    if (!ec) return same;
-  }
-  std::error_code ea, eb;
-  const fs::path ca = fs::weakly_canonical(a, ea), cb = fs::weakly_canonical(b, eb);
-  return !ea && !eb && ca == cb;
-}
 
 void check_proxy_spec(const ProxySpec& spec, double safety_height, const std::string& key) {
   if (spec.is_builtin()) {
@@ -53,30 +44,62 @@ void check_proxy_spec(const ProxySpec& spec, double safety_height, const std::st
   }
 }
 
+//! Every file a run of `config` reads, named for messages.
+std::vector<NamedInput> run_inputs(const Config& config) {
+  std::vector<NamedInput> inputs;
+  if (!config.file.empty()) inputs.push_back({config.file, "the config file"});
+  if (!config.mesh.is_builtin()) inputs.push_back({config.mesh.path, "the input mesh"});
+  if (!config.growth_region.file.empty()) inputs.push_back({config.growth_region.file, "the growth-region file"});
+  if (config.sizing.kind == SizingSpec::Kind::vertex_attribute && !config.sizing.file.empty())
+    inputs.push_back({config.sizing.file, "the sizing file"});
+  for (const auto& line : config.lateral_lines)
+    if (line.kind == LateralLineSpec::Kind::obj_file) inputs.push_back({line.file, "the lateral-line file"});
+  if (!config.proxies.lateral.is_builtin()) inputs.push_back({config.proxies.lateral.path, "the lateral proxy"});
+  if (!config.proxies.other.is_builtin()) inputs.push_back({config.proxies.other.path, "the other proxy"});
+  return inputs;
+}
+
 }  // namespace
 
-void check_output_path(const Config& config) {
+OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
   const std::string where = config.file.empty() ? "" : config.file.string() + ": ";
-  const fs::path& out = config.output.path;
-  std::error_code ec;
-  if (fs::is_directory(out, ec)) throw CannotWrite(where + "output.path: is a folder: " + out.string());
-  const fs::path folder = out.parent_path().empty() ? fs::path(".") : out.parent_path();
-  if (!fs::is_directory(folder, ec))
-    throw CannotWrite(where + "output.path: the folder " + folder.string() + " does not exist");
-  if (::access(folder.c_str(), W_OK) != 0)
-    throw CannotWrite(where + "output.path: the folder " + folder.string() + " is not writable");
+  std::string extension = config.output.path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".ply" && extension != ".obj" && extension != ".off")
+    throw ConfigError(where + "output.path: " + config.output.path.string() + ": unsupported output format " +
+                      (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
+                      " (supported: .ply, .obj, .off)");
+  OutputFiles outputs(where);
+  outputs.add(kOutputRole, config.output.path);
+  if (options.report) outputs.add(kReportRole, *options.report);
+  if (options.dump_sites) outputs.add(kDumpSitesRole, *options.dump_sites);
+  if (options.dump_regions) outputs.add(kDumpRegionsRole, *options.dump_regions);
+  outputs.check(run_inputs(config));
+  return outputs;
+}
 
-  std::vector<std::pair<fs::path, std::string>> inputs;
-  if (!config.file.empty()) inputs.emplace_back(config.file, "the config file");
-  if (!config.mesh.is_builtin()) inputs.emplace_back(config.mesh.path, "the input mesh");
-  if (!config.growth_region.file.empty()) inputs.emplace_back(config.growth_region.file, "the growth-region file");
-  for (const auto& line : config.lateral_lines)
-    if (line.kind == LateralLineSpec::Kind::obj_file) inputs.emplace_back(line.file, "the lateral-line file");
-  if (!config.proxies.lateral.is_builtin()) inputs.emplace_back(config.proxies.lateral.path, "the lateral proxy");
-  if (!config.proxies.other.is_builtin()) inputs.emplace_back(config.proxies.other.path, "the other proxy");
-  for (const auto& [input, role] : inputs)
-    if (same_file(out, input))
-      throw ConfigError(where + "output.path: would overwrite " + role + " " + input.string());
+void check_output_path(const Config& config) { plan_outputs(config, RunOptions{}); }
+
+void check_run_options(const RunOptions& options) {
+  std::string stages;
+  int stop_index = static_cast<int>(kBarrierStages.size());
+  for (std::size_t i = 0; i < kBarrierStages.size(); ++i) {
+    stages += std::string(stages.empty() ? "" : ", ") + kBarrierStages[i].name;
+    if (options.stop_after == kBarrierStages[i].name) stop_index = static_cast<int>(i);
+  }
+  if (!options.stop_after.empty() && !is_barrier_stage(options.stop_after))
+    throw UsageError("--stop-after: '" + options.stop_after + "' is not a stage (" + stages + ")");
+  auto stage_index = [&](std::string_view name) {
+    for (std::size_t i = 0; i < kBarrierStages.size(); ++i)
+      if (name == kBarrierStages[i].name) return static_cast<int>(i);
+    return -1;
+  };
+  if (options.dump_sites && stop_index < stage_index("sites"))
+    throw UsageError("--dump-sites: a run stopped after '" + options.stop_after + "' has no sites yet (stop after "
+                     "sites or later)");
+  if (options.dump_regions && stop_index < stage_index("regions"))
+    throw UsageError("--dump-regions: a run stopped after '" + options.stop_after + "' has no regions yet (stop "
+                     "after regions, or leave --stop-after out)");
 }
 
 void validate_inputs(const Config& config) {
@@ -87,6 +110,7 @@ void validate_inputs(const Config& config) {
     data.mesh = make_builtin_shape(config.mesh.builtin, config.mesh.params);
   else
     data = read_mesh(config.mesh.path);
+  check_input_mesh(data, config.repair, config.mesh.is_builtin() ? config.mesh.source : config.mesh.path.string());
   // The growth region must select something on this mesh (throws otherwise).
   select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
   // A sizing attribute must be present, of the right length and > 0 (throws otherwise).

@@ -1,5 +1,5 @@
 // `scales run` as a child process: SIGTERM (exit 75, no output, no temporary
-// left), --stop-after (no output mesh), the --dump-sites / --dump-regions
+// left, the report of the interrupted run), --stop-after (no output mesh), the --dump-sites / --dump-regions
 // files, and the ALF_PROGRESS lines on a non-terminal stderr.
 
 #include "engine_fixtures.h"
@@ -71,7 +71,13 @@ TEST(EngineCli, SigtermDuringTheBarriersExits75WithoutOutput) {
   const std::string text = test::read_bytes(err);
   EXPECT_NE(text.find("interrupted by SIGTERM"), std::string::npos) << text;
   expect_no_output_left(dir, output);
-  EXPECT_FALSE(fs::exists(report));
+  // The report says why, unless the watchdog ended the run inside a library
+  // call (engine/system/interrupt.h).
+  if (fs::exists(report)) {
+    const auto r = test::parse_json(test::read_bytes(report));
+    EXPECT_EQ(r["status"].string(), "interrupted");
+    EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
+  }
 }
 
 TEST(EngineCli, SigtermDuringTheRegionPhaseExits75WithoutOutput) {
@@ -90,7 +96,13 @@ TEST(EngineCli, SigtermDuringTheRegionPhaseExits75WithoutOutput) {
   EXPECT_NE(text.find("interrupted by SIGTERM"), std::string::npos) << text.substr(text.size() > 2000 ? text.size() - 2000 : 0);
   EXPECT_TRUE(progress_percentages(text).back() < 100);
   expect_no_output_left(dir, output);
-  EXPECT_FALSE(fs::exists(report));
+  // The region phase polls the signal per region step: the run unwinds by
+  // itself and commits its report alone.
+  const auto r = test::parse_json(test::read_bytes(report));
+  EXPECT_EQ(r["status"].string(), "interrupted");
+  EXPECT_EQ(r["error"]["stage"].string(), "region phase");
+  EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
+  EXPECT_TRUE(r["error"]["reason"].string().find("SIGTERM") != std::string::npos);
 }
 
 // ------------------------------------------------------------ --stop-after and dumps

@@ -8,9 +8,11 @@
 
 #include "engine/config/expression.h"
 #include "engine/core/errors.h"
+#include "engine/io/input_files.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -30,6 +32,12 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::string_view kBuiltinPrefix = "builtin:";
+
+// Size limits of a config (configs/README.md, "Limits"): far above any real
+// config, low enough that no input makes the loader recurse or allocate much.
+constexpr std::size_t kMaxConfigBytes = 16u << 20;
+constexpr int kMaxConfigNesting = 32;
+constexpr std::size_t kMaxConfigListLength = 100000;
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -82,6 +90,13 @@ std::string suggestion(const std::string& word, const std::vector<std::string>& 
   return " (valid: " + join(valid) + ")";
 }
 
+//! `text` as a message quotes it: long values cut to their start.
+std::string shortened(const std::string& text) {
+  constexpr std::size_t kShown = 120;
+  if (text.size() <= kShown) return text;
+  return text.substr(0, kShown) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 std::string key_path(const std::string& parent, const std::string& key) {
   return parent.empty() ? key : parent + "." + key;
 }
@@ -129,8 +144,12 @@ public:
   Parser(std::string display, fs::path base_dir) : display_(std::move(display)), base_dir_(std::move(base_dir)) {}
 
   Config parse(const std::string& text, const std::vector<std::string>& overrides) {
+    if (text.size() > kMaxConfigBytes)
+      throw ConfigError(display_ + ": the config has " + std::to_string(text.size()) + " bytes, more than the " +
+                        std::to_string(kMaxConfigBytes) + " a config may have");
     YAML::Node root = load_document(text);
     for (const auto& text_override : overrides) apply_override(root, text_override);
+    check_shape(root);
     Config config;
     parse_root(root, config);
     return config;
@@ -176,6 +195,9 @@ private:
     YAML::Node root;
     try {
       root = YAML::Load(text);
+    } catch (const YAML::DeepRecursion& e) {
+      throw ConfigError(display_ + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                        ": nested more than " + std::to_string(kMaxConfigNesting) + " levels deep");
     } catch (const YAML::ParserException& e) {
       throw ConfigError(display_ + ":" + std::to_string(e.mark.line + 1) + ":" +
                         std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
@@ -187,9 +209,40 @@ private:
     return root;
   }
 
+  //! Bounds the tree before anything walks it: nesting depth and list
+  //! lengths (yaml-cpp itself stops at 2,000 levels, which is far past any
+  //! meaningful config). Iterative, so no input can make it recurse deeply.
+  void check_shape(const YAML::Node& root) const {
+    struct Item {
+      YAML::Node node;
+      std::string path;
+      int depth;
+    };
+    std::vector<Item> stack{{root, "", 0}};
+    while (!stack.empty()) {
+      Item item = std::move(stack.back());
+      stack.pop_back();
+      if (item.depth > kMaxConfigNesting)
+        fail(item.node, item.path, "nested more than " + std::to_string(kMaxConfigNesting) + " levels deep");
+      if (item.node.IsSequence()) {
+        if (item.node.size() > kMaxConfigListLength)
+          fail(item.node, item.path, "a list of " + std::to_string(item.node.size()) + " entries, more than the " +
+                                         std::to_string(kMaxConfigListLength) + " allowed");
+        for (std::size_t i = 0; i < item.node.size(); ++i)
+          stack.push_back({item.node[i], index_path(item.path, i), item.depth + 1});
+      } else if (item.node.IsMap()) {
+        for (auto it = item.node.begin(); it != item.node.end(); ++it) {
+          const YAML::Node key = it->first;
+          const std::string name = key.IsScalar() ? key.Scalar() : "?";
+          stack.push_back({it->second, key_path(item.path, name), item.depth + 1});
+        }
+      }
+    }
+  }
+
   //! Applies `key.sub=value` to the tree, creating the maps on the way.
   void apply_override(YAML::Node& root, const std::string& text) {
-    const std::string label = "--set " + text;
+    const std::string label = "--set " + shortened(text);
     const auto eq = text.find('=');
     if (eq == std::string::npos || eq == 0) throw ConfigError(label + ": expected key.sub=value");
     const std::string key = text.substr(0, eq);
@@ -201,9 +254,16 @@ private:
       if (dot == std::string::npos) break;
       start = dot + 1;
     }
+    const std::string value_text = text.substr(eq + 1);
+    if (std::all_of(value_text.begin(), value_text.end(), [](unsigned char c) { return std::isspace(c); }))
+      throw ConfigError(label + ": no value after '=' (leave the --set out to keep the config's value or "
+                                "the default)");
     const YAML::Node value = [&] {
       try {
         return YAML::Load(text.substr(eq + 1));
+      } catch (const YAML::DeepRecursion&) {
+        throw ConfigError(label + ": the value is nested more than " + std::to_string(kMaxConfigNesting) +
+                          " levels deep");
       } catch (const YAML::Exception& e) {
         throw ConfigError(label + ": cannot parse the value as YAML: " + e.msg);
       }
@@ -378,8 +438,8 @@ private:
 
   void parse_root(const YAML::Node& root, Config& config) const {
     check_keys(root, "", {"mesh", "mesh_params", "growth_region", "lateral_line", "lateral_lines", "scales",
-                          "proxies", "field", "cvt", "output", "resolve", "validation", "max_failed_fraction", "threads",
-                          "seed"});
+                          "proxies", "field", "cvt", "output", "resolve", "validation", "repair", "max_failed_fraction",
+                          "threads", "seed"});
     parse_mesh(root, config.mesh);
     if (const auto node = find(root, "growth_region")) parse_growth_region(*node, config.mesh, config.growth_region);
     parse_lateral_lines(root, config.lateral_lines);
@@ -429,6 +489,23 @@ private:
           fail(*mode, "validation.self_intersections", "unknown mode '" + name + "'" + suggestion(name, names));
         config.validation.self_intersections = static_cast<Mode>(it - names.begin());
       }
+    }
+    if (const auto node = find(root, "repair")) {
+      expect_map(*node, "repair");
+      check_keys(*node, "repair", {"degenerate_faces", "inside_out"});
+      auto choose = [&](const char* key, const std::vector<std::string>& names) -> int {
+        const auto value = find(*node, key);
+        if (!value) return -1;
+        const std::string path = std::string("repair.") + key;
+        const std::string name = string(*value, path);
+        const auto it = std::find(names.begin(), names.end(), name);
+        if (it == names.end()) fail(*value, path, "unknown choice '" + name + "'" + suggestion(name, names));
+        return static_cast<int>(it - names.begin());
+      };
+      if (const int c = choose("degenerate_faces", {"error", "remove"}); c >= 0)
+        config.repair.degenerate_faces = static_cast<RepairSpec::DegenerateFaces>(c);
+      if (const int c = choose("inside_out", {"flip", "error"}); c >= 0)
+        config.repair.inside_out = static_cast<RepairSpec::InsideOut>(c);
     }
     if (const auto node = find(root, "output")) parse_output(*node, config.output);
     else config.output.path = resolve(config.output.path.string());
@@ -526,7 +603,7 @@ private:
         try {
           Expression compiled(sizing.expression);
         } catch (const ExpressionError& e) {
-          fail(text, path + ".expression", std::string(e.what()) + " in '" + sizing.expression + "'");
+          fail(text, path + ".expression", std::string(e.what()) + " in '" + shortened(sizing.expression) + "'");
         }
         break;
       }
@@ -846,13 +923,18 @@ Config load_config(const std::filesystem::path& file, const std::vector<std::str
   const auto status = std::filesystem::status(file, ec);
   if (!std::filesystem::exists(status)) throw MissingFile("config file not found: " + file.string());
   if (std::filesystem::is_directory(status)) throw MissingFile("config is a folder, not a file: " + file.string());
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw MissingFile("cannot open config file " + file.string());
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw MissingFile("cannot read config file " + file.string());
+  if (!std::filesystem::is_regular_file(status)) {
+    // Checked before the open: a FIFO would block it.
+    throw MissingFile("config " + file.string() + " is not a regular file (a FIFO or a device)");
+  }
+  std::string text;
+  try {
+    text = read_input_file(file);
+  } catch (const MissingFile& e) {
+    throw MissingFile("cannot read config file " + std::string(e.what()));
+  }
   const auto base = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
-  Config config = parse_config(text.str(), base, overrides, file.string());
+  Config config = parse_config(text, base, overrides, file.string());
   config.file = file;
   return config;
 }

@@ -129,6 +129,19 @@ struct ValidationSpec {
   SelfIntersections self_intersections = SelfIntersections::neighbours;
 };
 
+//! What the load does with an input mesh it cannot use as it is (`repair`).
+struct RepairSpec {
+  //! error: a degenerate face (zero area, a repeated vertex) is an error
+  //! naming it (exit 65); remove: it is removed with a warning (which opens
+  //! a hole where it sat inside a closed surface).
+  enum class DegenerateFaces { error, remove };
+  //! A closed mesh whose normals point inwards (negative signed volume):
+  //! flip: every face is turned around, with a warning; error: exit 65.
+  enum class InsideOut { flip, error };
+  DegenerateFaces degenerate_faces = DegenerateFaces::error;
+  InsideOut inside_out = InsideOut::flip;
+};
+
 struct Config {
   std::filesystem::path file;         //!< the config file itself (empty when built in code)
   MeshSpec mesh;
@@ -143,6 +156,7 @@ struct Config {
   OutputSpec output;
   ResolveSpec resolve;
   ValidationSpec validation;
+  RepairSpec repair;
   double max_failed_fraction = 0.05;  //!< the run fails when more regions fail than this
   int threads = 0;                    //!< 0 = all cores
   std::uint64_t seed = 1;

@@ -20,6 +20,10 @@ public:
   explicit Parser(const std::string& text) : s_(text) {}
 
   std::vector<Op> parse(bool& uses_t) {
+    if (s_.size() > kMaxExpressionLength)
+      fail("the expression has " + std::to_string(s_.size()) + " characters, more than the " +
+               std::to_string(kMaxExpressionLength) + " allowed",
+           kMaxExpressionLength);
     skip();
     if (i_ >= s_.size()) fail("empty expression");
     expr();
@@ -55,7 +59,25 @@ private:
     out_.push_back(op);
   }
 
+  //! Counts one level of nesting while it lives. Every cycle of the
+  //! recursion passes through one: an expr() (parentheses, arguments), a
+  //! sign, or an exponent.
+  class Nesting {
+  public:
+    explicit Nesting(Parser& p) : p_(p) {
+      if (++p_.depth_ > kMaxExpressionNesting)
+        p_.fail("nested more than " + std::to_string(kMaxExpressionNesting) + " levels deep");
+    }
+    ~Nesting() { --p_.depth_; }
+    Nesting(const Nesting&) = delete;
+    Nesting& operator=(const Nesting&) = delete;
+
+  private:
+    Parser& p_;
+  };
+
   void expr() {
+    const Nesting nesting(*this);
     term();
     for (;;) {
       if (eat('+')) { term(); emit(Op::add); }
@@ -73,9 +95,11 @@ private:
   }
   void unary() {
     if (eat('-')) {
+      const Nesting nesting(*this);
       unary();
       emit(Op::neg);
     } else if (eat('+')) {
+      const Nesting nesting(*this);
       unary();
     } else {
       power();
@@ -84,6 +108,7 @@ private:
   void power() {
     primary();
     if (eat('^')) {
+      const Nesting nesting(*this);
       unary();
       emit(Op::pow);
     }
@@ -160,6 +185,7 @@ private:
   const std::string& s_;
   std::size_t i_ = 0;
   bool uses_t_ = false;
+  int depth_ = 0;
   std::vector<Op> out_;
 };
 

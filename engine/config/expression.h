@@ -14,12 +14,18 @@
 //! parameter in [0, 1]), the constant pi; functions abs sqrt exp log sin cos
 //! (one argument), min max (two or more), clamp(v, lo, hi).
 //! Compiled once to a postfix program; evaluation is const and thread-safe.
+//! Limits (an ExpressionError beyond them, never a deep recursion): at most
+//! kMaxExpressionLength characters and kMaxExpressionNesting levels of
+//! parentheses, function calls, signs and powers inside one another.
 
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace scales {
+
+inline constexpr std::size_t kMaxExpressionLength = 4096;
+inline constexpr int kMaxExpressionNesting = 64;
 
 //! A syntax error: `position` is the 1-based character where it was found.
 class ExpressionError : public std::runtime_error {

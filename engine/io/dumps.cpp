@@ -1,15 +1,12 @@
 #include "engine/io/dumps.h"
 
 #include "engine/core/errors.h"
-
-#include <unistd.h>
+#include "engine/io/mesh_io.h"
 
 #include <bit>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <string>
-#include <system_error>
 
 namespace scales {
 
@@ -25,32 +22,9 @@ void put(std::string& buf, T v) {
   buf.append(bytes, sizeof(T));
 }
 
-void write_atomic(const std::filesystem::path& file, const std::string& data) {
-  std::filesystem::path tmp = file;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw CannotWrite("cannot write " + file.string() + ": cannot create " + tmp.string());
-    out.write(data.data(), static_cast<std::streamsize>(data.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw CannotWrite("cannot write " + file.string() + ": writing failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::error_code ignore;
-    std::filesystem::remove(tmp, ignore);
-    throw CannotWrite("cannot write " + file.string() + ": " + ec.message());
-  }
-}
-
 }  // namespace
 
-void write_sites_ply(const std::filesystem::path& file, const std::vector<Site>& sites) {
+StagedFile stage_sites_ply(const std::filesystem::path& file, const std::vector<Site>& sites) {
   std::string buf =
       "ply\nformat binary_little_endian 1.0\ncomment scale-sites with their frames\n"
       "element vertex " + std::to_string(sites.size()) + "\n"
@@ -65,10 +39,10 @@ void write_sites_ply(const std::filesystem::path& file, const std::vector<Site>&
       for (int i = 0; i < 3; ++i) put(buf, static_cast<float>((*v)[i]));
     put(buf, static_cast<std::uint8_t>(s.lateral ? 1 : 0));
   }
-  write_atomic(file, buf);
+  return stage_bytes(file, buf);
 }
 
-void write_regions_ply(const std::filesystem::path& file, const Regions& regions) {
+StagedFile stage_regions_ply(const std::filesystem::path& file, const Regions& regions) {
   const TriMesh& m = regions.surface;
   if (regions.face_region.size() != m.n_faces())
     throw InternalError("write_regions_ply: " + std::to_string(regions.face_region.size()) +
@@ -87,7 +61,15 @@ void write_regions_ply(const std::filesystem::path& file, const Regions& regions
     for (auto v : m.fv_range(f)) put(buf, static_cast<std::int32_t>(v.idx()));
     put(buf, static_cast<std::int32_t>(regions.face_region[f.idx()]));
   }
-  write_atomic(file, buf);
+  return stage_bytes(file, buf);
+}
+
+void write_sites_ply(const std::filesystem::path& file, const std::vector<Site>& sites) {
+  stage_sites_ply(file, sites).commit();
+}
+
+void write_regions_ply(const std::filesystem::path& file, const Regions& regions) {
+  stage_regions_ply(file, regions).commit();
 }
 
 }  // namespace scales

@@ -4,6 +4,7 @@
 //! same folder, then a rename), like write_mesh.
 
 #include "engine/core/squamation.h"
+#include "engine/io/mesh_io.h"
 
 #include <filesystem>
 #include <vector>
@@ -18,5 +19,9 @@ void write_sites_ply(const std::filesystem::path& file, const std::vector<Site>&
 //! The refined surface with per-face `int region_id` (-1 outside the growth region).
 //! \throw CannotWrite naming the file when it cannot be written.
 void write_regions_ply(const std::filesystem::path& file, const Regions& regions);
+
+//! The dumps staged, not yet in place (the run commits them with its output).
+StagedFile stage_sites_ply(const std::filesystem::path& file, const std::vector<Site>& sites);
+StagedFile stage_regions_ply(const std::filesystem::path& file, const Regions& regions);
 
 }  // namespace scales

@@ -34,6 +34,9 @@ struct MeshData {
   //! Faces removed as degenerate while reading: triangles of zero area or with
   //! a repeated vertex, and polygons with fewer than three distinct corners.
   int removed_degenerate_faces = 0;
+  //! The first few of them, as "face 3 (line 12); face 9 (line 18); and 2
+  //! more" (file numbering), for the message that refuses them.
+  std::string degenerate_faces_where;
 };
 
 //! Reads a mesh. \throw MissingFile when it cannot be opened.
@@ -79,7 +82,8 @@ private:
 };
 
 //! Writes a mesh, format by extension (.ply binary, .obj, .off; no or another
-//! extension: CannotWrite). Atomic: writes `file.tmp-<pid>` beside it, then renames.
+//! extension: CannotWrite). Atomic: writes a temporary beside it (engine/io/output_files.h),
+//! then renames.
 //! \throw CannotWrite naming the file when it cannot be written.
 void write_mesh(const std::filesystem::path& file, const TriMesh& mesh,
                 const FaceAttributes& attributes = {});
@@ -93,5 +97,8 @@ StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh,
 //! Writes `bytes` to `file` atomically, like write_mesh (reports, dumps).
 //! \throw CannotWrite naming the file.
 void write_file_atomically(const std::filesystem::path& file, const std::string& bytes);
+
+//! write_file_atomically without the rename. \throw CannotWrite naming the file.
+StagedFile stage_bytes(const std::filesystem::path& file, const std::string& bytes);
 
 }  // namespace scales

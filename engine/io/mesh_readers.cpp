@@ -7,8 +7,10 @@
 // the place (line for text, element and row for binary), never a crash.
 
 #include "engine/core/errors.h"
+#include "engine/io/input_files.h"
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/polygon_soup.h"
+#include "engine/system/interrupt.h"
 #include "engine/system/memory.h"
 
 #include <algorithm>
@@ -100,7 +102,7 @@ public:
     line = text_.substr(pos_, stop - pos_);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     pos_ = end == std::string_view::npos ? text_.size() : end + 1;
-    ++number_;
+    if ((++number_ & 0xffff) == 0) throw_if_interrupted("reading a mesh");
     return true;
   }
   std::size_t number() const { return number_; }
@@ -818,27 +820,7 @@ PolygonSoup parse_stl(const std::string& name, std::string_view bytes) {
 std::string read_file(const fs::path& file) {
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw MissingFile(file.string() + ": cannot open the file: it is a folder");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    const int error = errno;
-    throw MissingFile(file.string() + ": cannot open the file: " +
-                      (error != 0 ? std::string(std::strerror(error)) : std::string("unknown reason")));
-  }
-  // One read of the size the file has (in huge pages where the kernel allows),
-  // then whatever a growing file has added since.
-  std::string bytes;
-  const std::uintmax_t size = fs::is_regular_file(file, ec) ? fs::file_size(file, ec) : 0;
-  if (!ec && size > 0 && size < std::uintmax_t(1) << 40) {
-    bytes.reserve(static_cast<std::size_t>(size));
-    advise_huge_pages(bytes.data(), bytes.capacity());
-    bytes.resize(static_cast<std::size_t>(size));
-    in.read(bytes.data(), static_cast<std::streamsize>(size));
-    bytes.resize(static_cast<std::size_t>(in.gcount()));
-    if (in.bad()) throw MissingFile(file.string() + ": cannot read the file");
-  }
-  if (in) bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  if (in.bad()) throw MissingFile(file.string() + ": cannot read the file");
-  return bytes;
+  return read_input_file(file);
 }
 
 bool blank(std::string_view bytes) {

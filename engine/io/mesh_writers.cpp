@@ -6,8 +6,11 @@
 // OFF (text, for small meshes and tools) are built whole, then written.
 // Output is deterministic: the same mesh gives the same bytes.
 
-#include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
+
+#include "engine/core/errors.h"
+#include "engine/io/output_files.h"
+#include "engine/system/interrupt.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -241,19 +244,19 @@ std::string off_bytes(const TriMesh& mesh) {
   return out;
 }
 
-//! Writes what `produce` hands its sink to `target.tmp-<pid>` and syncs it.
+//! Writes what `produce` hands its sink to a new temporary beside `target`
+//! (create_temporary) and syncs it.
 //! Whatever `produce` throws removes the temporary and propagates.
 StagedFile stage_file(const fs::path& target, const std::function<void(const ByteSink&)>& produce) {
   const std::string name = target.string();
-  fs::path temporary = target;
-  temporary += ".tmp-" + std::to_string(::getpid());
+  const Temporary created = create_temporary(target);  // O_EXCL | O_NOFOLLOW (output_files.h)
+  const int fd = created.fd;
+  const fs::path& temporary = created.path;
   auto fail = [&](const std::string& why, bool remove_temporary) {
     if (remove_temporary) ::unlink(temporary.c_str());
+    keep_on_interrupt(temporary.string());
     throw CannotWrite(name + ": cannot write the file: " + why);
   };
-
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (fd < 0) fail("cannot create " + temporary.string() + ": " + std::strerror(errno), false);
   [[maybe_unused]] std::size_t file_size = 0;  // bytes handed to the file so far
   const ByteSink sink = [&](const char* data, std::size_t size) {
     std::size_t written = 0;
@@ -277,6 +280,7 @@ StagedFile stage_file(const fs::path& target, const std::function<void(const Byt
   } catch (...) {  // the sink's CannotWrite, or whatever producing threw
     ::close(fd);
     ::unlink(temporary.c_str());
+    keep_on_interrupt(temporary.string());
     throw;
   }
   if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {  // EINVAL: a target that cannot sync
@@ -288,11 +292,11 @@ StagedFile stage_file(const fs::path& target, const std::function<void(const Byt
   return StagedFile(target, temporary);
 }
 
+}  // namespace
+
 StagedFile stage_bytes(const fs::path& target, const std::string& bytes) {
   return stage_file(target, [&](const ByteSink& sink) { sink(bytes.data(), bytes.size()); });
 }
-
-}  // namespace
 
 StagedFile::StagedFile(fs::path target, fs::path temporary)
     : target_(std::move(target)), temporary_(std::move(temporary)) {}
@@ -312,7 +316,13 @@ StagedFile& StagedFile::operator=(StagedFile&& other) noexcept {
 StagedFile::~StagedFile() { discard(); }
 
 void StagedFile::discard() noexcept {
-  if (!temporary_.empty()) ::unlink(temporary_.c_str());
+  if (!temporary_.empty()) {
+    ::unlink(temporary_.c_str());
+    try {
+      keep_on_interrupt(temporary_.string());
+    } catch (...) {  // out of memory: the watchdog then unlinks a name that is gone
+    }
+  }
   temporary_.clear();
 }
 
@@ -325,6 +335,7 @@ void StagedFile::commit() {
     discard();
     throw CannotWrite(target_.string() + ": cannot write the file: " + why);
   }
+  keep_on_interrupt(temporary_.string());
   temporary_.clear();
 }
 
@@ -339,8 +350,15 @@ StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, co
                         " values for " + std::to_string(mesh.n_faces()) + " faces");
   if (attributes.face_uv.size() != attributes.has_uv.size())
     throw CannotWrite(name + ": cannot write the file: face_uv and has_uv differ in size");
+  // A mesh's bytes go out in chunks: a signal stops the write between two
+  // (the temporary is then removed).
   if (extension == ".ply")
-    return stage_file(file, [&](const ByteSink& sink) { write_ply(mesh, attributes, sink); });
+    return stage_file(file, [&](const ByteSink& sink) {
+      write_ply(mesh, attributes, [&](const char* data, std::size_t size) {
+        throw_if_interrupted("writing");
+        sink(data, size);
+      });
+    });
   if (extension == ".obj") return stage_bytes(file, obj_bytes(mesh, attributes));
   if (extension == ".off") return stage_bytes(file, off_bytes(mesh));
   throw CannotWrite(name + ": cannot write the file: unsupported output format " +

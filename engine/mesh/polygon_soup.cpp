@@ -122,6 +122,17 @@ void check_coordinates(const PolygonSoup& soup, const Reporter& report) {
   if (bad > 0)
     report.fail(Reporter::plural(bad, "vertex has", "vertices have") +
                 " a non-finite coordinate (NaN or Inf): " + listed + Reporter::more(bad));
+  // Far out, squared lengths and areas overflow, and faces would be taken
+  // for degenerate.
+  for (std::size_t i = 0; i < soup.points.size(); ++i) {
+    const Vec3d& p = soup.points[i];
+    if (std::abs(p[0]) <= kMaxCoordinate && std::abs(p[1]) <= kMaxCoordinate && std::abs(p[2]) <= kMaxCoordinate)
+      continue;
+    if (bad++ < kListed) listed += (listed.empty() ? "" : "; ") + report.vertex(i);
+  }
+  if (bad > 0)
+    report.fail(Reporter::plural(bad, "vertex has", "vertices have") + " a coordinate beyond +-" +
+                format_double(kMaxCoordinate) + " (scale the model down): " + listed + Reporter::more(bad));
 }
 
 void check_indices(const PolygonSoup& soup, const Reporter& report) {
@@ -168,9 +179,13 @@ bool is_degenerate(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
   return (e1 % e2).norm() <= 1e-12 * scale;  // sine of the largest angle
 }
 
-//! Triangulates every polygon; counts and drops the degenerate pieces.
+//! Triangulates every polygon; counts and drops the degenerate pieces, and
+//! lists the first kListed of their polygons in `where` (Reporter::face).
 //! Indices are in range (check_indices ran).
-Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
+Triangles triangulate(const PolygonSoup& soup, const Reporter& report, int& degenerate, std::string& where) {
+  auto note = [&](std::size_t f) {
+    if (degenerate++ < static_cast<int>(kListed)) where += (where.empty() ? "" : "; ") + report.face(f);
+  };
   const PolygonList& polygons = soup.polygons;
   const int* flat = polygons.corners();
   Triangles triangles;
@@ -192,7 +207,7 @@ Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
     });
     for (std::size_t f = 0; f < n; ++f) {
       if (dropped[f]) {
-        ++degenerate;
+        note(f);
         continue;
       }
       triangles.push({flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]}, f);
@@ -208,7 +223,7 @@ Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
       if (corners.empty() || corners.back() != flat[c]) corners.push_back(flat[c]);
     while (corners.size() > 1 && corners.back() == corners.front()) corners.pop_back();
     if (corners.size() < 3) {
-      ++degenerate;
+      note(f);
       continue;
     }
     positions.clear();
@@ -216,7 +231,7 @@ Triangles triangulate(const PolygonSoup& soup, int& degenerate) {
     for (const auto& t : triangulate_polygon(positions)) {
       const std::array<int, 3> tri{corners[t[0]], corners[t[1]], corners[t[2]]};
       if (degenerate_triangle(tri)) {
-        ++degenerate;
+        note(f);
         continue;
       }
       triangles.push(tri, f);
@@ -422,7 +437,9 @@ MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
                 ", 0 faces)");
   check_indices(soup, report);
   MeshData data;
-  Triangles triangles = triangulate(soup, data.removed_degenerate_faces);
+  Triangles triangles = triangulate(soup, report, data.removed_degenerate_faces, data.degenerate_faces_where);
+  if (data.removed_degenerate_faces > static_cast<int>(kListed))
+    data.degenerate_faces_where += Reporter::more(static_cast<std::size_t>(data.removed_degenerate_faces));
   if (triangles.v.empty())
     report.fail("no faces left: all " + Reporter::plural(soup.polygons.size(), "face is", "faces are") +
                 " degenerate (zero area or repeated vertices)");

@@ -97,7 +97,13 @@ struct PolygonSoup {
 //! give the same MeshData; `general` exists so that tests can compare them.
 enum class BuildPath { fast, general };
 
-//! Validates the soup and builds the mesh: non-finite coordinates, no faces,
+//! Coordinates a mesh may have, in absolute value (beyond, InvalidInput):
+//! squares of lengths and areas of a mesh within it cannot overflow a double
+//! (sqrt(DBL_MAX) / 2 is 6.7e153), which would make faces degenerate.
+inline constexpr double kMaxCoordinate = 1e150;
+
+//! Validates the soup and builds the mesh: non-finite or out-of-range
+//! (kMaxCoordinate) coordinates, no faces,
 //! indices out of range, non-manifold edges and vertices are InvalidInput
 //! naming soup.file and the element; polygons are triangulated, degenerate
 //! triangles removed and counted, unreferenced points dropped.

@@ -1,4 +1,5 @@
 #include "engine/mesh/subdivision.h"
+#include "engine/system/interrupt.h"
 
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 
@@ -20,6 +21,7 @@ void follow_children(std::vector<T>& values, std::size_t n_old, std::size_t n_ne
 
 void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
   for (int level = 0; level < levels; ++level) {
+    throw_if_interrupted("subdivision");
     std::size_t max_valence = 0;
     for (auto v : mesh.vertices()) max_valence = std::max<std::size_t>(max_valence, mesh.valence(v));
     OpenMesh::Subdivider::Uniform::LoopT<TriMesh, double> loop;

@@ -5,6 +5,7 @@
 #include "stages/barrier/cvt.h"
 
 #include "engine/core/errors.h"
+#include "engine/system/interrupt.h"
 #include "engine/mesh/site_coloring.h"
 
 #include <tbb/blocked_range.h>
@@ -102,6 +103,7 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& growth_faces,
   std::vector<char> reusable(ns, 0), cached(ns, 0), projected_now(ns, 0);
   std::vector<int> previous_site;
   for (int it = 1; it <= params.max_iterations; ++it) {
+    throw_if_interrupted("cvt");
     // Each site's vertices, in vertex order (counting sort).
     std::fill(start.begin(), start.end(), 0);
     for (int v = 0; v < nv; ++v)

@@ -5,6 +5,7 @@
 #include "stages/barrier/direction_field.h"
 
 #include "engine/core/errors.h"
+#include "engine/system/interrupt.h"
 #include "engine/core/tangent.h"
 
 #include <Eigen/SparseCholesky>
@@ -151,6 +152,7 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
   const double stop = tolerance * tolerance * dot(b, b);
   int it = 0;
   while (it < max_iterations && dot(r, r) > stop) {
+    throw_if_interrupted("field");
     apply(p, q);
     const double alpha = rz / dot(p, q);
     x += alpha * p;
@@ -209,6 +211,7 @@ public:
     double energy = dirichlet_energy_parallel(g_, dir_);
     double lambda = how_ == LinearSolve::direct ? params_.damping : std::max(params_.initial_damping, params_.damping);
     for (int it = 0; it < params_.iterations; ++it) {
+      throw_if_interrupted("field");
       assemble();
       double energy_trial = energy, max_angle = 0;
       if (!descend(lambda, energy, energy_trial, max_angle)) break;  // no descent: stop unconverged

@@ -4,6 +4,7 @@
 #include "stages/barrier/growth_region.h"
 
 #include "engine/core/errors.h"
+#include "engine/io/input_files.h"
 
 #include <algorithm>
 #include <array>
@@ -162,8 +163,13 @@ std::vector<char> select_vertex_mask(const MeshData& data, const GrowthRegionSpe
 
 std::vector<char> select_face_list(const TriMesh& mesh, const std::filesystem::path& file) {
   if (file.empty()) throw ConfigError("growth_region.file: face_list needs a file");
-  std::ifstream in(file);
-  if (!in) throw MissingFile("growth region face list " + quoted(file) + " cannot be opened");
+  std::string bytes;
+  try {
+    bytes = read_input_file(file);
+  } catch (const MissingFile& e) {
+    throw MissingFile("growth region face list " + quoted(file) + " cannot be opened: " + e.what());
+  }
+  std::istringstream in(bytes);
   std::vector<char> sel(mesh.n_faces(), 0);
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {

@@ -5,6 +5,7 @@
 #include "stages/barrier/refine.h"
 
 #include "engine/core/errors.h"
+#include "engine/system/interrupt.h"
 
 #include <cmath>
 #include <queue>
@@ -114,7 +115,9 @@ RefineResult refine_surface(const TriMesh& input, const std::vector<char>& growt
     ++out.splits;
     for (auto ve : m.ve_range(v)) push(ve);
   };
+  InterruptPoll poll("growth (surface refinement)");
   while (!heap.empty()) {
+    poll.tick();
     const auto [l2, idx] = heap.top();
     heap.pop();
     const EdgeHandle e(idx);

@@ -3,6 +3,7 @@
 #include "stages/barrier/regions.h"
 
 #include "engine/core/errors.h"
+#include "engine/system/interrupt.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -360,6 +361,7 @@ RegionsResult extract(const RestrictedVoronoi& rvd, const std::vector<Site>& sit
   for (int s = 0; s < ns; ++s) check[s] = s;
   constexpr int kMaxRounds = 32;
   for (int round = 0;; ++round) {
+    throw_if_interrupted("regions");
     builder.index_faces();
     tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(check.size()), 8),
                       [&](const tbb::blocked_range<int>& r) {

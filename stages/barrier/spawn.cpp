@@ -4,6 +4,7 @@
 #include "stages/barrier/spawn.h"
 
 #include "engine/core/errors.h"
+#include "engine/system/interrupt.h"
 #include "engine/core/tangent.h"
 
 #include <algorithm>
@@ -156,7 +157,9 @@ public:
 
   //! Breadth-first expansion until the queue is empty.
   void expand() {
+    InterruptPoll<256> poll("sites (spawning)");
     while (!queue_.empty()) {
+      poll.tick();
       const int id = queue_.front();
       queue_.pop_front();
       const Site parent = result_.sites[id];  // copy: add() may reallocate
