@@ -232,6 +232,23 @@ int cmd_render(RenderArgs& args) {
   return 0;
 }
 
+//! --threads N: a whole number >= 0, said in a short message (CLI11's
+//! NonNegativeNumber prints its range, 308 digits); one beyond int becomes
+//! INT_MAX, which the run clamps to the machine's cores like any too large N.
+CLI::Validator threads_check() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const char* begin = text.c_str();
+        const bool digits = !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) {
+          return std::isdigit(c);
+        });
+        if (!digits) return "expected a whole number >= 0 (0 = all cores), got '" + text + "'";
+        if (text.size() > 9 && std::strtoll(begin, nullptr, 10) > 2147483647LL) text = "2147483647";
+        return "";
+      },
+      "N>=0");
+}
+
 void add_config_options(CLI::App& sub, RunArgs& args) {
   sub.add_option("config", args.config, "the YAML run configuration (configs/README.md)")->required();
   sub.add_option("--set", args.sets, "override a config key, e.g. --set scales.gamma=0.1 (value in YAML; repeatable)")
@@ -259,8 +276,9 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "run the whole pipeline on a config");
   add_config_options(*run, run_args);
   run->add_option("-o,--output", run_args.output, "output mesh (.ply, .obj, .off); overrides output.path");
-  run->add_option("--threads", run_args.threads, "worker threads, 0 = all cores; overrides threads")
-      ->check(CLI::NonNegativeNumber);
+  run->add_option("--threads", run_args.threads,
+                  "worker threads, 0 = all cores; more than the cores are clamped to them; overrides threads")
+      ->transform(threads_check());
   run->add_option("--report", run_args.report, "write a JSON run report here");
   std::vector<std::string> stages;
   for (const scales::BarrierStage& stage : scales::kBarrierStages) stages.emplace_back(stage.name);

@@ -23,6 +23,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 #include <optional>
@@ -233,7 +234,9 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   }
   check_output_path(config);
 
-  const int threads = config.threads > 0 ? config.threads : tbb::info::default_concurrency();
+  const int cores = tbb::info::default_concurrency();
+  if (config.threads > cores) spdlog::warn("threads: {} is more than the {} cores here; using {}", config.threads, cores, cores);
+  const int threads = config.threads > 0 ? std::min(config.threads, cores) : cores;
   tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   spdlog::info("scales {}: {} with {} threads", SCALES_VERSION, config.file.string(), threads);
 

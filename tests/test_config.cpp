@@ -231,7 +231,7 @@ TEST(ConfigErrors, OutOfRangeNamesKeyLineAndColumn) {
   EXPECT_EQ(config_error(kHead + "scales:\n  gamma: -1\n"), "t.yaml:5:10: scales.gamma: must be > 0 (got -1)");
   EXPECT_EQ(config_error(kHead + "scales:\n  gamma: 0\n"), "t.yaml:5:10: scales.gamma: must be > 0 (got 0)");
   EXPECT_EQ(config_error(kHead + "scales:\n  alpha: -0.5\n"), "t.yaml:5:10: scales.alpha: must be >= 0 (got -0.5)");
-  EXPECT_EQ(config_error(kHead + "threads: -2\n"), "t.yaml:4:10: threads: must be >= 0 (got -2)");
+  EXPECT_EQ(config_error(kHead + "threads: -2\n"), "t.yaml:4:10: threads: must be in 0..4096 (got -2)");
   EXPECT_EQ(config_error(kHead + "output: {subdivision_levels: 5}\n"),
             "t.yaml:4:30: output.subdivision_levels: must be in 0..4 (got 5)");
   EXPECT_EQ(config_error(kHead + "proxies: {stitch_shrink: 1}\n"),
@@ -240,7 +240,7 @@ TEST(ConfigErrors, OutOfRangeNamesKeyLineAndColumn) {
             "t.yaml:4:22: max_failed_fraction: must be in [0, 1] (got 1.5)");
   EXPECT_EQ(config_error(kHead + "proxies: {safety_height: -0.1}\n"),
             "t.yaml:4:26: proxies.safety_height: must be > 0 (got -0.1)");
-  EXPECT_EQ(config_error(kHead + "cvt: {iterations: 0}\n"), "t.yaml:4:19: cvt.iterations: must be >= 1 (got 0)");
+  EXPECT_EQ(config_error(kHead + "cvt: {iterations: 0}\n"), "t.yaml:4:19: cvt.iterations: must be in 1..10000 (got 0)");
 }
 
 TEST(ConfigErrors, UnknownKeySuggestsTheValidOne) {
@@ -471,7 +471,7 @@ TEST(ConfigOverrides, BadOverridesNameTheOverride) {
             "--set lateral_line.polyline=[[0,0,1],[0,1]]: lateral_line.polyline[1]: expected a list of 3 numbers "
             "(got a list of 2)");
   // Errors elsewhere still point into the file.
-  EXPECT_EQ(config_error(kHead + "threads: -1\n", {"scales.gamma=0.2"}), "t.yaml:4:10: threads: must be >= 0 (got -1)");
+  EXPECT_EQ(config_error(kHead + "threads: -1\n", {"scales.gamma=0.2"}), "t.yaml:4:10: threads: must be in 0..4096 (got -1)");
 }
 
 }  // namespace

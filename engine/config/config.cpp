@@ -31,6 +31,17 @@ namespace fs = std::filesystem;
 
 constexpr std::string_view kBuiltinPrefix = "builtin:";
 
+// The maxima of the config's counts (configs/README.md, "Limits"): each well
+// beyond what a run needs, low enough that no count alone runs for days or
+// overflows what it sizes.
+constexpr int kMaxFieldIterations = 100000;   // field.site_iterations, field.surface_iterations
+constexpr int kMaxCvtIterations = 10000;      // cvt.iterations
+constexpr int kMaxFitIterations = 10000;      // proxies.fit_iterations
+constexpr int kMaxResolveRounds = 64;         // resolve.max_rounds
+constexpr int kMaxSubdivisionLevels = 4;      // output.subdivision_levels (x4 faces each)
+constexpr int kMaxThreads = 4096;             // threads (above the machine's cores: clamped, with a warning)
+constexpr int kMaxCameraPixels = 65536;       // lateral_line.camera.width, .height
+
 std::string join(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& item : items) out += (out.empty() ? "" : ", ") + item;
@@ -346,17 +357,23 @@ private:
     return value;
   }
 
+  //! An integer key in [lo, hi]; the error names the range, also for a
+  //! value beyond int.
   int integer_in(const YAML::Node& map, const std::string& parent, const char* key, int fallback, int lo, int hi) const {
     const auto node = find(map, key);
     if (!node) return fallback;
     const std::string path = key_path(parent, key);
-    const int value = integer(*node, path);
-    if (hi == std::numeric_limits<int>::max())
-      require(value >= lo, *node, path, "must be >= " + std::to_string(lo));
-    else
-      require(value >= lo && value <= hi, *node, path,
-              "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
-    return value;
+    long long value = 0;
+    if (!node->IsScalar() || !parse_integer(node->Scalar(), value)) {
+      // A whole number too long for 64 bits is out of range too.
+      const std::string text = node->IsScalar() ? node->Scalar() : "";
+      const bool digits = !text.empty() && std::all_of(text.begin() + (text[0] == '-' || text[0] == '+'), text.end(),
+                                                       [](unsigned char c) { return std::isdigit(c); });
+      if (!digits) fail(*node, path, "expected an integer (got " + describe(*node) + ")");
+      value = text[0] == '-' ? std::numeric_limits<long long>::min() : std::numeric_limits<long long>::max();
+    }
+    require(value >= lo && value <= hi, *node, path, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
+    return static_cast<int>(value);
   }
 
   fs::path resolve(const std::string& text) const {
@@ -395,15 +412,16 @@ private:
       expect_map(*node, "field");
       check_keys(*node, "field", {"site_iterations", "surface_iterations", "tolerance"});
       auto& f = config.field;
-      f.site_iterations = integer_in(*node, "field", "site_iterations", f.site_iterations, 1, std::numeric_limits<int>::max());
-      f.surface_iterations = integer_in(*node, "field", "surface_iterations", f.surface_iterations, 1, std::numeric_limits<int>::max());
+      f.site_iterations = integer_in(*node, "field", "site_iterations", f.site_iterations, 1, kMaxFieldIterations);
+      f.surface_iterations =
+          integer_in(*node, "field", "surface_iterations", f.surface_iterations, 1, kMaxFieldIterations);
       f.tolerance = number_in(*node, "field", "tolerance", f.tolerance, [](double v) { return v > 0; }, "must be > 0");
     }
     if (const auto node = find(root, "cvt")) {
       expect_map(*node, "cvt");
       check_keys(*node, "cvt", {"iterations", "tolerance", "edge_length"});
       auto& c = config.cvt;
-      c.iterations = integer_in(*node, "cvt", "iterations", c.iterations, 1, std::numeric_limits<int>::max());
+      c.iterations = integer_in(*node, "cvt", "iterations", c.iterations, 1, kMaxCvtIterations);
       c.tolerance = number_in(*node, "cvt", "tolerance", c.tolerance, [](double v) { return v > 0; }, "must be > 0");
       c.edge_length = number_in(*node, "cvt", "edge_length", c.edge_length,
                                 [](double v) { return v > 0 && v <= 1; }, "must be in (0, 1]");
@@ -413,7 +431,7 @@ private:
       check_keys(*node, "resolve", {"enabled", "max_rounds", "height_factor"});
       auto& r = config.resolve;
       if (const auto enabled = find(*node, "enabled")) r.enabled = boolean(*enabled, "resolve.enabled");
-      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds, 0, 64);
+      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds, 0, kMaxResolveRounds);
       r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor,
                                   [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
     }
@@ -571,7 +589,9 @@ private:
         std::ostringstream range;
         range << "must be " << (p->integer ? "a whole number " : "");
         if (p->min_value > -kUnbounded) range << (p->min_exclusive ? "> " : ">= ") << p->min_value;
-        if (p->max_value < kUnbounded) range << (p->min_value > -kUnbounded ? " and " : "") << "<= " << p->max_value;
+        // The upper bound is said where it is a real one, and always when the value is beyond it.
+        if (p->max_value < kUnbounded || value > p->max_value)
+          range << (p->min_value > -kUnbounded ? " and " : "") << "<= " << p->max_value;
         require(false, it->second, path, range.str());
       }
       mesh.params[name] = value;
@@ -766,8 +786,8 @@ private:
     if (up) camera.up = vec3(*up, path + ".up");
     camera.fov_y_deg = number_in(node, path, "fov_y", camera.fov_y_deg, [](double v) { return v > 0 && v < 180; },
                                  "must be in (0, 180) degrees");
-    camera.width = integer_in(node, path, "width", camera.width, 1, std::numeric_limits<int>::max());
-    camera.height = integer_in(node, path, "height", camera.height, 1, std::numeric_limits<int>::max());
+    camera.width = integer_in(node, path, "width", camera.width, 1, kMaxCameraPixels);
+    camera.height = integer_in(node, path, "height", camera.height, 1, kMaxCameraPixels);
     const Vec3 d{camera.target[0] - camera.eye[0], camera.target[1] - camera.eye[1], camera.target[2] - camera.eye[2]};
     const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     if (!(dd > 0)) fail(*target, path + ".target", "must differ from eye");
@@ -800,8 +820,8 @@ private:
     if (const auto other = find(node, "other")) parse_proxy(*other, "proxies.other", proxies.other);
     proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height,
                                       [](double v) { return v > 0; }, "must be > 0");
-    proxies.fit_iterations = integer_in(node, "proxies", "fit_iterations", proxies.fit_iterations, 1,
-                                        std::numeric_limits<int>::max());
+    proxies.fit_iterations =
+        integer_in(node, "proxies", "fit_iterations", proxies.fit_iterations, 1, kMaxFitIterations);
     proxies.stitch_shrink = number_in(node, "proxies", "stitch_shrink", proxies.stitch_shrink,
                                       [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
     proxies.rotate_deg = number_in(node, "proxies", "rotate_deg", proxies.rotate_deg,
@@ -820,7 +840,8 @@ private:
     } else {
       output.path = resolve(output.path.string());
     }
-    output.subdivision_levels = integer_in(node, "output", "subdivision_levels", output.subdivision_levels, 0, 4);
+    output.subdivision_levels =
+        integer_in(node, "output", "subdivision_levels", output.subdivision_levels, 0, kMaxSubdivisionLevels);
   }
 
   std::string display_;

@@ -92,10 +92,13 @@ std::string number(double v) {
   return s.str();
 }
 
-std::string range_text(const ShapeParam& p) {
+//! What `p` must be; its upper bound is said where it is a real one, and
+//! always for a `value` beyond it.
+std::string range_text(const ShapeParam& p, double value) {
   std::string lo = p.min_exclusive ? "> " + number(p.min_value) : ">= " + number(p.min_value);
-  if (p.max_value >= kHuge && p.min_value <= -kHuge) return "must be a finite number";
-  if (p.max_value >= kHuge) return (p.integer ? "must be a whole number " : "must be ") + lo;
+  const bool say_max = p.max_value < kHuge || value > p.max_value;
+  if (!say_max && p.min_value <= -kHuge) return "must be a finite number";
+  if (!say_max) return (p.integer ? "must be a whole number " : "must be ") + lo;
   return std::string(p.integer ? "must be a whole number " : "must be ") + lo + " and <= " +
          number(p.max_value);
 }
@@ -117,7 +120,7 @@ public:
       const bool below = p.min_exclusive ? !(value > p.min_value) : !(value >= p.min_value);
       if (!std::isfinite(value) || below || value > p.max_value ||
           (p.integer && value != std::floor(value))) {
-        throw ConfigError("mesh_params." + key + " = " + number(value) + " is out of range: " + range_text(p));
+        throw ConfigError("mesh_params." + key + " = " + number(value) + " is out of range: " + range_text(p, value));
       }
     }
     for (const auto& p : decl) {
