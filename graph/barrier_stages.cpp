@@ -11,6 +11,7 @@
 #include "engine/proxies/proxy.h"
 #include "graph/interrupt.h"
 #include "graph/region_chain.h"
+#include "graph/resource_check.h"
 #include "graph/report.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
@@ -240,6 +241,7 @@ void growth_stage(RunState& state) {
   const Config& config = state.config;
   const std::vector<char> input_growth_faces = select_growth_faces(state.input, config.growth_region, config.mesh.path);
   const int input_growth_count = static_cast<int>(std::count(input_growth_faces.begin(), input_growth_faces.end(), 1));
+  state.estimate = check_resources(config, state.input, input_growth_faces);  // 78 beyond limits.max_memory
 
   // Refine so that every region has enough resolution for a clean boundary;
   // with a sizing field, graded: the target edge follows the local spacing.

@@ -10,6 +10,7 @@
 #include "engine/render/render.h"
 #include "engine/system/memory.h"
 #include "graph/pipeline.h"
+#include "graph/resource_check.h"
 #include "graph/stage_table.h"
 
 #include <CLI/CLI.hpp>
@@ -110,11 +111,12 @@ int cmd_run(const RunArgs& args) {
 
 int cmd_validate(const RunArgs& args) {
   const scales::Config config = scales::load_config(args.config, args.sets);
-  scales::validate_inputs(config);
+  const scales::ResourceEstimate estimate = scales::validate_inputs(config);
   std::cout << "ok: " << args.config << " (mesh " << config.mesh.source << ", " << config.lateral_lines.size()
             << " lateral line" << (config.lateral_lines.size() == 1 ? "" : "s") << ", proxies "
             << config.proxies.lateral.source << " / " << config.proxies.other.source << ", gamma "
-            << format_number(config.gamma) << ", output " << config.output.path.string() << ")\n";
+            << format_number(config.gamma) << ", output " << config.output.path.string() << ")\n"
+            << "estimate: " << scales::estimate_line(estimate, scales::memory_limit(config)) << "\n";
   return 0;
 }
 

@@ -13,6 +13,7 @@
 #include "graph/flow_graph.h"
 #include "graph/interrupt.h"
 #include "graph/report.h"
+#include "graph/resource_check.h"
 #include "graph/resolve_intersections.h"
 #include "graph/stage_table.h"
 
@@ -256,6 +257,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     if (!error.empty()) report.set("error", error);
     report.set("stage_seconds", state.timings);
     report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
+    if (state.estimate.valid) report.set("estimate", estimate_json(state.estimate, memory_limit(config), report, peak_memory_kb()));
     if (options.report) write_file_atomically(*options.report, report.dump());
   };
   if (assembler) PostStages(state, *assembler, figures, report, finish_report).run();

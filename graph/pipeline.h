@@ -3,6 +3,7 @@
 //! (section 4), assembly, validation, write. `scales run` calls this.
 
 #include "engine/config/config.h"
+#include "stages/barrier/resource_estimate.h"
 
 #include <filesystem>
 #include <functional>
@@ -25,9 +26,11 @@ struct RunOptions {
 
 //! Checks the config's inputs without running anything heavy: the mesh can be
 //! read, the proxies load and pass their checks, the lateral line can be read,
-//! the output folder is writable and the output is not an input.
-//! \throw Error with the documented exit code.
-void validate_inputs(const Config& config);
+//! the output folder is writable and the output is not an input; then
+//! estimates the run's resources (graph/resource_check.h) and returns them.
+//! \throw Error with the documented exit code; ConfigError when the estimated
+//! peak memory exceeds limits.max_memory.
+ResourceEstimate validate_inputs(const Config& config);
 
 //! Test seams, not user options: the engine's tests use them to force region
 //! failures and observe the fallback.

@@ -14,6 +14,7 @@
 #include "graph/pipeline.h"
 #include "graph/progress.h"
 #include "graph/stage_table.h"
+#include "stages/barrier/resource_estimate.h"
 
 #include <chrono>
 #include <functional>
@@ -40,6 +41,7 @@ struct RunState {
   Topology input_topology;
   std::vector<PreparedProxy> proxies;  //!< indexed by ProxyRole
   // growth
+  ResourceEstimate estimate;           //!< made before the refinement (graph/resource_check.h)
   TriMesh surface;                     //!< the refined surface the squamation runs on
   std::vector<char> growth_faces;      //!< per face of `surface`
   std::unique_ptr<SurfaceQuery> query; //!< over `surface`

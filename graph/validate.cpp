@@ -4,6 +4,7 @@
 // lateral-line files read, and both proxies load and pass their checks.
 
 #include "graph/pipeline.h"
+#include "graph/resource_check.h"
 #include "stages/region/prepare_proxy.h"
 
 #include "engine/core/errors.h"
@@ -79,7 +80,7 @@ void check_output_path(const Config& config) {
       throw ConfigError(where + "output.path: would overwrite " + role + " " + input.string());
 }
 
-void validate_inputs(const Config& config) {
+ResourceEstimate validate_inputs(const Config& config) {
   check_output_path(config);
 
   MeshData data;
@@ -88,7 +89,8 @@ void validate_inputs(const Config& config) {
   else
     data = read_mesh(config.mesh.path);
   // The growth region must select something on this mesh (throws otherwise).
-  select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
+  const std::vector<char> growth =
+      select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
   // A sizing attribute must be present, of the right length and > 0 (throws otherwise).
   if (config.sizing.kind == SizingSpec::Kind::vertex_attribute)
     read_sizing_attribute(data, config.sizing, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
@@ -99,6 +101,7 @@ void validate_inputs(const Config& config) {
   check_proxy_spec(config.proxies.lateral, config.proxies.safety_height, "proxies.lateral");
   if (config.proxies.other.source != config.proxies.lateral.source)
     check_proxy_spec(config.proxies.other, config.proxies.safety_height, "proxies.other");
+  return check_resources(config, data, growth);  // ConfigError beyond limits.max_memory
 }
 
 }  // namespace scales

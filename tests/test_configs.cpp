@@ -135,6 +135,19 @@ TEST_P(ShippedConfig, NoIntersectingFacesAfterResolution) {
   EXPECT_EQ(validate_mesh(r.output.mesh, true).self_intersections, 0);
 }
 
+TEST_P(ShippedConfig, TheResourceEstimateIsWithinAFactorOfTwo) {
+  // The estimate made before the refinement (graph/resource_check.h) beside
+  // what the run made; the peak memory is checked per process in
+  // test_resource_limits (here the process's peak is that of every run so far).
+  const ConfigRun& r = config_run(GetParam().name);
+  const auto& estimate = r.run.report["estimate"];
+  for (const char* figure : {"sites", "refined_faces", "output_faces"}) {
+    const double estimated = estimate[figure]["estimated"].number(), actual = estimate[figure]["actual"].number();
+    EXPECT_GE(estimated, 0.5 * actual) << figure << ": estimated " << estimated << ", actual " << actual;
+    EXPECT_LE(estimated, 2.0 * actual) << figure << ": estimated " << estimated << ", actual " << actual;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfig, ::testing::ValuesIn(config_cases()),
                          [](const auto& info) { return info.param.name; });
 

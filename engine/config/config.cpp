@@ -10,6 +10,7 @@
 #include "engine/core/errors.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
+#include "engine/system/memory.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -395,8 +396,8 @@ private:
 
   void parse_root(const YAML::Node& root, Config& config) const {
     check_keys(root, "", {"mesh", "mesh_params", "growth_region", "lateral_line", "lateral_lines", "scales",
-                          "proxies", "field", "cvt", "output", "resolve", "validation", "max_failed_fraction", "threads",
-                          "seed"});
+                          "proxies", "field", "cvt", "output", "resolve", "validation", "limits", "max_failed_fraction",
+                          "threads", "seed"});
     parse_mesh(root, config.mesh);
     if (const auto node = find(root, "growth_region")) parse_growth_region(*node, config.mesh, config.growth_region);
     parse_lateral_lines(root, config.lateral_lines);
@@ -448,11 +449,20 @@ private:
         config.validation.self_intersections = static_cast<Mode>(it - names.begin());
       }
     }
+    if (const auto node = find(root, "limits")) {
+      expect_map(*node, "limits");
+      check_keys(*node, "limits", {"max_memory"});
+      if (const auto bytes = find(*node, "max_memory")) {
+        if (!bytes->IsScalar()) fail(*bytes, "limits.max_memory", "expected a size such as 8G (got " + describe(*bytes) + ")");
+        const std::string error = parse_byte_size(bytes->Scalar(), config.limits.max_memory);
+        require(error.empty(), *bytes, "limits.max_memory", error);
+      }
+    }
     if (const auto node = find(root, "output")) parse_output(*node, config.output);
     else config.output.path = resolve(config.output.path.string());
     config.max_failed_fraction = number_in(root, "", "max_failed_fraction", config.max_failed_fraction,
                                            [](double v) { return v >= 0 && v <= 1; }, "must be in [0, 1]");
-    config.threads = integer_in(root, "", "threads", config.threads, 0, std::numeric_limits<int>::max());
+    config.threads = integer_in(root, "", "threads", config.threads, 0, kMaxThreads);
     if (const auto node = find(root, "seed")) {
       std::uint64_t seed = 0;
       if (!node->IsScalar() || !parse_integer(node->Scalar(), seed))

@@ -129,6 +129,15 @@ struct ValidationSpec {
   SelfIntersections self_intersections = SelfIntersections::neighbours;
 };
 
+//! Resource limits of a run (`limits:`): checked against the resource
+//! estimate (stages/barrier/resource_estimate.h) before the heavy stages.
+struct LimitsSpec {
+  //! The most memory, in bytes, the run's estimated peak may reach; 0 = the
+  //! default, 75 % of the machine's memory (the least of /proc/meminfo's
+  //! MemTotal and the cgroup's memory limit).
+  std::uint64_t max_memory = 0;
+};
+
 struct Config {
   std::filesystem::path file;         //!< the config file itself (empty when built in code)
   MeshSpec mesh;
@@ -143,6 +152,7 @@ struct Config {
   OutputSpec output;
   ResolveSpec resolve;
   ValidationSpec validation;
+  LimitsSpec limits;
   double max_failed_fraction = 0.05;  //!< the run fails when more regions fail than this
   int threads = 0;                    //!< 0 = all cores
   std::uint64_t seed = 1;

@@ -1,9 +1,18 @@
 #include "engine/system/memory.h"
 
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
 #include <cstdint>
+#include <limits>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <string>
+#include <string_view>
+#include <system_error>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -44,6 +53,88 @@ void reexec_with_huge_page_heap(char** argv) {
 }
 
 }  // namespace
+
+
+namespace {
+
+//! The first number of a file (a cgroup limit, "max" = none), or 0.
+std::uint64_t read_limit(const char* path) {
+  std::ifstream in(path);
+  std::string word;
+  if (!(in >> word)) return 0;
+  std::uint64_t value = 0;
+  const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), value);
+  return ec == std::errc() && end == word.data() + word.size() ? value : 0;
+}
+
+}  // namespace
+
+std::uint64_t machine_memory_bytes() {
+  std::uint64_t total = 0;
+  std::ifstream meminfo("/proc/meminfo");
+  for (std::string key; meminfo >> key;) {
+    if (key == "MemTotal:") {
+      std::uint64_t kb = 0;
+      if (meminfo >> kb) total = kb * 1024;
+      break;
+    }
+    meminfo.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  // A cgroup limit below the machine's memory is what the run really has;
+  // "no limit" reads as "max" (v2) or a huge number (v1).
+  for (const char* path : {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+    const std::uint64_t limit = read_limit(path);
+    if (limit > 0 && (total == 0 || limit < total)) total = limit;
+  }
+  return total;
+}
+
+std::string format_bytes(double bytes) {
+  static const char* kUnits[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  int unit = 0;
+  while (bytes >= 1024 && unit < 6) {
+    bytes /= 1024;
+    ++unit;
+  }
+  char buf[64];
+  if (unit == 0) std::snprintf(buf, sizeof buf, "%.0f B", bytes);
+  else if (bytes >= 1e6) std::snprintf(buf, sizeof buf, "%.3g %s", bytes, kUnits[unit]);
+  else std::snprintf(buf, sizeof buf, "%.*f %s", bytes < 10 ? 2 : bytes < 100 ? 1 : 0, bytes, kUnits[unit]);
+  return buf;
+}
+
+std::string parse_byte_size(const std::string& text, std::uint64_t& bytes) {
+  std::string_view s = text;
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  // The suffix: K, M, G or T, then optionally B or iB.
+  double multiplier = 1;
+  auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+  if (!s.empty() && lower(s.back()) == 'b') {
+    s.remove_suffix(1);
+    if (!s.empty() && lower(s.back()) == 'i') s.remove_suffix(1);
+  }
+  if (!s.empty()) {
+    const char c = lower(s.back());
+    const char* units = "kmgt";
+    for (int i = 0; i < 4; ++i)
+      if (c == units[i]) {
+        multiplier = std::pow(1024.0, i + 1);
+        s.remove_suffix(1);
+        break;
+      }
+  }
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  double value = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (s.empty() || ec != std::errc() || end != s.data() + s.size() || !std::isfinite(value))
+    return "expected a size in bytes with an optional suffix K, M, G or T (e.g. 8G, 512M)";
+  const double total = std::round(value * multiplier);
+  if (!(total >= 1)) return "must be at least 1 byte";
+  if (total >= 9.2e18) return "must be below 8 EiB";
+  bytes = static_cast<std::uint64_t>(total);
+  return "";
+}
 
 void configure_allocator(char** argv) {
   reexec_with_huge_page_heap(argv);

@@ -4,6 +4,8 @@
 //! faults cost more than filling them (a few ms per MB on a virtual machine).
 
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 namespace scales {
@@ -30,6 +32,20 @@ inline constexpr const char* kHugePageTunable = "glibc.malloc.hugetlb=1";
 //!    bytes) reuses the pages the previous stage freed instead of faulting
 //!    them in again.
 void configure_allocator(char** argv);
+
+//! The memory this process may use, in bytes: the least of /proc/meminfo's
+//! MemTotal and the cgroup's limit (v2 /sys/fs/cgroup/memory.max, v1
+//! /sys/fs/cgroup/memory/memory.limit_in_bytes); 0 when none can be read.
+std::uint64_t machine_memory_bytes();
+
+//! "1.5 GiB", "312 MiB", "12.0 KiB", "800 B".
+std::string format_bytes(double bytes);
+
+//! Parses a byte size: a whole or decimal number with an optional suffix K,
+//! M, G or T (powers of 1024, case-insensitive, optionally followed by B or
+//! iB): "8G", "512M", "1.5GiB", "1000000". Sets `bytes` and returns "" on
+//! success, else says what is wrong.
+std::string parse_byte_size(const std::string& text, std::uint64_t& bytes);
 
 //! Asks the kernel to back the whole 2 MiB pages of [data, data + bytes) with
 //! transparent huge pages, before they are first written. A hint only:
