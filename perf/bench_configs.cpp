@@ -2,7 +2,10 @@
 // runs them reduced, tests/test_configs.cpp): the whole run in seconds, the
 // scales placed per second, and the figures of the run report that say what
 // the result is (scales placed and fallen back, intersecting face pairs found
-// and scales adjusted, output faces).
+// and scales adjusted, output faces), and the resource estimate over the
+// actual figure (the report's `estimate` section; est_* near 1, the issue 14
+// target is within 0.5 .. 2; peak memory is per process, see
+// tests/test_resource_limits.cpp, so it is not compared here).
 //
 //   build/perf/bench_configs                          # every config, 2 threads
 //   build/perf/bench_configs --threads=1,2            # also one thread
@@ -47,6 +50,21 @@ double report_number(const std::string& report, const std::string& section, cons
   return std::stod(match[1]);
 }
 
+//! estimated / actual of `figure` in the report's `estimate` section, or -1.
+double estimate_ratio(const std::string& report, const std::string& figure) {
+  const std::size_t section = report.find("\"estimate\"");
+  if (section == std::string::npos) return -1;
+  const std::size_t at = report.find("\"" + figure + "\"", section);
+  if (at == std::string::npos) return -1;
+  const std::string rest = report.substr(at);
+  std::smatch estimated, actual;
+  if (!std::regex_search(rest, estimated, std::regex("\"estimated\": *(-?[0-9.eE+-]+)")) ||
+      !std::regex_search(rest, actual, std::regex("\"actual\": *(-?[0-9.eE+-]+)")))
+    return -1;
+  const double a = std::stod(actual[1]);
+  return a > 0 ? std::stod(estimated[1]) / a : -1;
+}
+
 void run_config(benchmark::State& state, const std::string& name) {
   const int threads = static_cast<int>(state.range(0));
   const fs::path scratch = fs::temp_directory_path() / ("scales-bench-configs-" + std::to_string(getpid()));
@@ -77,6 +95,9 @@ void run_config(benchmark::State& state, const std::string& name) {
   state.counters["flattened"] = report_number(report, "intersections", "flattened");
   state.counters["pairs_left"] = report_number(report, "validation", "self_intersections");
   state.counters["out_faces"] = report_number(report, "output", "faces");
+  state.counters["est_sites"] = estimate_ratio(report, "sites");
+  state.counters["est_refined"] = estimate_ratio(report, "refined_faces");
+  state.counters["est_out"] = estimate_ratio(report, "output_faces");
   fs::remove_all(scratch);
 }
 
