@@ -14,6 +14,7 @@
 #include "graph/flow_graph.h"
 #include "engine/system/interrupt.h"
 #include "graph/report.h"
+#include "graph/resource_check.h"
 #include "graph/resolve_intersections.h"
 #include "graph/stage_table.h"
 
@@ -24,6 +25,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <functional>
 #include <optional>
@@ -229,7 +231,9 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
   if (const int stale = outputs.remove_stale_temporaries(); stale > 0)
     spdlog::info("removed {} stale temporar{} of killed runs", stale, stale == 1 ? "y" : "ies");
 
-  const int threads = config.threads > 0 ? config.threads : tbb::info::default_concurrency();
+  const int cores = tbb::info::default_concurrency();
+  if (config.threads > cores) spdlog::warn("threads: {} is more than the {} cores here; using {}", config.threads, cores, cores);
+  const int threads = config.threads > 0 ? std::min(config.threads, cores) : cores;
   tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   spdlog::info("scales {}: {} with {} threads", SCALES_VERSION, config.file.string(), threads);
 
@@ -251,6 +255,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
                               .set("exit_code", exit_code));
     report.set("stage_seconds", state.timings);
     report.set("peak_memory_kb", static_cast<std::int64_t>(peak_memory_kb()));
+    if (state.estimate.valid) report.set("estimate", estimate_json(state.estimate, memory_limit(config), report, peak_memory_kb()));
     state.outputs.stage(kReportRole, stage_bytes(state.outputs.target(kReportRole), report.dump()));
   };
   auto fail = [&](const char* status, const std::string& error, int exit_code) {

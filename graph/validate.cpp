@@ -1,9 +1,12 @@
 // `scales validate` (validate_inputs), and the checks every run makes first
 // (plan_outputs, check_run_options). Nothing heavy runs: the outputs can be
-// written and are none of the inputs nor each other, the mesh reads, the growth region selects faces, the
-// lateral-line files read, and both proxies load and pass their checks.
+// written and are none of the inputs nor each other, the mesh reads and is
+// usable (stages/barrier/input_mesh.h), the growth region selects faces, the
+// lateral-line files read, both proxies load and pass their checks, and the
+// resource estimate is within limits.max_memory.
 
 #include "graph/pipeline.h"
+#include "graph/resource_check.h"
 #include "graph/stage_table.h"
 #include "stages/region/prepare_proxy.h"
 
@@ -102,7 +105,7 @@ void check_run_options(const RunOptions& options) {
                      "after regions, or leave --stop-after out)");
 }
 
-void validate_inputs(const Config& config) {
+ResourceEstimate validate_inputs(const Config& config) {
   check_output_path(config);
 
   MeshData data;
@@ -112,7 +115,8 @@ void validate_inputs(const Config& config) {
     data = read_mesh(config.mesh.path);
   check_input_mesh(data, config.repair, config.mesh.is_builtin() ? config.mesh.source : config.mesh.path.string());
   // The growth region must select something on this mesh (throws otherwise).
-  select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
+  const std::vector<char> growth =
+      select_growth_faces(data, config.growth_region, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
   // A sizing attribute must be present, of the right length and > 0 (throws otherwise).
   if (config.sizing.kind == SizingSpec::Kind::vertex_attribute)
     read_sizing_attribute(data, config.sizing, config.mesh.is_builtin() ? fs::path() : config.mesh.path);
@@ -123,6 +127,7 @@ void validate_inputs(const Config& config) {
   check_proxy_spec(config.proxies.lateral, config.proxies.safety_height, "proxies.lateral");
   if (config.proxies.other.source != config.proxies.lateral.source)
     check_proxy_spec(config.proxies.other, config.proxies.safety_height, "proxies.other");
+  return check_resources(config, data, growth);  // ConfigError beyond limits.max_memory
 }
 
 }  // namespace scales
