@@ -29,8 +29,14 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 include(cmake/Warnings.cmake)
+include(cmake/Sanitizers.cmake)
 
 add_subdirectory(engine)
+if(SCALES_FUZZ)
+  # The fuzz build: the engine library and tests/fuzz only.
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(stages)
 add_subdirectory(graph)
 include(cmake/Pictures.cmake)
