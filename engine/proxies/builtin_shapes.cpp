@@ -108,7 +108,8 @@ public:
     std::vector<std::string> names;
     for (const auto& p : decl) names.push_back(p.name);
     for (const auto& [key, value] : given) {
-      auto it = std::find_if(decl.begin(), decl.end(), [&](const ShapeParam& p) { return p.name == key; });
+      const std::string& wanted = key;  // clang 14 (the fuzz build) cannot capture a structured binding
+      auto it = std::find_if(decl.begin(), decl.end(), [&](const ShapeParam& p) { return p.name == wanted; });
       if (it == decl.end()) {
         throw ConfigError("mesh_params." + key + ": unknown parameter of builtin shape '" + shape +
                           "'; valid: " + join(names));
