@@ -1,0 +1,3 @@
+mesh: builtin:sphere
+lateral_line:
+  polyline: [[0, 0, 1], [0, 1, 1]]
