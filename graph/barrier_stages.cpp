@@ -38,7 +38,7 @@ namespace scales {
 
 void run_barrier_stage(RunState& state, const char* name, const std::function<void()>& body) {
   if (state.stopped) return;
-  state.current_stage = name;
+  state.enter_stage(name);
   throw_if_interrupted(name);
   const auto start = std::chrono::steady_clock::now();
   body();

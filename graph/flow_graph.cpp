@@ -136,7 +136,7 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
   continue_node<continue_msg> start_regions(g, [&](const continue_msg&) {
     if (state.stopped) return;
     throw_if_interrupted("regions");
-    state.current_stage = "region phase";
+    state.enter_stage("region phase");
     n_regions = static_cast<int>(state.regions.size());
     if (start == GraphStart::load) release_barrier_data(state);  // the caller's state otherwise
     region_start = Clock::now();

@@ -87,7 +87,7 @@ private:
   //! Intersections between scales: detected per scale and resolved by
   //! lowering, before the assembly.
   void resolve() {
-    state_.current_stage = "intersections";
+    state_.enter_stage("intersections");
     throw_if_interrupted("intersections");
     resolved_ = resolve_intersections(state_, assembler_);
     state_.timings.set("intersections", resolved_.seconds);
@@ -97,7 +97,7 @@ private:
   //! The welded mesh, the bare regions and the failure budget: every bare
   //! region counts, whatever the stage that left it bare.
   AssembledMesh assemble() {
-    state_.current_stage = "assembly";
+    state_.enter_stage("assembly");
     throw_if_interrupted("assembly");
     const auto start = Clock::now();
     AssembledMesh out = assembler_.assemble();
@@ -123,7 +123,7 @@ private:
   //! only read it), and put in place only once the validation lets it; their
   //! wall times are reported each, and overlap.
   void validate_and_stage(const AssembledMesh& out) {
-    state_.current_stage = "validation";
+    state_.enter_stage("validation");
     throw_if_interrupted("validation");
     using SelfIntersections = ValidationSpec::SelfIntersections;
     const SelfIntersections self_check = config_.validation.self_intersections;
@@ -160,7 +160,7 @@ private:
   //! checked again with CGAL's whole-mesh test (unless validation is off) and
   //! its pairs are reported beside those before subdivision.
   void subdivide(AssembledMesh& out) {
-    state_.current_stage = "subdivision";
+    state_.enter_stage("subdivision");
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
     loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
@@ -190,7 +190,7 @@ private:
 
   //! Writes the output to its temporary, unless validation already did.
   void finish_output(const AssembledMesh& out) {
-    state_.current_stage = "writing";
+    state_.enter_stage("writing");
     throw_if_interrupted("writing");
     if (!staged_) stage_output(out);
     state_.timings.set("write", write_seconds_);
@@ -239,6 +239,13 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
 
   RunState state(config, options, hooks);
   state.outputs = std::move(outputs);
+  state.enter_stage("setup");
+  // The watchdog's report, should it end the run (engine/system/interrupt.h);
+  // cleared when the run returns or throws.
+  struct WatchdogReport {
+    explicit WatchdogReport(const std::string& path) { set_interrupt_report(path); }
+    ~WatchdogReport() { set_interrupt_report(""); }
+  } watchdog_report(options.report ? state.outputs.target(kReportRole).string() : std::string());
   Json report = report_header(config, threads);
   // The report of a run, also of one that fails (status, stage, reason), so
   // that the farm can see where and why. It is staged like every output;
@@ -270,7 +277,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     std::unique_ptr<MeshAssembler> assembler;
     const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
     if (assembler) PostStages(state, *assembler, figures, report).run();
-    state.current_stage = "writing";
+    state.enter_stage("writing");
     throw_if_interrupted("writing");
     stage_report("ok", "", 0);
     for (const auto& path : state.outputs.commit_all())  // everything in place together, or nothing

@@ -9,6 +9,7 @@
 #include "engine/core/surface_field.h"
 #include "engine/io/mesh_io.h"
 #include "engine/io/output_files.h"
+#include "engine/system/interrupt.h"
 #include "engine/mesh/surface_query.h"
 #include "engine/mesh/topology.h"
 #include "graph/json.h"
@@ -36,7 +37,13 @@ struct RunState {
   Json report = Json::object();        //!< per-stage figures, in stage order
   Json timings = Json::object();       //!< per-stage wall seconds
   bool stopped = false;                //!< --stop-after reached: later stages do nothing
-  std::string current_stage = "setup"; //!< for the report of a failed run
+  const char* current_stage = "setup"; //!< for the report of a failed run (a static name)
+  //! Names the stage now running, for the report of a failed run and for
+  //! the one the interrupt watchdog writes.
+  void enter_stage(const char* name) {
+    current_stage = name;
+    set_interrupt_stage(name);
+  }
   OutputFiles outputs;                 //!< every file the run writes (plan_outputs), staged until the end
 
   // load

@@ -71,13 +71,11 @@ TEST(EngineCli, SigtermDuringTheBarriersExits75WithoutOutput) {
   const std::string text = test::read_bytes(err);
   EXPECT_NE(text.find("interrupted by SIGTERM"), std::string::npos) << text;
   expect_no_output_left(dir, output);
-  // The report says why, unless the watchdog ended the run inside a library
-  // call (engine/system/interrupt.h).
-  if (fs::exists(report)) {
-    const auto r = test::parse_json(test::read_bytes(report));
-    EXPECT_EQ(r["status"].string(), "interrupted");
-    EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
-  }
+  // The report says why (a short one when the watchdog ended the run
+  // inside a library call: engine/system/interrupt.h).
+  const auto r = test::parse_json(test::read_bytes(report));
+  EXPECT_EQ(r["status"].string(), "interrupted");
+  EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
 }
 
 TEST(EngineCli, SigtermDuringTheRegionPhaseExits75WithoutOutput) {

@@ -340,14 +340,11 @@ TEST(Signals, EveryStageStopsSoonWith75AndNoOutput) {
     EXPECT_TRUE(contains(err, "interrupted by SIGTERM")) << err;
     EXPECT_FALSE(fs::exists(output));
     EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
-    // A run that unwinds by itself writes its report; one ended by the
-    // watchdog inside a library call writes none.
-    if (fs::exists(report)) {
-      const auto r = test::parse_json(test::read_bytes(report));
-      EXPECT_EQ(r["status"].string(), "interrupted");
-      EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
-      fs::remove(report);
-    }
+    // A run that unwinds by itself writes its whole report; one ended by
+    // the watchdog inside a library call a short one; both say why.
+    const auto r = test::parse_json(test::read_bytes(report));
+    EXPECT_EQ(r["status"].string(), "interrupted");
+    EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
     slowest = std::max(slowest, seconds);
   }
   // kInterruptGrace (0.4 s) is the design bound; the slack is for a loaded CI machine.
@@ -371,6 +368,33 @@ TEST(Signals, SigtermDuringSubdivisionOrTheWriteLeavesNoOutput) {
   EXPECT_EQ(test::wait_exit_code(pid), 75) << test::read_bytes(err);
   EXPECT_FALSE(fs::exists(dir / "out.ply"));
   EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());
+}
+
+TEST(Signals, TheWatchdogEndsAStepThatCannotPollAndWritesTheReport) {
+  // The fish with CGAL's whole-mesh intersection test (~8 s, one library
+  // call that cannot poll the signal) right after the assembly's line.
+  TempDir dir;
+  const fs::path output = dir / "fish.ply", report = dir / "fish.json", err = dir / "err.txt";
+  const pid_t pid = test::start_scales({"run", test::source_path("configs/fish.yaml").string(), "-o", output.string(),
+                                        "--report", report.string(), "--set", "validation.self_intersections=full"},
+                                       err);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+  while (test::read_bytes(err).find(" placed; ") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto sent = std::chrono::steady_clock::now();
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(test::wait_exit_code(pid), 75);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+  EXPECT_LT(seconds, 3.0);  // kInterruptGrace (0.4 s); the rest is slack for a loaded machine
+  const std::string text = test::read_bytes(err);
+  EXPECT_TRUE(contains(text, "interrupted by SIGTERM inside validation, a step that cannot be interrupted")) << text;
+  EXPECT_FALSE(fs::exists(output));
+  EXPECT_TRUE(test::files_containing(dir.path(), ".tmp").empty());  // the staged output too
+  const auto r = test::parse_json(test::read_bytes(report));
+  EXPECT_EQ(r["status"].string(), "interrupted");
+  EXPECT_EQ(r["error"]["stage"].string(), "validation");
+  EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
 }
 
 TEST(Signals, AFifoInputIsRefusedNotWaitedFor) {

@@ -7,7 +7,8 @@
 //! (inside a library call that cannot poll: CGAL's tree build or
 //! whole-mesh intersection test, OpenMesh's Loop step) is ended by a
 //! watchdog thread: it removes the temporaries registered with
-//! remove_on_interrupt and exits 75. A second signal ends the process at
+//! remove_on_interrupt, writes the run's report (set_interrupt_report) and
+//! exits 75. A second signal ends the process at
 //! once; what it leaves is removed by the next run into the folder
 //! (engine/io/output_files.h).
 
@@ -26,6 +27,12 @@ bool interrupted();
 const char* interrupt_signal_name();
 //! \throw Interrupted naming `where` when a signal arrived.
 void throw_if_interrupted(const char* where);
+
+//! The report the watchdog writes when it ends a run (status interrupted,
+//! the stage, the reason, exit code 75), and the stage to name in it
+//! (a static name: it is read by the watchdog's thread). "" = none.
+void set_interrupt_report(const std::string& path);
+void set_interrupt_stage(const char* stage);
 
 //! Registers a file that the watchdog removes when it ends the process
 //! (a temporary being written), and takes it off the list again.
