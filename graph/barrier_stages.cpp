@@ -86,24 +86,6 @@ Frame frame_from_field(const RunState& state, const SurfacePoint& at, const Vec3
   return frame;
 }
 
-//! The model-space polylines of lateral line `i` of the config (a stroke is
-//! projected through `query`); `dropped` receives the stroke points that missed.
-std::vector<std::vector<Vec3d>> lateral_polylines(const Config& config, std::size_t i, const SurfaceQuery& query,
-                                                  int* dropped) {
-  const LateralLineSpec& spec = config.lateral_lines[i];
-  std::vector<std::vector<Vec3d>> polylines;
-  *dropped = 0;
-  if (spec.kind == LateralLineSpec::Kind::polyline) {
-    std::vector<Vec3d> points;
-    for (const auto& p : spec.points) points.emplace_back(p[0], p[1], p[2]);
-    polylines.push_back(std::move(points));
-  } else if (spec.kind == LateralLineSpec::Kind::obj_file) {
-    polylines = read_obj_polylines(spec.file);
-  } else {
-    polylines.push_back(project_stroke(query, spec, dropped));
-  }
-  return polylines;
-}
 
 //! The sizing factor per INPUT vertex (paper section 6), for the graded
 //! refinement: the attribute itself, or the field evaluated on the input mesh
@@ -206,6 +188,23 @@ std::vector<ProxyPadding> pad_proxies(RunState& state) {
 }
 
 }  // namespace
+
+std::vector<std::vector<Vec3d>> lateral_polylines(const Config& config, std::size_t i, const SurfaceQuery& query,
+                                                  int* dropped) {
+  const LateralLineSpec& spec = config.lateral_lines[i];
+  std::vector<std::vector<Vec3d>> polylines;
+  *dropped = 0;
+  if (spec.kind == LateralLineSpec::Kind::polyline) {
+    std::vector<Vec3d> points;
+    for (const auto& p : spec.points) points.emplace_back(p[0], p[1], p[2]);
+    polylines.push_back(std::move(points));
+  } else if (spec.kind == LateralLineSpec::Kind::obj_file) {
+    polylines = read_obj_polylines(spec.file);
+  } else {
+    polylines.push_back(project_stroke(query, spec, dropped));
+  }
+  return polylines;
+}
 
 void load_stage(RunState& state) {
   const Config& config = state.config;

@@ -2,6 +2,7 @@
 // estimate reads, before the refinement, and refuses a run beyond the limit.
 
 #include "graph/resource_check.h"
+#include "graph/run_state.h"
 
 #include "engine/core/errors.h"
 #include "engine/mesh/surface_query.h"
@@ -52,18 +53,9 @@ std::vector<double> input_factor(const Config& config, const MeshData& input, co
     }
     const double step = std::max(config.gamma / 8, (hi - lo).norm() / 2000);
     const SurfaceQuery query(mesh);
-    for (const LateralLineSpec& line : config.lateral_lines) {
-      std::vector<std::vector<Vec3d>> polylines;
-      if (line.kind == LateralLineSpec::Kind::polyline) {
-        std::vector<Vec3d> points;
-        for (const auto& p : line.points) points.emplace_back(p[0], p[1], p[2]);
-        polylines.push_back(std::move(points));
-      } else if (line.kind == LateralLineSpec::Kind::obj_file) {
-        polylines = read_obj_polylines(line.file);
-      } else {
-        int dropped = 0;
-        polylines.push_back(project_stroke(query, line, &dropped));
-      }
+    for (std::size_t i = 0; i < config.lateral_lines.size(); ++i) {
+      int dropped = 0;
+      const std::vector<std::vector<Vec3d>> polylines = lateral_polylines(config, i, query, &dropped);
       for (const auto& polyline : polylines) {
         if (polyline.size() < 2) continue;
         lines.push_back(trace_lateral_line(query, polyline, step));

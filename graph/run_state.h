@@ -94,6 +94,11 @@ void release_barrier_data(RunState& state);
 //! config, for tests and benchmarks that inspect or time what they hand on.
 void run_squamation(RunState& state);
 
+//! The model-space polylines of lateral line `i` of the config (a stroke is
+//! projected through `query`); `dropped` receives the stroke points that missed.
+std::vector<std::vector<Vec3d>> lateral_polylines(const Config& config, std::size_t i, const SurfaceQuery& query,
+                                                  int* dropped);
+
 //! The surface vertices held by the second level of the field (paper 3.2):
 //! those nearest to every lateral line, with the line's direction at each.
 struct HeldVertices {
