@@ -122,7 +122,7 @@ AssembledMesh MeshAssembler::assemble() const {
   for (const auto& patch : patches_) any_uv = any_uv || (patch && !patch->face_uv.empty());
   FaceAttributes& attributes = out.attributes;
   assign_huge(attributes.scale_id, n_out_faces, -1);
-  assign_huge<std::uint8_t>(attributes.proxy_id, n_out_faces, 0);
+  assign_huge<std::uint8_t>(attributes.proxy_id, n_out_faces, kSurfaceProxyId);
   if (any_uv) {
     assign_huge(attributes.face_uv, n_out_faces, CornerUvs{});
     assign_huge<char>(attributes.has_uv, n_out_faces, 0);

@@ -19,6 +19,7 @@
 #include "stages/barrier/growth_region.h"
 #include "stages/barrier/input_mesh.h"
 #include "stages/barrier/lateral_line.h"
+#include "stages/barrier/proxy_choice.h"
 #include "stages/barrier/refine.h"
 #include "stages/barrier/regions.h"
 #include "stages/barrier/sizing.h"
@@ -62,13 +63,13 @@ void run_barrier_stage(RunState& state, const char* name, const std::function<vo
 namespace {
 
 
-Proxy load_role_proxy(const ProxySpec& spec, double safety_height, const char* key) {
+Proxy load_role_proxy(const ProxySpec& spec, double safety_height, const std::string& key) {
   Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin) : load_proxy(spec.path, safety_height);
   try {
     check_proxy(proxy, safety_height, spec.source);
   } catch (const InvalidInput& e) {
     // A proxy that cannot be cut at this safety height is a config error, caught before the run.
-    throw ConfigError(std::string(key) + ": " + e.what());
+    throw ConfigError(key + ": " + e.what());
   }
   return proxy;
 }
@@ -113,6 +114,32 @@ std::vector<double> input_sizing(const RunState& state, const std::vector<char>&
   return build_sizing_field(mesh, input_growth_faces, spec, inputs).factor;
 }
 
+//! Per region, the value of its role's by_attribute property at its site
+//! (interpolated on the input mesh); empty when no mix chooses by one.
+std::vector<double> site_attribute_values(const RunState& state) {
+  const Config& config = state.config;
+  const ProxyMix* mixes[2] = {&config.proxies.lateral, &config.proxies.other};
+  if (mixes[0]->kind != ProxyMix::Kind::by_attribute && mixes[1]->kind != ProxyMix::Kind::by_attribute) return {};
+  const std::string mesh_name = config.mesh.is_builtin() ? config.mesh.source : config.mesh.path.string();
+  std::vector<double> values[2];
+  for (int role = 0; role < 2; ++role)
+    if (mixes[role]->kind == ProxyMix::Kind::by_attribute)
+      values[role] = mix_attribute_values(state.input, *mixes[role], role == 0 ? "proxies.lateral" : "proxies.other",
+                                          mesh_name);
+  const SurfaceQuery input_query(state.input.mesh);
+  const TriMesh& mesh = state.input.mesh;
+  std::vector<double> out(state.regions.size(), 0.0);
+  tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t r) {
+    const Region& region = state.regions[r];
+    const std::vector<double>& value = values[region.site.lateral ? 0 : 1];
+    if (value.empty()) return;
+    const SurfacePoint at = input_query.closest_point(region.site.position);
+    int k = 0;
+    for (const VertexHandle v : mesh.fv_range(at.face)) out[r] += at.barycentric[k++] * value[v.idx()];
+  });
+  return out;
+}
+
 FieldParams field_params(const Config& config, int iterations) {
   FieldParams params;
   params.iterations = iterations;
@@ -141,7 +168,7 @@ std::vector<ProxyPadding> pad_proxies(RunState& state) {
     const double hull_radius = safety_hull_radius(proxy), clearance = footprint_clearance(proxy);
     std::vector<std::pair<double, int>> bounds;  // (bound, region), largest first
     for (const Region& region : regions) {
-      if (static_cast<int>(region.proxy) == proxy.id) bounds.emplace_back(0.0, region.id);
+      if (region.proxy == proxy.id) bounds.emplace_back(0.0, region.id);
     }
     tbb::parallel_for(std::size_t(0), bounds.size(), [&](std::size_t i) {
       bounds[i].first = hull_radius * fit_reach_bound(state.regions.surface, regions[bounds[i].second]);
@@ -223,16 +250,17 @@ void load_stage(RunState& state) {
                                 .set("removed_degenerate_faces", repairs.removed_degenerate_faces)
                                 .set("flipped_inside_out", repairs.flipped));
 
+  // Every proxy of the two roles' mixes, in run_proxy_specs order: a
+  // region's proxy index is its proxy_id.
   const double safety = config.proxies.safety_height;
-  Proxy lateral = load_role_proxy(config.proxies.lateral, safety, "proxies.lateral");
-  Proxy other = load_role_proxy(config.proxies.other, safety, "proxies.other");
-  if (config.proxies.rotate_deg != 0) {
-    rotate_proxy(lateral, config.proxies.rotate_deg);
-    rotate_proxy(other, config.proxies.rotate_deg);
-  }
   state.proxies.clear();
-  state.proxies.push_back(prepare_proxy(lateral, static_cast<int>(ProxyRole::lateral), safety));
-  state.proxies.push_back(prepare_proxy(other, static_cast<int>(ProxyRole::other), safety));
+  for (const auto& [mix, key] : {std::pair{&config.proxies.lateral, "proxies.lateral"}, {&config.proxies.other, "proxies.other"}}) {
+    for (std::size_t i = 0; i < mix->choices.size(); ++i) {
+      Proxy proxy = load_role_proxy(mix->choices[i].proxy, safety, proxy_entry_key(*mix, key, i));
+      if (config.proxies.rotate_deg != 0) rotate_proxy(proxy, config.proxies.rotate_deg);
+      state.proxies.push_back(prepare_proxy(proxy, static_cast<int>(state.proxies.size()), safety));
+    }
+  }
   state.report.set("proxies", proxies_json(state.proxies));
 }
 
@@ -367,10 +395,16 @@ void regions_stage(RunState& state) {
   const int split_edges = rvd.split_edges, centre_vertices = rvd.centre_vertices;
   RegionsResult result = extract_regions(rvd, state.sites);
   state.regions = std::move(result.regions);
+  const std::vector<int> per_proxy =
+      assign_proxies(state.regions, config.proxies, config.seed, site_attribute_values(state));
   const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;
   spdlog::info("regions: {} disks on {} faces ({} repaired, {} empty sites dropped)", state.regions.size(),
                state.regions.surface.n_faces(), repaired, result.empty_dropped);
-  state.report.set("regions", regions_json(state.regions, result, split_edges, centre_vertices));
+  Json regions_report = regions_json(state.regions, result, split_edges, centre_vertices);
+  Json per_proxy_json = Json::array();
+  for (const int count : per_proxy) per_proxy_json.push(count);
+  regions_report.set("per_proxy", std::move(per_proxy_json));
+  state.report.set("regions", std::move(regions_report));
   state.report.set("proxy_padding", padding_json(pad_proxies(state)));
 }
 

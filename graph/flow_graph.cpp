@@ -45,7 +45,7 @@ RegionJobPtr run_step(RegionContext& context, RegionStep step, RegionJobPtr job)
   }
   const Regions& regions = context.state.regions;
   const Region& region = regions[job->region_id];
-  const RegionInputs in{regions.surface, region, context.state.proxies[static_cast<int>(region.proxy)],
+  const RegionInputs in{regions.surface, region, context.state.proxies[region.proxy],
                         context.params};
   const auto start = Clock::now();
   try {

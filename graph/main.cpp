@@ -13,6 +13,7 @@
 #include "graph/pipeline.h"
 #include "graph/resource_check.h"
 #include "graph/stage_table.h"
+#include "stages/barrier/proxy_choice.h"
 
 #include <CLI/CLI.hpp>
 #include <spdlog/cfg/env.h>
@@ -116,7 +117,7 @@ int cmd_validate(const RunArgs& args) {
   scales::throw_if_interrupted("validate");
   std::cout << "ok: " << args.config << " (mesh " << config.mesh.source << ", " << config.lateral_lines.size()
             << " lateral line" << (config.lateral_lines.size() == 1 ? "" : "s") << ", proxies "
-            << config.proxies.lateral.source << " / " << config.proxies.other.source << ", gamma "
+            << describe_mix(config.proxies.lateral) << " / " << describe_mix(config.proxies.other) << ", gamma "
             << format_number(config.gamma) << ", output " << config.output.path.string() << ")\n"
             << "estimate: " << scales::estimate_line(estimate, scales::memory_limit(config)) << "\n";
   return 0;

@@ -109,7 +109,7 @@ private:
     state_.timings.set("assemble", seconds_since(start));
     const int n_regions = static_cast<int>(state_.regions.size());
     std::vector<char> lateral(n_regions, 0);
-    for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].proxy == ProxyRole::lateral;
+    for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].site.lateral;
     const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
     report_.set("scales", scales_json(out, resolved_, figures_, bare, failures));
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures_.seconds);

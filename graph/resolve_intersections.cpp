@@ -277,7 +277,7 @@ private:
                         synthesize_seconds, detect_seconds};
   }
 
-  const PreparedProxy& proxy_of(int r) const { return state_.proxies[static_cast<int>(regions_[r].proxy)]; }
+  const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
   //! Region r's chain again, with the scale's height multiplied by `height`
   //! (and its skirt held on the surface with `pin_skirt`).

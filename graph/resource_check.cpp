@@ -120,10 +120,15 @@ ResourceInputs resource_inputs(const Config& config, const MeshData& input, cons
   in.gamma = config.gamma;
   in.edge_length = config.cvt.edge_length;
   in.subdivision_levels = config.output.subdivision_levels;
-  in.lateral_proxy_faces = proxy_faces(config.proxies.lateral, config.proxies.safety_height);
-  in.other_proxy_faces = config.proxies.other.source == config.proxies.lateral.source
-                             ? in.lateral_proxy_faces
-                             : proxy_faces(config.proxies.other, config.proxies.safety_height);
+  // A mix: the largest of its proxies bounds the scales of its role.
+  auto mix_faces = [&](const ProxyMix& mix) {
+    std::int64_t faces = 0;
+    for (const ProxyChoice& choice : mix.choices)
+      faces = std::max(faces, proxy_faces(choice.proxy, config.proxies.safety_height));
+    return faces;
+  };
+  in.lateral_proxy_faces = mix_faces(config.proxies.lateral);
+  in.other_proxy_faces = mix_faces(config.proxies.other);
   double traced_length = 0;
   std::vector<double> factor;
   if (config.sizing.active()) factor = input_factor(config, input, growth_faces, &traced_length);

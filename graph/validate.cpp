@@ -17,8 +17,10 @@
 #include "engine/proxies/proxy.h"
 #include "stages/barrier/growth_region.h"
 #include "stages/barrier/input_mesh.h"
+#include "stages/barrier/proxy_choice.h"
 #include "stages/barrier/sizing.h"
 
+#include <algorithm>
 #include <cctype>
 #include <string>
 #include <string_view>
@@ -57,8 +59,8 @@ std::vector<NamedInput> run_inputs(const Config& config) {
     inputs.push_back({config.sizing.file, "the sizing file"});
   for (const auto& line : config.lateral_lines)
     if (line.kind == LateralLineSpec::Kind::obj_file) inputs.push_back({line.file, "the lateral-line file"});
-  if (!config.proxies.lateral.is_builtin()) inputs.push_back({config.proxies.lateral.path, "the lateral proxy"});
-  if (!config.proxies.other.is_builtin()) inputs.push_back({config.proxies.other.path, "the other proxy"});
+  for (const ProxySpec* proxy : run_proxy_specs(config.proxies))
+    if (!proxy->is_builtin()) inputs.push_back({proxy->path, "a proxy"});
   return inputs;
 }
 
@@ -124,9 +126,18 @@ ResourceEstimate validate_inputs(const Config& config) {
   for (const auto& line : config.lateral_lines)
     if (line.kind == LateralLineSpec::Kind::obj_file) read_obj_polylines(line.file);
 
-  check_proxy_spec(config.proxies.lateral, config.proxies.safety_height, "proxies.lateral");
-  if (config.proxies.other.source != config.proxies.lateral.source)
-    check_proxy_spec(config.proxies.other, config.proxies.safety_height, "proxies.other");
+  std::vector<std::string> checked;
+  for (const auto& [mix, key] : {std::pair{&config.proxies.lateral, "proxies.lateral"}, {&config.proxies.other, "proxies.other"}}) {
+    for (std::size_t i = 0; i < mix->choices.size(); ++i) {
+      const ProxySpec& proxy = mix->choices[i].proxy;
+      if (std::find(checked.begin(), checked.end(), proxy.source) != checked.end()) continue;
+      checked.push_back(proxy.source);
+      check_proxy_spec(proxy, config.proxies.safety_height,
+                       mix->kind == ProxyMix::Kind::single ? std::string(key) : proxy_entry_key(*mix, key, i));
+    }
+    if (mix->kind == ProxyMix::Kind::by_attribute)
+      mix_attribute_values(data, *mix, key, config.mesh.is_builtin() ? config.mesh.source : config.mesh.path.string());
+  }
   return check_resources(config, data, growth);  // ConfigError beyond limits.max_memory
 }
 

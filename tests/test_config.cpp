@@ -69,8 +69,8 @@ TEST(Config, DefaultsOfAMinimalConfig) {
   EXPECT_EQ(c.lateral_lines[0].points[1], (Vec3{0, 1, 1}));
   EXPECT_DOUBLE_EQ(c.gamma, 0.1);
   EXPECT_DOUBLE_EQ(c.alpha, 0.0);
-  EXPECT_EQ(c.proxies.lateral.builtin, "plate");
-  EXPECT_EQ(c.proxies.other.builtin, "plate");
+  EXPECT_EQ(c.proxies.lateral.first().builtin, "plate");
+  EXPECT_EQ(c.proxies.other.first().builtin, "plate");
   EXPECT_DOUBLE_EQ(c.proxies.safety_height, 0.05);
   EXPECT_EQ(c.proxies.fit_iterations, 20);
   EXPECT_DOUBLE_EQ(c.proxies.stitch_shrink, 0.97);
@@ -141,11 +141,11 @@ seed: 18446744073709551615
   EXPECT_EQ(s.camera.height, 480);
   EXPECT_DOUBLE_EQ(c.gamma, 0.05);
   EXPECT_DOUBLE_EQ(c.alpha, 0.3);
-  EXPECT_EQ(c.proxies.lateral.builtin, "spine_long");
-  EXPECT_TRUE(c.proxies.lateral.path.empty());
-  EXPECT_FALSE(c.proxies.other.is_builtin());
-  EXPECT_EQ(c.proxies.other.path, dir / "my_proxy.obj");
-  EXPECT_EQ(c.proxies.other.source, "my_proxy.obj");
+  EXPECT_EQ(c.proxies.lateral.first().builtin, "spine_long");
+  EXPECT_TRUE(c.proxies.lateral.first().path.empty());
+  EXPECT_FALSE(c.proxies.other.first().is_builtin());
+  EXPECT_EQ(c.proxies.other.first().path, dir / "my_proxy.obj");
+  EXPECT_EQ(c.proxies.other.first().source, "my_proxy.obj");
   EXPECT_DOUBLE_EQ(c.proxies.safety_height, 0.02);
   EXPECT_EQ(c.proxies.fit_iterations, 7);
   EXPECT_DOUBLE_EQ(c.proxies.stitch_shrink, 0.9);
@@ -349,7 +349,7 @@ TEST(ConfigErrors, StructuralRules) {
   EXPECT_EQ(config_error("mesh: m.obj\nmesh_params: {radius: 2}\n", {}, dir.path()),
             "t.yaml:2:1: mesh_params: only valid with a built-in mesh (mesh: builtin:NAME)");
   EXPECT_EQ(config_error(kHead + "output: {path: out.stl}\n"),
-            "t.yaml:4:16: output.path: unsupported format '.stl' (use .ply, .obj or .off)");
+            "t.yaml:4:16: output.path: unsupported format '.stl' (use .ply, .obj, .off, .glb or .gltf)");
 }
 
 // ---- files -------------------------------------------------------------------
@@ -425,8 +425,8 @@ TEST(ConfigOverrides, SetExistingAndNestedNewKeys) {
                                  "output.subdivision_levels=3", "seed=42"});
   EXPECT_DOUBLE_EQ(c.gamma, 0.25);
   EXPECT_DOUBLE_EQ(c.alpha, 2);
-  EXPECT_EQ(c.proxies.other.builtin, "spike");
-  EXPECT_EQ(c.proxies.lateral.builtin, "plate");
+  EXPECT_EQ(c.proxies.other.first().builtin, "spike");
+  EXPECT_EQ(c.proxies.lateral.first().builtin, "plate");
   EXPECT_EQ(c.growth_region.kind, GrowthRegionSpec::Kind::sphere);
   EXPECT_EQ(c.growth_region.center, (Vec3{0, 0, 1}));
   EXPECT_DOUBLE_EQ(c.growth_region.radius, 0.5);

@@ -342,7 +342,7 @@ TEST(EngineFailures, StrictFailsOnOneBareRegionAndTheFiguresAgree) {
 
 TEST(EngineFailures, ALateralProxyThatDoesNotFitFailsTheRun) {
   TempDir dir;
-  // The lateral line's regions: the scales with proxy id 0 (ProxyRole::lateral).
+  // The lateral line's regions: the scales with proxy id 0 (the lateral proxy).
   const EngineRun plain = test::run_engine(test::config_from_yaml(sphere_yaml(0.3)), dir, "plain");
   const MeshData out = read_mesh(plain.output);
   const auto& scale_id = out.face_properties.at("scale_id");

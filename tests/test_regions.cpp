@@ -107,7 +107,7 @@ TEST(Regions, SphereRegionsAreDisksWithCounterClockwiseLoops) {
       ASSERT_LT(k, r.regions.size());
       const Region& reg = r.regions[k++];
       EXPECT_EQ(reg.site.position, sites[s].position);
-      EXPECT_EQ(reg.proxy, sites[s].lateral ? ProxyRole::lateral : ProxyRole::other);
+      EXPECT_EQ(reg.site.lateral, sites[s].lateral);
     }
     EXPECT_EQ(k, r.regions.size());
     EXPECT_EQ(dropped, r.empty_dropped);

@@ -48,6 +48,7 @@ constexpr int kMaxCvtIterations = 10000;      // cvt.iterations
 constexpr int kMaxFitIterations = 10000;      // proxies.fit_iterations
 constexpr int kMaxResolveRounds = 64;         // resolve.max_rounds
 constexpr int kMaxSubdivisionLevels = 4;      // output.subdivision_levels (x4 faces each)
+constexpr std::size_t kMaxProxies = 255;        // proxies of a run (proxy_id 255 is the kept surface)
 constexpr int kMaxThreads = 4096;             // threads (above the machine's cores: clamped, with a warning)
 constexpr int kMaxCameraPixels = 65536;       // lateral_line.camera.width, .height
 
@@ -900,11 +901,88 @@ private:
     }
   }
 
+  //! A role's proxies: a name, a weighted list, or a choice by attribute.
+  void parse_proxy_mix(const YAML::Node& node, const std::string& path, ProxyMix& mix) const {
+    mix = ProxyMix{};
+    if (node.IsScalar()) {
+      parse_proxy(node, path, mix.choices.front().proxy);
+      return;
+    }
+    auto parse_entries = [&](const YAML::Node& list, const std::string& list_path, bool by_attribute) {
+      if (!list.IsSequence() || list.size() == 0)
+        fail(list, list_path, "expected a non-empty list of {proxy: ...} entries (got " + describe(list) + ")");
+      mix.choices.clear();
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        const YAML::Node entry = list[i];
+        const std::string entry_path = index_path(list_path, i);
+        expect_map(entry, entry_path);
+        check_keys(entry, entry_path, by_attribute ? std::vector<std::string>{"proxy", "below"}
+                                                   : std::vector<std::string>{"proxy", "weight"});
+        ProxyChoice choice;
+        const auto proxy = find(entry, "proxy");
+        if (!proxy) fail(entry, entry_path + ".proxy", "required");
+        parse_proxy(*proxy, entry_path + ".proxy", choice.proxy);
+        if (by_attribute) {
+          const bool last = i + 1 == list.size();
+          const auto below = find(entry, "below");
+          if (!last && !below) fail(entry, entry_path + ".below", "required on every entry but the last");
+          if (last && below)
+            fail(*below, entry_path + ".below", "the last entry takes every value above the others: leave 'below' out");
+          if (below) {
+            choice.below = number(*below, entry_path + ".below");
+            if (!mix.choices.empty())
+              require(choice.below > mix.choices.back().below, *below, entry_path + ".below",
+                      "must be above the previous entry's (" + shortened(std::to_string(mix.choices.back().below)) + ")");
+          }
+        } else {
+          choice.weight = number_in(entry, entry_path, "weight", choice.weight, [](double v) { return v > 0; },
+                                    "must be > 0");
+        }
+        mix.choices.push_back(std::move(choice));
+      }
+    };
+    if (node.IsSequence()) {
+      mix.kind = ProxyMix::Kind::weighted;
+      parse_entries(node, path, false);
+      return;
+    }
+    if (!node.IsMap())
+      fail(node, path, "expected a proxy, a list of {proxy, weight} or {by_attribute, proxies} (got " + describe(node) + ")");
+    check_keys(node, path, {"by_attribute", "proxies"});
+    const auto attribute = find(node, "by_attribute");
+    if (!attribute) fail(node, path + ".by_attribute", "required (the PLY vertex property that chooses the proxy)");
+    const auto list = find(node, "proxies");
+    if (!list) fail(node, path + ".proxies", "required");
+    mix.kind = ProxyMix::Kind::by_attribute;
+    mix.attribute = string(*attribute, path + ".by_attribute");
+    parse_entries(*list, path + ".proxies", true);
+  }
+
+  void parse_variation(const YAML::Node& node, VariationSpec& variation) const {
+    const std::string path = "proxies.variation";
+    expect_map(node, path);
+    check_keys(node, path, {"height", "size", "rotation_deg", "tilt_deg"});
+    variation.height = number_in(node, path, "height", variation.height, [](double v) { return v >= 0 && v < 1; },
+                                 "must be in [0, 1)");
+    variation.size = number_in(node, path, "size", variation.size, [](double v) { return v >= 0 && v <= 0.9; },
+                               "must be in [0, 0.9] (a scale's footprint can shrink, not grow past its cell)");
+    variation.rotation_deg = number_in(node, path, "rotation_deg", variation.rotation_deg,
+                                       [](double v) { return v >= 0 && v <= 180; }, "must be in [0, 180]");
+    variation.tilt_deg = number_in(node, path, "tilt_deg", variation.tilt_deg,
+                                   [](double v) { return v >= 0 && v <= 60; }, "must be in [0, 60]");
+  }
+
   void parse_proxies(const YAML::Node& node, ProxiesSpec& proxies) const {
     expect_map(node, "proxies");
-    check_keys(node, "proxies", {"lateral", "other", "safety_height", "fit_iterations", "stitch_shrink", "rotate_deg"});
-    if (const auto lateral = find(node, "lateral")) parse_proxy(*lateral, "proxies.lateral", proxies.lateral);
-    if (const auto other = find(node, "other")) parse_proxy(*other, "proxies.other", proxies.other);
+    check_keys(node, "proxies",
+               {"lateral", "other", "variation", "safety_height", "fit_iterations", "stitch_shrink", "rotate_deg"});
+    if (const auto lateral = find(node, "lateral")) parse_proxy_mix(*lateral, "proxies.lateral", proxies.lateral);
+    if (const auto other = find(node, "other")) parse_proxy_mix(*other, "proxies.other", proxies.other);
+    const std::size_t count = proxies.lateral.choices.size() + proxies.other.choices.size();
+    if (count > kMaxProxies)
+      fail(node, "proxies", std::to_string(count) + " proxies in all (lateral and other), more than the " +
+                                std::to_string(kMaxProxies) + " a run may have");
+    if (const auto variation = find(node, "variation")) parse_variation(*variation, proxies.variation);
     proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height,
                                       [](double v) { return v > 0; }, "must be > 0");
     proxies.fit_iterations =
@@ -917,18 +995,33 @@ private:
 
   void parse_output(const YAML::Node& node, OutputSpec& output) const {
     expect_map(node, "output");
-    check_keys(node, "output", {"path", "subdivision_levels"});
+    check_keys(node, "output", {"path", "subdivision_levels", "instances", "gltf_split", "crease_angle_deg"});
     if (const auto path = find(node, "path")) {
       output.path = resolve(string(*path, "output.path"));
       const std::string ext = lower(output.path.extension().string());
-      if (ext != ".ply" && ext != ".obj" && ext != ".off")
+      if (ext != ".ply" && ext != ".obj" && ext != ".off" && ext != ".glb" && ext != ".gltf")
         fail(*path, "output.path", "unsupported format '" + output.path.extension().string() +
-                                       "' (use .ply, .obj or .off)");
+                                       "' (use .ply, .obj, .off, .glb or .gltf)");
     } else {
       output.path = resolve(output.path.string());
     }
     output.subdivision_levels =
         integer_in(node, "output", "subdivision_levels", output.subdivision_levels, 0, kMaxSubdivisionLevels);
+    if (const auto instances = find(node, "instances")) {
+      output.instances = resolve(string(*instances, "output.instances"));
+      if (lower(output.instances.extension().string()) != ".ply")
+        fail(*instances, "output.instances", "the instancing point set is a PLY file (got '" +
+                                                 output.instances.extension().string() + "')");
+    }
+    if (const auto split = find(node, "gltf_split")) {
+      const std::string name = string(*split, "output.gltf_split");
+      const std::vector<std::string> names{"none", "proxy"};
+      const auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end()) fail(*split, "output.gltf_split", "unknown choice '" + name + "'" + suggestion(name, names));
+      output.gltf_split = static_cast<OutputSpec::GltfSplit>(it - names.begin());
+    }
+    output.crease_angle_deg = number_in(node, "output", "crease_angle_deg", output.crease_angle_deg,
+                                        [](double v) { return v >= 0 && v <= 180; }, "must be in [0, 180]");
   }
 
   std::string display_;

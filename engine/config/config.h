@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -68,9 +69,43 @@ struct ProxySpec {
   bool is_builtin() const { return !builtin.empty(); }
 };
 
+//! One proxy of a mix.
+struct ProxyChoice {
+  ProxySpec proxy;
+  double weight = 1;   //!< weighted mix: the proxy's relative share of the regions (> 0)
+  //! by_attribute: the proxy is taken where the attribute is below this (and
+  //! not below the previous entry's bound); the last entry has none (+inf).
+  double below = std::numeric_limits<double>::infinity();
+};
+
+//! What a role (the lateral line's sites, or the others) places: one proxy,
+//! a mix chosen per region from the seed (`[{proxy: P, weight: W}, ...]`),
+//! or a mix chosen by a vertex attribute of the input mesh
+//! (`{by_attribute: NAME, proxies: [{proxy: P, below: T}, ..., {proxy: Q}]}`).
+struct ProxyMix {
+  enum class Kind { single, weighted, by_attribute };
+  Kind kind = Kind::single;
+  std::vector<ProxyChoice> choices{ProxyChoice{}};  //!< never empty; single: one entry
+  std::string attribute;                            //!< by_attribute: the PLY vertex property
+  const ProxySpec& first() const { return choices.front().proxy; }
+};
+
+//! Seeded per-scale variation (`proxies.variation`): each scale draws its
+//! values from the run's seed and its region id alone
+//! (engine/core/scale_random.h), so the result is the same for any thread
+//! or shard count. All 0 (the default) leaves every scale as the fit makes it.
+struct VariationSpec {
+  double height = 0;        //!< height times a factor uniform in [1 - height, 1 + height]; in [0, 1)
+  double size = 0;          //!< footprint times a factor uniform in [1 - size, 1]; in [0, 0.9]
+  double rotation_deg = 0;  //!< turned about the normal by an angle uniform in [-r, r]; in [0, 180]
+  double tilt_deg = 0;      //!< leaned towards o_x by an angle uniform in [-t, t]; in [0, 60]
+  bool active() const { return height > 0 || size > 0 || rotation_deg > 0 || tilt_deg > 0; }
+};
+
 struct ProxiesSpec {
-  ProxySpec lateral;            //!< on the lateral line's sites
-  ProxySpec other;              //!< everywhere else
+  ProxyMix lateral;             //!< on the lateral line's sites
+  ProxyMix other;               //!< everywhere else
+  VariationSpec variation;      //!< seeded jitter of every scale
   double safety_height = 0.05;  //!< faces with a vertex above this z are unsafe to cut (4.1)
   int fit_iterations = 20;      //!< scale-and-move rounds of the fit (4.1)
   double stitch_shrink = 0.97;  //!< the stitch ring is (1 - this) x the region radius wide, where there is room
@@ -107,8 +142,14 @@ struct CvtSpec {
 };
 
 struct OutputSpec {
-  std::filesystem::path path = "scales.ply";  //!< resolved against the config's folder
+  std::filesystem::path path = "scales.ply";  //!< resolved against the config's folder (.ply .obj .off .glb .gltf)
   int subdivision_levels = 0;                 //!< Loop subdivision of the result (paper Fig. 1)
+  //! The instancing point set (`output.instances`, or --instances): one PLY
+  //! vertex per placed scale; empty = not written.
+  std::filesystem::path instances;
+  enum class GltfSplit { none, proxy };
+  GltfSplit gltf_split = GltfSplit::none;     //!< glTF: one primitive, or one per proxy id
+  double crease_angle_deg = 60;               //!< glTF normals split above this dihedral angle
 };
 
 //! Resolution of intersections between scales (paper section 5's limit,

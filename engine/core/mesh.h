@@ -38,5 +38,10 @@ using EdgeHandle = TriMesh::EdgeHandle;
 //! Per-face property names used on output meshes (see mesh_io.h).
 inline constexpr const char* kScaleIdProperty = "scale_id";  // int, -1 = no scale
 inline constexpr const char* kProxyIdProperty = "proxy_id";  // uchar
+inline constexpr const char* kScaleRandProperty = "scale_rand";  // float, per face
+inline constexpr const char* kHeightProperty = "height";  // float, per vertex
+//! The proxy_id of the faces of the surface kept outside the scales (a
+//! proxy_id < 255 is an index into the run's proxies).
+inline constexpr std::uint8_t kSurfaceProxyId = 255;
 
 }  // namespace scales

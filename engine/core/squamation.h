@@ -48,14 +48,13 @@ struct SiteGraph {
   std::vector<std::array<int, 2>> edges;
 };
 
-//! Proxy choice of a region (index into the run's proxies).
-enum class ProxyRole : std::uint8_t { lateral = 0, other = 1 };
-
 //! One scale region: a topological disk of the refined surface.
 struct Region {
   int id = -1;
   Site site;
-  ProxyRole proxy = ProxyRole::other;
+  //! The region's proxy: an index into the run's proxies (the lateral mix's,
+  //! then the other mix's; stages/barrier/proxy_choice.h), its proxy_id.
+  std::uint8_t proxy = 0;
   std::vector<int> faces;      //!< face ids of the refined surface
   std::vector<int> boundary;   //!< closed loop of global vertex ids, CCW seen from outside
 };

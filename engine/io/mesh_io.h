@@ -49,10 +49,18 @@ MeshData read_mesh(const std::filesystem::path& file);
 //! \throw MissingFile; InvalidInput when the file has no `l` element or bad indices.
 std::vector<std::vector<Vec3d>> read_obj_polylines(const std::filesystem::path& file);
 
-//! Per-face attributes written with a mesh (empty vectors = not written).
+//! The attributes written with a mesh (empty vectors = not written): per
+//! face, and the per-vertex shading height.
 struct FaceAttributes {
   std::vector<int> scale_id;            //!< PLY `int scale_id`; OBJ `g scale_<id>` groups
-  std::vector<std::uint8_t> proxy_id;   //!< PLY `uchar proxy_id`
+  std::vector<std::uint8_t> proxy_id;   //!< PLY `uchar proxy_id` (kSurfaceProxyId: kept surface)
+  //! Per face: the scale's seeded uniform [0,1) value (0 on the kept
+  //! surface). PLY `float scale_rand`.
+  std::vector<float> scale_rand;
+  //! Per vertex (index of `mesh`'s vertices): the height above the skin,
+  //! normalised to [0,1] per scale (1 at the scale's highest point, 0 on the
+  //! weld and the kept surface). PLY vertex `float height`.
+  std::vector<float> vertex_height;
   //! Per face, the texture coordinates of its corners in the face's vertex
   //! order, or none (`has_uv` 0: e.g. the surface outside the scales). PLY:
   //! `list uchar float texcoord` (6 or 0 values); OBJ: `vt` and `f v/vt`.
@@ -81,18 +89,27 @@ private:
   std::filesystem::path target_, temporary_;  //!< temporary_ empty: committed or discarded
 };
 
-//! Writes a mesh, format by extension (.ply binary, .obj, .off; no or another
-//! extension: CannotWrite). Atomic: writes a temporary beside it (engine/io/output_files.h),
-//! then renames.
+//! How a mesh is written, beyond its attributes (glTF only, for now).
+struct MeshWriteOptions {
+  //! glTF: one primitive per proxy id (`output.gltf_split: proxy`) instead of one.
+  bool gltf_split_by_proxy = false;
+  //! glTF: normals are smooth within a scale and split at the weld (and
+  //! wherever two faces of one scale meet) at a dihedral angle above this.
+  double crease_angle_deg = 60;
+};
+
+//! Writes a mesh, format by extension (.ply binary, .obj, .off, .glb, .gltf;
+//! no or another extension: CannotWrite). Atomic: writes a temporary beside
+//! it (engine/io/output_files.h), then renames.
 //! \throw CannotWrite naming the file when it cannot be written.
 void write_mesh(const std::filesystem::path& file, const TriMesh& mesh,
-                const FaceAttributes& attributes = {});
+                const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
 
 //! write_mesh without the rename: the run writes its output while it
 //! validates the mesh, and puts it in place only once it may.
 //! \throw CannotWrite naming the file.
 StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh,
-                      const FaceAttributes& attributes = {});
+                      const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
 
 //! Writes `bytes` to `file` atomically, like write_mesh (reports, dumps).
 //! \throw CannotWrite naming the file.

@@ -339,15 +339,21 @@ void StagedFile::commit() {
   temporary_.clear();
 }
 
-StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
+StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes,
+                      const MeshWriteOptions& /*options*/) {
   const std::string name = file.string();
   const std::string extension = lower(file.extension().string());
   for (const auto& [what, size] : {std::pair<const char*, std::size_t>{kScaleIdProperty, attributes.scale_id.size()},
                                    {kProxyIdProperty, attributes.proxy_id.size()},
+                                   {kScaleRandProperty, attributes.scale_rand.size()},
                                    {"has_uv", attributes.has_uv.size()}})
     if (size != 0 && size != mesh.n_faces())
       throw CannotWrite(name + ": cannot write the file: " + what + " has " + std::to_string(size) +
                         " values for " + std::to_string(mesh.n_faces()) + " faces");
+  if (!attributes.vertex_height.empty() && attributes.vertex_height.size() != mesh.n_vertices())
+    throw CannotWrite(name + ": cannot write the file: " + kHeightProperty + " has " +
+                      std::to_string(attributes.vertex_height.size()) + " values for " +
+                      std::to_string(mesh.n_vertices()) + " vertices");
   if (attributes.face_uv.size() != attributes.has_uv.size())
     throw CannotWrite(name + ": cannot write the file: face_uv and has_uv differ in size");
   // A mesh's bytes go out in chunks: a signal stops the write between two
@@ -366,8 +372,9 @@ StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, co
                     " (supported: .ply, .obj, .off)");
 }
 
-void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes) {
-  stage_mesh(file, mesh, attributes).commit();
+void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes,
+                const MeshWriteOptions& options) {
+  stage_mesh(file, mesh, attributes, options).commit();
 }
 
 void write_file_atomically(const std::filesystem::path& file, const std::string& bytes) {

@@ -409,7 +409,6 @@ RegionsResult extract(const RestrictedVoronoi& rvd, const std::vector<Site>& sit
     Region reg;
     reg.id = id_of[s];
     reg.site = sites[s];
-    reg.proxy = sites[s].lateral ? ProxyRole::lateral : ProxyRole::other;
     regions.list.push_back(std::move(reg));
   }
   tbb::parallel_for(tbb::blocked_range<int>(0, ns, 8), [&](const tbb::blocked_range<int>& r) {

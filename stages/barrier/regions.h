@@ -1,7 +1,8 @@
 #pragma once
 //! The regions of the squamation, as section 4 receives them: the subdivided
 //! surface of the restricted Voronoi diagram, each face's region, and per
-//! region its site, proxy role, faces and boundary loop. Every region is made a
+//! region its site, faces and boundary loop (its proxy is chosen after, by
+//! stages/barrier/proxy_choice.h). Every region is made a
 //! topological disk (one edge-connected piece, V - E + F = 1, one simple
 //! boundary loop) before it is handed on.
 //!
@@ -34,8 +35,7 @@ struct RegionsResult {
 };
 
 //! Builds the regions from the subdivided surface. Region ids are dense,
-//! 0..N-1 in site order over the sites that keep faces; lateral sites get
-//! ProxyRole::lateral. Each boundary is one closed loop of vertex ids of
+//! 0..N-1 in site order over the sites that keep faces. Each boundary is one closed loop of vertex ids of
 //! `rvd.mesh`, with the region on the left of each step (counter-clockwise
 //! seen from outside), starting at its smallest vertex id.
 //! \pre rvd.face_region has one entry per face, each -1 or a site id.
