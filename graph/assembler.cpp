@@ -1,6 +1,7 @@
 #include "graph/assembler.h"
 
 #include "engine/core/errors.h"
+#include "engine/core/scale_random.h"
 #include "engine/mesh/mesh_builder.h"
 #include "engine/system/memory.h"
 
@@ -11,8 +12,8 @@
 
 namespace scales {
 
-MeshAssembler::MeshAssembler(const Regions& regions)
-    : regions_(regions), patches_(regions.size()), failures_(regions.size()) {}
+MeshAssembler::MeshAssembler(const Regions& regions, std::uint64_t seed)
+    : regions_(regions), seed_(seed), patches_(regions.size()), failures_(regions.size()) {}
 
 void MeshAssembler::add(ScalePatch patch) {
   const int id = patch.region_id;
@@ -123,6 +124,8 @@ AssembledMesh MeshAssembler::assemble() const {
   FaceAttributes& attributes = out.attributes;
   assign_huge(attributes.scale_id, n_out_faces, -1);
   assign_huge<std::uint8_t>(attributes.proxy_id, n_out_faces, kSurfaceProxyId);
+  assign_huge<float>(attributes.scale_rand, n_out_faces, 0.0f);
+  assign_huge<float>(attributes.vertex_height, n_out_vertices, 0.0f);
   if (any_uv) {
     assign_huge(attributes.face_uv, n_out_faces, CornerUvs{});
     assign_huge<char>(attributes.has_uv, n_out_faces, 0);
@@ -157,11 +160,15 @@ AssembledMesh MeshAssembler::assemble() const {
       const ScalePatch& patch = *patches_[r];
       number_scale_points(r, local);
       const bool has_uv = patch.face_uv.size() == patch.triangles.size();
+      const float scale_rand = static_cast<float>(scale_uniform(seed_, r, ScaleDraw::shading));
+      for (size_t i = 0; i < patch.height.size(); ++i)
+        if (patch.global_id[i] < 0) attributes.vertex_height[local[i]] = patch.height[i];
       for (size_t t = 0; t < patch.triangles.size(); ++t, ++face) {
         const Tri& tri = patch.triangles[t];
         triangles[face] = {local[tri[0]], local[tri[1]], local[tri[2]]};
         attributes.scale_id[face] = r;
         attributes.proxy_id[face] = patch.proxy_id;
+        attributes.scale_rand[face] = scale_rand;
         if (any_uv && has_uv) {
           attributes.face_uv[face] = patch.face_uv[t];  // the face circulates its corners in this order
           attributes.has_uv[face] = 1;

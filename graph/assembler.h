@@ -18,7 +18,10 @@ namespace scales {
 
 struct AssembledMesh {
   TriMesh mesh;
-  FaceAttributes attributes;     //!< per face: scale id (-1 = kept surface), proxy id
+  //! Per face: scale id (-1 = kept surface), proxy id (kSurfaceProxyId on
+  //! the kept surface), scale_rand, UVs where the proxy has them; per
+  //! vertex: the normalised height (0 on the weld and the kept surface).
+  FaceAttributes attributes;
   int scales_placed = 0;
   int scales_failed = 0;         //!< regions that fell back to their surface patch
   int genus_added = 0;           //!< sum of the placed scales' genera
@@ -26,8 +29,9 @@ struct AssembledMesh {
 
 class MeshAssembler {
 public:
-  //! \pre `regions` outlives the assembler.
-  explicit MeshAssembler(const Regions& regions);
+  //! \pre `regions` outlives the assembler. `seed`: the run's (config.seed),
+  //! from which each scale's scale_rand is drawn.
+  explicit MeshAssembler(const Regions& regions, std::uint64_t seed = 1);
 
   //! Stores a region's scale. Thread-safe for distinct region ids.
   void add(ScalePatch patch);
@@ -57,6 +61,7 @@ public:
 
 private:
   const Regions& regions_;
+  std::uint64_t seed_;
   std::vector<std::optional<ScalePatch>> patches_;
   std::vector<std::optional<RegionFailure>> failures_;
   std::atomic<int> finished_{0};

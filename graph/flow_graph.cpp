@@ -140,7 +140,7 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
     n_regions = static_cast<int>(state.regions.size());
     if (start == GraphStart::load) release_barrier_data(state);  // the caller's state otherwise
     region_start = Clock::now();
-    assembler = std::make_unique<MeshAssembler>(state.regions);
+    assembler = std::make_unique<MeshAssembler>(state.regions, state.config.seed);
     source.activate();
   });
 

@@ -40,7 +40,7 @@ namespace fs = std::filesystem;
 struct RunArgs {
   std::string config;
   std::vector<std::string> sets;
-  std::string output, report, stop_after, dump_sites, dump_regions;
+  std::string output, report, stop_after, dump_sites, dump_regions, instances;
   int threads = -1;
   bool strict = false;
   bool no_progress = false;
@@ -53,6 +53,7 @@ struct InfoArgs {
 
 struct ProxyArgs {
   std::string name, output;
+  bool raised_only = false;
 };
 
 struct RenderArgs {
@@ -105,6 +106,7 @@ int cmd_run(const RunArgs& args) {
   options.stop_after = args.stop_after;
   if (!args.dump_sites.empty()) options.dump_sites = args.dump_sites;
   if (!args.dump_regions.empty()) options.dump_regions = args.dump_regions;
+  if (!args.instances.empty()) options.instances = args.instances;
   options.strict = args.strict;
   options.progress = !args.no_progress;
   scales::run_pipeline(config, options);
@@ -161,7 +163,19 @@ int cmd_info(const InfoArgs& args) {
 }
 
 int cmd_proxy(const ProxyArgs& args) {
-  const scales::Proxy proxy = scales::make_builtin_proxy(args.name);
+  scales::Proxy proxy = scales::make_builtin_proxy(args.name);
+  // For instancing previews (--instances): the skirt, flat at z = 0, is
+  // what the cut trims off; instanced whole, the skirts of neighbours would
+  // overlap and stand off a curved surface.
+  if (args.raised_only) {
+    scales::TriMesh& mesh = proxy.mesh;
+    for (auto f : mesh.faces()) {
+      bool raised = false;
+      for (auto v : mesh.fv_range(f)) raised = raised || mesh.point(v)[2] > 0;
+      if (!raised) mesh.delete_face(f, true);
+    }
+    mesh.garbage_collection();
+  }
   // The proxy's corner UVs go with it (PLY texcoord lists, OBJ vt).
   scales::FaceAttributes attributes;
   if (proxy.has_uv)
@@ -293,6 +307,9 @@ int main(int argc, char** argv) {
   run->add_option("--stop-after", run_args.stop_after, "stop after this stage")->check(CLI::IsMember(stages));
   run->add_option("--dump-sites", run_args.dump_sites, "write the scale-sites as a PLY point set");
   run->add_option("--dump-regions", run_args.dump_regions, "write the regions as a PLY mesh with region ids");
+  run->add_option("--instances", run_args.instances,
+                  "write the instancing point set (one PLY point per placed scale: position, normal, orient, "
+                  "pscale, ids); overrides output.instances");
   run->add_flag("--strict", run_args.strict, "fail on any defect the final validation finds");
   run->add_flag("--no-progress", run_args.no_progress, "no progress display on stderr");
 
@@ -308,6 +325,9 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember(scales::builtin_proxy_names()));
   proxy->add_option("-o,--output", proxy_args.output, "output mesh (.ply, .obj, .off)")->required();
+  proxy->add_flag("--raised-only", proxy_args.raised_only,
+                  "leave out the flat skirt (faces at z = 0): the raised part alone, to instance on the "
+                  "point set of run --instances");
 
   auto* render = app.add_subcommand(
       "render", "draw a mesh to a PNG (OSMesa software OpenGL), coloured by scale, proxy or uniformly");

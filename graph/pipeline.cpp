@@ -6,6 +6,8 @@
 #include "graph/pipeline.h"
 
 #include "engine/core/errors.h"
+#include "engine/core/scale_random.h"
+#include "engine/io/instances.h"
 #include "engine/io/mesh_io.h"
 #include "engine/io/output_files.h"
 #include "engine/mesh/subdivision.h"
@@ -27,6 +29,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <optional>
 
@@ -77,6 +80,7 @@ public:
   //! Leaves the output staged in state.outputs; the run commits it.
   void run() {
     resolve();
+    if (state_.outputs.has(kInstancesRole)) stage_instances();
     AssembledMesh out = assemble();  // built in place: a TriMesh has no move, assigning it copies
     validate_and_stage(out);
     if (config_.output.subdivision_levels > 0) subdivide(out);
@@ -186,6 +190,32 @@ private:
     }
     report_.set("subdivision", std::move(section));
     if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
+  }
+
+  //! The instancing point set: one point per scale placed after the
+  //! resolution, in region order, its frame turned back by
+  //! proxies.rotate_deg so that it places the proxy as its file has it.
+  void stage_instances() {
+    const double turn = config_.proxies.rotate_deg * M_PI / 180, c = std::cos(turn), s = std::sin(turn);
+    std::vector<InstancePoint> points;
+    for (int r = 0; r < static_cast<int>(state_.regions.size()); ++r) {
+      const ScalePatch* patch = assembler_.patch(r);
+      if (!patch) continue;
+      InstancePoint point;
+      point.instance = patch->instance;
+      Frame& frame = point.instance.frame;
+      const Vec3d ox = frame.ox, oy = frame.oy;
+      frame.ox = c * ox + s * oy;
+      frame.oy = -s * ox + c * oy;
+      point.scale_id = r;
+      point.proxy_id = patch->proxy_id;
+      point.scale_rand = static_cast<float>(scale_uniform(config_.seed, r, ScaleDraw::shading));
+      points.push_back(point);
+    }
+    state_.outputs.stage(kInstancesRole, stage_instances_ply(state_.outputs.target(kInstancesRole), points));
+    report_.set("instances", Json::object()
+                                 .set("path", state_.outputs.target(kInstancesRole).string())
+                                 .set("points", static_cast<int>(points.size())));
   }
 
   //! Writes the output to its temporary, unless validation already did.

@@ -21,6 +21,7 @@ struct RunOptions {
   std::string stop_after;                             //!< --stop-after STAGE ("" = run all)
   std::optional<std::filesystem::path> dump_sites;    //!< --dump-sites FILE.ply
   std::optional<std::filesystem::path> dump_regions;  //!< --dump-regions FILE.ply
+  std::optional<std::filesystem::path> instances;     //!< --instances FILE.ply: overrides output.instances
   bool strict = false;                                //!< --strict: any validation defect fails
   bool progress = true;                               //!< progress on stderr (bar or ALF_PROGRESS lines)
 };
@@ -46,6 +47,7 @@ inline constexpr const char* kOutputRole = "output.path";
 inline constexpr const char* kReportRole = "--report";
 inline constexpr const char* kDumpSitesRole = "--dump-sites";
 inline constexpr const char* kDumpRegionsRole = "--dump-regions";
+inline constexpr const char* kInstancesRole = "instances";
 
 //! Every file the run will write, checked against its inputs and each other
 //! (cheap; run before any heavy work). \throw CannotWrite, ConfigError.

@@ -48,6 +48,27 @@ StepTimes& StepTimes::operator+=(const StepTimes& other) {
   return *this;
 }
 
+std::vector<float> normalised_heights(const ScaleMesh& stitched, const ScalePatch& patch) {
+  double top = 0;
+  for (const Vec3d& p : stitched.points) top = std::max(top, p[2]);
+  std::vector<float> height(patch.points.size(), 0.0f);
+  if (!(top > 0)) return height;
+  for (std::size_t i = 0; i < height.size() && i < stitched.points.size(); ++i)
+    if (patch.global_id[i] < 0) height[i] = static_cast<float>(std::clamp(stitched.points[i][2] / top, 0.0, 1.0));
+  return height;
+}
+
+ScaleInstance scale_instance(const FlatRegion& flat, const Similarity2& placement) {
+  // The proxy's origin q = 0 is at uv = placement.invert(0) in the tangent
+  // plane of the site; a proxy unit is 1 / scale model units.
+  const Vec2d origin_uv = placement.invert(Vec2d(0, 0));
+  ScaleInstance instance;
+  instance.position = flat.origin + origin_uv[0] * flat.frame.ox + origin_uv[1] * flat.frame.oy;
+  instance.frame = flat.frame;
+  instance.pscale = 1.0 / placement.scale;
+  return instance;
+}
+
 void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
   switch (step) {
     case RegionStep::flatten:
@@ -67,6 +88,8 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
       job.patch = deform(job.stitched, job.flat, job.placement, in.proxy, in.params.deform);
       job.patch.region_id = job.region_id;
       job.patch.proxy_id = static_cast<std::uint8_t>(in.proxy.id);
+      job.patch.height = normalised_heights(job.stitched, job.patch);
+      job.patch.instance = scale_instance(job.flat, job.placement);
       break;
   }
 }

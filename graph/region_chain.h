@@ -69,6 +69,15 @@ struct RegionInputs {
   const SynthesisParams& params;
 };
 
+//! Per point of `patch` (deform's output, indexed like `stitched`), the
+//! height above the skin normalised over the scale: the stitched proxy z
+//! over the highest, clamped to [0, 1]; 0 on the weld (global_id >= 0).
+std::vector<float> normalised_heights(const ScaleMesh& stitched, const ScalePatch& patch);
+
+//! The rigid placement of the uncut proxy that the fit made: the site's
+//! frame and the similarity's inverse (see ScaleInstance).
+ScaleInstance scale_instance(const FlatRegion& flat, const Similarity2& placement);
+
 //! Runs one step of `job`. Stitch frees the cut (memory stays flat however
 //! many regions are in flight); deform sets the patch's region and proxy ids.
 //! \pre the steps before `step` have run on `job`.

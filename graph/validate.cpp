@@ -79,6 +79,14 @@ OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
   if (options.report) outputs.add(kReportRole, *options.report);
   if (options.dump_sites) outputs.add(kDumpSitesRole, *options.dump_sites);
   if (options.dump_regions) outputs.add(kDumpRegionsRole, *options.dump_regions);
+  if (const auto instances = options.instances ? *options.instances : config.output.instances; !instances.empty()) {
+    std::string ext = instances.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext != ".ply")
+      throw ConfigError(where + (options.instances ? "--instances" : "output.instances") + std::string(": ") +
+                        instances.string() + ": the instancing point set is a PLY file");
+    outputs.add(kInstancesRole, instances);
+  }
   outputs.check(run_inputs(config));
   return outputs;
 }
@@ -102,6 +110,9 @@ void check_run_options(const RunOptions& options) {
   if (options.dump_sites && stop_index < stage_index("sites"))
     throw UsageError("--dump-sites: a run stopped after '" + options.stop_after + "' has no sites yet (stop after "
                      "sites or later)");
+  if (options.instances && !options.stop_after.empty())
+    throw UsageError("--instances: a run stopped after '" + options.stop_after + "' places no scales (leave "
+                     "--stop-after out)");
   if (options.dump_regions && stop_index < stage_index("regions"))
     throw UsageError("--dump-regions: a run stopped after '" + options.stop_after + "' has no regions yet (stop "
                      "after regions, or leave --stop-after out)");

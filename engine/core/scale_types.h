@@ -98,6 +98,16 @@ struct ScaleMesh {
   std::vector<int> ring2;
 };
 
+//! Where a placed scale's proxy sits as a rigid, uncut instance: what a
+//! renderer's instancer needs (the instancing point set, --instances). The
+//! proxy point (x, y, z) goes to position + pscale (x frame.ox + y frame.oy +
+//! z frame.oz): the similarity of the fit, in the tangent plane at the site.
+struct ScaleInstance {
+  Vec3d position{0, 0, 0};   //!< the proxy's origin, model space
+  Frame frame;               //!< the proxy's +x, +y, +z axes, model space
+  double pscale = 1;         //!< model units per proxy unit
+};
+
 //! The synthesized scale of one region, on the surface: what the assembler welds.
 struct ScalePatch {
   int region_id = -1;
@@ -109,6 +119,10 @@ struct ScalePatch {
   std::vector<int> global_id;
   std::vector<Tri> triangles;              //!< oriented like the surface
   std::vector<CornerUvs> face_uv;          //!< per triangle corner; empty when the proxy has none
+  //! Per point: its height above the skin, normalised to [0, 1] over the
+  //! scale (the stitched scale's proxy z over its highest); 0 on the weld.
+  std::vector<float> height;
+  ScaleInstance instance;                  //!< the uncut proxy's placement
 };
 
 //! Why a region could not be synthesised; the engine then keeps its surface patch.

@@ -1,4 +1,5 @@
-// Mesh writers: binary little-endian PLY (with per-face scale_id / proxy_id),
+// Mesh writers: binary little-endian PLY (with per-face scale_id / proxy_id /
+// scale_rand and per-vertex height),
 // OBJ (scales as `g scale_<id>` groups) and OFF. Written atomically: a
 // temporary beside the target, flushed and synced, then renamed over it. A
 // failure leaves the target as it was. PLY goes out in bounded chunks, so a
@@ -88,11 +89,15 @@ void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const Byte
   std::string header =
       "ply\nformat binary_little_endian 1.0\ncomment written by scales\nelement vertex " +
       std::to_string(n_vertices) +
-      "\nproperty double x\nproperty double y\nproperty double z\nelement face " + std::to_string(n_faces) +
-      "\nproperty list uchar int vertex_indices\n";
+      "\nproperty double x\nproperty double y\nproperty double z\n";
+  const bool heights = !attributes.vertex_height.empty();
+  if (heights) header += std::string("property float ") + kHeightProperty + "\n";
+  header += "element face " + std::to_string(n_faces) + "\nproperty list uchar int vertex_indices\n";
   const bool scale_ids = !attributes.scale_id.empty(), proxy_ids = !attributes.proxy_id.empty();
+  const bool scale_rands = !attributes.scale_rand.empty();
   if (scale_ids) header += std::string("property int ") + kScaleIdProperty + "\n";
   if (proxy_ids) header += std::string("property uchar ") + kProxyIdProperty + "\n";
+  if (scale_rands) header += std::string("property float ") + kScaleRandProperty + "\n";
   const bool uv = !attributes.has_uv.empty();
   if (uv) header += "property list uchar float texcoord\n";
   header += "end_header\n";
@@ -114,12 +119,14 @@ void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const Byte
   std::vector<VertexHandle> vertices;
   vertices.reserve(std::min<std::size_t>(kPlyChunkRecords, mesh.n_vertices()));
   for_each_chunk(mesh.vertices(), vertices, [&] {
-    buffer.resize(3 * sizeof(double) * vertices.size());
+    const std::size_t record = 3 * sizeof(double) + (heights ? sizeof(float) : 0);
+    buffer.resize(record * vertices.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, vertices.size(), kGrain), [&](const auto& range) {
       for (std::size_t i = range.begin(); i != range.end(); ++i) {
         const Vec3d& p = mesh.point(vertices[i]);
-        char* at = buffer.data() + 3 * sizeof(double) * i;
+        char* at = buffer.data() + record * i;
         for (int k = 0; k < 3; ++k) at = store_le<double>(at, p[k]);
+        if (heights) at = store_le<float>(at, attributes.vertex_height[vertices[i].idx()]);
       }
     });
     sink(buffer.data(), buffer.size());
@@ -131,7 +138,8 @@ void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const Byte
     // Record sizes vary with the valence and the UVs.
     offset.assign(faces.size() + 1, 0);
     for (std::size_t i = 0; i < faces.size(); ++i) {
-      std::size_t size = 1 + 4 * mesh.valence(faces[i]) + (scale_ids ? 4 : 0) + (proxy_ids ? 1 : 0);
+      std::size_t size =
+          1 + 4 * mesh.valence(faces[i]) + (scale_ids ? 4 : 0) + (proxy_ids ? 1 : 0) + (scale_rands ? 4 : 0);
       if (uv) size += 1 + (attributes.has_uv[faces[i].idx()] ? 6 * sizeof(float) : 0);
       offset[i + 1] = offset[i] + size;
     }
@@ -144,6 +152,7 @@ void write_ply(const TriMesh& mesh, const FaceAttributes& attributes, const Byte
         for (const VertexHandle vh : mesh.fv_range(fh)) at = store_le<std::int32_t>(at, number[vh.idx()]);
         if (scale_ids) at = store_le<std::int32_t>(at, attributes.scale_id[fh.idx()]);
         if (proxy_ids) at = store_le<std::uint8_t>(at, attributes.proxy_id[fh.idx()]);
+        if (scale_rands) at = store_le<float>(at, attributes.scale_rand[fh.idx()]);
         if (uv) {
           const bool has = attributes.has_uv[fh.idx()] != 0;
           at = store_le<std::uint8_t>(at, has ? 6 : 0);

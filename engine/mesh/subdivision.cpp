@@ -39,6 +39,8 @@ void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
         for (auto v : mesh.fv_range(f)) c[i++] = v.idx();
         parent_corners.push_back(c);
       }
+    }
+    if (!attributes.has_uv.empty() || !attributes.vertex_height.empty()) {
       for (auto e : mesh.edges())
         edge_ends.push_back({mesh.from_vertex_handle(mesh.halfedge_handle(e, 0)).idx(),
                              mesh.to_vertex_handle(mesh.halfedge_handle(e, 0)).idx()});
@@ -48,6 +50,16 @@ void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels) {
     loop.detach();
     follow_children(attributes.scale_id, n_old, mesh.n_faces());
     follow_children(attributes.proxy_id, n_old, mesh.n_faces());
+    follow_children(attributes.scale_rand, n_old, mesh.n_faces());
+    // Heights, like UVs, are linear along the parent edges: LoopT keeps the
+    // old vertices' ids and appends one per edge. (Loop moves the points;
+    // the attribute stays the parametric value, 0 on the weld.)
+    if (!attributes.vertex_height.empty()) {
+      attributes.vertex_height.resize(mesh.n_vertices());
+      for (std::size_t e = 0; e < edge_ends.size(); ++e)
+        attributes.vertex_height[n_old_vertices + e] =
+            0.5f * (attributes.vertex_height[edge_ends[e][0]] + attributes.vertex_height[edge_ends[e][1]]);
+    }
     if (!attributes.has_uv.empty()) {
       std::vector<CornerUvs> parent_uv = attributes.face_uv;
       follow_children(attributes.has_uv, n_old, mesh.n_faces());

@@ -7,8 +7,9 @@
 
 namespace scales {
 
-//! Subdivides `mesh` `levels` times in place; `attributes` (per face, may be
-//! empty) follow each face to its four children. Vertices of valence >= 50
+//! Subdivides `mesh` `levels` times in place; `attributes` (may be empty)
+//! follow: per-face values go to each face's four children, UVs and vertex
+//! heights are interpolated linearly along the parent edges. Vertices of valence >= 50
 //! are handled (LoopT's weight table is extended to the mesh's max valence).
 void loop_subdivide(TriMesh& mesh, FaceAttributes& attributes, int levels);
 
