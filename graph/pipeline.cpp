@@ -202,7 +202,12 @@ private:
 
   void stage_output(const AssembledMesh& out) {
     const auto start = Clock::now();
-    state_.outputs.stage(kOutputRole, stage_mesh(state_.outputs.target(kOutputRole), out.mesh, out.attributes));
+    // The glTF options (the other formats ignore them).
+    MeshWriteOptions options;
+    options.gltf_split_by_proxy = config_.output.gltf_split == OutputSpec::GltfSplit::proxy;
+    options.crease_angle_deg = config_.output.crease_angle_deg;
+    state_.outputs.stage(kOutputRole,
+                         stage_mesh(state_.outputs.target(kOutputRole), out.mesh, out.attributes, options));
     staged_ = true;
     write_seconds_ += seconds_since(start);
   }

@@ -70,10 +70,11 @@ OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
   const std::string where = config.file.empty() ? "" : config.file.string() + ": ";
   std::string extension = config.output.path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension != ".ply" && extension != ".obj" && extension != ".off")
+  if (extension != ".ply" && extension != ".obj" && extension != ".off" && extension != ".glb" &&
+      extension != ".gltf")
     throw ConfigError(where + "output.path: " + config.output.path.string() + ": unsupported output format " +
                       (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                      " (supported: .ply, .obj, .off)");
+                      " (supported: .ply, .obj, .off, .glb, .gltf)");
   OutputFiles outputs(where);
   outputs.add(kOutputRole, config.output.path);
   if (options.report) outputs.add(kReportRole, *options.report);

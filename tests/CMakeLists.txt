@@ -17,5 +17,10 @@ endforeach()
 if(TARGET test_render)
   target_link_libraries(test_render PRIVATE scales_render PNG::PNG)
 endif()
+# test_gltf reads the written files back with Debian's tinygltf (libtinygltf-dev).
+if(TARGET test_gltf)
+  find_package(TinyGLTF CONFIG REQUIRED)
+  target_link_libraries(test_gltf PRIVATE TinyGLTF::TinyGLTF)
+endif()
 # The include rules between engine/, stages/ and graph/ (cmake/CheckLayering.cmake).
 add_test(NAME Layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)

@@ -1,5 +1,6 @@
 // Mesh writers: binary little-endian PLY (with per-face scale_id / proxy_id),
-// OBJ (scales as `g scale_<id>` groups) and OFF. Written atomically: a
+// OBJ (scales as `g scale_<id>` groups), OFF, and glTF 2.0 (.glb, .gltf:
+// gltf_writer.cpp). Written atomically: a
 // temporary beside the target, flushed and synced, then renamed over it. A
 // failure leaves the target as it was. PLY goes out in bounded chunks, so a
 // mesh of millions of faces needs no second copy of itself in memory; OBJ and
@@ -9,6 +10,7 @@
 #include "engine/io/mesh_io.h"
 
 #include "engine/core/errors.h"
+#include "engine/io/gltf_writer.h"
 #include "engine/io/output_files.h"
 #include "engine/system/interrupt.h"
 
@@ -69,9 +71,6 @@ char* store_le(char* out, T value) {
   if constexpr (std::endian::native == std::endian::big) std::reverse(out, out + sizeof(T));
   return out + sizeof(T);
 }
-
-//! Where the bytes of a file go, in order: appends them to the file being written.
-using ByteSink = std::function<void(const char* data, std::size_t size)>;
 
 //! Binary PLY, handed to `sink` in chunks of at most kPlyChunkRecords records.
 //! Every record's size is known in advance, so the records of a chunk are
@@ -340,7 +339,7 @@ void StagedFile::commit() {
 }
 
 StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes,
-                      const MeshWriteOptions& /*options*/) {
+                      const MeshWriteOptions& options) {
   const std::string name = file.string();
   const std::string extension = lower(file.extension().string());
   for (const auto& [what, size] : {std::pair<const char*, std::size_t>{kScaleIdProperty, attributes.scale_id.size()},
@@ -358,18 +357,25 @@ StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh, co
     throw CannotWrite(name + ": cannot write the file: face_uv and has_uv differ in size");
   // A mesh's bytes go out in chunks: a signal stops the write between two
   // (the temporary is then removed).
+  auto interruptible = [](const ByteSink& sink) {
+    return [&sink](const char* data, std::size_t size) {
+      throw_if_interrupted("writing");
+      sink(data, size);
+    };
+  };
   if (extension == ".ply")
+    return stage_file(file, [&](const ByteSink& sink) { write_ply(mesh, attributes, interruptible(sink)); });
+  if (extension == ".glb" || extension == ".gltf") {
+    const GltfContainer container = extension == ".glb" ? GltfContainer::binary : GltfContainer::text;
     return stage_file(file, [&](const ByteSink& sink) {
-      write_ply(mesh, attributes, [&](const char* data, std::size_t size) {
-        throw_if_interrupted("writing");
-        sink(data, size);
-      });
+      write_gltf(name, mesh, attributes, options, container, interruptible(sink));
     });
+  }
   if (extension == ".obj") return stage_bytes(file, obj_bytes(mesh, attributes));
   if (extension == ".off") return stage_bytes(file, off_bytes(mesh));
   throw CannotWrite(name + ": cannot write the file: unsupported output format " +
                     (extension.empty() ? std::string("(no extension)") : "'" + extension + "'") +
-                    " (supported: .ply, .obj, .off)");
+                    " (supported: .ply, .obj, .off, .glb, .gltf)");
 }
 
 void write_mesh(const std::filesystem::path& file, const TriMesh& mesh, const FaceAttributes& attributes,
