@@ -1,9 +1,10 @@
 // glTF 2.0 writer (gltf_writer.h), in three steps:
 //  1. split (split_vertices): per mesh vertex, in parallel, walk the faces
 //     around it, cut the fan into smoothing groups and each group into its
-//     distinct UVs; each piece is one glTF vertex. Counted in one pass,
-//     numbered by a prefix sum, filled in a second pass, so the numbering
-//     (mesh vertex order, then walk order) is the same for any thread count.
+//     distinct UVs; each piece is one glTF vertex. Fixed blocks of vertices
+//     are split into their own lists, then placed by a prefix sum, so the
+//     numbering (mesh vertex order, then walk order) is the same for any
+//     thread count.
 //  2. primitives (make_primitives): faces and glTF vertices bucketed by
 //     primitive, keeping their order (a counting sort, linear).
 //  3. serialise: the JSON first (every size is known by then), then the
@@ -225,47 +226,76 @@ Vec3f unit_normal(const Vec3d& sum) {
   return Vec3f(static_cast<float>(n[0]), static_cast<float>(n[1]), static_cast<float>(n[2]));
 }
 
+//! Splits every mesh vertex. Each fixed block of kSplitBlock mesh vertices
+//! is walked once, by one task, into its own lists, with block-relative
+//! numbers; a prefix sum over the blocks then places them. Fixed blocks (not
+//! the scheduler's ranges) keep the numbering independent of the threads,
+//! and one walk per vertex (the walk's halfedge and point reads are cache
+//! misses, the bulk of the time) instead of a counting walk and a filling one.
+constexpr std::size_t kSplitBlock = 16384;
+
 Split split_vertices(const std::string& file, const SplitRules& rules) {
   const TriMesh& mesh = rules.mesh;
-  const std::size_t n_vertices = mesh.n_vertices();
-  // Pass 1: how many glTF vertices each mesh vertex becomes.
-  std::vector<std::size_t> first(n_vertices + 1, 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_vertices, kGrain), [&](const auto& range) {
+  const bool has_uv = !rules.attributes.has_uv.empty();
+  const std::size_t n_vertices = mesh.n_vertices(), n_blocks = (n_vertices + kSplitBlock - 1) / kSplitBlock;
+  struct Block {
+    std::vector<int> mesh_vertex, face;
+    std::vector<Vec3f> normal;
+    std::vector<Vec2f> uv;
+  };
+  std::vector<Block> blocks(n_blocks);
+  Split split;
+  split.corner_vertex.assign(3 * mesh.n_faces(), 0);  // block-relative until placed
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 1), [&](const auto& range) {
     VertexSplit scratch;
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      split_vertex(rules, VertexHandle(static_cast<int>(v)), scratch);
-      first[v + 1] = scratch.vertices.size();
+    for (std::size_t b = range.begin(); b != range.end(); ++b) {
+      Block& block = blocks[b];
+      // At least one glTF vertex a mesh vertex, a tenth more at the welds
+      // and creases of a run's output: few reallocations.
+      const std::size_t expected = kSplitBlock + kSplitBlock / 8;
+      block.mesh_vertex.reserve(expected), block.face.reserve(expected), block.normal.reserve(expected);
+      if (has_uv) block.uv.reserve(expected);
+      for (std::size_t v = b * kSplitBlock; v < std::min(n_vertices, (b + 1) * kSplitBlock); ++v) {
+        split_vertex(rules, VertexHandle(static_cast<int>(v)), scratch);
+        const std::size_t base = block.face.size();
+        for (const auto& [corner, local] : scratch.corners)
+          split.corner_vertex[corner] = static_cast<std::uint32_t>(base + static_cast<std::size_t>(local));
+        for (const LocalVertex& local : scratch.vertices) {
+          block.mesh_vertex.push_back(static_cast<int>(v));
+          block.face.push_back(local.face);
+          block.normal.push_back(unit_normal(scratch.group_normal[static_cast<std::size_t>(local.group)]));
+          if (has_uv) block.uv.push_back(local.uv);
+        }
+      }
     }
   });
-  for (std::size_t v = 0; v < n_vertices; ++v) first[v + 1] += first[v];
-  Split split;
-  split.count = first[n_vertices];
+  throw_if_interrupted("writing");
+  std::vector<std::size_t> first(n_blocks + 1, 0);
+  for (std::size_t b = 0; b < n_blocks; ++b) first[b + 1] = first[b] + blocks[b].face.size();
+  split.count = first[n_blocks];
   if (split.count > std::numeric_limits<std::uint32_t>::max())
     throw CannotWrite(cannot_write(file, "the glTF would have " + std::to_string(split.count) +
                                              " vertices, more than its 32-bit indices address (4294967295)"));
-  throw_if_interrupted("writing");
-
-  // Pass 2: the same walk again, now writing each glTF vertex at its number.
-  const bool has_uv = !rules.attributes.has_uv.empty();
-  split.corner_vertex.assign(3 * mesh.n_faces(), 0);
+  // Place the blocks: each corner's number moves by its vertex's block's first.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.n_faces(), kGrain), [&](const auto& range) {
+    for (std::size_t f = range.begin(); f != range.end(); ++f)
+      for (std::size_t k = 0; k < 3; ++k)
+        if (const int v = rules.faces.corners[f][k]; v >= 0)
+          split.corner_vertex[3 * f + k] += static_cast<std::uint32_t>(first[static_cast<std::size_t>(v) / kSplitBlock]);
+  });
   split.mesh_vertex.resize(split.count);
   split.face.resize(split.count);
   split.normal.resize(split.count);
   if (has_uv) split.uv.resize(split.count);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_vertices, kGrain), [&](const auto& range) {
-    VertexSplit scratch;
-    for (std::size_t v = range.begin(); v != range.end(); ++v) {
-      split_vertex(rules, VertexHandle(static_cast<int>(v)), scratch);
-      for (const auto& [corner, local] : scratch.corners)
-        split.corner_vertex[corner] = static_cast<std::uint32_t>(first[v] + static_cast<std::size_t>(local));
-      for (std::size_t l = 0; l < scratch.vertices.size(); ++l) {
-        const std::size_t g = first[v] + l;
-        const LocalVertex& local = scratch.vertices[l];
-        split.mesh_vertex[g] = static_cast<int>(v);
-        split.face[g] = local.face;
-        split.normal[g] = unit_normal(scratch.group_normal[static_cast<std::size_t>(local.group)]);
-        if (has_uv) split.uv[g] = local.uv;
-      }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 1), [&](const auto& range) {
+    for (std::size_t b = range.begin(); b != range.end(); ++b) {
+      Block& block = blocks[b];
+      const auto at = static_cast<std::ptrdiff_t>(first[b]);
+      std::copy(block.mesh_vertex.begin(), block.mesh_vertex.end(), split.mesh_vertex.begin() + at);
+      std::copy(block.face.begin(), block.face.end(), split.face.begin() + at);
+      std::copy(block.normal.begin(), block.normal.end(), split.normal.begin() + at);
+      if (has_uv) std::copy(block.uv.begin(), block.uv.end(), split.uv.begin() + at);
+      block = Block{};  // its memory back at once
     }
   });
   throw_if_interrupted("writing");
