@@ -196,7 +196,7 @@ void split_vertex(const SplitRules& rules, VertexHandle vh, VertexSplit& out) {
 
     const Vec2f uv = rules.uv(f, k);
     int local = -1;
-    for (std::size_t l = group_first_vertex; l < out.vertices.size(); ++l)
+    for (std::size_t l = group_first_vertex; l < out.vertices.size() && local < 0; ++l)
       if (out.vertices[l].uv == uv) local = static_cast<int>(l);
     if (local < 0) {
       local = static_cast<int>(out.vertices.size());
