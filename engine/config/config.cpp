@@ -104,6 +104,13 @@ std::string suggestion(const std::string& word, const std::vector<std::string>& 
 }
 
 //! `text` as a message quotes it: long values cut to their start.
+//! The shortest text that reads back as `value`.
+std::string format_number(double value) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, value).ptr;
+  return std::string(text, end);
+}
+
 std::string shortened(const std::string& text) {
   constexpr std::size_t kShown = 120;
   if (text.size() <= kShown) return text;
@@ -932,7 +939,7 @@ private:
             choice.below = number(*below, entry_path + ".below");
             if (!mix.choices.empty())
               require(choice.below > mix.choices.back().below, *below, entry_path + ".below",
-                      "must be above the previous entry's (" + shortened(std::to_string(mix.choices.back().below)) + ")");
+                      "must be above the previous entry's (" + format_number(mix.choices.back().below) + ")");
           }
         } else {
           choice.weight = number_in(entry, entry_path, "weight", choice.weight, [](double v) { return v > 0; },
