@@ -118,8 +118,8 @@ AssembledMesh MeshAssembler::assemble() const {
   n_out_vertices = vertex_offset[n_regions];
   const int n_out_faces = face_offset[n_regions];
 
-  // UVs are written only when some scale carries them.
-  bool any_uv = false;
+  // UVs are written only when some scale or the kept surface carries them.
+  bool any_uv = !regions_.surface_has_uv.empty();
   for (const auto& patch : patches_) any_uv = any_uv || (patch && !patch->face_uv.empty());
   FaceAttributes& attributes = out.attributes;
   assign_huge(attributes.scale_id, n_out_faces, -1);
@@ -138,6 +138,15 @@ AssembledMesh MeshAssembler::assemble() const {
     for (auto fv : surface.fv_range(FaceHandle(f))) t[i++] = surface_to_out[fv.idx()];
     return t;
   };
+  // A kept surface face: its corners in the surface's order, its input UVs.
+  const bool surface_uvs = !regions_.surface_has_uv.empty();
+  auto keep_surface_face = [&](int f, int face) {
+    triangles[face] = surface_triangle(f);
+    if (surface_uvs && regions_.surface_has_uv[f]) {
+      attributes.face_uv[face] = regions_.surface_uv[f];
+      attributes.has_uv[face] = 1;
+    }
+  };
   // Output vertex of a scale's point i: its welded surface vertex, or the
   // next of the region's own vertices (in point order, from vertex_offset).
   auto number_scale_points = [&](int r, std::vector<int>& local) {
@@ -148,13 +157,13 @@ AssembledMesh MeshAssembler::assemble() const {
       local[i] = patch.global_id[i] >= 0 ? surface_to_out[patch.global_id[i]] : next++;
   };
   // 4. Faces: kept surface first (surface order), then region by region.
-  for (size_t i = 0; i < outside_faces.size(); ++i) triangles[i] = surface_triangle(outside_faces[i]);
+  for (size_t i = 0; i < outside_faces.size(); ++i) keep_surface_face(outside_faces[i], static_cast<int>(i));
   tbb::parallel_for(tbb::blocked_range<int>(0, n_regions, 16), [&](const tbb::blocked_range<int>& range) {
     std::vector<int> local;
     for (int r = range.begin(); r != range.end(); ++r) {
       int face = face_offset[r];
       if (!patches_[r]) {
-        for (int f : regions_[r].faces) triangles[face++] = surface_triangle(f);
+        for (int f : regions_[r].faces) keep_surface_face(f, face++);
         continue;
       }
       const ScalePatch& patch = *patches_[r];

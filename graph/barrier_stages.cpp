@@ -114,6 +114,49 @@ std::vector<double> input_sizing(const RunState& state, const std::vector<char>&
   return build_sizing_field(mesh, input_growth_faces, spec, inputs).factor;
 }
 
+//! The input's UVs carried onto the refined, Voronoi-split surface: every
+//! face lies inside one input face (the refinement and the splits only add
+//! points on the input's faces), found by the closest point to the face's
+//! centroid, and its corners take that face's UVs interpolated at their
+//! barycentric coordinates. Seams stay seams: a face takes one input face's
+//! UVs for all its corners. Nothing is done when the input has no UVs.
+void input_uvs_onto_surface(const MeshData& input, Regions& regions) {
+  regions.surface_uv.clear();
+  regions.surface_has_uv.clear();
+  if (std::none_of(input.has_uv.begin(), input.has_uv.end(), [](char c) { return c != 0; })) return;
+  const TriMesh& from = input.mesh;
+  const TriMesh& surface = regions.surface;
+  const SurfaceQuery query(from);
+  regions.surface_uv.assign(surface.n_faces(), CornerUvs{});
+  regions.surface_has_uv.assign(surface.n_faces(), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(surface.n_faces()), 1024), [&](const auto& range) {
+    for (int f = range.begin(); f != range.end(); ++f) {
+      std::array<Vec3d, 3> corner;
+      int k = 0;
+      for (const VertexHandle v : surface.fv_range(FaceHandle(f))) corner[k++] = surface.point(v);
+      const SurfacePoint at = query.closest_point((corner[0] + corner[1] + corner[2]) / 3.0);
+      if (!input.has_uv[at.face.idx()]) continue;
+      std::array<Vec3d, 3> p;
+      k = 0;
+      for (const VertexHandle v : from.fv_range(at.face)) p[k++] = from.point(v);
+      const CornerUvs& uv = input.face_uv[at.face.idx()];
+      // Barycentric coordinates of each corner in the input triangle's plane.
+      const Vec3d e0 = p[1] - p[0], e1 = p[2] - p[0];
+      const double d00 = OpenMesh::dot(e0, e0), d01 = OpenMesh::dot(e0, e1), d11 = OpenMesh::dot(e1, e1);
+      const double det = d00 * d11 - d01 * d01;
+      if (!(det > 0)) continue;
+      for (int c = 0; c < 3; ++c) {
+        const Vec3d e2 = corner[c] - p[0];
+        const double d20 = OpenMesh::dot(e2, e0), d21 = OpenMesh::dot(e2, e1);
+        const double b1 = (d11 * d20 - d01 * d21) / det, b2 = (d00 * d21 - d01 * d20) / det, b0 = 1 - b1 - b2;
+        regions.surface_uv[f][c] = uv[0] * static_cast<float>(b0) + uv[1] * static_cast<float>(b1) +
+                                   uv[2] * static_cast<float>(b2);
+      }
+      regions.surface_has_uv[f] = 1;
+    }
+  });
+}
+
 //! Per region, the value of its role's by_attribute property at its site
 //! (interpolated on the input mesh); empty when no mix chooses by one.
 std::vector<double> site_attribute_values(const RunState& state) {
@@ -395,6 +438,7 @@ void regions_stage(RunState& state) {
   const int split_edges = rvd.split_edges, centre_vertices = rvd.centre_vertices;
   RegionsResult result = extract_regions(rvd, state.sites);
   state.regions = std::move(result.regions);
+  input_uvs_onto_surface(state.input, state.regions);
   const std::vector<int> per_proxy =
       assign_proxies(state.regions, config.proxies, config.seed, site_attribute_values(state));
   const int repaired = result.split_components + result.annuli + result.pinched + result.bad_euler;

@@ -183,7 +183,9 @@ TEST(ProxyMixRuns, AWeightedMixPlacesEachProxyAtItsShare) {
     ASSERT_GE(id, 0);
     ASSERT_LT(id, 3);
     ++placed[id];
-    if (id > 0) EXPECT_EQ(id, choose_proxy(config.proxies.other, 1, scale, config.seed, 0.0));
+    if (id > 0) {
+      EXPECT_EQ(id, choose_proxy(config.proxies.other, 1, scale, config.seed, 0.0));
+    }
   }
   const auto& per_proxy = run.report["regions"]["per_proxy"].array();
   ASSERT_EQ(per_proxy.size(), 3u);

@@ -65,6 +65,11 @@ struct Regions {
   TriMesh surface;                  //!< the refined surface (region boundaries along its edges)
   std::vector<int> face_region;     //!< per face of `surface`: region id, -1 outside the growth region
   std::vector<Region> list;         //!< indexed by region id
+  //! Per face of `surface`, the input mesh's texture coordinates at its
+  //! corners (in the face's vertex order) and whether it has them: what the
+  //! surface the output keeps carries. Empty when the input has no UVs.
+  std::vector<CornerUvs> surface_uv;
+  std::vector<char> surface_has_uv;
 
   std::size_t size() const { return list.size(); }
   const Region& operator[](std::size_t id) const { return list[id]; }

@@ -1,6 +1,7 @@
 #pragma once
-//! Mesh readers and writers. Readers: OBJ, PLY (ASCII and binary, vertex
-//! colours and extra vertex properties), OFF, STL; polygons are triangulated,
+//! Mesh readers and writers. Readers: OBJ (with `vt` texture coordinates),
+//! PLY (ASCII and binary, vertex colours, extra vertex properties, texture
+//! coordinates as face `texcoord` lists or vertex s/t), OFF, STL; polygons are triangulated,
 //! unreferenced vertices dropped, degenerate faces removed with a warning, and
 //! every defect that makes a mesh unusable is an InvalidInput that names the
 //! file and the element. Writers are chosen by extension (PLY binary by
@@ -28,6 +29,12 @@ struct MeshData {
   //! Extra per-face scalar properties of a PLY, e.g. `scale_id`, `proxy_id`
   //! (name -> value per face of `mesh`; a polygon's value goes to each of its triangles).
   std::map<std::string, std::vector<double>> face_properties;
+  //! Per face of `mesh`, the texture coordinates of its corners in the
+  //! face's vertex order (OBJ `vt`, PLY face `texcoord` lists or vertex
+  //! s/t, u/v, texture_u/texture_v), and whether it has them; both empty
+  //! when the file has none.
+  std::vector<CornerUvs> face_uv;
+  std::vector<char> has_uv;
   //! OBJ groups and objects (`g name`, `o name`): name -> face indices of
   //! `mesh` (after triangulation), in increasing order.
   std::map<std::string, std::vector<int>> face_groups;

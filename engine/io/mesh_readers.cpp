@@ -174,7 +174,13 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
   std::vector<std::array<double, 3>> colors;
   std::size_t colored = 0;
   std::vector<long long> corners;  // of the current face or polyline
-  static const char* const kIgnored[] = {"vt", "vn", "vp", "s", "usemtl", "mtllib", "p", "curv", "curv2", "surf",
+  // Texture coordinates: the `vt` list, and per face corner its `vt` index
+  // (-1: none), resolved once the whole file is read.
+  std::vector<Vec2f> texcoords;
+  std::vector<long long> corner_texcoord;  // per flat corner of the faces
+  std::vector<long long> face_texcoords;   // of the current face
+  bool any_texcoord = false;
+  static const char* const kIgnored[] = {"vn", "vp", "s", "usemtl", "mtllib", "p", "curv", "curv2", "surf",
                                          "cstype", "deg", "bmat", "step", "parm", "trim", "hole", "scrv", "sp",
                                          "end", "con", "mg", "lod", "usemap", "maplib", "shadow_obj", "trace_obj",
                                          "ctech", "stech", "bevel", "c_interp", "d_interp", "call", "csh"};
@@ -214,10 +220,36 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
       } else {
         colors.push_back({0, 0, 0});
       }
+    } else if (keyword == "vt") {
+      if (tokens.size() < 2 || tokens.size() > 4) fail(number, "a texture coordinate has 1 to 3 numbers");
+      double uv[2] = {0, 0};
+      for (std::size_t i = 1; i < tokens.size(); ++i) {
+        double value = 0;
+        if (!parse_number(tokens[i], value) || !std::isfinite(value))
+          fail(number, quoted(tokens[i]) + " is not a finite number");
+        if (i <= 2) uv[i - 1] = value;
+      }
+      texcoords.emplace_back(static_cast<float>(uv[0]), static_cast<float>(uv[1]));
     } else if (keyword == "f" || keyword == "fo" || keyword == "l") {
       corners.clear();
+      face_texcoords.clear();
       for (std::size_t i = 1; i < tokens.size(); ++i) {
         const std::string_view token = tokens[i];
+        // v/vt/vn: the texture coordinate's index, relative ones resolved now.
+        if (const auto slash = token.find('/'); slash != std::string_view::npos && keyword != "l") {
+          const std::string_view field = token.substr(slash + 1, token.find('/', slash + 1) - slash - 1);
+          long long t = -1;
+          if (!field.empty()) {
+            if (!parse_integer(field, t) || t == 0)
+              fail(number, quoted(token) + ": " + quoted(field) + " is not a texture coordinate index");
+            if (t < 0) t += static_cast<long long>(texcoords.size());
+            else t -= 1;
+            if (t < 0) fail(number, quoted(token) + ": the relative texture coordinate index points before the first");
+          }
+          face_texcoords.push_back(t);
+        } else {
+          face_texcoords.push_back(-1);
+        }
         long long index = 0;
         if (!parse_integer(token.substr(0, token.find('/')), index))
           fail(number, quoted(token) + " is not a vertex index");
@@ -237,6 +269,13 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
         obj.polylines.push_back(corners);
         obj.polyline_lines.push_back(number);
       } else {
+        const std::size_t with = static_cast<std::size_t>(
+            std::count_if(face_texcoords.begin(), face_texcoords.end(), [](long long t) { return t >= 0; }));
+        if (with != 0 && with != face_texcoords.size())
+          fail(number, "the face gives texture coordinates for " + std::to_string(with) + " of its " +
+                           std::to_string(face_texcoords.size()) + " corners (all or none)");
+        any_texcoord = any_texcoord || with != 0;
+        corner_texcoord.insert(corner_texcoord.end(), face_texcoords.begin(), face_texcoords.end());
         soup.polygons.add_polygon(corners);
         soup.polygon_lines.push_back(number);
         soup.polygon_group.push_back(group);
@@ -251,6 +290,22 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
       update_group();
     } else if (std::find(std::begin(kIgnored), std::end(kIgnored), keyword) == std::end(kIgnored)) {
       if (obj.unknown_lines++ == 0) obj.first_unknown_line = number;
+    }
+  }
+
+  if (any_texcoord) {
+    soup.corner_uvs.resize(corner_texcoord.size());
+    soup.polygon_has_uv.assign(soup.polygons.size(), 0);
+    for (std::size_t f = 0; f < soup.polygons.size(); ++f) {
+      for (std::size_t c = soup.polygons.begin_of(f); c < soup.polygons.end_of(f); ++c) {
+        const long long t = corner_texcoord[c];
+        if (t < 0) break;
+        if (t >= static_cast<long long>(texcoords.size()))
+          fail(soup.polygon_lines[f], "texture coordinate " + std::to_string(t + 1) + " does not exist (" +
+                                          std::to_string(texcoords.size()) + " 'vt' lines)");
+        soup.corner_uvs[c] = texcoords[t];
+        soup.polygon_has_uv[f] = 1;
+      }
     }
   }
 
@@ -513,11 +568,12 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
     seen_face = seen_face || is_face;
 
     // What each property of the element is for.
-    enum Role { skip, x, y, z, red, green, blue, extra, indices };
+    enum Role { skip, x, y, z, red, green, blue, extra, indices, texcoords };
     std::vector<Role> roles(element.properties.size(), skip);
     std::vector<std::vector<double>*> extras(element.properties.size(), nullptr);
     bool has_xyz[3] = {false, false, false}, has_rgb[3] = {false, false, false};
-    bool unit_rgb = false, has_indices = false;
+    bool unit_rgb = false, has_indices = false, has_texcoords = false;
+    std::vector<float> row_uv;  // the texcoord list of the current face
     for (std::size_t k = 0; k < element.properties.size(); ++k) {
       const PlyProperty& p = element.properties[k];
       if (is_vertex && !p.list) {
@@ -537,6 +593,9 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
       } else if (is_face && p.list && (p.name == "vertex_indices" || p.name == "vertex_index") && !has_indices) {
         roles[k] = indices;
         has_indices = true;
+      } else if (is_face && p.list && (p.name == "texcoord" || p.name == "texcoords") && !has_texcoords) {
+        roles[k] = texcoords;  // 2 values per corner, or none (as this project's writer gives them)
+        has_texcoords = true;
       } else if (is_face && !p.list) {
         roles[k] = extra;
       }
@@ -603,8 +662,13 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
           fail("list '" + p.name + "' announces " + std::to_string(n) +
                " values but the file ends early (truncated binary data)");
         const bool items_whole = !text && is_integer(p.type);
+        if (roles[k] == texcoords) row_uv.clear();
         for (long long i = 0; i < n; ++i) {
           if (!source.next(p.type, value)) fail(source.problem());
+          if (roles[k] == texcoords) {
+            if (!std::isfinite(value)) fail("texture coordinate " + detail::format_double(value) + " is not finite");
+            row_uv.push_back(static_cast<float>(value));
+          }
           if (roles[k] != indices) continue;
           if (!items_whole && (value != std::floor(value) || std::abs(value) > 9e18))
             fail("vertex index " + detail::format_double(value) + " is not an integer");
@@ -615,6 +679,16 @@ void read_ply_body(Source& source, const std::vector<PlyElement>& elements, Poly
         soup.points.push_back(point);
         if (text) soup.point_lines.push_back(source.line());
         if (colored) soup.colors.push_back(rgb);
+      }
+      if (is_face && has_texcoords) {
+        const std::size_t begin = soup.corner_uvs.size(), end = soup.polygons.corner_count();
+        if (!row_uv.empty() && row_uv.size() != 2 * (end - begin))
+          fail("list 'texcoord' has " + std::to_string(row_uv.size()) + " values for " +
+               std::to_string(end - begin) + " corners (2 per corner, or none)");
+        for (std::size_t c = begin; c < end; ++c)
+          soup.corner_uvs.push_back(row_uv.empty() ? Vec2f(0, 0) : Vec2f(row_uv[2 * (c - begin)], row_uv[2 * (c - begin) + 1]));
+        soup.polygon_has_uv.push_back(row_uv.empty() ? 0 : 1);
+        row_uv.clear();
       }
       if (is_face) {
         soup.polygons.end_polygon();

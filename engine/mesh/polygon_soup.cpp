@@ -66,6 +66,9 @@ struct Triangles {
   std::vector<std::array<int, 3>> v;
   std::vector<int> polygon;
   bool identity = true;
+  //! When the soup has corner UVs: per triangle, its corners' positions in
+  //! the soup's flat corner array (where their UVs are).
+  std::vector<std::array<std::size_t, 3>> flat;
   std::size_t size() const { return v.size(); }
   int source(std::size_t t) const { return identity ? static_cast<int>(t) : polygon[t]; }
   void push(const std::array<int, 3>& corners, std::size_t from) {
@@ -188,6 +191,7 @@ Triangles triangulate(const PolygonSoup& soup, const Reporter& report, int& dege
   };
   const PolygonList& polygons = soup.polygons;
   const int* flat = polygons.corners();
+  const bool with_uvs = !soup.corner_uvs.empty();
   Triangles triangles;
   triangles.v.reserve(polygons.all_triangles() ? polygons.size() : polygons.corner_count());
   advise_huge_pages(triangles.v);
@@ -211,17 +215,20 @@ Triangles triangulate(const PolygonSoup& soup, const Reporter& report, int& dege
         continue;
       }
       triangles.push({flat[3 * f], flat[3 * f + 1], flat[3 * f + 2]}, f);
+      if (with_uvs) triangles.flat.push_back({3 * f, 3 * f + 1, 3 * f + 2});
     }
     return triangles;
   }
   std::vector<int> corners;
+  std::vector<std::size_t> corner_at;  // each corner's position in the flat array
   std::vector<Vec3d> positions;
   for (std::size_t f = 0; f < polygons.size(); ++f) {
     // Corners without consecutive repeats (cyclically): "f 1 2 2 3" is a triangle.
     corners.clear();
+    corner_at.clear();
     for (std::size_t c = polygons.begin_of(f); c < polygons.end_of(f); ++c)
-      if (corners.empty() || corners.back() != flat[c]) corners.push_back(flat[c]);
-    while (corners.size() > 1 && corners.back() == corners.front()) corners.pop_back();
+      if (corners.empty() || corners.back() != flat[c]) corners.push_back(flat[c]), corner_at.push_back(c);
+    while (corners.size() > 1 && corners.back() == corners.front()) corners.pop_back(), corner_at.pop_back();
     if (corners.size() < 3) {
       note(f);
       continue;
@@ -235,6 +242,7 @@ Triangles triangulate(const PolygonSoup& soup, const Reporter& report, int& dege
         continue;
       }
       triangles.push(tri, f);
+      if (with_uvs) triangles.flat.push_back({corner_at[t[0]], corner_at[t[1]], corner_at[t[2]]});
     }
   }
   return triangles;
@@ -426,6 +434,27 @@ std::vector<T> select(std::vector<T>&& values, const std::vector<int>& kept) {
   return out;
 }
 
+//! PLY vertex properties that are texture coordinates (s/t, u/v,
+//! texture_u/texture_v: the pairs PLY writers use), when the corners have
+//! none of their own: each corner takes its vertex's. \pre indices checked.
+void vertex_uvs_to_corners(PolygonSoup& soup) {
+  if (!soup.corner_uvs.empty()) return;
+  static const std::pair<const char*, const char*> kPairs[] = {{"s", "t"}, {"u", "v"}, {"texture_u", "texture_v"}};
+  for (const auto& [u_name, v_name] : kPairs) {
+    const auto u = soup.point_properties.find(u_name), v = soup.point_properties.find(v_name);
+    if (u == soup.point_properties.end() || v == soup.point_properties.end()) continue;
+    if (u->second.size() != soup.points.size() || v->second.size() != soup.points.size()) continue;
+    const PolygonList& polygons = soup.polygons;
+    soup.corner_uvs.resize(polygons.corner_count());
+    for (std::size_t c = 0; c < polygons.corner_count(); ++c) {
+      const int vertex = polygons.corner(c);
+      soup.corner_uvs[c] = Vec2f(static_cast<float>(u->second[vertex]), static_cast<float>(v->second[vertex]));
+    }
+    soup.polygon_has_uv.assign(polygons.size(), 1);
+    return;
+  }
+}
+
 }  // namespace
 
 MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
@@ -436,6 +465,7 @@ MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
     report.fail("the file has no faces (" + Reporter::plural(soup.points.size(), "vertex", "vertices") +
                 ", 0 faces)");
   check_indices(soup, report);
+  vertex_uvs_to_corners(soup);
   MeshData data;
   Triangles triangles = triangulate(soup, report, data.removed_degenerate_faces, data.degenerate_faces_where);
   if (data.removed_degenerate_faces > static_cast<int>(kListed))
@@ -498,6 +528,23 @@ MeshData build_mesh(PolygonSoup&& soup, BuildPath path) {
     }
   }
 
+  if (!soup.corner_uvs.empty()) {
+    // In each face's own vertex order (where its circulation starts is the
+    // mesh builder's choice): corner k of the face is the triangle's corner
+    // with the same vertex.
+    data.face_uv.resize(triangles.size());
+    data.has_uv.resize(triangles.size());
+    for (const FaceHandle fh : mesh.faces()) {
+      const std::size_t f = static_cast<std::size_t>(fh.idx());
+      data.has_uv[f] = soup.polygon_has_uv[triangles.source(f)];
+      int k = 0;
+      for (const VertexHandle vh : mesh.fv_range(fh)) {
+        int corner = 0;
+        while (corner < 2 && triangles.v[f][corner] != vh.idx()) ++corner;
+        data.face_uv[f][k++] = soup.corner_uvs[triangles.flat[f][corner]];
+      }
+    }
+  }
   if (soup.colors.size() == soup.points.size()) data.vertex_colors = select(std::move(soup.colors), kept);
   for (auto& [name, values] : soup.point_properties) {
     if (values.size() != soup.points.size()) continue;

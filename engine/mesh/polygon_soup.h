@@ -83,6 +83,12 @@ struct PolygonSoup {
   std::vector<std::vector<std::string>> group_sets;
   //! Per point RGB colour; empty when the file has none.
   std::vector<std::array<std::uint8_t, 3>> colors;
+  //! Per flat corner of `polygons` (the same order), its texture coordinates;
+  //! per polygon, whether it has them (OBJ `f v/vt`, PLY face `texcoord`).
+  //! Both empty when the file gives corners none; PLY vertex properties s/t
+  //! (or u/v, texture_u/texture_v) are turned into corner UVs by build_mesh.
+  std::vector<Vec2f> corner_uvs;
+  std::vector<char> polygon_has_uv;
   //! Extra per-point / per-polygon scalar properties (name -> value per point / polygon).
   std::map<std::string, std::vector<double>> point_properties, polygon_properties;
   //! How the file numbers its vertices and faces (OBJ from 1, PLY and OFF from 0).

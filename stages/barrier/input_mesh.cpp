@@ -87,6 +87,17 @@ InputMeshRepairs check_input_mesh(MeshData& data, const RepairSpec& repair, cons
   TriMesh flipped;
   if (!build_trimesh(points, triangles, flipped))
     throw InternalError(name + ": turning the inside-out mesh around failed");
+  // The corner UVs follow their vertices into the turned faces' order.
+  if (!data.face_uv.empty()) {
+    for (const auto f : flipped.faces()) {
+      const auto& t = triangles[f.idx()];
+      const CornerUvs old = data.face_uv[f.idx()];  // old[k] is the UV of the old face's k-th corner: t = {0, 2, 1}
+      CornerUvs turned;
+      int k = 0;
+      for (const auto v : flipped.fv_range(f)) turned[k++] = v.idx() == t[0] ? old[0] : v.idx() == t[1] ? old[2] : old[1];
+      data.face_uv[f.idx()] = turned;
+    }
+  }
   mesh = std::move(flipped);
   done.flipped = true;
   spdlog::warn("{}: the mesh is inside out (closed, signed volume {:.6g} < 0): every face turned around so that "
