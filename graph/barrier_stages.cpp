@@ -157,6 +157,11 @@ FieldParams field_params(const Config& config, int iterations) {
 //! plus 2 %. The reach
 //! is capped at kMaxReach safety-hull radii: a region beyond it fails at the
 //! fit with a message saying so. Returns the figures of each proxy.
+//! With the seeded variation the regions are flattened and fitted as the
+//! region phase does it (run_region_step: the turned frame, the size
+//! factor), and a region's bound is divided by its size factor, which
+//! scales its reach about the safety centroid by exactly that much
+//! (FitParams::footprint_factor); the turn leaves the bound as it is.
 constexpr double kMaxReach = 64.0;
 
 std::vector<ProxyPadding> pad_proxies(RunState& state) {
@@ -171,7 +176,9 @@ std::vector<ProxyPadding> pad_proxies(RunState& state) {
       if (region.proxy == proxy.id) bounds.emplace_back(0.0, region.id);
     }
     tbb::parallel_for(std::size_t(0), bounds.size(), [&](std::size_t i) {
-      bounds[i].first = hull_radius * fit_reach_bound(state.regions.surface, regions[bounds[i].second]);
+      const int r = bounds[i].second;
+      bounds[i].first = hull_radius * fit_reach_bound(state.regions.surface, regions[r]) /
+                        scale_variation(params.variation, params.seed, r).size_factor;
     });
     std::sort(bounds.begin(), bounds.end(), std::greater<>());
     // The reach of a region as the region phase will fit it: flattened as
@@ -179,10 +186,13 @@ std::vector<ProxyPadding> pad_proxies(RunState& state) {
     auto placed_reach = [&](int r) {
       double reach = 0;
       try {
-        const FlatRegion flat = flatten(state.regions.surface, regions[r], params.flatten);
-        const Similarity2 placed = fit(proxy, flat, params.fit).similarity;
-        for (const int v : flat.boundary) {
-          reach = std::max(reach, (placed.apply(flat.uv[v]) - proxy.safety_centroid).norm());
+        RegionJob job;
+        job.region_id = r;
+        const RegionInputs in{state.regions.surface, regions[r], proxy, params};
+        run_region_step(RegionStep::flatten, in, job);
+        run_region_step(RegionStep::fit, in, job);
+        for (const int v : job.flat.boundary) {
+          reach = std::max(reach, (job.placement.apply(job.flat.uv[v]) - proxy.safety_centroid).norm());
         }
       } catch (const RegionError&) {
         // A region the chain cannot place: the region phase says why.

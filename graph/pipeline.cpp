@@ -111,7 +111,8 @@ private:
     std::vector<char> lateral(n_regions, 0);
     for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].site.lateral;
     const FailureSummary bare = summarize_failures(failures, n_regions, lateral);
-    report_.set("scales", scales_json(out, resolved_, figures_, bare, failures));
+    report_.set("scales", scales_json(out, resolved_, figures_, bare, failures)
+                              .set("variation", variation_json(config_.proxies.variation, config_.seed)));
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures_.seconds);
     const std::string budget = failure_budget_error(bare, config_.max_failed_fraction, state_.options.strict);
     if (!budget.empty()) throw InternalError(budget);

@@ -1,7 +1,10 @@
 #include "graph/region_chain.h"
 
+#include "engine/core/scale_random.h"
+
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace scales {
 namespace {
@@ -25,6 +28,8 @@ private:
 
 SynthesisParams synthesis_params(const Config& config) {
   SynthesisParams params;
+  params.variation = config.proxies.variation;
+  params.seed = config.seed;
   params.fit.iterations = config.proxies.fit_iterations;
   params.stitch.shrink = config.proxies.stitch_shrink;
   // The cut sizes its band after the stitch's strip, (1 - shrink) R wide; the
@@ -48,13 +53,46 @@ StepTimes& StepTimes::operator+=(const StepTimes& other) {
   return *this;
 }
 
+ScaleVariation scale_variation(const VariationSpec& spec, std::uint64_t seed, int region) {
+  constexpr double kRadians = M_PI / 180;
+  ScaleVariation v;
+  if (spec.rotation_deg > 0)
+    v.rotation_rad = spec.rotation_deg * kRadians * scale_symmetric(seed, region, ScaleDraw::rotation);
+  if (spec.size > 0) v.size_factor = 1 - spec.size * scale_uniform(seed, region, ScaleDraw::size);
+  if (spec.height > 0) v.height_factor = 1 + spec.height * scale_symmetric(seed, region, ScaleDraw::height);
+  if (spec.tilt_deg > 0) v.tilt_rad = spec.tilt_deg * kRadians * scale_symmetric(seed, region, ScaleDraw::tilt);
+  return v;
+}
+
+Frame turned_frame(const Frame& frame, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  Frame turned;
+  turned.ox = c * frame.ox + s * frame.oy;
+  turned.oy = c * frame.oy - s * frame.ox;
+  turned.oz = frame.oz;
+  return turned;
+}
+
 void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
+  // A handful of hashes: cheaper than carrying the draws from step to step.
+  const ScaleVariation var = in.params.variation.active()
+                                 ? scale_variation(in.params.variation, in.params.seed, in.region.id)
+                                 : ScaleVariation{};
   switch (step) {
     case RegionStep::flatten:
-      job.flat = flatten(in.surface, in.region, in.params.flatten);
+      job.flat = var.rotation_rad != 0
+                     ? flatten(in.surface, in.region, turned_frame(in.region.site.frame, var.rotation_rad),
+                               in.params.flatten)
+                     : flatten(in.surface, in.region, in.params.flatten);
       break;
     case RegionStep::fit:
-      job.placement = fit(in.proxy, job.flat, in.params.fit).similarity;
+      if (var.size_factor != 1) {
+        FitParams params = in.params.fit;
+        params.footprint_factor = var.size_factor;
+        job.placement = fit(in.proxy, job.flat, params).similarity;
+      } else {
+        job.placement = fit(in.proxy, job.flat, in.params.fit).similarity;
+      }
       break;
     case RegionStep::cut:
       job.cut_proxy = cut(in.proxy, job.flat, job.placement, in.params.cut);
@@ -63,11 +101,17 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
       job.stitched = stitch(job.cut_proxy, job.flat, job.placement, in.params.stitch);
       job.cut_proxy = ScaleMesh{};
       break;
-    case RegionStep::deform:
-      job.patch = deform(job.stitched, job.flat, job.placement, in.proxy, in.params.deform);
+    case RegionStep::deform: {
+      DeformParams params = in.params.deform;
+      params.height_scale *= var.height_factor;
+      if (var.tilt_rad != 0) params.tilt_rad = var.tilt_rad;
+      job.patch = deform(job.stitched, job.flat, job.placement, in.proxy, params);
       job.patch.region_id = job.region_id;
       job.patch.proxy_id = static_cast<std::uint8_t>(in.proxy.id);
+      job.patch.height_factor = var.height_factor;
+      job.patch.tilt_rad = var.tilt_rad;
       break;
+    }
   }
 }
 

@@ -15,6 +15,7 @@
 #include "stages/region/stitch.h"
 
 #include <array>
+#include <cstdint>
 #include <optional>
 
 namespace scales {
@@ -26,7 +27,29 @@ struct SynthesisParams {
   CutParams cut;
   StitchParams stitch;
   DeformParams deform;
+  //! The seeded per-scale variation and the seed its draws come from
+  //! (proxies.variation, seed): run_region_step applies each region's draws
+  //! (scale_variation) on top of the steps' parameters above.
+  VariationSpec variation;
+  std::uint64_t seed = 1;
 };
+
+//! One scale's draws of the seeded variation: a function of the spec, the
+//! seed and the region id alone (engine/core/scale_random.h, one ScaleDraw
+//! stream per variable), so any thread or shard count and any order of the
+//! regions draw the same. A variable whose spec value is 0 draws nothing and
+//! keeps its neutral value exactly (so all 0 gives the unvaried bytes).
+struct ScaleVariation {
+  double rotation_rad = 0;   //!< the frame's turn about o_z (counter-clockwise seen from +o_z), uniform in [-r, r]
+  double size_factor = 1;    //!< FitParams::footprint_factor, uniform in [1 - size, 1]
+  double height_factor = 1;  //!< multiplies DeformParams::height_scale, uniform in [1 - height, 1 + height]
+  double tilt_rad = 0;       //!< DeformParams::tilt_rad, uniform in [-t, t]
+};
+ScaleVariation scale_variation(const VariationSpec& spec, std::uint64_t seed, int region);
+
+//! `frame` turned by `angle` radians about its o_z (counter-clockwise seen
+//! from +o_z): o_x' = cos o_x + sin o_y, o_y' = cos o_y - sin o_x.
+Frame turned_frame(const Frame& frame, double angle);
 
 //! The run's parameters of the steps: the config's `proxies` keys over the
 //! stages' defaults. Every caller of the chain takes them from here.
@@ -71,6 +94,12 @@ struct RegionInputs {
 
 //! Runs one step of `job`. Stitch frees the cut (memory stays flat however
 //! many regions are in flight); deform sets the patch's region and proxy ids.
+//! The region's variation (scale_variation of in.region.id) enters as the
+//! steps' explicit inputs: flatten runs in the turned frame, the fit's
+//! footprint factor is the size factor, and the deform's height scale is
+//! multiplied by the height factor (so a caller's own height scale, the
+//! resolution's lowering, composes with it) and leans by the tilt; the
+//! patch records the height factor and the tilt.
 //! \pre the steps before `step` have run on `job`.
 //! \throw RegionError (or another exception) from the stage that fails.
 void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job);

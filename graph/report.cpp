@@ -186,6 +186,15 @@ Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const
       .set("failures", std::move(failure_list));
 }
 
+Json variation_json(const VariationSpec& variation, std::uint64_t seed) {
+  return Json::object()
+      .set("height", variation.height)
+      .set("size", variation.size)
+      .set("rotation_deg", variation.rotation_deg)
+      .set("tilt_deg", variation.tilt_deg)
+      .set("seed", std::to_string(seed));  // a string: exact for any 64-bit seed
+}
+
 Json validation_json(const MeshValidation& v) {
   return Json::object()
       .set("closed", v.closed).set("manifold", v.manifold).set("components", v.components)

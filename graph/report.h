@@ -63,6 +63,11 @@ Json bare_json(const FailureSummary& summary);
 Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures);
 
+//! The seeded variation of a run (proxies.variation and the seed its draws
+//! come from): {"height", "size", "rotation_deg", "tilt_deg", "seed"}
+//! (the seed in decimal, as a string: exact for any 64-bit value).
+Json variation_json(const VariationSpec& variation, std::uint64_t seed);
+
 //! The "intersections" section: the detection, every round, the fallback.
 Json intersections_json(const ResolveOutcome& outcome);
 

@@ -280,7 +280,10 @@ private:
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
   //! Region r's chain again, with the scale's height multiplied by `height`
-  //! (and its skirt held on the surface with `pin_skirt`).
+  //! (and its skirt held on the surface with `pin_skirt`). params_ carries
+  //! the seeded variation, which run_region_step draws from r alone: the
+  //! scale keeps its turn, size and tilt, and `height` multiplies its varied
+  //! height (the patch's height_factor stays the variation's).
   ScalePatch synthesize(int r, double height, bool pin_skirt = false) const {
     SynthesisParams params = params_;
     params.deform.height_scale = height;

@@ -109,6 +109,12 @@ struct ScalePatch {
   std::vector<int> global_id;
   std::vector<Tri> triangles;              //!< oriented like the surface
   std::vector<CornerUvs> face_uv;          //!< per triangle corner; empty when the proxy has none
+  //! The seeded variation's height factor of this scale (proxies.variation.height;
+  //! 1 without it). Not the intersection resolution's lowering, which multiplies it.
+  double height_factor = 1;
+  //! The seeded variation's lean towards the frame's o_x, in radians
+  //! (proxies.variation.tilt_deg; 0 without it): x += z tan(tilt_rad) in proxy coordinates.
+  double tilt_rad = 0;
 };
 
 //! Why a region could not be synthesised; the engine then keeps its surface patch.

@@ -308,6 +308,7 @@ private:
     if (!(fit_.scale > 0) || !std::isfinite(fit_.scale)) fail("the fit's scale is not positive and finite");
     if (!(params_.height_scale >= 0) || !std::isfinite(params_.height_scale))
       fail("the height scale is not finite and >= 0");
+    if (!(std::abs(params_.tilt_rad) < 0.5 * M_PI)) fail("the tilt is not finite and within (-pi/2, pi/2)");
   }
 
   //! fixed_: 1 on ring 1 (the first nb points) and ring 2 (stitched.ring2).
@@ -338,10 +339,14 @@ private:
     const Eigen::Vector3d st = sim.topRightCorner<3, 1>();
     x0_.resize(n_);
     x_.resize(n_);
+    // The tilt's shear in proxy coordinates: the height as placed times its
+    // tangent, so the lean is the angle itself; z = 0 points stay bit for bit.
+    const double shear = params_.tilt_rad != 0 ? std::tan(params_.tilt_rad) : 0.0;
     for (int i = 0; i < n_; ++i) {
       const Vec3d& q = stitched_.points[i];
-      const Vec2d uv = fit_.invert(Vec2d(q[0], q[1]));
-      x0_[i] = sr * Eigen::Vector3d(uv[0], uv[1], q[2] * params_.height_scale / fit_.scale) + st;
+      const double z = q[2] * params_.height_scale;
+      const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
+      x0_[i] = sr * Eigen::Vector3d(uv[0], uv[1], z / fit_.scale) + st;
     }
   }
 

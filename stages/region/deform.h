@@ -31,6 +31,13 @@ struct DeformParams {
   //! (graph/resolve_intersections.h) lowers a scale with it; the two fixed
   //! rings do not move.
   double height_scale = 1.0;
+  //! The seeded variation's lean (proxies.variation.tilt_deg), in radians, in
+  //! (-pi/2, pi/2): the stitched scale is sheared in proxy coordinates,
+  //! x += z height_scale tan(tilt_rad), before the mapping, so that it leans
+  //! towards o_x (away from it when negative) by that angle whatever its
+  //! height. Points at z = 0 (the skirt, both fixed rings) do not move, so
+  //! the weld and the skirt are those of the unleaned scale.
+  double tilt_rad = 0;
   //! true: every flat skirt point (proxy z = 0, not under an overhang) is held
   //! on the surface at its image through the flattened region, like ring 2,
   //! and only the raised part is solved, so the skirt cannot fold where the
@@ -41,8 +48,8 @@ struct DeformParams {
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region
 //! `region` was flattened from (paper 4.2).
 //!
-//! The scale is mapped back to scale space (xy by fit.invert, z times
-//! height_scale / fit.scale) and through the best similarity (Umeyama) of
+//! The scale is mapped back to scale space (xy by fit.invert after the tilt's
+//! shear, z times height_scale / fit.scale) and through the best similarity (Umeyama) of
 //! (uv, 0) onto the region's positions. Then the uniform Laplacian L = D - A
 //! of the stitched mesh, with the mapped scale's Laplacian coordinates, is
 //! solved (DeformParams::energy) with ring 1 (the first

@@ -129,6 +129,7 @@ public:
       if (++grow > 60) fail("the boundary cannot be scaled to enclose the proxy's raised part");
       s *= 1.05;
     }
+    if (params_.footprint_factor != 1) shrink_footprint(s, z, proxy.safety_centroid);
     if (params_.check_footprint && !inside_footprint(proxy.outline)) {
       fail("the boundary scaled by " + std::to_string(s) +
            " to enclose the proxy's raised part leaves the proxy's footprint (the cut would fall off the proxy)");
@@ -177,6 +178,16 @@ private:
     for (const Vec2d& v : poly_) pts.emplace_back(v[0], v[1]);
     return CGAL::bounded_side_2(pts.begin(), pts.end(), Epick::Point_2(p[0], p[1]), Epick()) ==
            CGAL::ON_BOUNDED_SIDE;
+  }
+
+  //! FitParams::footprint_factor f: the placement (s, z) scaled by 1 / f
+  //! about the safety centroid c (z is where the anchor lands), then placed.
+  void shrink_footprint(double& s, Vec2d& z, const Vec2d& c) {
+    const double f = params_.footprint_factor;
+    if (!(f > 0 && f <= 1)) fail("the footprint factor " + std::to_string(f) + " is not in (0, 1]");
+    s /= f;
+    z = c + (z - c) / f;
+    place(s, z);
   }
 
   void place(double s, const Vec2d& z) {

@@ -15,6 +15,16 @@ struct FitParams {
                             //!< the safety region instead of grazing it
   bool check_footprint = true;  //!< false: no failure when the boundary leaves the proxy's footprint
                                 //!< (to measure how far a region reaches before the skirt is padded)
+  //! The seeded size variation (proxies.variation.size), in (0, 1]: the
+  //! proxy's raised part covers this factor of the fitted extent. The fitted
+  //! similarity's scale is divided by it about the proxy's safety centroid,
+  //! so the raised part stays where the fit centred it in the region, the
+  //! boundary (in proxy coordinates) grows by 1 / factor and still encloses
+  //! the safety hull (which holds the centroid and is convex), and every
+  //! boundary point's distance from the centroid, the skirt's reach
+  //! (stages/region/pad_proxy.h), is exactly 1 / factor times the unvaried one.
+  //! The footprint is checked after it. 1: the paper's fit, unchanged.
+  double footprint_factor = 1;
 };
 
 struct FitResult {

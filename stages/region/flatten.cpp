@@ -187,10 +187,14 @@ bool is_embedding(const FlatRegion& flat, double fold_area_epsilon) {
 }
 
 FlatRegion flatten(const TriMesh& surface, const Region& region, const FlattenParams& params) {
+  return flatten(surface, region, region.site.frame, params);
+}
+
+FlatRegion flatten(const TriMesh& surface, const Region& region, const Frame& frame, const FlattenParams& params) {
   FlatRegion flat;
   flat.region_id = region.id;
   flat.origin = region.site.position;
-  flat.frame = region.site.frame;
+  flat.frame = frame;
   if (region.faces.empty()) fail(region, "the region has no faces");
 
   // Local vertex ids: the sorted global ids of the region's faces.
@@ -237,7 +241,7 @@ FlatRegion flatten(const TriMesh& surface, const Region& region, const FlattenPa
   // The paper's projection onto the site's tangent plane.
   flat.positions.reserve(ids.size());
   flat.uv.reserve(ids.size());
-  const Frame& fr = region.site.frame;
+  const Frame& fr = flat.frame;
   for (int g : ids) {
     const Vec3d& p = surface.point(VertexHandle(g));
     flat.positions.push_back(p);

@@ -30,6 +30,13 @@ struct FlattenParams {
 //!        by region.boundary, or when every flattening folds.
 FlatRegion flatten(const TriMesh& surface, const Region& region, const FlattenParams& params = {});
 
+//! flatten() in `frame` instead of the site's frame: the projection is
+//! x = (v - p).frame.ox, y = (v - p).frame.oy and FlatRegion::frame is
+//! `frame`. The seeded variation turns the site's frame about o_z with it, so
+//! that every later step sees the turned scale space.
+//! \pre frame is orthonormal, right-handed, with frame.oz the site's normal.
+FlatRegion flatten(const TriMesh& surface, const Region& region, const Frame& frame, const FlattenParams& params = {});
+
 //! True when the uv map of `flat` has no triangle with signed area <= epsilon
 //! (relative, as in FlattenParams) and its boundary polygon is simple.
 bool is_embedding(const FlatRegion& flat, double fold_area_epsilon = 1e-10);
