@@ -32,6 +32,10 @@ FailureCause classify_failure(const RegionFailure& f) {
             "raise scales.gamma against the mesh's detail, or remesh the input more evenly"};
   }
   if (f.stage == "fit") {
+    if (has(r, "footprint factor")) {  // the seeded size variation pushed the fit out
+      return {f.stage, "the proxy's skirt is too small for these cells with their size variation, even padded",
+              "lower proxies.variation.size or scales.alpha, or model the proxy with a wider flat skirt"};
+    }
     if (has(r, "footprint")) {
       return {f.stage, "the proxy's skirt is too small for these cells even padded",
               "lower scales.alpha, or model the proxy with a wider flat skirt"};

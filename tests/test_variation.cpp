@@ -12,6 +12,7 @@
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
 #include "engine_fixtures.h"
+#include "graph/failure_summary.h"
 #include "graph/region_chain.h"
 #include "stages/region/prepare_proxy.h"
 
@@ -277,7 +278,10 @@ TEST(Variation, SizeBeyondTheSkirtFailsAtTheFit) {
     FAIL() << "a footprint factor below 0.3 should leave the unpadded skirt";
   } catch (const RegionError& e) {
     EXPECT_EQ(e.stage(), "fit");
-    EXPECT_NE(std::string(e.what()).find("footprint"), std::string::npos) << e.what();
+    EXPECT_NE(e.reason().find("footprint factor"), std::string::npos) << e.reason();
+    // The report's likely fix names the variation.
+    const FailureCause cause = classify_failure(RegionFailure{e.region_id(), e.stage(), e.reason()});
+    EXPECT_NE(cause.fix.find("proxies.variation.size"), std::string::npos) << cause.fix;
   }
 }
 
@@ -411,6 +415,18 @@ TEST_F(VariationRuns, TwoSeedsGiveDifferentSoundOutputs) {
   test::expect_sound_output(b.run, sphere_topology(b.config));
   EXPECT_EQ(b.run.report["validation"]["self_intersections"].integer(), 0);
   EXPECT_LE(b.run.report["scales"]["bare"]["fraction"].number(), b.config.max_failed_fraction);
+}
+
+TEST_F(VariationRuns, SizePadsTheSkirtForTheVariedFits) {
+  // Factors down to 0.1: fits reach up to 10 times farther out on the skirt
+  // than the plate's own skirt holds; the padding measures the varied fits.
+  const Cached& c = cached("size", sphere_yaml(", variation: {size: 0.9}", "max_failed_fraction: 1\n"));
+  test::expect_sound_output(c.run, sphere_topology(c.config));
+  EXPECT_FALSE(c.run.report["scales"]["bare"]["by_stage"].has("fit"));
+  bool padded = false;
+  for (const test::JsonValue& p : c.run.report["proxy_padding"].array()) padded = padded || p["padded"].boolean();
+  EXPECT_TRUE(padded);
+  EXPECT_LE(c.run.report["scales"]["bare"]["fraction"].number(), 0.05);
 }
 
 }  // namespace

@@ -131,7 +131,10 @@ public:
     }
     if (params_.footprint_factor != 1) shrink_footprint(s, z, proxy.safety_centroid);
     if (params_.check_footprint && !inside_footprint(proxy.outline)) {
-      fail("the boundary scaled by " + std::to_string(s) +
+      const std::string factor = params_.footprint_factor != 1
+                                     ? " (footprint factor " + std::to_string(params_.footprint_factor) + ")"
+                                     : "";
+      fail("the boundary scaled by " + std::to_string(s) + factor +
            " to enclose the proxy's raised part leaves the proxy's footprint (the cut would fall off the proxy)");
     }
     result.similarity.scale = s;
