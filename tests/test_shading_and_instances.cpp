@@ -164,6 +164,7 @@ struct Instance {
   Eigen::Vector3d position, normal;
   Eigen::Quaterniond orient;
   double pscale = 0;
+  Eigen::Vector3d scale{0, 0, 0};
   int scale_id = -1, proxy_id = -1;
   float scale_rand = 0;
 };
@@ -177,7 +178,8 @@ std::vector<Instance> read_instances(const fs::path& file) {
   const std::string header = bytes.substr(0, end);
   const std::string properties =
       "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
-      "property float nz\nproperty list uchar float orient\nproperty float pscale\nproperty int scale_id\n"
+      "property float nz\nproperty list uchar float orient\nproperty float pscale\nproperty list uchar float scale\n"
+      "property int scale_id\n"
       "property uchar proxy_id\nproperty float scale_rand\n";
   EXPECT_NE(header.find("format binary_little_endian 1.0\n"), std::string::npos);
   EXPECT_NE(header.find(properties), std::string::npos) << header;
@@ -199,6 +201,9 @@ std::vector<Instance> read_instances(const fs::path& file) {
     const float x = take_float(), y = take_float(), z = take_float(), w = take_float();
     p.orient = Eigen::Quaterniond(w, x, y, z);
     p.pscale = take_float();
+    EXPECT_EQ(*at, 3);
+    ++at;
+    for (int k = 0; k < 3; ++k) p.scale[k] = take_float();
     std::int32_t id;
     std::memcpy(&id, at, 4);
     at += 4;
@@ -214,13 +219,13 @@ constexpr const char* kProxy = "spine_long";
 
 //! The instancing set of a run, with the output it came with: every point
 //! maps the proxy onto its scale.
-void check_instances_map_the_proxy_onto_its_scale(double rotate_deg) {
+void check_instances_map_the_proxy_onto_its_scale(double rotate_deg, const std::string& variation = "") {
   TempDir dir;
   RunOptions options;
   options.instances = dir / "instances.ply";
   const std::string proxies = std::string("proxies: {lateral: builtin:") + kProxy + ", other: builtin:" + kProxy +
                               ", rotate_deg: " +
-                              std::to_string(rotate_deg) + "}\n";
+                              std::to_string(rotate_deg) + variation + "}\n";
   const test::EngineRun run = test::run_engine(test::config_from_yaml(half_sphere_yaml(0.3, proxies)), dir, "inst",
                                                2, {}, options);
   const std::vector<Instance> points = read_instances(*options.instances);
@@ -265,6 +270,10 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg) {
     EXPECT_EQ(p.proxy_id, proxy_of[p.scale_id]);
     EXPECT_EQ(p.scale_rand, static_cast<float>(rand_of[p.scale_id]));
     EXPECT_NEAR(p.orient.norm(), 1.0, 1e-6);
+    EXPECT_EQ(p.scale[0], 1.0);
+    EXPECT_EQ(p.scale[1], 1.0);
+    if (variation.empty()) EXPECT_EQ(p.scale[2], 1.0);
+    else EXPECT_NE(p.scale[2], 1.0);
     // The normal is the instance's +z, and points out of the unit sphere.
     EXPECT_TRUE((p.orient * Eigen::Vector3d::UnitZ()).isApprox(p.normal, 1e-5));
     EXPECT_NEAR(p.normal.dot(p.position.normalized()), 1.0, 0.05);
@@ -277,7 +286,7 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg) {
     if (scale.empty()) continue;
     std::vector<double> miss;
     for (const Eigen::Vector3d& q : raised) {
-      const Eigen::Vector3d mapped = p.position + p.pscale * (p.orient * q);
+      const Eigen::Vector3d mapped = p.position + p.pscale * (p.orient * p.scale.cwiseProduct(q));
       double best = 1e30;
       for (const Eigen::Vector3d& s : scale) best = std::min(best, (mapped - s).norm());
       miss.push_back(best);
@@ -293,6 +302,12 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg) {
 TEST(InstancePoints, OnePerPlacedScaleMappingTheProxyOntoItsScale) { check_instances_map_the_proxy_onto_its_scale(0); }
 
 TEST(InstancePoints, ARotatedProxyIsInstancedAsItsFileHasIt) { check_instances_map_the_proxy_onto_its_scale(90); }
+
+TEST(InstancePoints, TheyFollowTheSeededVariation) {
+  // Turn, size and height per scale: the instances carry all three.
+  check_instances_map_the_proxy_onto_its_scale(
+      0, ", variation: {rotation_deg: 60, size: 0.3, height: 0.4}");
+}
 
 TEST(InstancePoints, TheCommandLineRefusesWhatCannotBeWritten) {
   TempDir dir;

@@ -37,14 +37,14 @@ std::array<double, 4> frame_quaternion(const Frame& frame) {
 StagedFile stage_instances_ply(const std::filesystem::path& file, const std::vector<InstancePoint>& points) {
   std::string bytes =
       "ply\nformat binary_little_endian 1.0\ncomment scales instancing point set: one vertex per placed scale\n"
-      "comment proxy point p goes to (x, y, z) + pscale * rotate(orient, p); orient = quaternion x y z w\n"
+      "comment proxy point p goes to (x, y, z) + pscale * rotate(orient, scale * p); orient = quaternion x y z w\n"
       "element vertex " +
       std::to_string(points.size()) +
       "\nproperty float x\nproperty float y\nproperty float z\n"
       "property float nx\nproperty float ny\nproperty float nz\n"
-      "property list uchar float orient\nproperty float pscale\n"
+      "property list uchar float orient\nproperty float pscale\nproperty list uchar float scale\n"
       "property int scale_id\nproperty uchar proxy_id\nproperty float scale_rand\nend_header\n";
-  bytes.reserve(bytes.size() + points.size() * (12 + 12 + 17 + 4 + 4 + 1 + 4));
+  bytes.reserve(bytes.size() + points.size() * (12 + 12 + 17 + 4 + 13 + 4 + 1 + 4));
   for (const InstancePoint& point : points) {
     const ScaleInstance& instance = point.instance;
     for (int k = 0; k < 3; ++k) append_le<float>(bytes, static_cast<float>(instance.position[k]));
@@ -52,6 +52,8 @@ StagedFile stage_instances_ply(const std::filesystem::path& file, const std::vec
     append_le<std::uint8_t>(bytes, 4);
     for (const double c : frame_quaternion(instance.frame)) append_le<float>(bytes, static_cast<float>(c));
     append_le<float>(bytes, static_cast<float>(instance.pscale));
+    append_le<std::uint8_t>(bytes, 3);
+    for (const double s : {1.0, 1.0, point.height_factor}) append_le<float>(bytes, static_cast<float>(s));
     append_le<std::int32_t>(bytes, point.scale_id);
     append_le<std::uint8_t>(bytes, point.proxy_id);
     append_le<float>(bytes, point.scale_rand);

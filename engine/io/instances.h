@@ -18,6 +18,9 @@ struct InstancePoint {
   int scale_id = -1;        //!< the region id, as the mesh's scale_id
   std::uint8_t proxy_id = 0;
   float scale_rand = 0;     //!< as the mesh's per-face scale_rand
+  //! The seeded variation's height factor (proxies.variation.height): the
+  //! instance's z is scaled by it (Houdini's `scale`, (1, 1, height_factor)).
+  double height_factor = 1;
 };
 
 //! The unit quaternion (x, y, z, w; w >= 0) of the rotation that takes the
@@ -27,8 +30,9 @@ std::array<double, 4> frame_quaternion(const Frame& frame);
 
 //! Binary little-endian PLY, one vertex per point, in the given order:
 //! `float x y z` (position), `float nx ny nz` (frame.oz), `list uchar float
-//! orient` (4: frame_quaternion), `float pscale`, `int scale_id`,
-//! `uchar proxy_id`, `float scale_rand`. Atomic, like write_mesh.
+//! orient` (4: frame_quaternion), `float pscale`, `list uchar float scale`
+//! (3: 1, 1, height_factor), `int scale_id`, `uchar proxy_id`,
+//! `float scale_rand`. Atomic, like write_mesh.
 //! \throw CannotWrite naming the file.
 StagedFile stage_instances_ply(const std::filesystem::path& file, const std::vector<InstancePoint>& points);
 
