@@ -10,6 +10,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace scales {
 
@@ -50,6 +51,10 @@ inline constexpr const char* kDumpRegionsRole = "--dump-regions";
 //! Every file the run will write, checked against its inputs and each other
 //! (cheap; run before any heavy work). \throw CannotWrite, ConfigError.
 OutputFiles plan_outputs(const Config& config, const RunOptions& options);
+
+//! Every file a run of `config` reads, named for messages: the config file,
+//! the mesh, the growth-region, sizing and lateral-line files, every proxy file.
+std::vector<NamedInput> run_inputs(const Config& config);
 
 //! The output check `scales validate` makes: plan_outputs without options.
 void check_output_path(const Config& config);

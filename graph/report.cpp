@@ -1,34 +1,230 @@
 #include "graph/report.h"
 
+#include "engine/core/errors.h"
+#include "engine/proxies/builtin_shapes.h"
+#include "graph/pipeline.h"
+
 #include <cstdio>
 #include <map>
 #include <fstream>
 #include <sstream>
+#include <string_view>
+#include <system_error>
 
 namespace scales {
+
+namespace {
+
+const char* const kGrowthKinds[] = {"all", "vertex_color", "vertex_mask", "face_list",
+                                     "obj_group", "box", "sphere", "half_space"};
+const char* const kSizingKinds[] = {"none", "vertex_attribute", "lateral_distance", "expression"};
+
+Json vec3_json(const Vec3& v) { return Json(Json::Array{v[0], v[1], v[2]}); }
+
+//! A uint64 as a JSON number where a double holds it exactly, else its digits
+//! as a string (a reader's double would round it).
+Json exact_json(std::uint64_t n) {
+  if (n <= (std::uint64_t{1} << 53)) return Json(static_cast<double>(n));
+  return Json(std::to_string(n));
+}
+
+//! A proxy mix in the config's own syntax (configs/README.md, proxies).
+Json mix_json(const ProxyMix& mix) {
+  if (mix.kind == ProxyMix::Kind::single) return Json(mix.first().source);
+  Json entries = Json::array();
+  for (std::size_t i = 0; i < mix.choices.size(); ++i) {
+    const ProxyChoice& choice = mix.choices[i];
+    Json entry = Json::object().set("proxy", choice.proxy.source);
+    if (mix.kind == ProxyMix::Kind::weighted) entry.set("weight", choice.weight);
+    else if (i + 1 < mix.choices.size()) entry.set("below", choice.below);
+    entries.push(std::move(entry));
+  }
+  if (mix.kind == ProxyMix::Kind::weighted) return entries;
+  return Json::object().set("by_attribute", mix.attribute).set("proxies", std::move(entries));
+}
+
+Json growth_region_json(const GrowthRegionSpec& g) {
+  Json out = Json::object().set("kind", kGrowthKinds[static_cast<int>(g.kind)]);
+  using Kind = GrowthRegionSpec::Kind;
+  const bool uses_file = g.kind == Kind::vertex_color || g.kind == Kind::vertex_mask || g.kind == Kind::face_list ||
+                         g.kind == Kind::obj_group;
+  if (uses_file) out.set("file", g.file.string());  // "" = the input mesh itself
+  switch (g.kind) {
+    case Kind::vertex_color:
+      out.set("color", Json(Json::Array{g.color[0], g.color[1], g.color[2]})).set("tolerance", g.color_tolerance);
+      break;
+    case Kind::vertex_mask: out.set("property", g.property).set("threshold", g.threshold); break;
+    case Kind::obj_group: {
+      Json groups = Json::array();
+      for (const auto& name : g.groups) groups.push(name);
+      out.set("groups", std::move(groups));
+      break;
+    }
+    case Kind::box: out.set("min", vec3_json(g.min)).set("max", vec3_json(g.max)); break;
+    case Kind::sphere: out.set("center", vec3_json(g.center)).set("radius", g.radius); break;
+    case Kind::half_space: out.set("point", vec3_json(g.point)).set("normal", vec3_json(g.normal)); break;
+    case Kind::all:
+    case Kind::face_list: break;
+  }
+  return out.set("invert", g.invert);
+}
+
+Json lateral_line_json(const LateralLineSpec& line) {
+  Json out = Json::object();
+  switch (line.kind) {
+    case LateralLineSpec::Kind::polyline: {
+      Json points = Json::array();
+      for (const Vec3& p : line.points) points.push(vec3_json(p));
+      return out.set("polyline", std::move(points));
+    }
+    case LateralLineSpec::Kind::obj_file: return out.set("file", line.file.string());
+    case LateralLineSpec::Kind::stroke: {
+      Json pixels = Json::array();
+      for (const auto& uv : line.stroke) pixels.push(Json(Json::Array{uv[0], uv[1]}));
+      const CameraSpec& c = line.camera;
+      return out.set("stroke", std::move(pixels))
+          .set("camera", Json::object()
+                             .set("eye", vec3_json(c.eye))
+                             .set("target", vec3_json(c.target))
+                             .set("up", vec3_json(c.up))
+                             .set("fov_y", c.fov_y_deg)
+                             .set("width", c.width)
+                             .set("height", c.height));
+    }
+  }
+  return out;
+}
+
+Json sizing_spec_json(const SizingSpec& s) {
+  Json out = Json::object().set("kind", kSizingKinds[static_cast<int>(s.kind)]);
+  switch (s.kind) {
+    case SizingSpec::Kind::vertex_attribute: out.set("file", s.file.string()).set("property", s.property); break;
+    case SizingSpec::Kind::lateral_distance: out.set("from", s.from).set("to", s.to); break;
+    case SizingSpec::Kind::expression: out.set("expression", s.expression); break;
+    case SizingSpec::Kind::none: break;
+  }
+  return out.set("min", s.min).set("max", s.max);
+}
+
+//! FNV-1a 64, fed piece by piece.
+struct Fnv1a {
+  std::uint64_t hash = 1469598103934665603ull;
+  void add(std::string_view bytes) {
+    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  }
+  //! A length first, so that no two sequences of pieces feed the same bytes.
+  void add_piece(std::string_view bytes) {
+    add(std::to_string(bytes.size()) + ":");
+    add(bytes);
+  }
+};
+
+}  // namespace
 
 Json report_header(const Config& config, int threads) {
   Json report = Json::object();
   report.set("program", Json::object().set("name", "scales").set("version", SCALES_VERSION));
-  report.set("config", Json::object().set("file", config.file.string()).set("hash", config_hash(config)));
+  report.set("config", Json::object()
+                           .set("file", config.file.string())
+                           .set("hash", config_hash(config))
+                           .set("effective", config_json(config)));
+  report.set("seed", exact_json(config.seed));
   report.set("threads", threads);
   return report;
 }
 
-std::string config_hash(const Config& config) {
-  std::uint64_t hash = 1469598103934665603ull;
-  auto mix = [&](const std::string& bytes) {
-    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
-  };
-  if (!config.file.empty()) {
-    std::ifstream in(config.file, std::ios::binary);
-    std::ostringstream bytes;
-    bytes << in.rdbuf();
-    mix(bytes.str());
+Json config_json(const Config& c) {
+  Json out = Json::object();
+  out.set("mesh", c.mesh.is_builtin() ? c.mesh.source : c.mesh.path.string());
+  if (c.mesh.is_builtin()) {
+    // Every parameter of the shape, the defaults included.
+    Json params = Json::object();
+    for (const ShapeParam& p : builtin_shape_params(c.mesh.builtin)) {
+      const auto given = c.mesh.params.find(p.name);
+      params.set(p.name, given == c.mesh.params.end() ? p.default_value : given->second);
+    }
+    out.set("mesh_params", std::move(params));
   }
-  mix(config.output.path.string());
+  out.set("growth_region", growth_region_json(c.growth_region));
+  Json lines = Json::array();
+  for (const auto& line : c.lateral_lines) lines.push(lateral_line_json(line));
+  out.set("lateral_lines", std::move(lines));
+  out.set("scales", Json::object().set("gamma", c.gamma).set("alpha", c.alpha).set("sizing", sizing_spec_json(c.sizing)));
+  const ProxiesSpec& p = c.proxies;
+  out.set("proxies", Json::object()
+                         .set("lateral", mix_json(p.lateral))
+                         .set("other", mix_json(p.other))
+                         .set("variation", Json::object()
+                                               .set("height", p.variation.height)
+                                               .set("size", p.variation.size)
+                                               .set("rotation_deg", p.variation.rotation_deg)
+                                               .set("tilt_deg", p.variation.tilt_deg))
+                         .set("safety_height", p.safety_height)
+                         .set("fit_iterations", p.fit_iterations)
+                         .set("stitch_shrink", p.stitch_shrink)
+                         .set("rotate_deg", p.rotate_deg));
+  out.set("field", Json::object()
+                       .set("site_iterations", c.field.site_iterations)
+                       .set("surface_iterations", c.field.surface_iterations)
+                       .set("tolerance", c.field.tolerance));
+  out.set("cvt", Json::object()
+                     .set("iterations", c.cvt.iterations)
+                     .set("tolerance", c.cvt.tolerance)
+                     .set("edge_length", c.cvt.edge_length));
+  out.set("output", Json::object()
+                        .set("path", c.output.path.string())
+                        .set("subdivision_levels", c.output.subdivision_levels)
+                        .set("instances", c.output.instances.string())
+                        .set("gltf_split", c.output.gltf_split == OutputSpec::GltfSplit::proxy ? "proxy" : "none")
+                        .set("crease_angle_deg", c.output.crease_angle_deg));
+  out.set("resolve", Json::object()
+                         .set("enabled", c.resolve.enabled)
+                         .set("max_rounds", c.resolve.max_rounds)
+                         .set("height_factor", c.resolve.height_factor));
+  const char* const self_intersections[] = {"neighbours", "full", "off"};
+  out.set("validation", Json::object().set("self_intersections",
+                                           self_intersections[static_cast<int>(c.validation.self_intersections)]));
+  out.set("repair", Json::object()
+                        .set("degenerate_faces",
+                             c.repair.degenerate_faces == RepairSpec::DegenerateFaces::error ? "error" : "remove")
+                        .set("inside_out", c.repair.inside_out == RepairSpec::InsideOut::flip ? "flip" : "error"));
+  out.set("limits", Json::object().set("max_memory", exact_json(c.limits.max_memory)));
+  out.set("max_failed_fraction", c.max_failed_fraction);
+  out.set("threads", c.threads);
+  out.set("seed", exact_json(c.seed));
+  return out;
+}
+
+std::string config_hash(const Config& config) {
+  Fnv1a fnv;
+  // The effective config without its thread count: the result is the same
+  // for any (engine tests pin identical bytes for 1 and 2 threads).
+  const Json effective = config_json(config);
+  Json settings = Json::object();
+  for (const auto& [key, value] : std::get<Json::Object>(effective.raw()))
+    if (key != "threads") settings.set(key, value);
+  fnv.add_piece(settings.dump(0));
+  // Every input's bytes; the config file's are in the settings above (its
+  // comments and layout do not change the run).
+  for (const NamedInput& input : run_inputs(config)) {
+    if (!config.file.empty() && input.path == config.file) continue;
+    fnv.add_piece(input.role);
+    // Checked before the open: a FIFO would block it (the readers refuse one too).
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(input.path, ec))
+      throw MissingFile(input.path.string() + ": " + input.role + " is not a regular file");
+    std::ifstream in(input.path, std::ios::binary);
+    if (!in) throw MissingFile(input.path.string() + ": cannot open " + input.role + " to hash it");
+    std::string chunk(1 << 16, '\0');
+    std::uint64_t size = 0;
+    while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0) {
+      fnv.add(std::string_view(chunk.data(), static_cast<std::size_t>(in.gcount())));
+      size += static_cast<std::uint64_t>(in.gcount());
+    }
+    fnv.add_piece(std::to_string(size));
+  }
   char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(hash));
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv.hash));
   return buf;
 }
 

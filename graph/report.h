@@ -27,10 +27,20 @@
 
 namespace scales {
 
-//! The program, the config (file and hash) and the thread count.
+//! The program (name, version), the config (file, hash, the effective config),
+//! the seed and the thread count.
 Json report_header(const Config& config, int threads);
 
-//! FNV-1a of the config file's bytes and the output path: identifies the run's settings.
+//! The effective config: every key with the value the run uses, after --set
+//! and the defaults, in the config's own layout (configs/README.md); input
+//! paths resolved; `lateral_line` is given as the one-entry `lateral_lines`.
+Json config_json(const Config& config);
+
+//! Identifies what a run makes: FNV-1a 64 (16 hex digits) of the effective
+//! config (config_json) less `threads`, and of every input file's bytes
+//! (run_inputs: mesh, growth-region, sizing, lateral-line and proxy files).
+//! The config file's own bytes are not in it: its comments do not count.
+//! 	hrow MissingFile when an input cannot be read.
 std::string config_hash(const Config& config);
 
 // load, growth, sites, field, cvt, regions (paper 3, 3.1-3.3, 6)

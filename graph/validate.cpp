@@ -49,7 +49,8 @@ void check_proxy_spec(const ProxySpec& spec, double safety_height, const std::st
   }
 }
 
-//! Every file a run of `config` reads, named for messages.
+}  // namespace
+
 std::vector<NamedInput> run_inputs(const Config& config) {
   std::vector<NamedInput> inputs;
   if (!config.file.empty()) inputs.push_back({config.file, "the config file"});
@@ -63,8 +64,6 @@ std::vector<NamedInput> run_inputs(const Config& config) {
     if (!proxy->is_builtin()) inputs.push_back({proxy->path, "a proxy"});
   return inputs;
 }
-
-}  // namespace
 
 OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
   const std::string where = config.file.empty() ? "" : config.file.string() + ": ";
