@@ -1,8 +1,9 @@
-// The `scales` command line (CLI11): run, validate, info, proxy, render.
+// The `scales` command line (CLI11): run, validate, schema, info, proxy, render.
 // Exit codes (README): 0 ok, 64 usage, 65 bad input data, 66 missing input,
 // 70 internal error, 73 cannot write, 75 interrupted, 78 bad config.
 
 #include "engine/config/config.h"
+#include "engine/config/schema.h"
 #include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/topology.h"
@@ -299,6 +300,9 @@ int main(int argc, char** argv) {
   auto* validate = app.add_subcommand("validate", "check a config and its inputs without running");
   add_config_options(*validate, validate_args);
 
+  auto* schema = app.add_subcommand(
+      "schema", "print the config's JSON Schema (draft 2020-12), for editors (configs/README.md)");
+
   auto* info = app.add_subcommand("info", "print the topology and size of a mesh");
   info->add_option("mesh", info_args.mesh, "mesh file (.obj, .ply, .off, .stl)")->required();
   info->add_flag("--json", info_args.json, "print one JSON object instead of key: value lines");
@@ -348,7 +352,7 @@ int main(int argc, char** argv) {
     render->add_option("--background", r.background, "background colour (default ffffff)")->type_name("RRGGBB");
   }
 
-  for (auto* sub : {run, validate, info, proxy, render}) sub->fallthrough();  // -v / -q after the command too
+  for (auto* sub : {run, validate, schema, info, proxy, render}) sub->fallthrough();  // -v / -q after the command too
   app.require_subcommand(0, 1);
 
   try {
@@ -381,12 +385,18 @@ int main(int argc, char** argv) {
   try {
     if (run->parsed()) return cmd_run(run_args);
     if (validate->parsed()) return cmd_validate(validate_args);
+    if (schema->parsed()) {
+      std::cout << scales::config_json_schema();
+      return 0;
+    }
     if (info->parsed()) return cmd_info(info_args);
     if (render->parsed()) return cmd_render(render_args);
     return cmd_proxy(proxy_args);
   } catch (const scales::Error& e) {
     if (scales::interrupted() && e.code() != scales::ExitCode::interrupted) return interrupted_exit(e.what());
-    std::cerr << "error: " << e.what() << "\n";
+    // A config with several errors has one per line (engine/config/config.h).
+    std::istringstream lines(e.what());
+    for (std::string line; std::getline(lines, line);) std::cerr << "error: " << line << "\n";
     return e.exit_code();
   } catch (const std::bad_alloc&) {
     if (scales::interrupted()) return interrupted_exit("out of memory");

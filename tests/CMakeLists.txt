@@ -17,5 +17,9 @@ endforeach()
 if(TARGET test_render)
   target_link_libraries(test_render PRIVATE scales_render PNG::PNG)
 endif()
+# test_config_schema reads the JSON Schema back with yaml-cpp (JSON is YAML).
+if(TARGET test_config_schema)
+  target_link_libraries(test_config_schema PRIVATE yaml-cpp)
+endif()
 # The include rules between engine/, stages/ and graph/ (cmake/CheckLayering.cmake).
 add_test(NAME Layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)

@@ -24,9 +24,9 @@ const std::string kMinimal =
     "lateral_line:\n"
     "  polyline: [[0, 0, 1], [0, 1, 1]]\n";
 
-//! The message of the ConfigError that parsing `text` must throw.
-std::string config_error(const std::string& text, const std::vector<std::string>& overrides = {},
-                         const fs::path& base = "/nonexistent-base") {
+//! Every line of the ConfigError that parsing `text` must throw (one error each).
+std::string config_errors(const std::string& text, const std::vector<std::string>& overrides = {},
+                          const fs::path& base = "/nonexistent-base") {
   try {
     parse_config(text, base, overrides, "t.yaml");
   } catch (const ConfigError& e) {
@@ -38,6 +38,14 @@ std::string config_error(const std::string& text, const std::vector<std::string>
   }
   ADD_FAILURE() << "expected ConfigError, parsed fine:\n" << text;
   return {};
+}
+
+//! The first error of the ConfigError that parsing `text` must throw: the
+//! first in the file (errors about absent keys after those of present ones).
+std::string config_error(const std::string& text, const std::vector<std::string>& overrides = {},
+                         const fs::path& base = "/nonexistent-base") {
+  const std::string all = config_errors(text, overrides, base);
+  return all.substr(0, all.find('\n'));
 }
 
 std::string missing_file_error(const std::string& text, const fs::path& base) {
@@ -402,6 +410,36 @@ TEST(ConfigFiles, RelativePathsResolveAgainstTheConfigFolder) {
   } catch (const ConfigError& e) {
     EXPECT_EQ(std::string(e.what()), bad.string() + ":3:7: seed: expected an integer in 0..2^64-1 (got 'x')");
   }
+}
+
+TEST(ConfigErrors, EveryIndependentErrorAtOnceInDocumentOrder) {
+  // Three independent errors, given out of the order the loader reads the
+  // sections in: all three, in the file's order, each with line:column.
+  EXPECT_EQ(config_errors(kMinimal +
+                          "seed: x\n"
+                          "scales: {gamma: -1, alhpa: 0}\n"
+                          "proxies:\n"
+                          "  variation: {height: 2}\n"),
+            "t.yaml:4:7: seed: expected an integer in 0..2^64-1 (got 'x')\n"
+            "t.yaml:5:17: scales.gamma: must be > 0 (got -1)\n"
+            "t.yaml:5:21: scales.alhpa: unknown key (did you mean 'alpha'?)\n"
+            "t.yaml:7:23: proxies.variation.height: must be in [0, 1) (got 2)");
+  // An absent required key comes after the errors of the keys given, and a
+  // --set's error before the file's.
+  EXPECT_EQ(config_errors("mesh: builtin:spehre\ncvt: {iterations: 0}\n", {"threads=-2"}),
+            "--set threads=-2: threads: must be in 0..4096 (got -2)\n"
+            "t.yaml:1:7: mesh: unknown built-in shape 'spehre' (did you mean 'sphere'?)\n"
+            "t.yaml:2:19: cvt.iterations: must be in 1..10000 (got 0)\n"
+            "t.yaml:1:1: lateral_line: required: give lateral_line (a map) or lateral_lines (a list of maps)");
+  // Within a kind: each key the kind does not use, and its wrong values.
+  EXPECT_EQ(config_errors(kMinimal + "growth_region: {kind: sphere, center: [0, 0], radius: 0, normal: [0, 0, 1]}\n"),
+            "t.yaml:4:39: growth_region.center: expected a list of 3 numbers (got a list of 2)\n"
+            "t.yaml:4:55: growth_region.radius: must be > 0 (got 0)\n"
+            "t.yaml:4:58: growth_region.normal: not used by kind sphere");
+  // A YAML syntax error still stops at once: nothing after it is meaningful.
+  const std::string syntax = config_errors(kMinimal + "seed: x\nscales: {gamma: [\n");
+  EXPECT_EQ(syntax.find('\n'), std::string::npos) << syntax;
+  EXPECT_NE(syntax.find("YAML syntax error"), std::string::npos) << syntax;
 }
 
 TEST(ConfigFiles, MissingConfigFileIsMissingFile) {

@@ -7,6 +7,7 @@
 #include "engine/config/config.h"
 
 #include "engine/config/expression.h"
+#include "engine/config/schema.h"
 #include "engine/core/errors.h"
 #include "engine/io/input_files.h"
 #include "engine/proxies/builtin_shapes.h"
@@ -23,8 +24,10 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 #include <system_error>
+#include <tuple>
 #include <utility>
 
 namespace scales {
@@ -40,17 +43,9 @@ constexpr std::size_t kMaxConfigBytes = 16u << 20;
 constexpr int kMaxConfigNesting = 32;
 constexpr std::size_t kMaxConfigListLength = 100000;
 
-// The maxima of the config's counts (configs/README.md, "Limits"): each well
-// beyond what a run needs, low enough that no count alone runs for days or
-// overflows what it sizes.
-constexpr int kMaxFieldIterations = 100000;   // field.site_iterations, field.surface_iterations
-constexpr int kMaxCvtIterations = 10000;      // cvt.iterations
-constexpr int kMaxFitIterations = 10000;      // proxies.fit_iterations
-constexpr int kMaxResolveRounds = 64;         // resolve.max_rounds
-constexpr int kMaxSubdivisionLevels = 4;      // output.subdivision_levels (x4 faces each)
+// The ranges of the keys, the maxima of the counts among them, are in the key
+// table (engine/config/schema.cpp).
 constexpr std::size_t kMaxProxies = 255;        // proxies of a run (proxy_id 255 is the kept surface)
-constexpr int kMaxThreads = 4096;             // threads (above the machine's cores: clamped, with a warning)
-constexpr int kMaxCameraPixels = 65536;       // lateral_line.camera.width, .height
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -97,6 +92,17 @@ struct KindInfo {
   std::vector<std::string> keys;
 };
 
+//! The kinds of a `kind` key in the key table (schema.h), paired with their
+//! enumerators, which are listed in the table's order.
+template <class Kind>
+std::vector<KindInfo<Kind>> kinds_from_table(const std::string& path, const std::vector<Kind>& enumerators) {
+  const std::vector<KindKeys>& table = config_key(path).kinds;
+  if (table.size() != enumerators.size()) throw std::logic_error("config key table: kinds of " + path);
+  std::vector<KindInfo<Kind>> kinds;
+  for (std::size_t i = 0; i < table.size(); ++i) kinds.push_back({table[i].name, enumerators[i], table[i].keys});
+  return kinds;
+}
+
 std::string suggestion(const std::string& word, const std::vector<std::string>& valid) {
   const std::string near = closest(word, valid);
   if (!near.empty()) return " (did you mean '" + near + "'?)";
@@ -115,6 +121,15 @@ std::string key_path(const std::string& parent, const std::string& key) {
 }
 std::string index_path(const std::string& parent, std::size_t index) {
   return parent + "[" + std::to_string(index) + "]";
+}
+
+//! The key table's path (schema.h) of a config path: a lateral_lines entry
+//! has the keys of lateral_line.
+std::string table_path(const std::string& path) {
+  static const std::string lines = "lateral_lines[";
+  if (path.compare(0, lines.size(), lines) != 0) return path;
+  const auto close = path.find(']');
+  return "lateral_line" + (close == std::string::npos ? std::string() : path.substr(close + 1));
 }
 
 //! True when `path` is `prefix` or lies below it.
@@ -151,7 +166,21 @@ std::string lower(std::string s) {
   return s;
 }
 
-//! Parses one YAML document into Config. Holds only what locates errors.
+//! A config error and where it sorts among several (Parser::position).
+struct LocatedError : ConfigError {
+  LocatedError(const std::string& message, std::pair<int, int> at) : ConfigError(message), place(at) {}
+  std::pair<int, int> place;
+};
+
+//! One error the parse recorded and went on past.
+struct Recorded {
+  std::pair<int, int> place;  //!< line and column (Parser::position)
+  std::size_t order;          //!< the order it was found in: ties keep it
+  std::string message;
+};
+
+//! Parses one YAML document into Config. Holds what locates errors and the
+//! errors recorded so far.
 class Parser {
 public:
   Parser(std::string display, fs::path base_dir) : display_(std::move(display)), base_dir_(std::move(base_dir)) {}
@@ -164,7 +193,8 @@ public:
     for (const auto& text_override : overrides) apply_override(root, text_override);
     check_shape(root);
     Config config;
-    parse_root(root, config);
+    attempt([&] { parse_root(root, config); });
+    throw_recorded();
     return config;
   }
 
@@ -198,8 +228,51 @@ private:
     return where(at, path) + ": " + (path.empty() ? "" : path + ": ") + what;
   }
 
+  //! Where an error sorts among the others: the document's line and column;
+  //! one a --set made sorts first (the command line comes before the file),
+  //! one with no place last.
+  std::pair<int, int> position(const YAML::Node& at, const std::string& path) const {
+    for (const auto& [key, label] : overrides_)
+      if (covers(key, path)) return {0, 0};
+    try {
+      if (at.IsDefined() && !at.Mark().is_null()) return {at.Mark().line + 1, at.Mark().column + 1};
+    } catch (const YAML::Exception&) {
+    }
+    return {std::numeric_limits<int>::max(), 0};
+  }
+
   [[noreturn]] void fail(const YAML::Node& at, const std::string& path, const std::string& what) const {
-    throw ConfigError(message(at, path, what));
+    // An absent key is said at the map that lacks it; it sorts after the
+    // errors of the keys that are there, the likelier first thing to fix.
+    const bool absent = what.compare(0, 8, "required") == 0;
+    throw LocatedError(message(at, path, what),
+                       absent ? std::pair{std::numeric_limits<int>::max() - 1, 0} : position(at, path));
+  }
+
+  //! Runs `step`; a config error in it is recorded, and the parse goes on
+  //! with what `step` left (its defaults), so that one run of the loader
+  //! reports every independent error. Errors that make the rest meaningless
+  //! (YAML syntax, the tree's shape, a --set that cannot apply, a missing
+  //! file) are thrown outside any step, or are not ConfigErrors, and stop it.
+  template <class Step>
+  void attempt(Step&& step) const {
+    try {
+      step();
+    } catch (const LocatedError& e) {
+      errors_.push_back({e.place, errors_.size(), e.what()});
+    }
+  }
+
+  //! Throws one ConfigError with every recorded error, one per line in
+  //! document order (so the first line is the first error in the file).
+  void throw_recorded() const {
+    if (errors_.empty()) return;
+    std::vector<Recorded> sorted = errors_;
+    std::sort(sorted.begin(), sorted.end(),
+              [](const Recorded& a, const Recorded& b) { return std::tie(a.place, a.order) < std::tie(b.place, b.order); });
+    std::string text;
+    for (const auto& error : sorted) text += (text.empty() ? "" : "\n") + error.message;
+    throw ConfigError(text);
   }
 
   // ---- the document and the overrides -------------------------------------
@@ -328,17 +401,30 @@ private:
     std::vector<std::pair<std::string, YAML::Mark>> seen;
     for (auto it = map.begin(); it != map.end(); ++it) {
       const YAML::Node key = it->first;  // a copy: the iterator hands out a temporary
-      if (!key.IsScalar()) fail(key, path, "keys must be plain names (got " + describe(key) + ")");
-      const std::string& name = key.Scalar();
-      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
-        fail(key, key_path(path, name), "unknown key" + suggestion(name, allowed));
-      for (const auto& [other, mark] : seen)
-        if (other == name)
-          fail(key, key_path(path, name),
-               "duplicate key (first given at " + std::to_string(mark.line + 1) + ":" +
-                   std::to_string(mark.column + 1) + ")");
-      seen.emplace_back(name, key.Mark());
+      attempt([&] {
+        if (!key.IsScalar()) fail(key, path, "keys must be plain names (got " + describe(key) + ")");
+        const std::string& name = key.Scalar();
+        if (std::find(allowed.begin(), allowed.end(), name) == allowed.end())
+          fail(key, key_path(path, name), "unknown key" + suggestion(name, allowed));
+        for (const auto& [other, mark] : seen)
+          if (other == name)
+            fail(key, key_path(path, name),
+                 "duplicate key (first given at " + std::to_string(mark.line + 1) + ":" +
+                     std::to_string(mark.column + 1) + ")");
+        seen.emplace_back(name, key.Mark());
+      });
     }
+  }
+
+  //! check_keys with the keys the table (schema.h) gives the section at `path`.
+  void check_keys(const YAML::Node& map, const std::string& path) const {
+    check_keys(map, path, config_child_keys(table_path(path)));
+  }
+
+  //! True when the table has `key` in the section at `path`.
+  static bool is_key_of(const std::string& path, const std::string& key) {
+    const auto keys = config_child_keys(table_path(path));
+    return std::find(keys.begin(), keys.end(), key) != keys.end();
   }
 
   //! The value of `key` in `map`; nullopt when absent or null (`~`).
@@ -414,28 +500,54 @@ private:
     const auto node = find(map, key);
     if (!node) return fallback;
     const std::string path = key_path(parent, key);
-    const double value = number(*node, path);
-    require(ok(value), *node, path, range);
+    double value = fallback;  // kept when the key is wrong: the error is recorded
+    attempt([&] {
+      const double given = number(*node, path);
+      require(ok(given), *node, path, range);
+      value = given;
+    });
     return value;
   }
 
-  //! An integer key in [lo, hi]; the error names the range, also for a
-  //! value beyond int.
-  int integer_in(const YAML::Node& map, const std::string& parent, const char* key, int fallback, int lo, int hi) const {
+  //! A number key with the range the key table gives it (schema.h).
+  double number_in(const YAML::Node& map, const std::string& parent, const char* key, double fallback) const {
+    const KeyInfo& info = config_key(table_path(key_path(parent, key)));
     const auto node = find(map, key);
     if (!node) return fallback;
     const std::string path = key_path(parent, key);
-    long long value = 0;
-    if (!node->IsScalar() || !parse_integer(node->Scalar(), value)) {
-      // A whole number too long for 64 bits is out of range too.
-      const std::string text = node->IsScalar() ? node->Scalar() : "";
-      const bool digits = !text.empty() && std::all_of(text.begin() + (text[0] == '-' || text[0] == '+'), text.end(),
-                                                       [](unsigned char c) { return std::isdigit(c); });
-      if (!digits) fail(*node, path, "expected an integer (got " + describe(*node) + ")");
-      value = text[0] == '-' ? std::numeric_limits<long long>::min() : std::numeric_limits<long long>::max();
-    }
-    require(value >= lo && value <= hi, *node, path, "must be in " + std::to_string(lo) + ".." + std::to_string(hi));
-    return static_cast<int>(value);
+    double value = fallback;  // kept when the key is wrong: the error is recorded
+    attempt([&] {
+      const double given = number(*node, path);
+      require(in_range(info, given), *node, path, range_phrase(info));
+      value = given;
+    });
+    return value;
+  }
+
+  //! An integer key in the range the key table gives it (schema.h); the
+  //! error names the range, also for a value beyond int.
+  int integer_in(const YAML::Node& map, const std::string& parent, const char* key, int fallback) const {
+    const KeyInfo& info = config_key(table_path(key_path(parent, key)));
+    const long long lo = static_cast<long long>(info.minimum.value_or(std::numeric_limits<int>::min()));
+    const long long hi = static_cast<long long>(info.maximum.value_or(std::numeric_limits<int>::max()));
+    const auto node = find(map, key);
+    if (!node) return fallback;
+    const std::string path = key_path(parent, key);
+    int result = fallback;  // kept when the key is wrong: the error is recorded
+    attempt([&] {
+      long long value = 0;
+      if (!node->IsScalar() || !parse_integer(node->Scalar(), value)) {
+        // A whole number too long for 64 bits is out of range too.
+        const std::string text = node->IsScalar() ? node->Scalar() : "";
+        const bool digits = !text.empty() && std::all_of(text.begin() + (text[0] == '-' || text[0] == '+'), text.end(),
+                                                         [](unsigned char c) { return std::isdigit(c); });
+        if (!digits) fail(*node, path, "expected an integer (got " + describe(*node) + ")");
+        value = text[0] == '-' ? std::numeric_limits<long long>::min() : std::numeric_limits<long long>::max();
+      }
+      require(value >= lo && value <= hi, *node, path, range_phrase(info));
+      result = static_cast<int>(value);
+    });
+    return result;
   }
 
   fs::path resolve(const std::string& text) const {
@@ -456,97 +568,101 @@ private:
   // ---- sections ---------------------------------------------------------------
 
   void parse_root(const YAML::Node& root, Config& config) const {
-    check_keys(root, "", {"mesh", "mesh_params", "growth_region", "lateral_line", "lateral_lines", "scales",
-                          "proxies", "field", "cvt", "output", "resolve", "validation", "repair", "limits", "max_failed_fraction",
-                          "threads", "seed"});
-    parse_mesh(root, config.mesh);
-    if (const auto node = find(root, "growth_region")) parse_growth_region(*node, config.mesh, config.growth_region);
-    parse_lateral_lines(root, config.lateral_lines);
-    if (const auto node = find(root, "scales")) {
+    check_keys(root, "");
+    // Each section is a step of its own (attempt): an error in one does not
+    // hide those of the next.
+    attempt([&] { parse_mesh(root, config.mesh); });
+    if (const auto node = find(root, "growth_region"))
+      attempt([&] { parse_growth_region(*node, config.mesh, config.growth_region); });
+    attempt([&] { parse_lateral_lines(root, config.lateral_lines); });
+    if (const auto node = find(root, "scales")) attempt([&] {
       expect_map(*node, "scales");
-      check_keys(*node, "scales", {"gamma", "alpha", "sizing"});
-      config.gamma = number_in(*node, "scales", "gamma", config.gamma, [](double v) { return v > 0; }, "must be > 0");
-      config.alpha = number_in(*node, "scales", "alpha", config.alpha, [](double v) { return v >= 0; }, "must be >= 0");
+      check_keys(*node, "scales");
+      config.gamma = number_in(*node, "scales", "gamma", config.gamma);
+      config.alpha = number_in(*node, "scales", "alpha", config.alpha);
       if (const auto sizing = find(*node, "sizing")) parse_sizing(*sizing, config.mesh, config.sizing);
-    }
-    if (const auto node = find(root, "proxies")) parse_proxies(*node, config.proxies);
-    if (const auto node = find(root, "field")) {
+    });
+    if (const auto node = find(root, "proxies")) attempt([&] { parse_proxies(*node, config.proxies); });
+    if (const auto node = find(root, "field")) attempt([&] {
       expect_map(*node, "field");
-      check_keys(*node, "field", {"site_iterations", "surface_iterations", "tolerance"});
+      check_keys(*node, "field");
       auto& f = config.field;
-      f.site_iterations = integer_in(*node, "field", "site_iterations", f.site_iterations, 1, kMaxFieldIterations);
+      f.site_iterations = integer_in(*node, "field", "site_iterations", f.site_iterations);
       f.surface_iterations =
-          integer_in(*node, "field", "surface_iterations", f.surface_iterations, 1, kMaxFieldIterations);
-      f.tolerance = number_in(*node, "field", "tolerance", f.tolerance, [](double v) { return v > 0; }, "must be > 0");
-    }
-    if (const auto node = find(root, "cvt")) {
+          integer_in(*node, "field", "surface_iterations", f.surface_iterations);
+      f.tolerance = number_in(*node, "field", "tolerance", f.tolerance);
+    });
+    if (const auto node = find(root, "cvt")) attempt([&] {
       expect_map(*node, "cvt");
-      check_keys(*node, "cvt", {"iterations", "tolerance", "edge_length"});
+      check_keys(*node, "cvt");
       auto& c = config.cvt;
-      c.iterations = integer_in(*node, "cvt", "iterations", c.iterations, 1, kMaxCvtIterations);
-      c.tolerance = number_in(*node, "cvt", "tolerance", c.tolerance, [](double v) { return v > 0; }, "must be > 0");
-      c.edge_length = number_in(*node, "cvt", "edge_length", c.edge_length,
-                                [](double v) { return v > 0 && v <= 1; }, "must be in (0, 1]");
-    }
-    if (const auto node = find(root, "resolve")) {
+      c.iterations = integer_in(*node, "cvt", "iterations", c.iterations);
+      c.tolerance = number_in(*node, "cvt", "tolerance", c.tolerance);
+      c.edge_length = number_in(*node, "cvt", "edge_length", c.edge_length);
+    });
+    if (const auto node = find(root, "resolve")) attempt([&] {
       expect_map(*node, "resolve");
-      check_keys(*node, "resolve", {"enabled", "max_rounds", "height_factor"});
+      check_keys(*node, "resolve");
       auto& r = config.resolve;
       if (const auto enabled = find(*node, "enabled")) r.enabled = boolean(*enabled, "resolve.enabled");
-      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds, 0, kMaxResolveRounds);
-      r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor,
-                                  [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
-    }
-    if (const auto node = find(root, "validation")) {
+      r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds);
+      r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor);
+    });
+    if (const auto node = find(root, "validation")) attempt([&] {
       expect_map(*node, "validation");
-      check_keys(*node, "validation", {"self_intersections"});
+      check_keys(*node, "validation");
       if (const auto mode = find(*node, "self_intersections")) {
         using Mode = ValidationSpec::SelfIntersections;
         const std::string name = string(*mode, "validation.self_intersections");
-        const std::vector<std::string> names{"neighbours", "full", "off"};
+        const std::vector<std::string>& names = config_key("validation.self_intersections").choices;
         const auto it = std::find(names.begin(), names.end(), name);
         if (it == names.end())
           fail(*mode, "validation.self_intersections", "unknown mode '" + name + "'" + suggestion(name, names));
         config.validation.self_intersections = static_cast<Mode>(it - names.begin());
       }
-    }
-    if (const auto node = find(root, "repair")) {
+    });
+    if (const auto node = find(root, "repair")) attempt([&] {
       expect_map(*node, "repair");
-      check_keys(*node, "repair", {"degenerate_faces", "inside_out"});
-      auto choose = [&](const char* key, const std::vector<std::string>& names) -> int {
+      check_keys(*node, "repair");
+      // The choices in the enumerators' order (schema.cpp).
+      auto choose = [&](const char* key) -> int {
         const auto value = find(*node, key);
         if (!value) return -1;
         const std::string path = std::string("repair.") + key;
-        const std::string name = string(*value, path);
-        const auto it = std::find(names.begin(), names.end(), name);
-        if (it == names.end()) fail(*value, path, "unknown choice '" + name + "'" + suggestion(name, names));
-        return static_cast<int>(it - names.begin());
+        const std::vector<std::string>& names = config_key(path).choices;
+        int chosen = -1;
+        attempt([&] {
+          const std::string name = string(*value, path);
+          const auto it = std::find(names.begin(), names.end(), name);
+          if (it == names.end()) fail(*value, path, "unknown choice '" + name + "'" + suggestion(name, names));
+          chosen = static_cast<int>(it - names.begin());
+        });
+        return chosen;
       };
-      if (const int c = choose("degenerate_faces", {"error", "remove"}); c >= 0)
+      if (const int c = choose("degenerate_faces"); c >= 0)
         config.repair.degenerate_faces = static_cast<RepairSpec::DegenerateFaces>(c);
-      if (const int c = choose("inside_out", {"flip", "error"}); c >= 0)
+      if (const int c = choose("inside_out"); c >= 0)
         config.repair.inside_out = static_cast<RepairSpec::InsideOut>(c);
-    }
-    if (const auto node = find(root, "limits")) {
+    });
+    if (const auto node = find(root, "limits")) attempt([&] {
       expect_map(*node, "limits");
-      check_keys(*node, "limits", {"max_memory"});
+      check_keys(*node, "limits");
       if (const auto bytes = find(*node, "max_memory")) {
         if (!bytes->IsScalar()) fail(*bytes, "limits.max_memory", "expected a size such as 8G (got " + describe(*bytes) + ")");
         const std::string error = parse_byte_size(bytes->Scalar(), config.limits.max_memory);
         require(error.empty(), *bytes, "limits.max_memory", error);
       }
-    }
-    if (const auto node = find(root, "output")) parse_output(*node, config.output);
+    });
+    if (const auto node = find(root, "output")) attempt([&] { parse_output(*node, config.output); });
     else config.output.path = resolve(config.output.path.string());
-    config.max_failed_fraction = number_in(root, "", "max_failed_fraction", config.max_failed_fraction,
-                                           [](double v) { return v >= 0 && v <= 1; }, "must be in [0, 1]");
-    config.threads = integer_in(root, "", "threads", config.threads, 0, kMaxThreads);
-    if (const auto node = find(root, "seed")) {
+    config.max_failed_fraction = number_in(root, "", "max_failed_fraction", config.max_failed_fraction);
+    config.threads = integer_in(root, "", "threads", config.threads);
+    if (const auto node = find(root, "seed")) attempt([&] {
       std::uint64_t seed = 0;
       if (!node->IsScalar() || !parse_integer(node->Scalar(), seed))
         fail(*node, "seed", "expected an integer in 0..2^64-1 (got " + describe(*node) + ")");
       config.seed = seed;
-    }
+    });
   }
 
   //! The entry of `kinds` that `path.kind` names (the first one when the key
@@ -571,30 +687,25 @@ private:
     using Kind = SizingSpec::Kind;
     const std::string path = "scales.sizing";
     expect_map(node, path);
-    check_keys(node, path, {"kind", "file", "property", "from", "to", "expression", "min", "max"});
-    static const std::vector<KindInfo<Kind>> kinds{
-        {"none", Kind::none, {}},
-        {"vertex_attribute", Kind::vertex_attribute, {"file", "property"}},
-        {"lateral_distance", Kind::lateral_distance, {"from", "to"}},
-        {"expression", Kind::expression, {"expression"}},
-    };
+    check_keys(node, path);
+    static const std::vector<KindInfo<Kind>> kinds = kinds_from_table<Kind>(
+        "scales.sizing.kind", {Kind::none, Kind::vertex_attribute, Kind::lateral_distance, Kind::expression});
     const KindInfo<Kind>* info = &select_kind(node, path, kinds);
     sizing.kind = info->kind;
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
-      if (key == "kind" || key == "min" || key == "max" || it->second.IsNull()) continue;
+      if (key == "kind" || key == "min" || key == "max" || it->second.IsNull() || !is_key_of(path, key)) continue;
       // Kind none switches a graded config off (--set scales.sizing.kind=none): the others' keys are ignored.
       if (info->kind != Kind::none && std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
-        fail(it->first, key_path(path, key), "not used by kind " + info->name);
+        attempt([&] { fail(it->first, key_path(path, key), "not used by kind " + info->name); });
     }
     auto required = [&](const char* key) {
       const auto value = find(node, key);
       if (!value) fail(node, key_path(path, key), std::string("required with kind ") + info->name);
       return *value;
     };
-    auto positive = [](double v) { return v > 0; };
-    sizing.min = number_in(node, path, "min", sizing.min, positive, "must be > 0");
-    sizing.max = number_in(node, path, "max", sizing.max, positive, "must be > 0");
+    sizing.min = number_in(node, path, "min", sizing.min);
+    sizing.max = number_in(node, path, "max", sizing.max);
     if (sizing.min > sizing.max) {
       const auto hi = find(node, "max");
       const auto lo = find(node, "min");
@@ -690,26 +801,17 @@ private:
     using Kind = GrowthRegionSpec::Kind;
     const std::string path = "growth_region";
     expect_map(node, path);
-    check_keys(node, path, {"kind", "file", "color", "tolerance", "property", "threshold", "groups", "min", "max",
-                            "center", "radius", "point", "normal", "invert"});
-    // kind name, its enumerator and the keys it uses besides kind and invert.
-    static const std::vector<KindInfo<Kind>> kinds{
-        {"all", Kind::all, {}},
-        {"vertex_color", Kind::vertex_color, {"file", "color", "tolerance"}},
-        {"vertex_mask", Kind::vertex_mask, {"file", "property", "threshold"}},
-        {"face_list", Kind::face_list, {"file"}},
-        {"obj_group", Kind::obj_group, {"file", "groups"}},
-        {"box", Kind::box, {"min", "max"}},
-        {"sphere", Kind::sphere, {"center", "radius"}},
-        {"half_space", Kind::half_space, {"point", "normal"}},
-    };
+    check_keys(node, path);
+    static const std::vector<KindInfo<Kind>> kinds = kinds_from_table<Kind>(
+        "growth_region.kind", {Kind::all, Kind::vertex_color, Kind::vertex_mask, Kind::face_list, Kind::obj_group,
+                               Kind::box, Kind::sphere, Kind::half_space});
     const KindInfo<Kind>* info = &select_kind(node, path, kinds);
     region.kind = info->kind;
     for (auto it = node.begin(); it != node.end(); ++it) {
       const std::string key = it->first.Scalar();
-      if (key == "kind" || key == "invert" || it->second.IsNull()) continue;
+      if (key == "kind" || key == "invert" || it->second.IsNull() || !is_key_of(path, key)) continue;
       if (std::find(info->keys.begin(), info->keys.end(), key) == info->keys.end())
-        fail(it->first, key_path(path, key), "not used by kind " + info->name);
+        attempt([&] { fail(it->first, key_path(path, key), "not used by kind " + info->name); });
     }
     auto required = [&](const char* key) {
       const auto value = find(node, key);
@@ -731,12 +833,11 @@ private:
             region.color[i] = value;
           }
         }
-        region.color_tolerance = number_in(node, path, "tolerance", region.color_tolerance,
-                                           [](double v) { return v >= 0; }, "must be >= 0");
+        region.color_tolerance = number_in(node, path, "tolerance", region.color_tolerance);
         break;
       case Kind::vertex_mask:
         if (const auto property = find(node, "property")) region.property = string(*property, path + ".property");
-        region.threshold = number_in(node, path, "threshold", region.threshold, [](double) { return true; }, "");
+        region.threshold = number_in(node, path, "threshold", region.threshold);
         break;
       case Kind::face_list: break;
       case Kind::obj_group: {
@@ -762,7 +863,7 @@ private:
         break;
       }
       case Kind::sphere:
-        region.center = vec3(required("center"), path + ".center");
+        attempt([&] { region.center = vec3(required("center"), path + ".center"); });
         region.radius = number(required("radius"), path + ".radius");
         require(region.radius > 0, required("radius"), path + ".radius", "must be > 0");
         break;
@@ -812,13 +913,15 @@ private:
     for (std::size_t i = 0; i < many->size(); ++i) {
       const YAML::Node line = (*many)[i];
       const std::string path = index_path("lateral_lines", i);
-      expect_map(line, path);
-      lines.push_back(parse_lateral_line(line, path));
+      attempt([&] {
+        expect_map(line, path);
+        lines.push_back(parse_lateral_line(line, path));
+      });
     }
   }
 
   LateralLineSpec parse_lateral_line(const YAML::Node& node, const std::string& path) const {
-    check_keys(node, path, {"polyline", "file", "stroke", "camera"});
+    check_keys(node, path);
     LateralLineSpec line;
     const auto polyline = find(node, "polyline"), file = find(node, "file"), stroke = find(node, "stroke");
     const auto camera = find(node, "camera");
@@ -864,7 +967,7 @@ private:
 
   CameraSpec parse_camera(const YAML::Node& node, const std::string& path) const {
     expect_map(node, path);
-    check_keys(node, path, {"eye", "target", "up", "fov_y", "width", "height"});
+    check_keys(node, path);
     CameraSpec camera;
     const auto eye = find(node, "eye"), target = find(node, "target"), up = find(node, "up");
     if (!eye) fail(node, path + ".eye", "required");
@@ -872,10 +975,9 @@ private:
     camera.eye = vec3(*eye, path + ".eye");
     camera.target = vec3(*target, path + ".target");
     if (up) camera.up = vec3(*up, path + ".up");
-    camera.fov_y_deg = number_in(node, path, "fov_y", camera.fov_y_deg, [](double v) { return v > 0 && v < 180; },
-                                 "must be in (0, 180) degrees");
-    camera.width = integer_in(node, path, "width", camera.width, 1, kMaxCameraPixels);
-    camera.height = integer_in(node, path, "height", camera.height, 1, kMaxCameraPixels);
+    camera.fov_y_deg = number_in(node, path, "fov_y", camera.fov_y_deg);
+    camera.width = integer_in(node, path, "width", camera.width);
+    camera.height = integer_in(node, path, "height", camera.height);
     const Vec3 d{camera.target[0] - camera.eye[0], camera.target[1] - camera.eye[1], camera.target[2] - camera.eye[2]};
     const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     if (!(dd > 0)) fail(*target, path + ".target", "must differ from eye");
@@ -948,7 +1050,7 @@ private:
     }
     if (!node.IsMap())
       fail(node, path, "expected a proxy, a list of {proxy, weight} or {by_attribute, proxies} (got " + describe(node) + ")");
-    check_keys(node, path, {"by_attribute", "proxies"});
+    check_keys(node, path);
     const auto attribute = find(node, "by_attribute");
     if (!attribute) fail(node, path + ".by_attribute", "required (the PLY vertex property that chooses the proxy)");
     const auto list = find(node, "proxies");
@@ -961,41 +1063,34 @@ private:
   void parse_variation(const YAML::Node& node, VariationSpec& variation) const {
     const std::string path = "proxies.variation";
     expect_map(node, path);
-    check_keys(node, path, {"height", "size", "rotation_deg", "tilt_deg"});
-    variation.height = number_in(node, path, "height", variation.height, [](double v) { return v >= 0 && v < 1; },
-                                 "must be in [0, 1)");
-    variation.size = number_in(node, path, "size", variation.size, [](double v) { return v >= 0 && v <= 0.9; },
-                               "must be in [0, 0.9] (a scale's footprint can shrink, not grow past its cell)");
-    variation.rotation_deg = number_in(node, path, "rotation_deg", variation.rotation_deg,
-                                       [](double v) { return v >= 0 && v <= 180; }, "must be in [0, 180]");
-    variation.tilt_deg = number_in(node, path, "tilt_deg", variation.tilt_deg,
-                                   [](double v) { return v >= 0 && v <= 60; }, "must be in [0, 60]");
+    check_keys(node, path);
+    variation.height = number_in(node, path, "height", variation.height);
+    variation.size = number_in(node, path, "size", variation.size);
+    variation.rotation_deg = number_in(node, path, "rotation_deg", variation.rotation_deg);
+    variation.tilt_deg = number_in(node, path, "tilt_deg", variation.tilt_deg);
   }
 
   void parse_proxies(const YAML::Node& node, ProxiesSpec& proxies) const {
     expect_map(node, "proxies");
-    check_keys(node, "proxies",
-               {"lateral", "other", "variation", "safety_height", "fit_iterations", "stitch_shrink", "rotate_deg"});
-    if (const auto lateral = find(node, "lateral")) parse_proxy_mix(*lateral, "proxies.lateral", proxies.lateral);
-    if (const auto other = find(node, "other")) parse_proxy_mix(*other, "proxies.other", proxies.other);
+    check_keys(node, "proxies");
+    if (const auto lateral = find(node, "lateral"))
+      attempt([&] { parse_proxy_mix(*lateral, "proxies.lateral", proxies.lateral); });
+    if (const auto other = find(node, "other")) attempt([&] { parse_proxy_mix(*other, "proxies.other", proxies.other); });
     const std::size_t count = proxies.lateral.choices.size() + proxies.other.choices.size();
     if (count > kMaxProxies)
       fail(node, "proxies", std::to_string(count) + " proxies in all (lateral and other), more than the " +
                                 std::to_string(kMaxProxies) + " a run may have");
-    if (const auto variation = find(node, "variation")) parse_variation(*variation, proxies.variation);
-    proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height,
-                                      [](double v) { return v > 0; }, "must be > 0");
+    if (const auto variation = find(node, "variation")) attempt([&] { parse_variation(*variation, proxies.variation); });
+    proxies.safety_height = number_in(node, "proxies", "safety_height", proxies.safety_height);
     proxies.fit_iterations =
-        integer_in(node, "proxies", "fit_iterations", proxies.fit_iterations, 1, kMaxFitIterations);
-    proxies.stitch_shrink = number_in(node, "proxies", "stitch_shrink", proxies.stitch_shrink,
-                                      [](double v) { return v > 0 && v < 1; }, "must be in (0, 1)");
-    proxies.rotate_deg = number_in(node, "proxies", "rotate_deg", proxies.rotate_deg,
-                                   [](double v) { return v >= -360 && v <= 360; }, "must be in [-360, 360]");
+        integer_in(node, "proxies", "fit_iterations", proxies.fit_iterations);
+    proxies.stitch_shrink = number_in(node, "proxies", "stitch_shrink", proxies.stitch_shrink);
+    proxies.rotate_deg = number_in(node, "proxies", "rotate_deg", proxies.rotate_deg);
   }
 
   void parse_output(const YAML::Node& node, OutputSpec& output) const {
     expect_map(node, "output");
-    check_keys(node, "output", {"path", "subdivision_levels", "instances", "gltf_split", "crease_angle_deg"});
+    check_keys(node, "output");
     if (const auto path = find(node, "path")) {
       output.path = resolve(string(*path, "output.path"));
       const std::string ext = lower(output.path.extension().string());
@@ -1006,7 +1101,7 @@ private:
       output.path = resolve(output.path.string());
     }
     output.subdivision_levels =
-        integer_in(node, "output", "subdivision_levels", output.subdivision_levels, 0, kMaxSubdivisionLevels);
+        integer_in(node, "output", "subdivision_levels", output.subdivision_levels);
     if (const auto instances = find(node, "instances")) {
       output.instances = resolve(string(*instances, "output.instances"));
       if (lower(output.instances.extension().string()) != ".ply")
@@ -1015,18 +1110,18 @@ private:
     }
     if (const auto split = find(node, "gltf_split")) {
       const std::string name = string(*split, "output.gltf_split");
-      const std::vector<std::string> names{"none", "proxy"};
+      const std::vector<std::string>& names = config_key("output.gltf_split").choices;
       const auto it = std::find(names.begin(), names.end(), name);
       if (it == names.end()) fail(*split, "output.gltf_split", "unknown choice '" + name + "'" + suggestion(name, names));
       output.gltf_split = static_cast<OutputSpec::GltfSplit>(it - names.begin());
     }
-    output.crease_angle_deg = number_in(node, "output", "crease_angle_deg", output.crease_angle_deg,
-                                        [](double v) { return v >= 0 && v <= 180; }, "must be in [0, 180]");
+    output.crease_angle_deg = number_in(node, "output", "crease_angle_deg", output.crease_angle_deg);
   }
 
   std::string display_;
   fs::path base_dir_;
   std::vector<std::pair<std::string, std::string>> overrides_;  // (key path, "--set text")
+  mutable std::vector<Recorded> errors_;                         // see attempt()
 };
 
 }  // namespace

@@ -216,7 +216,9 @@ struct Config {
 //! Parses and validates a YAML config. `overrides` are `key.sub=value` strings
 //! (the command line's --set), applied before validation.
 //! \throw MissingFile when the config or a file it names does not exist.
-//! \throw ConfigError naming the key path and line:column of what is wrong.
+//! \throw ConfigError naming the key path and line:column of what is wrong:
+//! every independent error of the config, one per line in the file's order
+//! (a YAML syntax error, or a --set that cannot apply, alone).
 Config load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 
 //! Parses a config from a string; relative paths resolve against `base_dir`.
