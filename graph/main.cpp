@@ -210,6 +210,7 @@ int cmd_render(RenderArgs& args) {
   if (extension != ".png") throw scales::UsageError("render: the output " + args.output + " must end in .png");
   o.color_by = args.color_by == "scale"   ? scales::ColorBy::scale
                : args.color_by == "proxy" ? scales::ColorBy::proxy
+               : args.color_by == "region" ? scales::ColorBy::region
                : args.color_by == "none"  ? scales::ColorBy::none
                                           : scales::ColorBy::automatic;
   o.shading = args.shading == "flat" ? scales::Shading::flat : scales::Shading::smooth;
@@ -325,10 +326,11 @@ int main(int argc, char** argv) {
         ->capture_default_str()
         ->check(CLI::Range(1, 8));
     render->add_option("--color-by", r.color_by,
-                       "auto (scale if the mesh has scale ids, else none), scale (pastel colour per scale_id, "
-                       "kept surface skin-coloured), proxy (colour per proxy_id), none (uniform)")
+                       "auto (scale if the mesh has scale ids, region if it has region ids, else none), scale "
+                       "(pastel colour per scale_id, kept surface skin-coloured), proxy (colour per proxy_id), "
+                       "region (colour per region_id of a --dump-regions PLY), none (uniform)")
         ->capture_default_str()
-        ->check(CLI::IsMember({"auto", "scale", "proxy", "none"}));
+        ->check(CLI::IsMember({"auto", "scale", "proxy", "region", "none"}));
     render->add_option("--shading", r.shading, "smooth (normals averaged within the crease angle) or flat")
         ->capture_default_str()
         ->check(CLI::IsMember({"smooth", "flat"}));

@@ -151,6 +151,7 @@ TEST(OutputGuard, RefusesOutputsThatAreInputsOrEachOther) {
   }
   EXPECT_EQ(test::read_bytes(mesh), mesh_bytes);
   EXPECT_FALSE(fs::exists(dir / "r.json"));
+  EXPECT_FALSE(fs::exists(dir / "g.ply"));  // the dump a run stopped after cvt cannot make: refused, not skipped
   // A sizing file is an input too.
   dir.write("size.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n");
   const auto sizing = test::run_scales(

@@ -4,6 +4,8 @@
 // lighting), view directions, OBJ scale groups, exit codes, atomic replacement
 // and identical bytes for any number of rasterizer threads.
 
+#include "engine/core/squamation.h"
+#include "engine/io/dumps.h"
 #include "engine/io/mesh_io.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine/proxies/proxy.h"
@@ -247,6 +249,53 @@ TEST(Render, EachScaleIdGetsItsOwnColour) {
   // About half of the 24 sectors face the camera at (30, 20).
   EXPECT_GE(seen, 8);
   EXPECT_GE(count.count(-1) ? count.at(-1) : 0, 300);  // the kept band, skin-coloured
+}
+
+TEST(Render, RegionDumpsAreColouredByRegion) {
+  // A region dump as `scales run --dump-regions` writes it: the sectors as
+  // regions, the band outside the growth region (-1).
+  test::TempDir dir;
+  Regions regions;
+  regions.surface = unit_sphere();
+  regions.face_region = sector_ids(regions.surface);
+  const fs::path dump = dir / "regions.ply";
+  write_regions_ply(dump, regions);
+  const MeshData data = read_mesh(dump);
+  ASSERT_TRUE(data.face_properties.count(kRegionIdProperty));
+
+  std::map<int, Rgb8> colors;
+  for (int id = -1; id < 24; ++id) colors[id] = region_color(id);
+  EXPECT_EQ(region_color(-1), uniform_color());
+  EXPECT_EQ(region_color(5), region_color(5));
+  // The regions whose colour no other shares, as for scales above.
+  const double tol = 0.004;
+  std::set<int> unique;
+  for (const auto& [id, c] : colors) {
+    bool alone = true;
+    for (const auto& [other, oc] : colors) alone = alone && (other == id || distance(chroma(c), chroma(oc)) > 3 * tol);
+    if (alone && id >= 0) unique.insert(id);
+  }
+  ASSERT_GE(unique.size(), 16u);
+  RenderOptions o = small();
+  o.color_by = ColorBy::region;
+  const Png png = from_image(render_mesh(data, o));
+  const auto count = pixels_per_color(png, colors, tol);
+  int seen = 0;
+  for (const int id : unique) seen += count.count(id) && count.at(id) >= 300 ? 1 : 0;
+  EXPECT_GE(seen, 8);
+  // Automatic colouring picks the regions of a dump (it has no scale ids).
+  EXPECT_EQ(from_image(render_mesh(data, small())).rgb, png.rgb);
+
+  // Through the command line; a mesh without region ids is refused (65).
+  const auto ok = scales_cli("render " + quoted(dump) + " -o " + quoted(dir / "r.png") +
+                             " --width 400 --height 300 --color-by region");
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_EQ(read_png(dir / "r.png").rgb, png.rgb);
+  const fs::path plain = dir / "plain.obj";
+  write_mesh(plain, unit_sphere());
+  const auto refused = scales_cli("render " + quoted(plain) + " -o " + quoted(dir / "p.png") + " --color-by region");
+  EXPECT_EQ(refused.code, 65) << refused.output;
+  EXPECT_NE(refused.output.find("--dump-regions"), std::string::npos) << refused.output;
 }
 
 TEST(Render, ViewDirectionsFollowTheUpAxis) {

@@ -131,7 +131,9 @@ std::vector<Rgb8> face_colors(const MeshData& data, const RenderOptions& options
   const std::size_t n = data.mesh.n_faces();
   const std::optional<std::vector<int>> scale_ids = face_scale_ids(data);
   used = options.color_by;
-  if (used == ColorBy::automatic) used = scale_ids ? ColorBy::scale : ColorBy::none;
+  const auto region_ids = data.face_properties.find(kRegionIdProperty);
+  const bool has_regions = region_ids != data.face_properties.end();
+  if (used == ColorBy::automatic) used = scale_ids ? ColorBy::scale : has_regions ? ColorBy::region : ColorBy::none;
   std::vector<Rgb8> colors(n, uniform_color());
   if (used == ColorBy::scale) {
     if (!scale_ids)
@@ -146,6 +148,11 @@ std::vector<Rgb8> face_colors(const MeshData& data, const RenderOptions& options
     for (std::size_t f = 0; f < n; ++f)
       colors[f] = scale_ids && (*scale_ids)[f] < 0 ? scale_color(-1)
                                                    : proxy_color(static_cast<int>(std::lround(it->second[f])));
+  } else if (used == ColorBy::region) {
+    if (!has_regions)
+      throw InvalidInput(name + ": --color-by region: the mesh has no PLY face property " +
+                         std::string(kRegionIdProperty) + " (write one with scales run --dump-regions FILE.ply)");
+    for (std::size_t f = 0; f < n; ++f) colors[f] = region_color(static_cast<int>(std::lround(region_ids->second[f])));
   }
   return colors;
 }
@@ -345,6 +352,7 @@ const char* color_by_name(ColorBy c) {
   switch (c) {
     case ColorBy::scale: return "scale";
     case ColorBy::proxy: return "proxy";
+    case ColorBy::region: return "region";
     case ColorBy::none: return "none";
     default: return "auto";
   }
@@ -364,6 +372,12 @@ Rgb8 proxy_color(int id) {
   if (id >= 0 && id < static_cast<int>(std::size(palette))) return palette[id];
   const std::uint64_t h = mix(0x5ca1e5ULL + static_cast<std::uint64_t>(static_cast<std::uint32_t>(id)));
   return hsv(unit(h, 0), 0.45, 0.88);
+}
+
+Rgb8 region_color(int id) {
+  if (id < 0) return uniform_color();
+  const std::uint64_t h = mix(0x4e610aULL + static_cast<std::uint64_t>(static_cast<std::uint32_t>(id)));
+  return hsv(unit(h, 0), 0.55 + 0.3 * unit(h, 16), 0.7 + 0.25 * unit(h, 32));
 }
 
 Rgb8 uniform_color() { return {196, 202, 212}; }

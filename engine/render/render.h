@@ -21,8 +21,13 @@
 namespace scales {
 
 //! How faces are coloured. `automatic`: by scale when the mesh has scale ids
-//! (PLY `scale_id`, OBJ `g scale_<id>` groups), else uniform.
-enum class ColorBy { automatic, scale, proxy, none };
+//! (PLY `scale_id`, OBJ `g scale_<id>` groups), by region when it has region
+//! ids (a `--dump-regions` PLY), else uniform.
+enum class ColorBy { automatic, scale, proxy, region, none };
+
+//! The PLY face property of a region dump (engine/io/dumps.h): -1 outside
+//! the growth region.
+inline constexpr const char* kRegionIdProperty = "region_id";
 
 //! Smooth: per-corner normals averaged over the faces around the vertex that
 //! bend less than the crease angle from the face (scale rims stay sharp).
@@ -76,6 +81,10 @@ Camera frame_camera(const TriMesh& mesh, const RenderOptions& options);
 Rgb8 scale_color(int id);
 //! The colour of proxy `id`: a fixed palette for the first ones, then a hash.
 Rgb8 proxy_color(int id);
+//! The colour of region `id`: a saturated colour from a hash of the id, so
+//! neighbouring regions stand apart; id < 0 (outside the growth region) is
+//! the uniform colour.
+Rgb8 region_color(int id);
 //! The uniform colour of `--color-by none`.
 Rgb8 uniform_color();
 
