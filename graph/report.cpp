@@ -1,6 +1,5 @@
 #include "graph/report.h"
 
-#include "engine/core/errors.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "graph/pipeline.h"
 
@@ -209,12 +208,13 @@ std::string config_hash(const Config& config) {
   for (const NamedInput& input : run_inputs(config)) {
     if (!config.file.empty() && input.path == config.file) continue;
     fnv.add_piece(input.role);
-    // Checked before the open: a FIFO would block it (the readers refuse one too).
+    // An input that is not a regular file (a FIFO would block the open) or
+    // cannot be opened is left out: the run's reader refuses it with its own
+    // message (exit 66) before anything is made.
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(input.path, ec))
-      throw MissingFile(input.path.string() + ": " + input.role + " is not a regular file");
+    if (!std::filesystem::is_regular_file(input.path, ec)) continue;
     std::ifstream in(input.path, std::ios::binary);
-    if (!in) throw MissingFile(input.path.string() + ": cannot open " + input.role + " to hash it");
+    if (!in) continue;
     std::string chunk(1 << 16, '\0');
     std::uint64_t size = 0;
     while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0) {

@@ -40,7 +40,8 @@ Json config_json(const Config& config);
 //! config (config_json) less `threads`, and of every input file's bytes
 //! (run_inputs: mesh, growth-region, sizing, lateral-line and proxy files).
 //! The config file's own bytes are not in it: its comments do not count.
-//! 	hrow MissingFile when an input cannot be read.
+//! An input that is not a readable regular file is left out (the run's
+//! reader refuses it).
 std::string config_hash(const Config& config);
 
 // load, growth, sites, field, cvt, regions (paper 3, 3.1-3.3, 6)

@@ -157,7 +157,10 @@ TEST(SizingConfig, ErrorsNameTheKeyLineAndColumn) {
             "<test config>:5:11: scales.sizing.from: required with kind lateral_distance");
   EXPECT_EQ(config_error("  sizing: {kind: lateral_distance, from: 0, to: 0.5}\n"),
             "<test config>:5:42: scales.sizing.from: must be > 0 (got 0)");
+  // Both errors, in the file's order.
   EXPECT_EQ(config_error("  sizing: {kind: expression, expression: \"1 +\", from: 2}\n"),
+            "<test config>:5:42: scales.sizing.expression: at character 4: unexpected end of expression (expected a "
+            "number, a name or '(') in '1 +'\n"
             "<test config>:5:49: scales.sizing.from: not used by kind expression");
   EXPECT_EQ(config_error("  sizing: {kind: expression, expression: \"1 + (x\"}\n"),
             "<test config>:5:42: scales.sizing.expression: at character 7: unexpected end of expression "
