@@ -184,11 +184,15 @@ TEST(ConfigSchema, IsJsonSchemaWithEveryKeyOfTheTable) {
       ASSERT_TRUE(node["default"].IsDefined()) << key.path;
       EXPECT_EQ(YAML::Dump(node["default"]), YAML::Dump(YAML::Load(key.default_json))) << key.path;
     }
-    if (key.minimum)
+    if (key.minimum) {
       EXPECT_EQ(node[key.exclusive_minimum ? "exclusiveMinimum" : "minimum"].as<double>(), *key.minimum) << key.path;
-    if (key.maximum)
+    }
+    if (key.maximum) {
       EXPECT_EQ(node[key.exclusive_maximum ? "exclusiveMaximum" : "maximum"].as<double>(), *key.maximum) << key.path;
-    if (key.type == KeyType::choice) EXPECT_EQ(node["enum"].size(), key.choices.size()) << key.path;
+    }
+    if (key.type == KeyType::choice) {
+      EXPECT_EQ(node["enum"].size(), key.choices.size()) << key.path;
+    }
   }
   // And no key of the schema is missing from the table (the root's and the sections').
   for (auto it = s["properties"].begin(); it != s["properties"].end(); ++it)

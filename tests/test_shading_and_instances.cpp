@@ -85,8 +85,11 @@ void expect_shading_rules(const ShadedOutput& out, std::uint64_t seed, bool top_
   EXPECT_GT(kept_faces, 0);
   ASSERT_FALSE(top.empty());
   for (const auto& [id, h] : top) {
-    if (top_is_exactly_one) EXPECT_EQ(h, 1.0) << "scale " << id;
-    else EXPECT_GT(h, 0.5) << "scale " << id;
+    if (top_is_exactly_one) {
+      EXPECT_EQ(h, 1.0) << "scale " << id;
+    } else {
+      EXPECT_GT(h, 0.5) << "scale " << id;
+    }
   }
 }
 
@@ -272,8 +275,11 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg, const std::
     EXPECT_NEAR(p.orient.norm(), 1.0, 1e-6);
     EXPECT_EQ(p.scale[0], 1.0);
     EXPECT_EQ(p.scale[1], 1.0);
-    if (variation.empty()) EXPECT_EQ(p.scale[2], 1.0);
-    else EXPECT_NE(p.scale[2], 1.0);
+    if (variation.empty()) {
+      EXPECT_EQ(p.scale[2], 1.0);
+    } else {
+      EXPECT_NE(p.scale[2], 1.0);
+    }
     // The normal is the instance's +z, and points out of the unit sphere.
     EXPECT_TRUE((p.orient * Eigen::Vector3d::UnitZ()).isApprox(p.normal, 1e-5));
     EXPECT_NEAR(p.normal.dot(p.position.normalized()), 1.0, 0.05);

@@ -1057,7 +1057,7 @@ private:
     }
     if (!node.IsMap())
       fail(node, path, "expected a proxy, a list of {proxy, weight} or {by_attribute, proxies} (got " + describe(node) + ")");
-    check_keys(node, path);
+    check_keys(node, path, {"by_attribute", "proxies"});
     const auto attribute = find(node, "by_attribute");
     if (!attribute) fail(node, path + ".by_attribute", "required (the PLY vertex property that chooses the proxy)");
     const auto list = find(node, "proxies");
