@@ -63,6 +63,27 @@ void MeshAssembler::fall_back(RegionFailure failure) {
   failures_[id] = std::move(failure);
 }
 
+std::vector<int> MeshAssembler::number_shared_vertices(int& count) const {
+  const TriMesh& surface = regions_.surface;
+  // The surface faces that stay: outside the growth region, or of a failed region.
+  auto keeps_surface_face = [&](int f) {
+    const int r = regions_.face_region[f];
+    return r < 0 || !patches_[r];
+  };
+  std::vector<int> surface_to_out(surface.n_vertices(), -1);
+  for (auto f : surface.faces())
+    if (keeps_surface_face(f.idx()))
+      for (auto v : surface.fv_range(f)) surface_to_out[v.idx()] = 0;
+  for (const auto& patch : patches_)
+    if (patch)
+      for (int g : patch->global_id)
+        if (g >= 0) surface_to_out[g] = 0;
+  count = 0;
+  for (int& id : surface_to_out)
+    if (id == 0) id = count++;
+  return surface_to_out;
+}
+
 AssembledMesh MeshAssembler::assemble() const {
   const TriMesh& surface = regions_.surface;
   const int n_regions = static_cast<int>(regions_.size());
@@ -71,25 +92,9 @@ AssembledMesh MeshAssembler::assemble() const {
     if (!patches_[r] && !failures_[r])
       throw InternalError("assembler: region " + std::to_string(r) + " never finished");
 
-  // 1. The surface faces that stay: outside the growth region, or of a failed region.
-  auto keeps_surface_face = [&](int f) {
-    const int r = regions_.face_region[f];
-    return r < 0 || !patches_[r];
-  };
-
-  // 2. Which surface vertices the output uses: those of kept faces and every
-  //    scale's boundary (welded by id). Numbered in surface id order.
-  std::vector<int> surface_to_out(n_surface_vertices, -1);
-  for (auto f : surface.faces())
-    if (keeps_surface_face(f.idx()))
-      for (auto v : surface.fv_range(f)) surface_to_out[v.idx()] = 0;
-  for (const auto& patch : patches_)
-    if (patch)
-      for (int g : patch->global_id)
-        if (g >= 0) surface_to_out[g] = 0;
+  // 1-2. The surface vertices the output uses, numbered first.
   int n_out_vertices = 0;
-  for (int& id : surface_to_out)
-    if (id == 0) id = n_out_vertices++;
+  const std::vector<int> surface_to_out = number_shared_vertices(n_out_vertices);
   const int n_shared = n_out_vertices;
 
   // 3. Where each region's own vertices and faces go: prefix sums in region

@@ -60,6 +60,11 @@ public:
   void fall_back(RegionFailure failure);
 
 private:
+  //! Per vertex of the refined surface, its output number when the output
+  //! uses it (a vertex of a kept surface face or of a scale's boundary,
+  //! welded by id), in surface id order; -1 otherwise. `count`: how many.
+  std::vector<int> number_shared_vertices(int& count) const;
+
   const Regions& regions_;
   std::uint64_t seed_;
   std::vector<std::optional<ScalePatch>> patches_;

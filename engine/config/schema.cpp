@@ -16,7 +16,10 @@ using T = KeyType;
 
 //! A key with no range.
 KeyInfo key(std::string path, KeyType type, std::string description, std::string default_json = "") {
-  KeyInfo k{std::move(path), type, std::move(description)};
+  KeyInfo k;
+  k.path = std::move(path);
+  k.type = type;
+  k.description = std::move(description);
   k.default_json = std::move(default_json);
   return k;
 }
@@ -63,9 +66,10 @@ constexpr double kMaxSubdivisionLevels = 4;
 constexpr double kMaxThreads = 4096;
 constexpr double kMaxCameraPixels = 65536;
 
-std::vector<KeyInfo> make_table() {
+//! The keys that say what the run works on: the mesh, the growth region,
+//! the lateral lines and the scales' spacing and sizing.
+void add_input_keys(std::vector<KeyInfo>& t) {
   const std::optional<double> none;
-  std::vector<KeyInfo> t;
   // The root.
   KeyInfo root = key("", T::map, "scales run configuration (configs/README.md)");
   root.one_of = {{"lateral_line"}, {"lateral_lines"}};
@@ -142,7 +146,11 @@ std::vector<KeyInfo> make_table() {
   t.push_back(key("scales.sizing.expression", T::string, "expression: f as a formula of x, y, z and t"));
   t.push_back(ranged("scales.sizing.min", T::number, "f is clamped to at least this", "0.1", 0, true, none, false));
   t.push_back(ranged("scales.sizing.max", T::number, "f is clamped to at most this (>= min)", "10", 0, true, none, false));
+}
 
+//! The keys of the stages' settings and of the run: proxies onwards.
+void add_stage_keys(std::vector<KeyInfo>& t) {
+  const std::optional<double> none;
   t.push_back(key("proxies", T::map, "proxy scale models (paper 4)"));
   t.push_back(key("proxies.lateral", T::proxy_mix, "what the lateral line's sites place", "\"builtin:plate\""));
   t.push_back(key("proxies.other", T::proxy_mix, "what every other site places", "\"builtin:plate\""));
@@ -213,6 +221,12 @@ std::vector<KeyInfo> make_table() {
   t.push_back(ranged("threads", T::integer, "worker threads; 0 = all cores (--threads overrides)", "0", 0, false,
                      kMaxThreads, false));
   t.push_back(key("seed", T::seed, "seed of every random choice", "1"));
+}
+
+std::vector<KeyInfo> make_table() {
+  std::vector<KeyInfo> t;
+  add_input_keys(t);
+  add_stage_keys(t);
   return t;
 }
 
@@ -243,7 +257,10 @@ std::string quoted(const std::string& text) {
 class Object {
 public:
   Object& set(const std::string& name, const std::string& json) {
-    text_ += (text_.empty() ? "" : ",") + quoted(name) + ":" + json;
+    if (!text_.empty()) text_ += ',';
+    text_ += quoted(name);
+    text_ += ':';
+    text_ += json;
     return *this;
   }
   std::string str() const { return "{" + text_ + "}"; }
@@ -254,7 +271,10 @@ private:
 
 std::string array(const std::vector<std::string>& items) {
   std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : ",") + item;
+  for (const auto& item : items) {
+    if (!out.empty()) out += ',';
+    out += item;
+  }
   return "[" + out + "]";
 }
 
@@ -269,7 +289,10 @@ std::string pretty(const std::string& compact) {
   std::string out;
   int depth = 0;
   bool in_string = false;
-  auto newline = [&] { out += "\n" + std::string(static_cast<std::size_t>(2 * depth), ' '); };
+  auto newline = [&] {
+    out += '\n';
+    out.append(static_cast<std::size_t>(2 * depth), ' ');
+  };
   for (std::size_t i = 0; i < compact.size(); ++i) {
     const char c = compact[i];
     if (in_string) {

@@ -143,6 +143,54 @@ struct ObjFile {
   std::size_t unknown_lines = 0, first_unknown_line = 0;
 };
 
+//! A `vt u [v [w]]` line's (u, v). `fail` throws with the line's number.
+template <class Fail>
+Vec2f parse_obj_texcoord(const std::vector<std::string_view>& tokens, Fail&& fail) {
+  if (tokens.size() < 2 || tokens.size() > 4) fail("a texture coordinate has 1 to 3 numbers");
+  double uv[2] = {0, 0};
+  for (std::size_t i = 1; i < tokens.size(); ++i) {
+    double value = 0;
+    if (!parse_number(tokens[i], value) || !std::isfinite(value)) fail(quoted(tokens[i]) + " is not a finite number");
+    if (i <= 2) uv[i - 1] = value;
+  }
+  return Vec2f(static_cast<float>(uv[0]), static_cast<float>(uv[1]));
+}
+
+//! The 0-based `vt` index of a face corner `v/vt[/vn]` (relative ones
+//! resolved against the `texcoords` read so far), -1 when it has none.
+template <class Fail>
+long long obj_corner_texcoord(std::string_view token, std::size_t texcoords, Fail&& fail) {
+  const auto slash = token.find('/');
+  if (slash == std::string_view::npos) return -1;
+  const std::string_view field = token.substr(slash + 1, token.find('/', slash + 1) - slash - 1);
+  if (field.empty()) return -1;
+  long long t = 0;
+  if (!parse_integer(field, t) || t == 0) fail(quoted(token) + ": " + quoted(field) + " is not a texture coordinate index");
+  t = t < 0 ? t + static_cast<long long>(texcoords) : t - 1;
+  if (t < 0) fail(quoted(token) + ": the relative texture coordinate index points before the first");
+  return t;
+}
+
+//! The faces' corner UVs from their `vt` indices, once the file is read (an
+//! absolute index may name a `vt` given after the face). `fail(line, what)`.
+template <class Fail>
+void attach_obj_texcoords(PolygonSoup& soup, const std::vector<Vec2f>& texcoords,
+                          const std::vector<long long>& corner_texcoord, Fail&& fail) {
+  soup.corner_uvs.resize(corner_texcoord.size());
+  soup.polygon_has_uv.assign(soup.polygons.size(), 0);
+  for (std::size_t f = 0; f < soup.polygons.size(); ++f) {
+    for (std::size_t c = soup.polygons.begin_of(f); c < soup.polygons.end_of(f); ++c) {
+      const long long t = corner_texcoord[c];
+      if (t < 0) break;
+      if (t >= static_cast<long long>(texcoords.size()))
+        fail(soup.polygon_lines[f], "texture coordinate " + std::to_string(t + 1) + " does not exist (" +
+                                        std::to_string(texcoords.size()) + " 'vt' lines)");
+      soup.corner_uvs[c] = texcoords[t];
+      soup.polygon_has_uv[f] = 1;
+    }
+  }
+}
+
 ObjFile parse_obj(const std::string& name, std::string_view text) {
   ObjFile obj;
   PolygonSoup& soup = obj.soup;
@@ -221,35 +269,16 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
         colors.push_back({0, 0, 0});
       }
     } else if (keyword == "vt") {
-      if (tokens.size() < 2 || tokens.size() > 4) fail(number, "a texture coordinate has 1 to 3 numbers");
-      double uv[2] = {0, 0};
-      for (std::size_t i = 1; i < tokens.size(); ++i) {
-        double value = 0;
-        if (!parse_number(tokens[i], value) || !std::isfinite(value))
-          fail(number, quoted(tokens[i]) + " is not a finite number");
-        if (i <= 2) uv[i - 1] = value;
-      }
-      texcoords.emplace_back(static_cast<float>(uv[0]), static_cast<float>(uv[1]));
+      texcoords.push_back(parse_obj_texcoord(tokens, [&](const std::string& what) { fail(number, what); }));
     } else if (keyword == "f" || keyword == "fo" || keyword == "l") {
       corners.clear();
       face_texcoords.clear();
       for (std::size_t i = 1; i < tokens.size(); ++i) {
         const std::string_view token = tokens[i];
-        // v/vt/vn: the texture coordinate's index, relative ones resolved now.
-        if (const auto slash = token.find('/'); slash != std::string_view::npos && keyword != "l") {
-          const std::string_view field = token.substr(slash + 1, token.find('/', slash + 1) - slash - 1);
-          long long t = -1;
-          if (!field.empty()) {
-            if (!parse_integer(field, t) || t == 0)
-              fail(number, quoted(token) + ": " + quoted(field) + " is not a texture coordinate index");
-            if (t < 0) t += static_cast<long long>(texcoords.size());
-            else t -= 1;
-            if (t < 0) fail(number, quoted(token) + ": the relative texture coordinate index points before the first");
-          }
-          face_texcoords.push_back(t);
-        } else {
-          face_texcoords.push_back(-1);
-        }
+        face_texcoords.push_back(keyword == "l" ? -1
+                                                : obj_corner_texcoord(token, texcoords.size(), [&](const std::string& what) {
+                                                    fail(number, what);
+                                                  }));
         long long index = 0;
         if (!parse_integer(token.substr(0, token.find('/')), index))
           fail(number, quoted(token) + " is not a vertex index");
@@ -293,21 +322,9 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
     }
   }
 
-  if (any_texcoord) {
-    soup.corner_uvs.resize(corner_texcoord.size());
-    soup.polygon_has_uv.assign(soup.polygons.size(), 0);
-    for (std::size_t f = 0; f < soup.polygons.size(); ++f) {
-      for (std::size_t c = soup.polygons.begin_of(f); c < soup.polygons.end_of(f); ++c) {
-        const long long t = corner_texcoord[c];
-        if (t < 0) break;
-        if (t >= static_cast<long long>(texcoords.size()))
-          fail(soup.polygon_lines[f], "texture coordinate " + std::to_string(t + 1) + " does not exist (" +
-                                          std::to_string(texcoords.size()) + " 'vt' lines)");
-        soup.corner_uvs[c] = texcoords[t];
-        soup.polygon_has_uv[f] = 1;
-      }
-    }
-  }
+  if (any_texcoord)
+    attach_obj_texcoords(soup, texcoords, corner_texcoord,
+                         [&](std::size_t line, const std::string& what) { fail(line, what); });
 
   if (colored > 0 && colored == soup.points.size()) {
     bool unit = true;  // 0..1 floats, or 0..255 if any channel exceeds 1
