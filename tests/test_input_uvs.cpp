@@ -69,6 +69,20 @@ TEST(InputUvs, ObjCornersKeepTheirVtThroughTheTriangulation) {
   }
 }
 
+TEST(InputUvs, AFaceWithoutUvsBeforeTheFirstWithThemHasNone) {
+  TempDir dir;
+  const MeshData data = read_mesh(write_text(dir, "late.obj",
+                                             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nf 1 2 3\n"
+                                             "vt 0.5 0.25\nvt 1 0\nvt 0 1\nf 2/2 4/1 3/3\n"));
+  ASSERT_EQ(data.has_uv, (std::vector<char>{0, 1}));
+  std::map<int, Vec2f> second;
+  int k = 0;
+  for (const VertexHandle v : data.mesh.fv_range(FaceHandle(1))) second[v.idx()] = data.face_uv[1][k++];
+  EXPECT_EQ(second.at(1), Vec2f(1, 0));
+  EXPECT_EQ(second.at(3), Vec2f(0.5f, 0.25f));
+  EXPECT_EQ(second.at(2), Vec2f(0, 1));
+}
+
 TEST(InputUvs, ObjTextureErrorsNameTheLine) {
   TempDir dir;
   EXPECT_EQ(error_of(write_text(dir, "a.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2 3\n")),

@@ -225,7 +225,7 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
   // Texture coordinates: the `vt` list, and per face corner its `vt` index
   // (-1: none), resolved once the whole file is read.
   std::vector<Vec2f> texcoords;
-  std::vector<long long> corner_texcoord;  // per flat corner of the faces
+  std::vector<long long> corner_texcoord;  // per flat corner of the faces, from the first with UVs on
   std::vector<long long> face_texcoords;   // of the current face
   bool any_texcoord = false;
   static const char* const kIgnored[] = {"vn", "vp", "s", "usemtl", "mtllib", "p", "curv", "curv2", "surf",
@@ -303,8 +303,11 @@ ObjFile parse_obj(const std::string& name, std::string_view text) {
         if (with != 0 && with != face_texcoords.size())
           fail(number, "the face gives texture coordinates for " + std::to_string(with) + " of its " +
                            std::to_string(face_texcoords.size()) + " corners (all or none)");
+        // Kept only once a face has UVs (the faces before get none): a mesh
+        // without `vt` spends no memory on them.
+        if (with != 0 && !any_texcoord) corner_texcoord.assign(soup.polygons.corner_count(), -1);
         any_texcoord = any_texcoord || with != 0;
-        corner_texcoord.insert(corner_texcoord.end(), face_texcoords.begin(), face_texcoords.end());
+        if (any_texcoord) corner_texcoord.insert(corner_texcoord.end(), face_texcoords.begin(), face_texcoords.end());
         soup.polygons.add_polygon(corners);
         soup.polygon_lines.push_back(number);
         soup.polygon_group.push_back(group);
