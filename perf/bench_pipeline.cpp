@@ -7,9 +7,14 @@
 //   build/perf/bench_pipeline --threads=1,2,4      # like Taskflow's wavefront benchmark
 //   build/perf/bench_pipeline --config=configs/example_sphere.yaml --set=scales.gamma=0.3
 //
+//   build/perf/bench_pipeline --benchmark_filter=WholeJob --baseline=/tmp/old/scales   # paired runs
+//
 // The barrier stages run once; each region-phase iteration re-runs the graph
-// from its region phase on that state (GraphStart::regions). A summary with
-// the efficiency and the overhead is printed after the benchmark rows.
+// from its region phase on that state (GraphStart::regions). WholeJob runs the
+// built `scales` binary itself (and the --baseline binary alternately, same
+// minutes), --job-runs=N times per thread count (default 5). A summary with
+// the efficiency and the overhead, and a table of every stage's medians
+// against the targets of the performance issue, follow the benchmark rows.
 
 #include "engine/config/config.h"
 #include "engine/system/memory.h"
@@ -18,15 +23,21 @@
 #include "graph/run_state.h"
 
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <yaml-cpp/yaml.h>
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -43,6 +54,8 @@ struct Settings {
   fs::path config = fs::path(SCALES_SOURCE_DIR) / "configs/fish.yaml";
   std::vector<std::string> overrides;
   std::vector<int> threads = {1, 2};
+  fs::path baseline;  //!< --baseline=BINARY: the previous build's `scales`, run alternately
+  int job_runs = 5;   //!< --job-runs=N: whole jobs per thread count (medians)
 };
 
 Settings& settings() {
@@ -176,32 +189,145 @@ void BM_GraphOverhead(benchmark::State& state) {
   state.counters["overhead_cpu_pct"] = 100.0 * (graph_cpu - serial_cpu) / serial_cpu;
 }
 
-//! The whole run as `scales run` does it: barriers, region phase, assembly,
-//! validation (with the self-intersection test) and the write.
-void BM_WholeRun(benchmark::State& state) {
-  Prepared& p = prepared();
+extern "C" char** environ;
+
+//! One `scales run` of the config, as a farm node runs it: its wall time
+//! (process start to exit) and the report's stage times and peak memory.
+struct JobRun {
+  double wall = 0;
+  std::map<std::string, double> stages;  //!< stage_seconds, plus "region_phase"
+  double peak_mb = 0;
+  int placed = 0;
+};
+
+//! Runs `binary` on the bench's config at `threads` into `dir`.
+//! \throw std::runtime_error when the run fails.
+JobRun run_job(const fs::path& binary, int threads, const fs::path& dir) {
+  const fs::path out = dir / "out.ply", report = dir / "report.json";
+  std::vector<std::string> args = {binary.string(), "run", fs::absolute(settings().config).string(), "-o",
+                                   out.string(), "--report", report.string(), "--threads", std::to_string(threads),
+                                   "--set", "max_failed_fraction=1"};
+  for (const std::string& o : settings().overrides) args.insert(args.end(), {"--set", o});
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t quiet;  // the run's log and progress would interleave with the rows
+  posix_spawn_file_actions_init(&quiet);
+  posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&quiet, 2, "/dev/null", O_WRONLY, 0);
+  const auto start = Clock::now();
+  pid_t pid = 0;
+  int status = 0;
+  const int spawned = posix_spawn(&pid, argv[0], &quiet, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&quiet);
+  if (spawned != 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error(binary.string() + " run failed (status " + std::to_string(status) + ")");
+  JobRun run;
+  run.wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const YAML::Node r = YAML::LoadFile(report.string());  // JSON is YAML
+  for (const auto& stage : r["stage_seconds"]) run.stages[stage.first.as<std::string>()] = stage.second.as<double>();
+  run.stages["region_phase"] = r["scales"]["region_phase_seconds"].as<double>();
+  run.placed = r["scales"]["placed"].as<int>();
+  run.peak_mb = r["peak_memory_kb"].as<double>() / 1024;
+  return run;
+}
+
+//! Every whole job, by binary label ("new", "baseline") and thread count.
+std::map<std::string, std::map<int, std::vector<JobRun>>>& job_runs() {
+  static std::map<std::string, std::map<int, std::vector<JobRun>>> runs;
+  return runs;
+}
+
+//! The whole job as `scales run` does it, in its own process: barriers, region
+//! phase, intersections, assembly, validation and the write. With
+//! --baseline=BINARY each iteration also runs that binary, alternating which
+//! goes first, so that both see the same machine load.
+void BM_WholeJob(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   const fs::path dir = fs::temp_directory_path() / ("scales-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  RunOptions options;
-  options.output = dir / "out.ply";
-  options.threads = threads;
-  options.progress = false;
-  double sum = 0;
+  int round = 0;
   for (auto _ : state) {
-    const auto start = Clock::now();
-    run_pipeline(p.config, options);
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    state.SetIterationTime(seconds);
-    sum += seconds;
+    std::vector<std::pair<std::string, fs::path>> binaries = {{"new", SCALES_BINARY}};
+    if (!settings().baseline.empty()) binaries.emplace_back("baseline", settings().baseline);
+    if (round++ % 2 == 1) std::reverse(binaries.begin(), binaries.end());
+    double wall = 0;
+    for (const auto& [label, binary] : binaries) {
+      JobRun run = run_job(binary, threads, dir);
+      if (label == "new") wall = run.wall;
+      job_runs()[label][threads].push_back(std::move(run));
+    }
+    state.SetIterationTime(wall);
   }
   fs::remove_all(dir);
-  set_counters(state, "whole/" + std::to_string(threads), sum, p.regions);
+  const JobRun& last = job_runs()["new"][threads].back();
+  state.counters["placed"] = last.placed;
+  state.counters["peak_MB"] = last.peak_mb;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+//! Median of one figure over a binary's runs at one thread count.
+double median_of(const std::vector<JobRun>& runs, const std::function<double(const JobRun&)>& figure) {
+  std::vector<double> v;
+  for (const JobRun& r : runs) v.push_back(figure(r));
+  return median(v);
+}
+
+//! The whole-job table: every stage's median seconds per binary and thread
+//! count, the region phase per scale per core and its parallel efficiency,
+//! and the issue's targets beside them.
+void print_job_table() {
+  if (job_runs().empty()) return;
+  const int regions = prepared().regions;
+  static const char* const kStages[] = {"load", "growth", "sites", "field", "cvt", "regions", "region_phase",
+                                        "intersections", "assemble", "validate", "write"};
+  std::printf("\nwhole job (`scales run`, its own process; medians of %d runs)\n",
+              static_cast<int>(job_runs().begin()->second.begin()->second.size()));
+  std::printf("%-24s", "");
+  for (const auto& [label, by_threads] : job_runs())
+    for (const auto& [t, runs] : by_threads) std::printf(" %9s/%-2d", label.c_str(), t);
+  std::printf("  target\n");
+  auto row = [&](const std::string& name, const std::function<double(const JobRun&)>& figure, const char* target) {
+    std::printf("%-24s", name.c_str());
+    for (const auto& [label, by_threads] : job_runs())
+      for (const auto& [t, runs] : by_threads) std::printf(" %12.3f", median_of(runs, figure));
+    std::printf("  %s\n", target);
+  };
+  row("wall s (process)", [](const JobRun& r) { return r.wall; }, "<= 2.0 at 2 threads");
+  row("report total s", [](const JobRun& r) { return r.stages.count("total") ? r.stages.at("total") : 0.0; }, "");
+  for (const char* stage : kStages) {
+    const std::string s = stage;
+    const bool post = s == "intersections" || s == "assemble" || s == "validate" || s == "write";
+    row("  " + s, [s](const JobRun& r) { return r.stages.count(s) ? r.stages.at(s) : 0.0; },
+        post ? "<= 0.25 at 2 threads" : "");
+  }
+  std::printf("%-24s", "region ms/scale/core");
+  for (const auto& [label, by_threads] : job_runs())
+    for (const auto& [t, runs] : by_threads)
+      std::printf(" %12.3f",
+                  1000.0 * t * median_of(runs, [](const JobRun& r) { return r.stages.at("region_phase"); }) / regions);
+  std::printf("  <= 0.25\n%-24s", "region efficiency");
+  for (const auto& [label, by_threads] : job_runs()) {
+    const auto one = by_threads.find(1);
+    for (const auto& [t, runs] : by_threads) {
+      auto phase = [](const JobRun& r) { return r.stages.at("region_phase"); };
+      const double e = one == by_threads.end() ? 0.0 : median_of(one->second, phase) / (t * median_of(runs, phase));
+      std::printf(" %12.3f", e);
+    }
+  }
+  std::printf("  >= 0.9 at 2 threads\n");
+  row("peak MB", [](const JobRun& r) { return r.peak_mb; }, "<= 400");
+  row("placed", [](const JobRun& r) { return static_cast<double>(r.placed); }, "");
 }
 
 void register_benchmarks() {
   auto* graph = benchmark::RegisterBenchmark("RegionPhase/graph", BM_RegionPhaseGraph);
-  auto* whole = benchmark::RegisterBenchmark("WholeRun", BM_WholeRun);
+  auto* whole = benchmark::RegisterBenchmark("WholeJob", BM_WholeJob);
   for (const int t : settings().threads) {
     graph->Arg(t);
     whole->Arg(t);
@@ -211,7 +337,7 @@ void register_benchmarks() {
       ->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(3);
   benchmark::RegisterBenchmark("RegionPhase/graph_vs_serial_1thread", BM_GraphOverhead)
       ->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(4);
-  whole->ArgName("threads")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+  whole->ArgName("threads")->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(settings().job_runs);
 }
 
 void print_summary() {
@@ -258,6 +384,10 @@ int main(int argc, char** argv) {
       settings().threads = parse_threads(arg.substr(10));
     } else if (arg.rfind("--config=", 0) == 0) {
       settings().config = arg.substr(9);
+    } else if (arg.rfind("--baseline=", 0) == 0) {
+      settings().baseline = arg.substr(11);
+    } else if (arg.rfind("--job-runs=", 0) == 0) {
+      settings().job_runs = std::stoi(arg.substr(11));
     } else if (arg.rfind("--set=", 0) == 0) {
       settings().overrides.push_back(arg.substr(6));
     } else {
@@ -273,5 +403,6 @@ int main(int argc, char** argv) {
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   print_summary();
+  print_job_table();
   return 0;
 }
