@@ -64,7 +64,7 @@ namespace {
 
 
 Proxy load_role_proxy(const ProxySpec& spec, double safety_height, const std::string& key) {
-  Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin) : load_proxy(spec.path, safety_height);
+  Proxy proxy = make_spec_proxy(spec, safety_height);
   try {
     check_proxy(proxy, safety_height, spec.source);
   } catch (const InvalidInput& e) {

@@ -29,6 +29,7 @@
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <new>
 #include <sstream>
 #include <string>
@@ -54,6 +55,7 @@ struct InfoArgs {
 
 struct ProxyArgs {
   std::string name, output;
+  std::vector<std::string> params;  //!< --param KEY=VALUE, the built-in's parameters
   bool raised_only = false;
 };
 
@@ -163,8 +165,27 @@ int cmd_info(const InfoArgs& args) {
   return 0;
 }
 
+//! --param KEY=VALUE options as numbers by key. \throw UsageError on a malformed one.
+std::map<std::string, double> proxy_params(const std::vector<std::string>& given) {
+  std::map<std::string, double> params;
+  for (const std::string& item : given) {
+    const auto eq = item.find('=');
+    std::size_t used = 0;
+    double value = 0;
+    try {
+      if (eq != std::string::npos) value = std::stod(item.substr(eq + 1), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (eq == std::string::npos || eq == 0 || used == 0 || used != item.size() - eq - 1)
+      throw scales::UsageError("--param " + item + ": expected KEY=NUMBER");
+    params[item.substr(0, eq)] = value;
+  }
+  return params;
+}
+
 int cmd_proxy(const ProxyArgs& args) {
-  scales::Proxy proxy = scales::make_builtin_proxy(args.name);
+  scales::Proxy proxy = scales::make_builtin_proxy(args.name, proxy_params(args.params));
   // For instancing previews (--instances): the skirt, flat at z = 0, is
   // what the cut trims off; instanced whole, the skirts of neighbours would
   // overlap and stand off a curved surface.
@@ -330,6 +351,8 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember(scales::builtin_proxy_names()));
   proxy->add_option("-o,--output", proxy_args.output, "output mesh (.ply, .obj, .off)")->required();
+  proxy->add_option("--param", proxy_args.params,
+                    "KEY=VALUE: a parameter of the built-in (shingle, keeled_shingle: configs/README.md)");
   proxy->add_flag("--raised-only", proxy_args.raised_only,
                   "leave out the flat skirt (faces at z = 0): the raised part alone, to instance on the "
                   "point set of run --instances");

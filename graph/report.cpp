@@ -27,13 +27,32 @@ Json exact_json(std::uint64_t n) {
   return Json(std::to_string(n));
 }
 
+//! A proxy in the config's own syntax: its name or file, or the map of a
+//! built-in with parameters or of a proxy with reach_above.
+Json proxy_json(const ProxySpec& proxy) {
+  if (proxy.params.empty() && !proxy.reach_above) return Json(proxy.source);
+  Json out = Json::object();
+  if (proxy.is_builtin()) {
+    out.set("builtin", proxy.builtin);
+    if (!proxy.params.empty()) {
+      Json params = Json::object();
+      for (const auto& [key, value] : proxy.params) params.set(key, value);
+      out.set("params", std::move(params));
+    }
+  } else {
+    out.set("file", proxy.source);
+  }
+  if (proxy.reach_above) out.set("reach_above", *proxy.reach_above);
+  return out;
+}
+
 //! A proxy mix in the config's own syntax (configs/README.md, proxies).
 Json mix_json(const ProxyMix& mix) {
-  if (mix.kind == ProxyMix::Kind::single) return Json(mix.first().source);
+  if (mix.kind == ProxyMix::Kind::single) return proxy_json(mix.first());
   Json entries = Json::array();
   for (std::size_t i = 0; i < mix.choices.size(); ++i) {
     const ProxyChoice& choice = mix.choices[i];
-    Json entry = Json::object().set("proxy", choice.proxy.source);
+    Json entry = Json::object().set("proxy", proxy_json(choice.proxy));
     if (mix.kind == ProxyMix::Kind::weighted) entry.set("weight", choice.weight);
     else if (i + 1 < mix.choices.size()) entry.set("below", choice.below);
     entries.push(std::move(entry));

@@ -9,6 +9,7 @@
 #include "engine/proxies/proxy.h"
 #include "engine/system/memory.h"
 #include "stages/barrier/lateral_line.h"
+#include "stages/barrier/proxy_choice.h"
 #include "stages/barrier/sizing.h"
 
 #include <algorithm>
@@ -25,7 +26,7 @@ double polyline_length(const std::vector<Vec3d>& points) {
 }
 
 std::int64_t proxy_faces(const ProxySpec& spec, double safety_height) {
-  const Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin) : load_proxy(spec.path, safety_height);
+  const Proxy proxy = make_spec_proxy(spec, safety_height);
   return static_cast<std::int64_t>(proxy.mesh.n_faces());
 }
 

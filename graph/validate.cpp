@@ -35,12 +35,12 @@ namespace fs = std::filesystem;
 
 void check_proxy_spec(const ProxySpec& spec, double safety_height, const std::string& key) {
   if (spec.is_builtin()) {
-    const Proxy proxy = make_builtin_proxy(spec.builtin);
+    const Proxy proxy = make_spec_proxy(spec, safety_height);
     check_proxy(proxy, safety_height, key + " (" + spec.source + ")");
   } else {
     // Reads and checks it, then prepares it as the run will: the safe faces
     // are the ones facing up with nothing of the proxy below them.
-    const Proxy proxy = load_proxy(spec.path, safety_height);
+    const Proxy proxy = make_spec_proxy(spec, safety_height);
     try {
       prepare_proxy(proxy, 0, safety_height);
     } catch (const InvalidInput& e) {

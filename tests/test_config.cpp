@@ -303,7 +303,7 @@ TEST(ConfigErrors, BuiltinNamesAreChecked) {
   EXPECT_EQ(config_error(kHead + "proxies: {other: builtin:spikes}\n"),
             "t.yaml:4:18: proxies.other: unknown built-in proxy 'spikes' (did you mean 'spike'?)");
   const auto far = config_error(kHead + "proxies: {lateral: 'builtin:xxxxxxxxxxxx'}\n");
-  EXPECT_NE(far.find("(valid: plate, spike, four_prong, ring, spine_long, spine_serrated)"), std::string::npos)
+  EXPECT_NE(far.find("(valid: plate, spike, four_prong, ring, spine_long, spine_serrated, shingle, keeled_shingle)"), std::string::npos)
       << far;
 }
 

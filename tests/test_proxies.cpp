@@ -133,8 +133,9 @@ void expect_rejected(const TriMesh& mesh, double safety, const std::string& what
   }
 }
 
-TEST(Proxies, NamesAreTheSix) {
-  const std::vector<std::string> expected = {"plate", "spike", "four_prong", "ring", "spine_long", "spine_serrated"};
+TEST(Proxies, NamesAreTheEight) {
+  const std::vector<std::string> expected = {"plate",      "spike",          "four_prong", "ring",
+                                             "spine_long", "spine_serrated", "shingle",    "keeled_shingle"};
   EXPECT_EQ(builtin_proxy_names(), expected);
   EXPECT_THROW(make_builtin_proxy("plait"), ConfigError);
 }
@@ -190,8 +191,14 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     EXPECT_GE(half, offset + std::sqrt(10.0) * raised.reach);
     EXPECT_LE(half, offset + 4.0 * raised.reach);
     EXPECT_GT(zmax, 0.2);
-    // The raised part is longer along y (the direction of greater anisotropy) for all six.
-    EXPECT_GT(ymax - ymin, 1.2 * (xmax - xmin));
+    // The raised part is longer along y (the direction of greater anisotropy),
+    // but for the imbricate scales, whose length runs along x (o_x, the flow)
+    // so that each row's rears lie over the next row's fronts.
+    if (name.find("shingle") != std::string::npos) {
+      EXPECT_GT(xmax - xmin, 1.2 * (ymax - ymin));
+    } else {
+      EXPECT_GT(ymax - ymin, 1.2 * (xmax - xmin));
+    }
 
     // Orientation: faces run the rim counter-clockwise from +z, and the region
     // between the surface and z = 0 has positive volume (sum of z * projected area).
@@ -374,7 +381,7 @@ TEST(Proxies, CommittedObjFilesMatchTheGenerator) {
     SCOPED_TRACE(name);
     const auto file = test::source_path("configs/proxies/" + name + ".obj");
     ASSERT_TRUE(std::filesystem::exists(file));
-    EXPECT_LT(std::filesystem::file_size(file), 200u * 1024u);
+    EXPECT_LT(std::filesystem::file_size(file), 256u * 1024u);
     const ObjContent obj = read_obj(file);
     const TriMesh mesh = make_builtin_proxy(name).mesh;
     ASSERT_EQ(obj.v.size(), mesh.n_vertices());

@@ -773,21 +773,27 @@ private:
     if (!params) return;
     if (!mesh.is_builtin())
       fail(key_node(root, "mesh_params"), "mesh_params", "only valid with a built-in mesh (mesh: builtin:NAME)");
-    expect_map(*params, "mesh_params");
-    for (auto it = params->begin(); it != params->end(); ++it) {
-      if (!it->first.IsScalar()) fail(it->first, "mesh_params", "keys must be plain names (got " + describe(it->first) + ")");
+    parse_shape_params(*params, "mesh_params", builtin_shape_params(mesh.builtin), "shape " + mesh.builtin,
+                       mesh.params);
+  }
+
+  //! A map of a built-in's parameters (mesh_params, a proxy's params),
+  //! checked against its table of names and ranges here, so that the error
+  //! carries the line and column.
+  void parse_shape_params(const YAML::Node& params, const std::string& where, const std::vector<ShapeParam>& decl,
+                          const std::string& owner, std::map<std::string, double>& out) const {
+    expect_map(params, where);
+    for (auto it = params.begin(); it != params.end(); ++it) {
+      if (!it->first.IsScalar()) fail(it->first, where, "keys must be plain names (got " + describe(it->first) + ")");
       const std::string name = it->first.Scalar();
-      const std::string path = key_path("mesh_params", name);
-      if (mesh.params.count(name)) fail(it->first, path, "duplicate key");
+      const std::string path = key_path(where, name);
+      if (out.count(name)) fail(it->first, path, "duplicate key");
       const double value = number(it->second, path);
-      // The shape's own table gives the names and ranges; checking here lets
-      // the error carry the line and column.
-      const auto& decl = builtin_shape_params(mesh.builtin);
       const auto p = std::find_if(decl.begin(), decl.end(), [&](const ShapeParam& q) { return q.name == name; });
       if (p == decl.end()) {
         std::vector<std::string> names;
         for (const auto& q : decl) names.push_back(q.name);
-        fail(it->first, path, "unknown parameter of shape " + mesh.builtin + suggestion(name, names));
+        fail(it->first, path, "unknown parameter of " + owner + (names.empty() ? std::string(" (it has none)") : suggestion(name, names)));
       }
       const bool below = p->min_exclusive ? !(value > p->min_value) : !(value >= p->min_value);
       if (below || value > p->max_value || (p->integer && value != std::floor(value))) {
@@ -800,7 +806,7 @@ private:
           range << (p->min_value > -kUnbounded ? " and " : "") << "<= " << p->max_value;
         require(false, it->second, path, range.str());
       }
-      mesh.params[name] = value;
+      out[name] = value;
     }
   }
 
@@ -996,24 +1002,65 @@ private:
     return camera;
   }
 
+  //! A proxy: builtin:NAME or a file, or a map: {builtin: NAME, params:
+  //! {KEY: VALUE, ...}} or {file: PATH}, either with reach_above: H. The
+  //! source names it in the report and the messages, with the parameters
+  //! given (sorted by key).
   void parse_proxy(const YAML::Node& node, const std::string& path, ProxySpec& proxy) const {
-    proxy.source = string(node, path);
-    if (proxy.source.starts_with(kBuiltinPrefix)) {
-      proxy.builtin = proxy.source.substr(kBuiltinPrefix.size());
+    proxy.params.clear();
+    proxy.reach_above.reset();
+    if (!node.IsMap()) {
+      parse_proxy_source(node, path, string(node, path), proxy);
+      return;
+    }
+    check_keys(node, path, {"builtin", "file", "params", "reach_above"});
+    const auto name = find(node, "builtin"), file = find(node, "file"), params = find(node, "params");
+    if (!name == !file) fail(node, path, "give one of 'builtin' (a built-in's name) and 'file' (a proxy mesh)");
+    if (file) {
+      if (params) fail(*params, path + ".params", "only a built-in proxy takes parameters");
+      parse_proxy_source(*file, path + ".file", string(*file, path + ".file"), proxy);
+    } else {
+      const std::string builtin = string(*name, path + ".builtin");
+      parse_proxy_source(*name, path + ".builtin", std::string(kBuiltinPrefix) + builtin, proxy);
+      if (params)
+        parse_shape_params(*params, path + ".params", builtin_proxy_params(proxy.builtin),
+                           "built-in proxy " + proxy.builtin, proxy.params);
+      std::string list;
+      for (const auto& [key, value] : proxy.params) list += (list.empty() ? "" : ", ") + key + "=" + format_number(value);
+      if (!list.empty()) proxy.source += "(" + list + ")";
+    }
+    if (const auto reach = find(node, "reach_above")) {
+      proxy.reach_above = number(*reach, path + ".reach_above");
+      require(*proxy.reach_above > 0, *reach, path + ".reach_above", "must be > 0 (a height above the skirt)");
+    }
+  }
+
+  //! builtin:NAME or a proxy file, from `text` (at `node` for messages).
+  void parse_proxy_source(const YAML::Node& node, const std::string& path, const std::string& text,
+                          ProxySpec& proxy) const {
+    proxy.source = text;
+    if (text.starts_with(kBuiltinPrefix)) {
+      proxy.builtin = text.substr(kBuiltinPrefix.size());
       proxy.path.clear();
-      const auto& names = builtin_proxy_names();
-      if (std::find(names.begin(), names.end(), proxy.builtin) == names.end())
-        fail(node, path, "unknown built-in proxy '" + proxy.builtin + "'" + suggestion(proxy.builtin, names));
+      check_builtin_proxy(node, path, proxy.builtin);
     } else {
       proxy.builtin.clear();
       proxy.path = input_file(node, path);
     }
   }
 
+  void check_builtin_proxy(const YAML::Node& node, const std::string& path, const std::string& name) const {
+    const auto& names = builtin_proxy_names();
+    if (std::find(names.begin(), names.end(), name) == names.end())
+      fail(node, path, "unknown built-in proxy '" + name + "'" + suggestion(name, names));
+  }
+
   //! A role's proxies: a name, a weighted list, or a choice by attribute.
   void parse_proxy_mix(const YAML::Node& node, const std::string& path, ProxyMix& mix) const {
     mix = ProxyMix{};
-    if (node.IsScalar()) {
+    const bool proxy_map = node.IsMap() && (find(node, "builtin") || find(node, "file") || find(node, "params") ||
+                                            find(node, "reach_above"));
+    if (node.IsScalar() || proxy_map) {
       parse_proxy(node, path, mix.choices.front().proxy);
       return;
     }

@@ -66,6 +66,10 @@ struct ProxySpec {
   std::string source = "builtin:plate";
   std::filesystem::path path;   //!< resolved; empty for built-ins
   std::string builtin = "plate";
+  std::map<std::string, double> params;  //!< a built-in's parameters ({builtin, params}); checked
+  //! {..., reach_above: H}: the raised part above H may reach past the cell
+  //! (Proxy::reach_above); unset: the proxy's own (+inf but for the shingles).
+  std::optional<double> reach_above;
   bool is_builtin() const { return !builtin.empty(); }
 };
 

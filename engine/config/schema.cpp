@@ -3,6 +3,8 @@
 
 #include "engine/config/schema.h"
 
+#include "engine/proxies/proxy.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -326,10 +328,47 @@ std::string pretty(const std::string& compact) {
 // ---- the schema ---------------------------------------------------------------
 
 std::string proxy_schema() {
-  return Object().set("type", "\"string\"").set("minLength", "1")
-      .set("description", quoted("builtin:NAME (plate, spike, four_prong, ring, spine_long, spine_serrated) or a "
-                                 "proxy mesh file"))
-      .str();
+  std::string names;
+  for (const std::string& n : builtin_proxy_names()) names += (names.empty() ? "" : ", ") + n;
+  const std::string by_name = Object().set("type", "\"string\"").set("minLength", "1")
+      .set("description", quoted("builtin:NAME (" + names + ") or a proxy mesh file")).str();
+  const std::string reach = Object().set("type", "\"number\"").set("exclusiveMinimum", "0")
+      .set("description", quoted("the raised part above this height may reach past the cell, over the neighbours")).str();
+  // A built-in with parameters: each built-in's own names and ranges.
+  std::vector<std::string> with_params;
+  for (const std::string& n : builtin_proxy_names()) {
+    const auto& decl = builtin_proxy_params(n);
+    if (decl.empty()) continue;
+    Object params;
+    for (const ShapeParam& p : decl) {
+      Object q;
+      q.set("type", "\"number\"").set("default", format_number(p.default_value));
+      q.set(p.min_exclusive ? "exclusiveMinimum" : "minimum", format_number(p.min_value));
+      q.set("maximum", format_number(p.max_value)).set("description", quoted(p.doc));
+      params.set(p.name, q.str());
+    }
+    with_params.push_back(
+        Object().set("type", "\"object\"").set("additionalProperties", "false").set("required", quoted_all({"builtin"}))
+            .set("properties", Object().set("builtin", "{\"const\":" + quoted(n) + "}")
+                                   .set("params", Object().set("type", "\"object\"").set("additionalProperties", "false")
+                                                      .set("properties", params.str()).str())
+                                   .set("reach_above", reach)
+                                   .str())
+            .str());
+  }
+  // Any built-in by name, or a file, with reach_above.
+  with_params.push_back(Object().set("type", "\"object\"").set("additionalProperties", "false")
+                            .set("required", quoted_all({"builtin"}))
+                            .set("properties", Object().set("builtin", "{\"enum\":" + quoted_all(builtin_proxy_names()) + "}")
+                                                   .set("reach_above", reach).str())
+                            .str());
+  with_params.push_back(Object().set("type", "\"object\"").set("additionalProperties", "false")
+                            .set("required", quoted_all({"file"}))
+                            .set("properties", Object().set("file", by_name).set("reach_above", reach).str())
+                            .str());
+  with_params.insert(with_params.begin(), by_name);
+  return Object().set("description", quoted("a proxy: its name or file, or a built-in with parameters"))
+      .set("anyOf", array(with_params)).str();  // a built-in with parameters also matches the plain form
 }
 
 //! The three forms of a proxy mix (config.cpp, parse_proxy_mix).

@@ -106,29 +106,8 @@ std::string range_text(const ShapeParam& p, double value) {
 //! Resolved parameters of one shape: every declared name has a value.
 class Params {
 public:
-  Params(const std::string& shape, const std::map<std::string, double>& given) {
-    const auto& decl = builtin_shape_params(shape);
-    std::vector<std::string> names;
-    for (const auto& p : decl) names.push_back(p.name);
-    for (const auto& [key, value] : given) {
-      const std::string& wanted = key;  // clang 14 (the fuzz build) cannot capture a structured binding
-      auto it = std::find_if(decl.begin(), decl.end(), [&](const ShapeParam& p) { return p.name == wanted; });
-      if (it == decl.end()) {
-        throw ConfigError("mesh_params." + key + ": unknown parameter of builtin shape '" + shape +
-                          "'; valid: " + join(names));
-      }
-      const ShapeParam& p = *it;
-      const bool below = p.min_exclusive ? !(value > p.min_value) : !(value >= p.min_value);
-      if (!std::isfinite(value) || below || value > p.max_value ||
-          (p.integer && value != std::floor(value))) {
-        throw ConfigError("mesh_params." + key + " = " + number(value) + " is out of range: " + range_text(p, value));
-      }
-    }
-    for (const auto& p : decl) {
-      auto it = given.find(p.name);
-      values_[p.name] = it == given.end() ? p.default_value : it->second;
-    }
-  }
+  Params(const std::string& shape, const std::map<std::string, double>& given)
+      : values_(resolve_shape_params(builtin_shape_params(shape), given, "mesh_params.", "builtin shape '" + shape + "'")) {}
   double real(const std::string& key) const { return values_.at(key); }
   int count(const std::string& key) const { return static_cast<int>(values_.at(key)); }
 
@@ -313,6 +292,31 @@ TriMesh grid(double size, int n, Height height, const std::string& shape) {
 }
 
 }  // namespace
+
+std::map<std::string, double> resolve_shape_params(const std::vector<ShapeParam>& declared,
+                                                   const std::map<std::string, double>& given,
+                                                   const std::string& key_prefix, const std::string& owner) {
+  std::vector<std::string> names;
+  for (const auto& p : declared) names.push_back(p.name);
+  for (const auto& [key, value] : given) {
+    const std::string& wanted = key;  // clang 14 (the fuzz build) cannot capture a structured binding
+    auto it = std::find_if(declared.begin(), declared.end(), [&](const ShapeParam& p) { return p.name == wanted; });
+    if (it == declared.end()) {
+      throw ConfigError(key_prefix + key + ": unknown parameter of " + owner +
+                        (names.empty() ? std::string("; it has none") : "; valid: " + join(names)));
+    }
+    const ShapeParam& p = *it;
+    const bool below = p.min_exclusive ? !(value > p.min_value) : !(value >= p.min_value);
+    if (!std::isfinite(value) || below || value > p.max_value || (p.integer && value != std::floor(value)))
+      throw ConfigError(key_prefix + key + " = " + number(value) + " is out of range: " + range_text(p, value));
+  }
+  std::map<std::string, double> values;
+  for (const auto& p : declared) {
+    auto it = given.find(p.name);
+    values[p.name] = it == given.end() ? p.default_value : it->second;
+  }
+  return values;
+}
 
 const std::vector<std::string>& builtin_shape_names() {
   static const std::vector<std::string> names = {"sphere", "cylinder", "bent_cylinder",

@@ -25,6 +25,14 @@ struct ShapeParam {
   std::string doc;             //!< one line: what it is, its unit, what 0 means
 };
 
+//! Every declared parameter's value: `given`'s, else its default. Used for
+//! the built-in shapes (mesh_params) and the built-in proxies' parameters.
+//! \throw ConfigError naming `key_prefix` + the key, and `owner`, on an
+//!        unknown parameter (listing the valid ones) or a value out of range.
+std::map<std::string, double> resolve_shape_params(const std::vector<ShapeParam>& declared,
+                                                   const std::map<std::string, double>& given,
+                                                   const std::string& key_prefix, const std::string& owner);
+
 //! Names of the built-in shapes, in documentation order.
 const std::vector<std::string>& builtin_shape_names();
 

@@ -98,6 +98,28 @@ std::vector<double> equal_arc_angles(PointAt c, int n, double offset) {
   return angles;
 }
 
+//! Angles of `n` points at equal arc length along c over [a0, a1), the first at a0.
+template <class PointAt>
+std::vector<double> equal_arc_angles_between(PointAt c, int n, double a0, double a1) {
+  constexpr int kSamples = 360;
+  std::vector<double> arc(kSamples + 1, 0.0);
+  auto prev = c(a0);
+  for (int i = 1; i <= kSamples; ++i) {
+    const auto p = c(a0 + (a1 - a0) * i / kSamples);
+    arc[i] = arc[i - 1] + (p - prev).norm();
+    prev = p;
+  }
+  std::vector<double> angles(n);
+  for (int k = 0; k < n; ++k) {
+    const double s = k * arc.back() / n;
+    const auto it = std::upper_bound(arc.begin(), arc.end(), s);
+    const int i = std::clamp(static_cast<int>(it - arc.begin()) - 1, 0, kSamples - 1);
+    const double w = arc[i + 1] > arc[i] ? (s - arc[i]) / (arc[i + 1] - arc[i]) : 0.0;
+    angles[k] = a0 + (a1 - a0) * (i + w) / kSamples;
+  }
+  return angles;
+}
+
 template <class PointAt>
 double perimeter(PointAt c) {
   constexpr int kSamples = 180;
@@ -106,12 +128,21 @@ double perimeter(PointAt c) {
   return len;
 }
 
+//! How a loft places each ring's vertices (see loft).
+enum class RingSampling { staggered, on_rims };
+
 //! Adds the rings of P for 0 < t < 1 and stitches start -> rings -> end, or
 //! -> the apex P(1, .) when `end` is null. Rings are spaced so that the step
 //! between them, measured along P at the angle where it is longest, matches
 //! the local edge target; each ring gets vertices at that target spacing.
+//! Rings are staggered (every other starts half a step on), or, for thin
+//! plates whose rims lie at the angles 0 and pi, `on_rims`: every ring has a
+//! multiple of 4 vertices, half of them on each side of the plate, and a
+//! vertex at 0, pi/2 (a keel), pi and 3 pi / 2, so that the rims and ridges
+//! are edges, not zigzags.
 //! \pre P(0, .) runs along `start` with its angles; P(1, .) along `end`.
-void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularRing* end) {
+void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularRing* end,
+          RingSampling sampling = RingSampling::staggered) {
   constexpr int kSteps = 400, kAngles = 96;
   std::vector<double> length(kSteps + 1, 0.0);  // cumulative steps in units of the local edge target
   auto edge_at = [&](double t) { return ring_edge(perimeter([&](double a) { return P(t, a); })); };
@@ -141,7 +172,15 @@ void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularR
     const double per = perimeter(ring_point);
     const int n = std::max(3, static_cast<int>(std::lround(per / ring_edge(per))));
     AngularRing ring;
-    ring.angles = equal_arc_angles(ring_point, n, 0.5 * (k % 2));
+    if (sampling == RingSampling::staggered) {
+      ring.angles = equal_arc_angles(ring_point, n, 0.5 * (k % 2));
+    } else {
+      const int quarter = std::max(1, (n + 2) / 4);
+      for (int side = 0; side < 4; ++side) {
+        const double a0 = 0.5 * kPi * side;
+        for (double a : equal_arc_angles_between(ring_point, quarter, a0, a0 + 0.5 * kPi)) ring.angles.push_back(a);
+      }
+    }
     for (double a : ring.angles) ring.ids.push_back(soup.add(P(t, a)));
     zip_rings(ring, previous, soup.tris);
     previous = std::move(ring);
@@ -477,6 +516,104 @@ Proxy ring(const SkirtLayout& layout) {
   return finish("ring", soup, 1);
 }
 
+//! The shape of an imbricate scale (shingle, keeled_shingle), in proxy units
+//! (a plate's cell is about 1.2 across); see builtin_proxy_params for each.
+struct ShingleShape {
+  double length = 1.6;     //!< along x, from the anchored front edge to the free rear tip
+  double width = 0.62;     //!< half width across (y)
+  double overhang = 0.3;   //!< fraction of the length that may lie past the scale's cell
+  double lift_deg = 14;    //!< angle of the chord from the anchor to the rear tip
+  double thickness = 0.1;  //!< of the plate at its anchor; it thins towards the tip
+  double rim = 0.5;        //!< the free rim's cross-section: 0.5 elliptic, smaller blunter
+  double keel = 0;         //!< height of a ridge along the top's centre line (0: none)
+  double point = 0.7;      //!< outline exponent: 0.5 round (cycloid), 1 pointed (ctenoid/snake)
+};
+
+//! The plate's geometry as the loft's surface P(t, q): t runs from the
+//! anchor (u = 0, the slot in the skirt) to the rear tip (u = 1), q round the
+//! cross-section (top for sin q > 0). The mid-line rises steeply from the
+//! slot and flattens towards the tip (slopes 1.6 and 0.4 times the chord's),
+//! so that the rear lies low over the next scale's front, which rises
+//! steeply: stacked rows clear each other by about the row spacing times the
+//! difference of those slopes. The cross-section's plane turns from the
+//! skirt's (at the slot, so the rim lies at z = 0) to the mid-line's normal
+//! over the first fifth of the length.
+class Shingle {
+public:
+  explicit Shingle(const ShingleShape& s)
+      : s_(s), front_(-0.5 * (1.0 - s.overhang) * s.length), steep_(1.6 * std::tan(s.lift_deg * kPi / 180)),
+        gentle_(0.4 * std::tan(s.lift_deg * kPi / 180)) {}
+
+  //! Height of the mid-line at u.
+  double mid_z(double u) const { return s_.length * (steep_ * u - 0.5 * (steep_ - gentle_) * u * u); }
+  //! The height above which the plate may reach past its cell: that of its
+  //! underside where the overhanging part begins, so that the part the fit
+  //! keeps within the cell ends there.
+  double reach_above() const {
+    const double u = 1.0 - s_.overhang;
+    return std::max(0.5 * mid_z(u), mid_z(u) - 0.5 * s_.thickness * taper(u));
+  }
+  //! The slot's centre in xy, inside the skirt's hole.
+  Vec2d anchor() const { return Vec2d(front_, 0); }
+
+  Vec3d operator()(double t, double q) const {
+    // u(t) makes the width fall linearly in t at the tip (w ~ (1 - u)^point
+    // there): the loft's last rings then close evenly instead of in slivers.
+    const double u = 1 - std::pow(1 - t, 1 / s_.point);
+    const double slope = steep_ * (1 - u) + gentle_ * u;
+    const double w = half_width(u), thin = taper(u);
+    // The cross-section turns upright over `turn` of the length, slower when
+    // the plate rises little for its thickness, and never so far that its
+    // underside dips below the skirt.
+    const double turn = std::clamp(1.5 * (s_.thickness + s_.keel) / (s_.length * steep_), kTurn, 0.6);
+    const double upright = smoothstep(std::min(1.0, u / turn)) * (0.5 * kPi - std::atan(slope));
+    const double lowest = 0.9 * mid_z(u) / (0.5 * s_.thickness * thin);
+    const double beta = std::min(upright, std::asin(std::min(1.0, lowest)));
+    const Vec3d across(-std::cos(beta), 0, std::sin(beta));  // thickness direction
+    const double v = std::cos(q), side = std::sin(q);
+    double offset = 0.5 * s_.thickness * thin * signed_power(side, s_.rim);
+    if (side > 0) offset += s_.keel * thin * sq(1 - std::abs(v)) * side;
+    Vec3d p(front_ + u * s_.length, w * v, mid_z(u));
+    p += offset * across;
+    if (t == 0.0) p[2] = 0.0;  // the rim lies exactly on the skirt
+    return p;
+  }
+
+private:
+  //! The outline: an ellipse about u = kCentre across the length, cut off by
+  //! the slot in front; `point` = 1 makes the rear end a point.
+  double half_width(double u) const {
+    const double e = (u - kCentre) / (1 - kCentre);
+    return s_.width * std::pow(std::max(0.0, 1 - e * e), s_.point);
+  }
+  //! The thickness falls to 0 with the width at the tip.
+  double taper(double u) const { return std::min(1.0, std::sqrt(half_width(u) / half_width(0.0))); }
+
+  static constexpr double kCentre = 0.35;  // the outline's widest point, as a fraction of the length
+  static constexpr double kTurn = 0.2;     // the cross-section has turned upright by this fraction
+  static double sq(double x) { return x * x; }
+  static double smoothstep(double x) { return x * x * (3 - 2 * x); }
+  static double signed_power(double x, double p) { return std::copysign(std::pow(std::abs(x), p), x); }
+
+  ShingleShape s_;
+  double front_, steep_, gentle_;
+};
+
+Proxy shingle(const SkirtLayout& layout, const std::string& name, const ShingleShape& shape) {
+  const Shingle plate(shape);
+  Soup soup;
+  const auto rims = skirt(soup, {{[&](double q) {
+                                    const Vec3d p = plate(0.0, q);
+                                    return Vec2d(p[0], p[1]);
+                                  },
+                                  plate.anchor()}},
+                          flat, layout);
+  loft(soup, plate, rims[0], nullptr, RingSampling::on_rims);
+  Proxy proxy = finish(name, soup, 0);
+  proxy.reach_above = plate.reach_above();
+  return proxy;
+}
+
 // ---------------------------------------------------------------- footprint
 
 //! The skirt layout for a proxy whose raised part is that of `mesh` (its
@@ -517,12 +654,53 @@ SkirtLayout footprint_for(const TriMesh& mesh) {
   return layout;
 }
 
-using Builder = Proxy (*)(const SkirtLayout&);
+using Builder = std::function<Proxy(const SkirtLayout&)>;
 
 //! Two passes: the first, on the unit square with a uniform skirt, measures
 //! the raised part (which depends on the rims alone); the second lays the
 //! graded skirt out around it.
-Proxy build(Builder builder) { return builder(footprint_for(builder(SkirtLayout{}).mesh)); }
+Proxy build(const Builder& builder) { return builder(footprint_for(builder(SkirtLayout{}).mesh)); }
+
+ShapeParam real_param(const std::string& name, double def, double lo, double hi, bool lo_exclusive,
+                      const std::string& doc) {
+  return {name, def, lo, hi, lo_exclusive, false, doc};
+}
+
+//! The parameters shingle and keeled_shingle share (ShingleShape's fields).
+std::vector<ShapeParam> shingle_params(const ShingleShape& d) {
+  return {real_param("length", d.length, 0.4, 4.0, false, "from the anchored front edge to the free rear tip, along x (a cell is about 1.2)"),
+          real_param("width", d.width, 0.1, 2.0, false, "half width across (y)"),
+          real_param("overhang", d.overhang, 0.0, 0.7, false,
+                     "fraction of the length that may lie past the scale's cell, over the next scale"),
+          real_param("lift_deg", d.lift_deg, 2.0, 40.0, false, "angle from the anchor to the rear tip, degrees"),
+          real_param("thickness", d.thickness, 0.01, 0.3, false, "of the plate at its anchor; it thins towards the tip"),
+          real_param("rim", d.rim, 0.1, 1.0, false, "roundness of the free rim: 0.5 elliptic, smaller blunter"),
+          real_param("keel", d.keel, 0.0, 0.3, false, "height of a ridge along the top's centre line (0: none)"),
+          real_param("point", d.point, 0.3, 1.5, false, "outline exponent: 0.5 round (a cycloid fish scale), 1 pointed")};
+}
+
+ShingleShape keeled_defaults() {
+  ShingleShape d;
+  d.length = 1.7;
+  d.width = 0.5;
+  d.lift_deg = 12;
+  d.keel = 0.05;
+  d.point = 1.0;
+  return d;
+}
+
+ShingleShape shingle_shape(const std::map<std::string, double>& v) {
+  ShingleShape s;
+  s.length = v.at("length");
+  s.width = v.at("width");
+  s.overhang = v.at("overhang");
+  s.lift_deg = v.at("lift_deg");
+  s.thickness = v.at("thickness");
+  s.rim = v.at("rim");
+  s.keel = v.at("keel");
+  s.point = v.at("point");
+  return s;
+}
 
 // ------------------------------------------------------------------- checks
 
@@ -593,17 +771,32 @@ Proxy make_lofted_proxy(const std::string& name, const std::vector<RaisedPart>& 
 
 const std::vector<std::string>& builtin_proxy_names() {
   static const std::vector<std::string> names = {"plate", "spike", "four_prong", "ring", "spine_long",
-                                                 "spine_serrated"};
+                                                 "spine_serrated", "shingle", "keeled_shingle"};
   return names;
 }
 
-Proxy make_builtin_proxy(const std::string& name) {
+const std::vector<ShapeParam>& builtin_proxy_params(const std::string& name) {
+  static const std::vector<ShapeParam> none;
+  static const std::vector<ShapeParam> shingle = shingle_params(ShingleShape{});
+  static const std::vector<ShapeParam> keeled = shingle_params(keeled_defaults());
+  if (name == "shingle") return shingle;
+  if (name == "keeled_shingle") return keeled;
+  return none;
+}
+
+Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, double>& params) {
+  const auto values =
+      resolve_shape_params(builtin_proxy_params(name), params, "params.", "built-in proxy '" + name + "'");
   if (name == "plate") return build(plate);
   if (name == "spike") return build(spike);
   if (name == "four_prong") return build(four_prong);
   if (name == "ring") return build(ring);
   if (name == "spine_long") return build(spine_long);
   if (name == "spine_serrated") return build(spine_serrated);
+  if (name == "shingle" || name == "keeled_shingle") {
+    const ShingleShape shape = shingle_shape(values);
+    return build([&](const SkirtLayout& layout) { return shingle(layout, name, shape); });
+  }
   std::string valid;
   for (const auto& n : builtin_proxy_names()) valid += (valid.empty() ? "" : ", ") + n;
   throw ConfigError("unknown built-in proxy '" + name + "'; valid: " + valid);

@@ -4,9 +4,12 @@
 //! around the raised part and the greater anisotropy along y.
 
 #include "engine/core/mesh.h"
+#include "engine/proxies/builtin_shapes.h"
 
 #include <filesystem>
 #include <functional>
+#include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,13 +20,23 @@ struct Proxy {
   TriMesh mesh;         //!< halfedge texcoords2D are present when has_uv
   bool has_uv = false;
   int genus = 0;        //!< of the proxy surface (ring: 1)
+  //! The raised part above this height may reach past the scale's cell, over
+  //! its neighbours (an imbricate scale's free rear); below it, it stays
+  //! within the cell. +inf (the default): all of it stays within.
+  double reach_above = std::numeric_limits<double>::infinity();
 };
 
-//! Names of the built-in proxies: plate, spike, four_prong, ring, spine_long, spine_serrated.
+//! Names of the built-in proxies: plate, spike, four_prong, ring, spine_long,
+//! spine_serrated, shingle, keeled_shingle.
 const std::vector<std::string>& builtin_proxy_names();
 
-//! Builds a built-in proxy. \throw ConfigError on an unknown name.
-Proxy make_builtin_proxy(const std::string& name);
+//! The parameters of built-in proxy `name` with their defaults and ranges
+//! (empty for those that have none).
+const std::vector<ShapeParam>& builtin_proxy_params(const std::string& name);
+
+//! Builds a built-in proxy; parameters not in `params` take their defaults.
+//! \throw ConfigError on an unknown name, an unknown parameter or a value out of range.
+Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, double>& params = {});
 
 //! A raised part of make_lofted_proxy: a surface P(t, angle), t in [0, 1],
 //! angle in [0, 2 pi): P(0, .) is the closed rim where it leaves the skirt

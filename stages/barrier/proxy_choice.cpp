@@ -56,6 +56,12 @@ std::vector<double> mix_attribute_values(const MeshData& input, const ProxyMix& 
   return it->second;
 }
 
+Proxy make_spec_proxy(const ProxySpec& spec, double safety_height) {
+  Proxy proxy = spec.is_builtin() ? make_builtin_proxy(spec.builtin, spec.params) : load_proxy(spec.path, safety_height);
+  if (spec.reach_above) proxy.reach_above = *spec.reach_above;
+  return proxy;
+}
+
 std::uint8_t choose_proxy(const ProxyMix& mix, int first, int region_id, std::uint64_t seed, double attribute) {
   const int n = static_cast<int>(mix.choices.size());
   int pick = 0;

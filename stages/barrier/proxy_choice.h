@@ -7,6 +7,7 @@
 #include "engine/config/config.h"
 #include "engine/core/squamation.h"
 #include "engine/io/mesh_io.h"
+#include "engine/proxies/proxy.h"
 
 #include <cstdint>
 #include <string>
@@ -18,6 +19,11 @@ namespace scales {
 //! mix's. A region's Region::proxy indexes this list, and is the proxy_id
 //! written with its scale.
 std::vector<const ProxySpec*> run_proxy_specs(const ProxiesSpec& proxies);
+
+//! The proxy a spec names: the built-in with its parameters, or the file
+//! read and checked (load_proxy), with the spec's reach_above applied.
+//! \throw ConfigError, MissingFile, InvalidInput as those do.
+Proxy make_spec_proxy(const ProxySpec& spec, double safety_height);
 
 //! The index (into run_proxy_specs) of the proxy of `mix` for one region.
 //! `first` is the index of the mix's first entry; `attribute` the value of a

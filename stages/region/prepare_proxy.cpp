@@ -167,6 +167,10 @@ PreparedProxy prepare_proxy(const Proxy& proxy, int id, double safety_height) {
 
   // Centroid of the unsafe part, weighted by 3D area: raised parts can be
   // vertical (a spine's flanks project to nothing) yet are what must be kept.
+  // Only what lies below proxy.reach_above counts (an imbricate scale's free
+  // rear may reach past the cell): its faces' vertices below that height and
+  // the points where their edges cross it.
+  const double reach = proxy.reach_above;
   double wsum = 0;
   Vec2d c(0, 0);
   std::vector<K::Point_2> unsafe_points;
@@ -176,10 +180,19 @@ PreparedProxy prepare_proxy(const Proxy& proxy, int id, double safety_height) {
     const Vec3d& a = out.points[t[0]];
     const Vec3d& b = out.points[t[1]];
     const Vec3d& d = out.points[t[2]];
+    if (std::min({a[2], b[2], d[2]}) > reach) continue;
     const double w = 0.5 * ((b - a) % (d - a)).norm();
     c += w * xy((a + b + d) / 3.0);
     wsum += w;
-    for (int k = 0; k < 3; ++k) unsafe_points.emplace_back(out.points[t[k]][0], out.points[t[k]][1]);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3d& p = out.points[t[k]];
+      const Vec3d& q = out.points[t[(k + 1) % 3]];
+      if (p[2] <= reach) unsafe_points.emplace_back(p[0], p[1]);
+      if ((p[2] < reach) != (q[2] < reach)) {
+        const Vec3d x = p + (q - p) * ((reach - p[2]) / (q[2] - p[2]));
+        unsafe_points.emplace_back(x[0], x[1]);
+      }
+    }
   }
   if (!(wsum > 0)) throw InvalidInput(where + ": the raised part has zero area");
   out.safety_centroid = c / wsum;
