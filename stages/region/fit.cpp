@@ -36,45 +36,150 @@ double point_segment_distance2(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
   return (p - (a + t * e)).sqrnorm();
 }
 
+//! A closed polygon's edges in chunks of kChunk consecutive edges, each with
+//! the bounding box of its vertices: the fit's point-to-polygon distances and
+//! ray casts skip a chunk that a box test certifies cannot change their
+//! result, and compute the rest exactly as over all edges (the same values,
+//! the same minimum). The boxes are widened by `pad`, far above rounding.
+class ChunkedPolygon {
+public:
+  static constexpr std::size_t kChunk = 8;
+
+  //! Points at `poly` (kept by reference: rebuild after changing it). The pad
+  //! is 1e-7 of the polygon's extent and offset from the origin.
+  void build(const std::vector<Vec2d>& poly) {
+    poly_ = &poly;
+    const std::size_t n = poly.size(), chunks = (n + kChunk - 1) / kChunk;
+    Vec2d all_lo = poly.empty() ? Vec2d(0, 0) : poly[0], all_hi = all_lo;
+    for (const Vec2d& p : poly) {
+      all_lo.minimize(p);
+      all_hi.maximize(p);
+    }
+    const double pad = 1e-7 * ((all_hi - all_lo).max_abs() + std::max(all_lo.max_abs(), all_hi.max_abs()));
+    lo_.resize(chunks);
+    hi_.resize(chunks);
+    for (std::size_t c = 0; c < chunks; ++c) {
+      Vec2d lo = poly[c * kChunk], hi = lo;
+      for (std::size_t i = c * kChunk + 1, end = std::min(n, (c + 1) * kChunk); i <= end; ++i) {
+        lo.minimize(poly[i < n ? i : 0]);
+        hi.maximize(poly[i < n ? i : 0]);
+      }
+      lo_[c] = lo - Vec2d(pad, pad);
+      hi_[c] = hi + Vec2d(pad, pad);
+    }
+  }
+
+  const std::vector<Vec2d>& points() const { return *poly_; }
+  std::size_t chunks() const { return lo_.size(); }
+  std::size_t begin(std::size_t c) const { return c * kChunk; }
+  std::size_t end(std::size_t c) const { return std::min(poly_->size(), (c + 1) * kChunk); }
+
+  //! Squared distance from p to chunk c's (widened) box: a lower bound of p's
+  //! distance to its edges and vertices.
+  double box_distance2(std::size_t c, const Vec2d& p) const {
+    const double dx = std::max({0.0, lo_[c][0] - p[0], p[0] - hi_[c][0]});
+    const double dy = std::max({0.0, lo_[c][1] - p[1], p[1] - hi_[c][1]});
+    return dx * dx + dy * dy;
+  }
+
+  //! Squared distance between chunk c's box and the box of segment ab.
+  double box_distance2(std::size_t c, const Vec2d& a, const Vec2d& b) const {
+    const double dx = std::max({0.0, lo_[c][0] - std::max(a[0], b[0]), std::min(a[0], b[0]) - hi_[c][0]});
+    const double dy = std::max({0.0, lo_[c][1] - std::max(a[1], b[1]), std::min(a[1], b[1]) - hi_[c][1]});
+    return dx * dx + dy * dy;
+  }
+
+  //! Whether chunk c's box lies strictly on one side of the line o + t d.
+  bool box_off_line(std::size_t c, const Vec2d& o, const Vec2d& d) const {
+    const double c00 = cross2(lo_[c] - o, d), c11 = cross2(hi_[c] - o, d);
+    const double c01 = cross2(Vec2d(lo_[c][0], hi_[c][1]) - o, d), c10 = cross2(Vec2d(hi_[c][0], lo_[c][1]) - o, d);
+    return (c00 > 0 && c11 > 0 && c01 > 0 && c10 > 0) || (c00 < 0 && c11 < 0 && c01 < 0 && c10 < 0);
+  }
+
+private:
+  const std::vector<Vec2d>* poly_ = nullptr;
+  std::vector<Vec2d> lo_, hi_;
+};
+
+//! Whether a box at squared distance `box2` may hold a point nearer than the
+//! running squared minimum `best2`: the box is widened by pad, so this keeps
+//! every chunk whose points' computed distances could reach the minimum.
+inline bool may_be_nearer(double box2, double best2) { return !(box2 > best2); }
+
+//! min(best2, the smallest squared distance from p to an edge of `poly`),
+//! over the chunks that may hold a nearer edge: the same value as the loop
+//! over all edges.
+double min_distance2_to_edges(const ChunkedPolygon& poly, const Vec2d& p, double best2) {
+  const std::vector<Vec2d>& q = poly.points();
+  const std::size_t m = q.size();
+  for (std::size_t c = 0; c < poly.chunks(); ++c) {
+    if (!may_be_nearer(poly.box_distance2(c, p), best2)) continue;
+    for (std::size_t i = poly.begin(c), end = poly.end(c); i < end; ++i)
+      best2 = std::min(best2, point_segment_distance2(p, q[i], q[i + 1 < m ? i + 1 : 0]));
+  }
+  return best2;
+}
+
+//! min(best2, the smallest squared distance from a vertex of `poly` to the
+//! segment ab), over the chunks that may hold a nearer vertex.
+double min_distance2_of_vertices(const ChunkedPolygon& poly, const Vec2d& a, const Vec2d& b, double best2) {
+  const std::vector<Vec2d>& q = poly.points();
+  for (std::size_t c = 0; c < poly.chunks(); ++c) {
+    if (!may_be_nearer(poly.box_distance2(c, a, b), best2)) continue;
+    for (std::size_t i = poly.begin(c), end = poly.end(c); i < end; ++i)
+      best2 = std::min(best2, point_segment_distance2(q[i], a, b));
+  }
+  return best2;
+}
+
 //! Smallest tau >= 0 at which o + tau d leaves the CCW polygon `poly` through
 //! an edge it crosses outwards (a point on the boundary going out gives 0).
-double ray_exit(const std::vector<Vec2d>& poly, const Vec2d& o, const Vec2d& d, double tiny) {
+//! A chunk whose widened box lies off the line has no edge the line crosses
+//! (every such edge fails the u test below by far more than rounding).
+double ray_exit(const ChunkedPolygon& chunked, const Vec2d& o, const Vec2d& d, double tiny) {
+  const std::vector<Vec2d>& poly = chunked.points();
   double best = kInf;
-  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
-    const Vec2d& p = poly[i];
-    const Vec2d e = poly[i + 1 < n ? i + 1 : 0] - p;  // (no division on the hot path)
-    if ((d | outward(e)) <= 0) continue;  // entering or parallel
-    const double den = cross2(d, e);
-    const double u = cross2(p - o, d) / den;
-    if (u < -1e-12 || u > 1 + 1e-12) continue;  // misses the edge: most do
-    const double tau = cross2(p - o, e) / den;
-    if (tau < -tiny) continue;
-    best = std::min(best, std::max(tau, 0.0));
+  for (std::size_t c = 0, n = poly.size(); c < chunked.chunks(); ++c) {
+    if (chunked.box_off_line(c, o, d)) continue;
+    for (std::size_t i = chunked.begin(c), end = chunked.end(c); i < end; ++i) {
+      const Vec2d& p = poly[i];
+      const Vec2d e = poly[i + 1 < n ? i + 1 : 0] - p;  // (no division on the hot path)
+      if ((d | outward(e)) <= 0) continue;  // entering or parallel
+      const double den = cross2(d, e);
+      const double u = cross2(p - o, d) / den;
+      if (u < -1e-12 || u > 1 + 1e-12) continue;  // misses the edge: most do
+      const double tau = cross2(p - o, e) / den;
+      if (tau < -tiny) continue;
+      best = std::min(best, std::max(tau, 0.0));
+    }
   }
   return best;
 }
 
 //! The parameter interval of the line o + mu d inside the convex CCW polygon
-//! `hull` (Cyrus-Beck); lo > hi when the line misses it. `normals[i]` is
-//! outward(hull[i + 1] - hull[i]).
-void convex_interval(const std::vector<Vec2d>& hull, const std::vector<Vec2d>& normals, const Vec2d& o,
-                     const Vec2d& d, double& lo, double& hi) {
+//! `hull` (Cyrus-Beck): mu (m_i.d) <= -(m_i.(o - hull[i])) for every outward
+//! edge normal m_i, given as num[i] (the right side) and den[i] (m_i.d). The
+//! callers hold o or d fixed over many lines and compute that half once.
+//! lo > hi when the line misses the hull. lo_edge and hi_edge: the edges
+//! that bound the interval (-1 for none), a caller's guess for the next line.
+void convex_interval(const std::vector<double>& num, const std::vector<double>& den, double& lo, double& hi,
+                     int& lo_edge, int& hi_edge) {
   lo = -kInf;
   hi = kInf;
-  for (std::size_t i = 0, n = hull.size(); i < n; ++i) {
-    const Vec2d& m = normals[i];
-    const double num = -(m | (o - hull[i]));  // inside: mu * (m.d) <= num
-    const double den = m | d;
-    if (den == 0) {
-      if (num < 0) {
+  lo_edge = hi_edge = -1;
+  for (std::size_t i = 0, n = num.size(); i < n; ++i) {
+    if (den[i] == 0) {
+      if (num[i] < 0) {
         lo = kInf;
         hi = -kInf;
         return;
       }
-    } else if (den > 0) {
-      hi = std::min(hi, num / den);
+    } else if (den[i] > 0) {
+      const double mu = num[i] / den[i];
+      if (mu < hi) hi = mu, hi_edge = static_cast<int>(i);
     } else {
-      lo = std::max(lo, num / den);
+      const double mu = num[i] / den[i];
+      if (lo < mu) lo = mu, lo_edge = static_cast<int>(i);
     }
   }
 }
@@ -93,6 +198,7 @@ public:
     for (std::size_t i = 0, n = hull_.size(); i < n; ++i)
       hull_normals_.push_back(outward(hull_[(i + 1) % n] - hull_[i]));
     q_.resize(poly_.size());
+    poly_chunks_.build(poly_);
   }
 
   FitResult run(const PreparedProxy& proxy) {
@@ -195,35 +301,72 @@ private:
 
   void place(double s, const Vec2d& z) {
     for (std::size_t i = 0; i < poly_.size(); ++i) q_[i] = z + s * (poly_[i] - anchor_);
+    q_chunks_.build(q_);
   }
 
   //! The smallest scale about anchor -> z at which the boundary encloses the
   //! hull: every hull vertex inside (ray from the anchor) and no boundary
   //! vertex inside the hull (ray from z through the hull).
-  double min_scale(const Vec2d& z) const {
+  double min_scale(const Vec2d& z) {
     double s = 0;
     for (const Vec2d& k : hull_) {
       const Vec2d d = k - z;
       if (d.norm() <= 1e-14 * hull_size_) continue;
-      const double tau = ray_exit(poly_, anchor_, d, 0.0);
+      const double tau = ray_exit(poly_chunks_, anchor_, d, 0.0);
       if (!(tau > 0)) return kInf;
       s = std::max(s, 1.0 / tau);
     }
+    const std::size_t h = hull_.size();
+    num_.resize(h);
+    den_.resize(h);
+    for (std::size_t i = 0; i < h; ++i) num_[i] = -(hull_normals_[i] | (z - hull_[i]));
+    // hi <= mu_g for any one edge g with m_g.d > 0 (hi is the minimum over
+    // such edges, mu_g among them, computed alike): the last line's exit edge
+    // g certifies most lines without the loop over the hull.
+    int guess = -1;
     for (const Vec2d& v : poly_) {
+      const Vec2d d = v - anchor_;
+      if (guess >= 0) {
+        const double den = hull_normals_[guess] | d;
+        if (den > 0 && num_[guess] / den <= s) continue;
+      }
+      for (std::size_t i = 0; i < h; ++i) den_[i] = hull_normals_[i] | d;
       double lo, hi;
-      convex_interval(hull_, hull_normals_, z, v - anchor_, lo, hi);
+      int lo_edge;
+      convex_interval(num_, den_, lo, hi, lo_edge, guess);
       if (lo <= hi && hi > 0) s = std::max(s, hi);
     }
     return s;
   }
 
   //! Largest translation along n keeping the hull inside the placed boundary.
-  double room_along(const Vec2d& n, double tiny) const {
+  //! A boundary vertex whose line along n passes the hull's extent across n
+  //! by more than a pad (1e-6 of the hull) misses the hull: skipped.
+  double room_along(const Vec2d& n, double tiny) {
     double rho = kInf;
-    for (const Vec2d& k : hull_) rho = std::min(rho, ray_exit(q_, k, -n, tiny));
+    for (const Vec2d& k : hull_) rho = std::min(rho, ray_exit(q_chunks_, k, -n, tiny));
+    const std::size_t h = hull_.size();
+    num_.resize(h);
+    den_.resize(h);
+    double across_lo = kInf, across_hi = -kInf;
+    for (std::size_t i = 0; i < h; ++i) {
+      den_[i] = hull_normals_[i] | n;
+      across_lo = std::min(across_lo, cross2(hull_[i], n));
+      across_hi = std::max(across_hi, cross2(hull_[i], n));
+    }
+    const double pad = 1e-6 * (hull_size_ + std::max(std::abs(across_lo), std::abs(across_hi)));
+    // lo >= mu_g for any one edge g with m_g.n < 0 (lo is the maximum over
+    // them): the last line's entry edge g certifies a vertex that cannot
+    // lower rho without the loop over the hull.
+    int guess = -1;
     for (const Vec2d& v : q_) {
+      const double across = cross2(v, n);
+      if (across < across_lo - pad || across > across_hi + pad) continue;
+      if (guess >= 0 && std::max(-(hull_normals_[guess] | (v - hull_[guess])) / den_[guess], 0.0) >= rho) continue;
+      for (std::size_t i = 0; i < h; ++i) num_[i] = -(hull_normals_[i] | (v - hull_[i]));
       double lo, hi;
-      convex_interval(hull_, hull_normals_, v, n, lo, hi);
+      int hi_edge;
+      convex_interval(num_, den_, lo, hi, guess, hi_edge);
       if (lo <= hi && hi > tiny) rho = std::min(rho, std::max(lo, 0.0));
     }
     return std::isfinite(rho) ? rho : 0.0;
@@ -234,20 +377,15 @@ private:
   double best_move(Vec2d& n, double tiny) {
     const std::size_t h = hull_.size();
     std::vector<double>& vertex_dist = vertex_dist_;  // hull vertex -> placed boundary, squared
-    vertex_dist.assign(h, kInf);
-    for (std::size_t k = 0; k < h; ++k) {
-      for (std::size_t i = 0, m = q_.size(); i < m; ++i) {
-        vertex_dist[k] = std::min(vertex_dist[k], point_segment_distance2(hull_[k], q_[i], q_[i + 1 < m ? i + 1 : 0]));
-      }
-    }
+    vertex_dist.resize(h);
+    for (std::size_t k = 0; k < h; ++k) vertex_dist[k] = min_distance2_to_edges(q_chunks_, hull_[k], kInf);
     std::vector<double>& edge_dist = edge_dist_;
     edge_dist.resize(h);
     double best = kInf;
     for (std::size_t j = 0; j < h; ++j) {
       const Vec2d& a = hull_[j];
       const Vec2d& b = hull_[(j + 1) % h];
-      double d2 = std::min(vertex_dist[j], vertex_dist[(j + 1) % h]);
-      for (const Vec2d& v : q_) d2 = std::min(d2, point_segment_distance2(v, a, b));
+      const double d2 = min_distance2_of_vertices(q_chunks_, a, b, std::min(vertex_dist[j], vertex_dist[(j + 1) % h]));
       edge_dist[j] = std::sqrt(d2);
       best = std::min(best, edge_dist[j]);
     }
@@ -318,12 +456,9 @@ private:
 
   double boundary_distance() const {
     double d2 = kInf;
-    const std::size_t h = hull_.size(), m = q_.size();
-    for (std::size_t k = 0; k < h; ++k) {
-      for (std::size_t i = 0; i < m; ++i) {
-        d2 = std::min(d2, point_segment_distance2(hull_[k], q_[i], q_[i + 1 < m ? i + 1 : 0]));
-        d2 = std::min(d2, point_segment_distance2(q_[i], hull_[k], hull_[k + 1 < h ? k + 1 : 0]));
-      }
+    for (std::size_t k = 0, h = hull_.size(); k < h; ++k) {
+      d2 = min_distance2_to_edges(q_chunks_, hull_[k], d2);
+      d2 = min_distance2_of_vertices(q_chunks_, hull_[k], hull_[k + 1 < h ? k + 1 : 0], d2);
     }
     return std::sqrt(d2);
   }
@@ -333,10 +468,12 @@ private:
   int region_id_;
   std::vector<Vec2d> poly_;  // region boundary, uv
   std::vector<Vec2d> q_;     // placed boundary, proxy xy
+  ChunkedPolygon poly_chunks_, q_chunks_;  // their chunks (q_chunks_ rebuilt by place)
   Vec2d anchor_{0, 0};
   double hull_size_ = 0;
   std::vector<Vec2d> hull_normals_;  // outward normal of each hull edge (not unit), for convex_interval
   std::vector<double> vertex_dist_, edge_dist_;  // scratch of best_move
+  std::vector<double> num_, den_;                // scratch of convex_interval's callers
 };
 
 }  // namespace
