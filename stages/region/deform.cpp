@@ -204,9 +204,15 @@ Eigen::Matrix3d minimal_rotation(const Eigen::Vector3d& a, const Eigen::Vector3d
 class LaplacianSolver {
 public:
   using SpMat = Eigen::SparseMatrix<double>;
-  explicit LaplacianSolver(const SpMat& a) : natural_(narrow_envelope(a)) {
-    if (natural_) natural_ldlt_.compute(a);
-    else amd_ldlt_.compute(a);
+  //! `upper`: the system's upper triangle, each column's rows ascending: what
+  //! the natural-order LDLT reads (SimplicialLDLT::compute would rebuild it
+  //! from a full matrix, twice over: its natural-order test does not match
+  //! NaturalOrdering<int>). `full()` makes the whole symmetric matrix, for
+  //! AMD's order only. The upper triangle of a symmetric matrix has its envelope.
+  template <class Full>
+  LaplacianSolver(const SpMat& upper, Full full) : natural_(narrow_envelope(upper)) {
+    if (natural_) natural_ldlt_.compute_upper(upper);
+    else amd_ldlt_.compute(full());
   }
   bool ok() const { return (natural_ ? natural_ldlt_.info() : amd_ldlt_.info()) == Eigen::Success; }
   Eigen::MatrixXd solve(const Eigen::MatrixXd& b) const {
@@ -214,6 +220,17 @@ public:
   }
 
 private:
+  //! SimplicialLDLT's own symbolic and numeric steps on an upper triangle as
+  //! given, in natural order (no permutation): the factor compute() makes of
+  //! the matrix this triangle is the upper part of, without its copies.
+  class UpperNaturalLDLT : public Eigen::SimplicialLDLT<SpMat, Eigen::Upper, Eigen::NaturalOrdering<int>> {
+  public:
+    void compute_upper(const SpMat& upper) {
+      analyzePattern_preordered(upper, true);
+      factorize_preordered<true>(upper);
+    }
+  };
+
   //! Whether the mean envelope width (row i reaches back to its first nonzero)
   //! is at most 2 sqrt(n), as in a good ordering of a mesh's graph.
   static bool narrow_envelope(const SpMat& a) {
@@ -228,7 +245,7 @@ private:
   }
 
   bool natural_;
-  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::NaturalOrdering<int>> natural_ldlt_;
+  UpperNaturalLDLT natural_ldlt_;
   Eigen::SimplicialLDLT<SpMat> amd_ldlt_;
 };
 
@@ -462,7 +479,10 @@ private:
   void solve_laplacian() {
     move_held_to_rhs();
     assemble_system();
-    const LaplacianSolver ldlt(system_);
+    const LaplacianSolver ldlt(upper_, [this]() -> const Eigen::SparseMatrix<double>& {
+      if (!least_squares_) assemble_full_membrane();
+      return system_;
+    });
     if (!ldlt.ok()) fail("the Laplacian factorisation failed");
     rhs_.resize(nf_, 3);
     if (least_squares_) target_.resize(n_, 3);
@@ -483,31 +503,80 @@ private:
     }
   }
 
-  //! system_: the membrane's L_ff (free rows and columns), or SCOL*04's least
-  //! squares A^T A with A = L[:, free] (every row; at_ = A^T), the
-  //! bi-Laplacian on the free points. Both SPD once every point reaches a
-  //! held one (check_reachable).
+  //! upper_: the upper triangle of the membrane's L_ff (free rows and
+  //! columns), or of SCOL*04's least squares A^T A with A = L[:, free] (every
+  //! row; at_ = A^T, system_ the whole of it), the bi-Laplacian on the free
+  //! points. Both SPD once every point reaches a held one (check_reachable).
   void assemble_system() {
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(n_ + 2 * edges_.size());
-    auto row = [&](int i) { return least_squares_ ? i : free_index_[i]; };
-    for (int i = 0; i < n_; ++i) {
-      if (free_index_[i] >= 0) trip.emplace_back(row(i), free_index_[i], degree_[i]);
-    }
-    for (std::uint64_t e : edges_) {
-      const int a = edge_lower(e), b = edge_upper(e);
-      if (free_index_[b] >= 0 && (least_squares_ || free_index_[a] >= 0)) trip.emplace_back(row(a), free_index_[b], -1.0);
-      if (free_index_[a] >= 0 && (least_squares_ || free_index_[b] >= 0)) trip.emplace_back(row(b), free_index_[a], -1.0);
-    }
     if (least_squares_) {
+      std::vector<Eigen::Triplet<double>> trip;
+      trip.reserve(n_ + 2 * edges_.size());
+      for (int i = 0; i < n_; ++i) {
+        if (free_index_[i] >= 0) trip.emplace_back(i, free_index_[i], degree_[i]);
+      }
+      for (std::uint64_t e : edges_) {
+        const int a = edge_lower(e), b = edge_upper(e);
+        if (free_index_[b] >= 0) trip.emplace_back(a, free_index_[b], -1.0);
+        if (free_index_[a] >= 0) trip.emplace_back(b, free_index_[a], -1.0);
+      }
       Eigen::SparseMatrix<double> a_full(n_, nf_);
       a_full.setFromTriplets(trip.begin(), trip.end());
       at_ = a_full.transpose();
       system_ = at_ * a_full;
-    } else {
-      system_.resize(nf_, nf_);
-      system_.setFromTriplets(trip.begin(), trip.end());
+      upper_.resize(nf_, nf_);
+      upper_.selfadjointView<Eigen::Upper>() = system_.selfadjointView<Eigen::Lower>();
+      return;
     }
+    assemble_upper_membrane();
+  }
+
+  //! upper_ for the membrane, straight into compressed columns: column j
+  //! (free point b) holds -1 at each free neighbour a < b, rows ascending
+  //! (edges_ is sorted by its smaller end), then the degree on the diagonal:
+  //! the entries and order of Eigen's own upper triangle of L_ff.
+  void assemble_upper_membrane() {
+    upper_.resize(nf_, nf_);
+    int* outer = upper_.outerIndexPtr();
+    std::fill(outer, outer + nf_ + 1, 0);
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      if (free_index_[a] >= 0 && free_index_[b] >= 0) ++outer[free_index_[b] + 1];
+    }
+    for (int j = 0; j < nf_; ++j) outer[j + 1] += outer[j] + 1;  // + the diagonal
+    upper_.resizeNonZeros(outer[nf_]);
+    int* inner = upper_.innerIndexPtr();
+    double* value = upper_.valuePtr();
+    cursor_.assign(outer, outer + nf_);
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      if (free_index_[a] < 0 || free_index_[b] < 0) continue;
+      const int k = cursor_[free_index_[b]]++;
+      inner[k] = free_index_[a];
+      value[k] = -1.0;
+    }
+    for (int i = 0; i < n_; ++i) {
+      if (free_index_[i] < 0) continue;
+      const int k = cursor_[free_index_[i]];
+      inner[k] = free_index_[i];
+      value[k] = degree_[i];
+    }
+  }
+
+  //! system_: the membrane's whole L_ff, for AMD's order (a scattered proxy).
+  void assemble_full_membrane() {
+    std::vector<Eigen::Triplet<double>> trip;
+    trip.reserve(n_ + 2 * edges_.size());
+    for (int i = 0; i < n_; ++i) {
+      if (free_index_[i] >= 0) trip.emplace_back(free_index_[i], free_index_[i], degree_[i]);
+    }
+    for (std::uint64_t e : edges_) {
+      const int a = edge_lower(e), b = edge_upper(e);
+      if (free_index_[a] < 0 || free_index_[b] < 0) continue;
+      trip.emplace_back(free_index_[a], free_index_[b], -1.0);
+      trip.emplace_back(free_index_[b], free_index_[a], -1.0);
+    }
+    system_.resize(nf_, nf_);
+    system_.setFromTriplets(trip.begin(), trip.end());
   }
 
   //! x_ on the free points for Laplacian coordinates d (per point).
@@ -690,7 +759,8 @@ private:
   std::vector<int> free_index_;
   int nf_ = 0;
   std::vector<Eigen::Vector3d> fixed_part_;
-  Eigen::SparseMatrix<double> at_, system_;
+  Eigen::SparseMatrix<double> at_, system_, upper_;
+  std::vector<int> cursor_;  // scratch of assemble_upper_membrane
   Eigen::MatrixXd target_, rhs_, sol_;
 };
 
