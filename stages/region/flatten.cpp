@@ -56,18 +56,27 @@ double bbox_diagonal(const std::vector<Vec2d>& uv) {
 void check_disk(const Region& region, const FlatRegion& flat) {
   const std::size_t nb = flat.boundary.size();
   if (nb < 3) fail(region, "boundary loop has " + std::to_string(nb) + " vertices (needs at least 3)");
-  // Directed edges as (undirected key, direction bit), sorted.
-  std::vector<std::uint64_t> edges;
-  edges.reserve(3 * flat.triangles.size());
+  // Directed edges as (undirected key, direction bit), sorted: a counting
+  // sort on the smaller end (a local id), then each end's few keys.
+  const std::size_t nv = flat.global_ids.size();
+  std::vector<int> start(nv + 2, 0);
+  for (const Tri& t : flat.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (a == b) fail(region, "a face has a repeated vertex");
+      ++start[std::min(a, b) + 2];
+    }
+  }
+  for (std::size_t v = 2; v < start.size(); ++v) start[v] += start[v - 1];
+  std::vector<std::uint64_t> edges(3 * flat.triangles.size());
   for (const Tri& t : flat.triangles) {
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t a = static_cast<std::uint32_t>(t[k]), b = static_cast<std::uint32_t>(t[(k + 1) % 3]);
-      if (a == b) fail(region, "a face has a repeated vertex");
       const std::uint64_t lo = std::min(a, b), hi = std::max(a, b);
-      edges.push_back((lo << 33) | (hi << 1) | (a < b ? 0u : 1u));
+      edges[start[lo + 1]++] = (lo << 33) | (hi << 1) | (a < b ? 0u : 1u);
     }
   }
-  std::sort(edges.begin(), edges.end());
+  for (std::size_t v = 0; v < nv; ++v) std::sort(edges.begin() + start[v], edges.begin() + start[v + 1]);
   std::vector<std::uint64_t> boundary_edges;  // directed, same encoding
   std::size_t n_edges = 0;
   for (std::size_t i = 0; i < edges.size();) {
@@ -172,6 +181,41 @@ void align_to_frame(const FlatRegion& flat, std::vector<Vec2d>& param, const std
   }
 }
 
+//! A per-thread map from surface vertex ids to one region's local ids: an
+//! epoch stamp per vertex, so that a region (about 100 of the fish's 161,580
+//! vertices) neither clears the map nor searches its sorted ids.
+class LocalIds {
+public:
+  //! The calling thread's map, emptied, for vertex ids below n.
+  static LocalIds& fresh(std::size_t n) {
+    thread_local LocalIds ids;
+    if (ids.slots_.size() < n) ids.slots_.assign(n, Slot{});
+    if (++ids.epoch_ == 0) {  // wrapped: old stamps would read as current
+      std::fill(ids.slots_.begin(), ids.slots_.end(), Slot{});
+      ids.epoch_ = 1;
+    }
+    return ids;
+  }
+  //! Marks g as in the region; true the first time.
+  bool insert(int g) {
+    Slot& slot = slots_[g];
+    if (slot.epoch == epoch_) return false;
+    slot = Slot{epoch_, -1};
+    return true;
+  }
+  void set(int g, int local) { slots_[g].local = local; }
+  //! g's local id, -1 when g is not in the region.
+  int get(int g) const { return g >= 0 && static_cast<std::size_t>(g) < slots_.size() && slots_[g].epoch == epoch_ ? slots_[g].local : -1; }
+
+private:
+  struct Slot {
+    std::uint32_t epoch = 0;
+    int local = -1;
+  };
+  std::vector<Slot> slots_;
+  std::uint32_t epoch_ = 0;
+};
+
 }  // namespace
 
 bool is_embedding(const FlatRegion& flat, double fold_area_epsilon) {
@@ -200,17 +244,16 @@ FlatRegion flatten(const TriMesh& surface, const Region& region, const Frame& fr
   // Local vertex ids: the sorted global ids of the region's faces.
   const int n_faces_surface = static_cast<int>(surface.n_faces());
   std::vector<int>& ids = flat.global_ids;
-  ids.reserve(region.faces.size() + region.boundary.size() + 2);
+  ids.reserve(region.boundary.size() + region.faces.size() / 2 + 8);  // Euler: V ~ F/2 + B/2
+  LocalIds& map = LocalIds::fresh(surface.n_vertices());
   for (int f : region.faces) {
     if (f < 0 || f >= n_faces_surface) fail(region, "face id " + std::to_string(f) + " is not a face of the surface");
-    for (auto v : surface.fv_range(FaceHandle(f))) ids.push_back(v.idx());
+    for (auto v : surface.fv_range(FaceHandle(f)))
+      if (map.insert(v.idx())) ids.push_back(v.idx());
   }
   std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-  auto local = [&](int g) {
-    auto it = std::lower_bound(ids.begin(), ids.end(), g);
-    return (it != ids.end() && *it == g) ? static_cast<int>(it - ids.begin()) : -1;
-  };
+  for (std::size_t i = 0; i < ids.size(); ++i) map.set(ids[i], static_cast<int>(i));
+  auto local = [&](int g) { return map.get(g); };
 
   flat.triangles.reserve(region.faces.size());
   for (int f : region.faces) {
