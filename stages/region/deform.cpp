@@ -254,34 +254,28 @@ inline int edge_lower(std::uint64_t e) { return static_cast<int>(e >> 32); }
 inline int edge_upper(std::uint64_t e) { return static_cast<int>(e & 0xffffffffu); }
 
 //! How many points reach no held point through the edges (each edge a
-//! (smaller << 32 | larger) key; degree: per point, its edge count).
-long unconstrained_points(const std::vector<std::uint64_t>& edges, const std::vector<int>& degree,
-                          const std::vector<char>& fixed) {
+//! (smaller << 32 | larger) key): union-find over the edges (path halving,
+//! union by smaller root id), then a point counts when its component holds
+//! no held point. No adjacency lists to build.
+long unconstrained_points(const std::vector<std::uint64_t>& edges, const std::vector<char>& fixed) {
   const int n = static_cast<int>(fixed.size());
-  std::vector<int> start(n + 1, 0), adj(2 * edges.size());
-  for (int i = 0; i < n; ++i) start[i + 1] = start[i] + degree[i];
-  std::vector<int> fill(start.begin(), start.end() - 1);
+  std::vector<int> parent(n);
+  for (int i = 0; i < n; ++i) parent[i] = i;
+  auto root = [&](int v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
   for (std::uint64_t e : edges) {
-    const int a = edge_lower(e), b = edge_upper(e);
-    adj[fill[a]++] = b;
-    adj[fill[b]++] = a;
+    const int a = root(edge_lower(e)), b = root(edge_upper(e));
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
-  std::vector<char> reached(fixed);
-  std::vector<int> stack;
+  std::vector<char> held(n, 0);  // per root: its component holds a held point
   for (int i = 0; i < n; ++i) {
-    if (fixed[i]) stack.push_back(i);
+    if (fixed[i]) held[root(i)] = 1;
   }
-  while (!stack.empty()) {
-    const int v = stack.back();
-    stack.pop_back();
-    for (int k = start[v]; k < start[v + 1]; ++k) {
-      if (!reached[adj[k]]) {
-        reached[adj[k]] = 1;
-        stack.push_back(adj[k]);
-      }
-    }
-  }
-  return static_cast<long>(std::count(reached.begin(), reached.end(), 0));
+  long unreached = 0;
+  for (int i = 0; i < n; ++i) unreached += held[root(i)] ? 0 : 1;
+  return unreached;
 }
 
 //! One call of deform (paper 4.2), phase by phase: run() lists them. Each
@@ -458,7 +452,7 @@ private:
 
   //! \throw unless every point reaches a held one: L_ff is singular otherwise.
   void check_reachable() const {
-    const long unreached = unconstrained_points(edges_, degree_, fixed_);
+    const long unreached = unconstrained_points(edges_, fixed_);
     if (unreached > 0) {
       fail(std::to_string(unreached) + " points of the stitched scale are connected to neither constrained ring");
     }
