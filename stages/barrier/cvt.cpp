@@ -55,6 +55,20 @@ Vec3d tangent_unit(const Vec3d& d, const Vec3d& fallback, const Vec3d& n, bool& 
   return OpenMesh::cross(n, axis).normalized();
 }
 
+//! Whether Lloyd's iteration has settled: the energy changed by less than
+//! `tolerance` (relative) over the last step, or over the last two. The
+//! second test ends a period-2 cycle: where the normal guard of the
+//! colouring applies (thin parts), a recolouring can raise the energy, and a
+//! site near one can flip between two positions for ever (on the fish one
+//! site does from step ~8 on, +-0.07 % of the energy, so a one-step test
+//! never passes and every run took the step limit).
+bool settled(const std::vector<double>& energy, double tolerance) {
+  const std::size_t k = energy.size() - 1;
+  const double e = energy[k];
+  if (std::abs(energy[k - 1] - e) / e < tolerance) return true;
+  return k >= 2 && std::abs(energy[k - 2] - e) / e < tolerance;
+}
+
 }  // namespace
 
 double cvt_energy(const TriMesh& surface, const std::vector<char>& growth_faces,
@@ -184,10 +198,8 @@ CvtResult run_cvt(const TriMesh& surface, const std::vector<char>& growth_faces,
       }
     out.recolored_vertices += static_cast<long>(nv) - std::count(colors.site.begin(), colors.site.end(), -1);
     out.searched_vertices += coloring.searched_vertices();
-    const double e = energy_of(mass, colors);
-    const double e_prev = out.energy.back();
-    out.energy.push_back(e);
-    if (std::abs(e_prev - e) / e < params.tolerance) {
+    out.energy.push_back(energy_of(mass, colors));
+    if (settled(out.energy, params.tolerance)) {
       out.converged = true;
       break;
     }

@@ -25,7 +25,9 @@ namespace scales {
 
 struct CvtParams {
   int max_iterations = 30;   //!< Lloyd steps at most (config cvt.iterations)
-  double tolerance = 1e-4;   //!< stop when |E_k - E_k-1| / E_k falls below (config cvt.tolerance)
+  //! Stop when |E_k - E_k-1| / E_k or |E_k - E_k-2| / E_k falls below this
+  //! (config cvt.tolerance); the second ends a two-step cycle (see cvt.cpp).
+  double tolerance = 1e-4;
   double alpha = 0;          //!< anisotropy: half-length of the site segments (config alpha)
   //! The sizing field (paper section 6), per vertex of the surface, or null
   //! (uniform). With it the CVT is weighted: each vertex's mass is multiplied
@@ -40,7 +42,7 @@ struct CvtParams {
 struct CvtResult {
   std::vector<double> energy;   //!< energy[0]: initial sites; energy[k]: after step k
   int iterations = 0;           //!< Lloyd steps taken
-  bool converged = false;       //!< stopped by the tolerance rather than the limit
+  bool converged = false;       //!< stopped by the tolerance rather than the limit (CvtParams::tolerance)
   int rejected_moves = 0;       //!< moves undone because they raised their region's energy
   int empty_sites = 0;          //!< sites with no vertex at the end (left where they are)
   double last_max_move = 0;     //!< largest site displacement in the last step
