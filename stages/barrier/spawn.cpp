@@ -7,10 +7,12 @@
 #include "engine/system/interrupt.h"
 #include "engine/core/tangent.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -127,6 +129,15 @@ std::vector<int> growth_components(const TriMesh& mesh, const std::vector<char>&
   return comp;
 }
 
+//! The centroid of face f as a surface point (the re-seeding's test point).
+SurfacePoint face_centre(const TriMesh& mesh, FaceHandle f) {
+  SurfacePoint at;
+  at.face = f;
+  at.barycentric = Vec3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
+  for (auto v : mesh.fv_range(f)) at.point += mesh.point(v) / 3.0;
+  return at;
+}
+
 class Spawner {
 public:
   Spawner(const SurfaceQuery& surface, const std::vector<char>& in, const SpawnParams& params,
@@ -155,37 +166,40 @@ public:
     queue_.push_back(id);
   }
 
-  //! Breadth-first expansion until the queue is empty.
+  //! Breadth-first expansion until the queue is empty, a wave at a time: the
+  //! queue's sites (one BFS level) project their six candidates in parallel
+  //! (a projection depends on its parent alone), then the candidates are
+  //! tested and added serially in the FIFO's order (parent, then k), so the
+  //! sites and their order are those of a one-by-one FIFO expansion.
   void expand() {
-    InterruptPoll<256> poll("sites (spawning)");
     while (!queue_.empty()) {
-      poll.tick();
-      const int id = queue_.front();
-      queue_.pop_front();
-      const Site parent = result_.sites[id];  // copy: add() may reallocate
-      const double spacing = gamma_ * parent.size;  // the local spacing (size 1: gamma)
-      for (int k = 0; k < 6; ++k) {
-        const double a = k * M_PI / 3.0;
-        const Vec3d c = parent.position +
-                        spacing * (std::cos(a) * parent.frame.ox + std::sin(a) * parent.frame.oy);
-        const std::optional<SurfacePoint> projected = project(c, parent.frame.oz, spacing);
-        if (!projected || !in_[projected->face.idx()]) {
-          ++result_.rejected_outside;
-          continue;
+      throw_if_interrupted("sites (spawning)");
+      std::vector<int> wave(queue_.begin(), queue_.end());
+      queue_.clear();
+      std::vector<Candidate> candidates(6 * wave.size());
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wave.size(), 16), [&](const auto& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i)
+          for (int k = 0; k < 6; ++k) candidates[6 * i + k] = candidate(result_.sites[wave[i]], k);
+      });
+      for (std::size_t i = 0; i < wave.size(); ++i) {
+        const Site parent = result_.sites[wave[i]];  // copy: add() may reallocate
+        for (int k = 0; k < 6; ++k) {
+          const Candidate& c = candidates[6 * i + k];
+          if (!c.inside) {
+            ++result_.rejected_outside;
+            continue;
+          }
+          if (grid_.blocked(c.at.point, c.normal, min_dist_ * c.size)) {
+            ++result_.rejected_close;
+            continue;
+          }
+          Site child;
+          child.position = c.at.point;
+          child.frame = carry_frame(parent.frame, c.normal);
+          child.size = c.size;
+          add(child);
+          ++result_.spawned;
         }
-        const SurfacePoint& q = *projected;
-        const Vec3d n = surface_.normal_at(q);
-        const double size = factor_at(q);
-        if (grid_.blocked(q.point, n, min_dist_ * size)) {
-          ++result_.rejected_close;
-          continue;
-        }
-        Site child;
-        child.position = q.point;
-        child.frame = carry_frame(parent.frame, n);
-        child.size = size;
-        add(child);
-        ++result_.spawned;
       }
     }
   }
@@ -193,6 +207,30 @@ public:
   bool covered(const Vec3d& p, const Vec3d& n, double size) const { return grid_.blocked(p, n, gamma_ * size); }
 
 private:
+  //! A candidate site: its surface point, the normal and sizing factor there,
+  //! and whether it lies on the growth region.
+  struct Candidate {
+    SurfacePoint at;
+    Vec3d normal{0, 0, 0};
+    double size = 1;
+    bool inside = false;
+  };
+
+  //! The k-th of a parent's six candidates (paper 3.1), projected onto the surface.
+  Candidate candidate(const Site& parent, int k) const {
+    const double spacing = gamma_ * parent.size;  // the local spacing (size 1: gamma)
+    const double a = k * M_PI / 3.0;
+    const Vec3d c = parent.position + spacing * (std::cos(a) * parent.frame.ox + std::sin(a) * parent.frame.oy);
+    Candidate out;
+    const std::optional<SurfacePoint> projected = project(c, parent.frame.oz, spacing);
+    if (!projected || !in_[projected->face.idx()]) return out;
+    out.at = *projected;
+    out.normal = surface_.normal_at(out.at);
+    out.size = factor_at(out.at);
+    out.inside = true;
+    return out;
+  }
+
   //! The candidate's surface point: along the parent's normal both ways,
   //! keeping the nearest hit within gamma whose normal agrees with o_z, else
   //! the closest point (missed line, or only the opposite side of a thin part).
@@ -236,7 +274,7 @@ private:
   int max_sites_;
   SpawnResult& result_;
   SiteGrid grid_;
-  std::deque<int> queue_;
+  std::vector<int> queue_;  // the next wave, in FIFO order
 };
 
 }  // namespace
@@ -298,13 +336,22 @@ SpawnResult spawn_sites(const SurfaceQuery& surface, const std::vector<char>& gr
   }
   spawner.expand();
 
-  // Re-seed wherever a growth face is farther than gamma from every site.
+  // Re-seed wherever a growth face is farther than gamma from every site,
+  // in face order. Sites are only added, so a face covered now stays
+  // covered: the faces are tested against the expanded sites in parallel
+  // first, and only those not covered then are tested again in the scan.
+  const int nf = static_cast<int>(mesh.n_faces());
+  std::vector<char> covered(nf, 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 1024), [&](const tbb::blocked_range<int>& range) {
+    for (int f = range.begin(); f != range.end(); ++f) {
+      if (!growth_faces[f]) continue;
+      const SurfacePoint at = face_centre(mesh, FaceHandle(f));
+      covered[f] = spawner.covered(at.point, surface.normal_at(at), spawner.factor_at(at));
+    }
+  });
   for (auto f : mesh.faces()) {
-    if (!growth_faces[f.idx()]) continue;
-    SurfacePoint at;
-    at.face = f;
-    at.barycentric = Vec3d(1.0 / 3, 1.0 / 3, 1.0 / 3);
-    for (auto v : mesh.fv_range(f)) at.point += mesh.point(v) / 3.0;
+    if (!growth_faces[f.idx()] || covered[f.idx()]) continue;
+    const SurfacePoint at = face_centre(mesh, f);
     const Vec3d n = surface.normal_at(at);
     const double size = spawner.factor_at(at);
     if (spawner.covered(at.point, n, size)) continue;
