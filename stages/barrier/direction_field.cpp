@@ -117,50 +117,74 @@ double dirichlet_energy_parallel(const Graph& g, const std::vector<Vec3d>& d) {
       std::plus<double>());
 }
 
+//! A deterministic parallel sum over [0, m) of body(i) (a value per index,
+//! added in index order within each block): the same split into blocks for
+//! any thread count, so the same figure.
+template <typename Body>
+double deterministic_sum(int m, const Body& body) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<int>(0, m, 4096), 0.0,
+      [&](const tbb::blocked_range<int>& r, double s) {
+        for (int i = r.begin(); i != r.end(); ++i) s += body(i);
+        return s;
+      },
+      std::plus<double>());
+}
+
 //! Jacobi-preconditioned conjugate gradients on the step's matrix, stored as
 //! the graph: y_r = diag_r x_r + sum_k offdiag[k] x[slot_row[k]] over row r's
 //! slots (slot_row -1: a held neighbour, no unknown). Starts from zero; the
 //! dot products are deterministic reductions, so the result does not depend on
-//! the thread count. Returns the iterations taken.
+//! the thread count. Each iteration is three parallel passes: the product
+//! with p (and p.q), the updates of x, r and z (and r.z, r.r), and the new p;
+//! no serial vector operation, so it scales with the threads. Returns the
+//! iterations taken.
 int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std::vector<int>& slot_row,
                         const std::vector<double>& offdiag, const Eigen::VectorXd& diag,
                         const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, double tolerance) {
   const int m = static_cast<int>(b.size());
-  auto dot = [m](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
-    return tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<int>(0, m, 4096), 0.0,
-        [&](const tbb::blocked_range<int>& r, double s) {
-          for (int i = r.begin(); i != r.end(); ++i) s += u[i] * v[i];
-          return s;
-        },
-        std::plus<double>());
-  };
-  auto apply = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
-      for (int r = range.begin(); r != range.end(); ++r) {
-        const int i = node[r];
-        double v = diag[r] * u[r];
-        for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
-          if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
-        y[r] = v;
-      }
-    });
+  //! Row r of the matrix times u.
+  auto row_times = [&](const Eigen::VectorXd& u, int r) {
+    const int i = node[r];
+    double v = diag[r] * u[r];
+    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
+      if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
+    return v;
   };
   x.setZero(m);
   Eigen::VectorXd r = b, z = r.cwiseQuotient(diag), p = z, q(m);
-  double rz = dot(r, z);
-  const double stop = tolerance * tolerance * dot(b, b);
+  double rz = deterministic_sum(m, [&](int i) { return r[i] * z[i]; });
+  double rr = deterministic_sum(m, [&](int i) { return r[i] * r[i]; });
+  const double stop = tolerance * tolerance * deterministic_sum(m, [&](int i) { return b[i] * b[i]; });
   int it = 0;
-  while (it < max_iterations && dot(r, r) > stop) {
+  while (it < max_iterations && rr > stop) {
     throw_if_interrupted("field");
-    apply(p, q);
-    const double alpha = rz / dot(p, q);
-    x += alpha * p;
-    r -= alpha * q;
-    z = r.cwiseQuotient(diag);
-    const double rz_next = dot(r, z);
-    p = z + (rz_next / rz) * p;
-    rz = rz_next;
+    const double pq = deterministic_sum(m, [&](int i) {
+      q[i] = row_times(p, i);
+      return p[i] * q[i];
+    });
+    const double alpha = rz / pq;
+    // r.z and r.r of the updated residual, in one pass (two sums of one split).
+    using Pair = std::array<double, 2>;
+    const Pair sums = tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<int>(0, m, 4096), Pair{0.0, 0.0},
+        [&](const tbb::blocked_range<int>& range, Pair s) {
+          for (int i = range.begin(); i != range.end(); ++i) {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            z[i] = r[i] / diag[i];
+            s[0] += r[i] * z[i];
+            s[1] += r[i] * r[i];
+          }
+          return s;
+        },
+        [](const Pair& u, const Pair& v) { return Pair{u[0] + v[0], u[1] + v[1]}; });
+    const double beta = sums[0] / rz;
+    tbb::parallel_for(tbb::blocked_range<int>(0, m, 4096), [&](const tbb::blocked_range<int>& range) {
+      for (int i = range.begin(); i != range.end(); ++i) p[i] = z[i] + beta * p[i];
+    });
+    rz = sums[0];
+    rr = sums[1];
     ++it;
   }
   return it;
