@@ -412,11 +412,13 @@ void field_stage(RunState& state) {
   state.field = smooth_surface_field(state.surface, coloring.site, state.sites, held.vertices,
                                      field_params(config, config.field.surface_iterations), held.directions);
 
-  // Every site's o_x now comes from the field (lateral sites keep theirs).
-  for (Site& site : state.sites) {
-    if (site.lateral) continue;
+  // Every site's o_x now comes from the field (lateral sites keep theirs);
+  // each site reads only the surface and the field: in parallel.
+  tbb::parallel_for(std::size_t(0), state.sites.size(), [&](std::size_t i) {
+    Site& site = state.sites[i];
+    if (site.lateral) return;
     site.frame = frame_from_field(state, state.query->closest_point(site.position), site.frame.ox);
-  }
+  });
   spdlog::info("field: sites {} steps (energy {:.4g} -> {:.4g}), surface {} steps (energy {:.4g} -> {:.4g})",
                level1.iterations, level1.energy_before, level1.energy_after, state.field.iterations,
                state.field.energy_before, state.field.energy_after);

@@ -420,29 +420,53 @@ SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const st
   return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node)).run();
 }
 
-//! Angle-weighted unit vertex normals.
+//! Angle-weighted unit vertex normals. Each face's three corner terms are
+//! computed in parallel, then each vertex adds its faces' terms in ascending
+//! face order: the sum a serial pass over the faces makes, bit for bit.
 std::vector<Vec3d> vertex_normals(const TriMesh& mesh) {
-  std::vector<Vec3d> normals(mesh.n_vertices(), Vec3d(0, 0, 0));
-  for (auto f : mesh.faces()) {
-    std::array<VertexHandle, 3> v;
-    int i = 0;
-    for (auto fv : mesh.fv_range(f)) v[i++] = fv;
-    Vec3d fn = OpenMesh::cross(mesh.point(v[1]) - mesh.point(v[0]), mesh.point(v[2]) - mesh.point(v[0]));
-    const double len = fn.norm();
-    if (!(len > 0)) continue;
-    fn /= len;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3d a = mesh.point(v[(k + 1) % 3]) - mesh.point(v[k]);
-      const Vec3d b = mesh.point(v[(k + 2) % 3]) - mesh.point(v[k]);
-      const double la = a.norm(), lb = b.norm();
-      if (la == 0 || lb == 0) continue;
-      normals[v[k].idx()] += fn * std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
+  const int nf = static_cast<int>(mesh.n_faces()), nv = static_cast<int>(mesh.n_vertices());
+  std::vector<std::array<Vec3d, 3>> corner(nf);  // per face, per corner: n_f times the angle, or 0
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 4096), [&](const auto& range) {
+    for (int f = range.begin(); f != range.end(); ++f) {
+      std::array<VertexHandle, 3> v;
+      int i = 0;
+      for (auto fv : mesh.fv_range(FaceHandle(f))) v[i++] = fv;
+      corner[f].fill(Vec3d(0, 0, 0));
+      Vec3d fn = OpenMesh::cross(mesh.point(v[1]) - mesh.point(v[0]), mesh.point(v[2]) - mesh.point(v[0]));
+      const double len = fn.norm();
+      if (!(len > 0)) continue;
+      fn /= len;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d a = mesh.point(v[(k + 1) % 3]) - mesh.point(v[k]);
+        const Vec3d b = mesh.point(v[(k + 2) % 3]) - mesh.point(v[k]);
+        const double la = a.norm(), lb = b.norm();
+        if (la == 0 || lb == 0) continue;
+        corner[f][k] = fn * std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
+      }
     }
-  }
-  for (auto& n : normals) {
-    const double len = n.norm();
-    n = len > 0 ? n / len : Vec3d(0, 0, 1);
-  }
+  });
+  std::vector<Vec3d> normals(nv);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 2048), [&](const auto& range) {
+    std::vector<std::pair<int, int>> fan;  // (face, corner of v in it)
+    for (int v = range.begin(); v != range.end(); ++v) {
+      fan.clear();
+      for (auto h : mesh.voh_range(VertexHandle(v))) {
+        const auto f = mesh.face_handle(h);
+        if (!f.is_valid()) continue;
+        int k = 0;  // v's corner: its position in the face's circulation
+        for (auto fv : mesh.fv_range(f)) {
+          if (fv.idx() == v) break;
+          ++k;
+        }
+        fan.emplace_back(f.idx(), k);
+      }
+      std::sort(fan.begin(), fan.end());
+      Vec3d n(0, 0, 0);  // zero terms add nothing: the running sum is never -0
+      for (const auto& [f, k] : fan) n += corner[f][k];
+      const double len = n.norm();
+      normals[v] = len > 0 ? n / len : Vec3d(0, 0, 1);
+    }
+  });
   return normals;
 }
 
@@ -550,19 +574,26 @@ SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>
     edge_slot[e.idx()] = static_cast<int>(edges.size());
     edges.push_back({std::min(a, b), std::max(a, b)});
   }
+  // Per edge, its (at most two) faces' cotans: a sum of two terms does not
+  // depend on their order, so the edges are done in parallel.
   std::vector<double> w(edges.size(), 0.0);
   std::vector<char> has_triangle(edges.size(), 0);
-  for (auto f : surface.faces())
-    for (auto h : surface.fh_range(f)) {
-      const int slot = edge_slot[surface.edge_handle(h).idx()];
+  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(surface.n_edges()), 4096), [&](const auto& range) {
+    for (int e = range.begin(); e != range.end(); ++e) {
+      const int slot = edge_slot[e];
       if (slot < 0) continue;
-      const auto cot = cot_at(surface.point(surface.from_vertex_handle(h)),
-                              surface.point(surface.to_vertex_handle(h)),
-                              surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h))));
-      if (!cot) continue;
-      w[slot] += 0.5 * *cot;
-      has_triangle[slot] = 1;
+      for (int side = 0; side < 2; ++side) {
+        const auto h = surface.halfedge_handle(EdgeHandle(e), side);
+        if (!surface.face_handle(h).is_valid()) continue;
+        const auto cot = cot_at(surface.point(surface.from_vertex_handle(h)),
+                                surface.point(surface.to_vertex_handle(h)),
+                                surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h))));
+        if (!cot) continue;
+        w[slot] += 0.5 * *cot;
+        has_triangle[slot] = 1;
+      }
     }
+  });
   finish_weights(w, has_triangle, params.min_weight);
   const Graph g = make_graph(nv, std::move(edges), std::move(w));
 
