@@ -117,50 +117,74 @@ double dirichlet_energy_parallel(const Graph& g, const std::vector<Vec3d>& d) {
       std::plus<double>());
 }
 
+//! A deterministic parallel sum over [0, m) of body(i) (a value per index,
+//! added in index order within each block): the same split into blocks for
+//! any thread count, so the same figure.
+template <typename Body>
+double deterministic_sum(int m, const Body& body) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<int>(0, m, 4096), 0.0,
+      [&](const tbb::blocked_range<int>& r, double s) {
+        for (int i = r.begin(); i != r.end(); ++i) s += body(i);
+        return s;
+      },
+      std::plus<double>());
+}
+
 //! Jacobi-preconditioned conjugate gradients on the step's matrix, stored as
 //! the graph: y_r = diag_r x_r + sum_k offdiag[k] x[slot_row[k]] over row r's
 //! slots (slot_row -1: a held neighbour, no unknown). Starts from zero; the
 //! dot products are deterministic reductions, so the result does not depend on
-//! the thread count. Returns the iterations taken.
+//! the thread count. Each iteration is three parallel passes: the product
+//! with p (and p.q), the updates of x, r and z (and r.z, r.r), and the new p;
+//! no serial vector operation, so it scales with the threads. Returns the
+//! iterations taken.
 int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std::vector<int>& slot_row,
                         const std::vector<double>& offdiag, const Eigen::VectorXd& diag,
                         const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, double tolerance) {
   const int m = static_cast<int>(b.size());
-  auto dot = [m](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
-    return tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<int>(0, m, 4096), 0.0,
-        [&](const tbb::blocked_range<int>& r, double s) {
-          for (int i = r.begin(); i != r.end(); ++i) s += u[i] * v[i];
-          return s;
-        },
-        std::plus<double>());
-  };
-  auto apply = [&](const Eigen::VectorXd& u, Eigen::VectorXd& y) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, m, 2048), [&](const tbb::blocked_range<int>& range) {
-      for (int r = range.begin(); r != range.end(); ++r) {
-        const int i = node[r];
-        double v = diag[r] * u[r];
-        for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
-          if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
-        y[r] = v;
-      }
-    });
+  //! Row r of the matrix times u.
+  auto row_times = [&](const Eigen::VectorXd& u, int r) {
+    const int i = node[r];
+    double v = diag[r] * u[r];
+    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
+      if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
+    return v;
   };
   x.setZero(m);
   Eigen::VectorXd r = b, z = r.cwiseQuotient(diag), p = z, q(m);
-  double rz = dot(r, z);
-  const double stop = tolerance * tolerance * dot(b, b);
+  double rz = deterministic_sum(m, [&](int i) { return r[i] * z[i]; });
+  double rr = deterministic_sum(m, [&](int i) { return r[i] * r[i]; });
+  const double stop = tolerance * tolerance * deterministic_sum(m, [&](int i) { return b[i] * b[i]; });
   int it = 0;
-  while (it < max_iterations && dot(r, r) > stop) {
+  while (it < max_iterations && rr > stop) {
     throw_if_interrupted("field");
-    apply(p, q);
-    const double alpha = rz / dot(p, q);
-    x += alpha * p;
-    r -= alpha * q;
-    z = r.cwiseQuotient(diag);
-    const double rz_next = dot(r, z);
-    p = z + (rz_next / rz) * p;
-    rz = rz_next;
+    const double pq = deterministic_sum(m, [&](int i) {
+      q[i] = row_times(p, i);
+      return p[i] * q[i];
+    });
+    const double alpha = rz / pq;
+    // r.z and r.r of the updated residual, in one pass (two sums of one split).
+    using Pair = std::array<double, 2>;
+    const Pair sums = tbb::parallel_deterministic_reduce(
+        tbb::blocked_range<int>(0, m, 4096), Pair{0.0, 0.0},
+        [&](const tbb::blocked_range<int>& range, Pair s) {
+          for (int i = range.begin(); i != range.end(); ++i) {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * q[i];
+            z[i] = r[i] / diag[i];
+            s[0] += r[i] * z[i];
+            s[1] += r[i] * r[i];
+          }
+          return s;
+        },
+        [](const Pair& u, const Pair& v) { return Pair{u[0] + v[0], u[1] + v[1]}; });
+    const double beta = sums[0] / rz;
+    tbb::parallel_for(tbb::blocked_range<int>(0, m, 4096), [&](const tbb::blocked_range<int>& range) {
+      for (int i = range.begin(); i != range.end(); ++i) p[i] = z[i] + beta * p[i];
+    });
+    rz = sums[0];
+    rr = sums[1];
     ++it;
   }
   return it;
@@ -396,29 +420,53 @@ SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const st
   return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node)).run();
 }
 
-//! Angle-weighted unit vertex normals.
+//! Angle-weighted unit vertex normals. Each face's three corner terms are
+//! computed in parallel, then each vertex adds its faces' terms in ascending
+//! face order: the sum a serial pass over the faces makes, bit for bit.
 std::vector<Vec3d> vertex_normals(const TriMesh& mesh) {
-  std::vector<Vec3d> normals(mesh.n_vertices(), Vec3d(0, 0, 0));
-  for (auto f : mesh.faces()) {
-    std::array<VertexHandle, 3> v;
-    int i = 0;
-    for (auto fv : mesh.fv_range(f)) v[i++] = fv;
-    Vec3d fn = OpenMesh::cross(mesh.point(v[1]) - mesh.point(v[0]), mesh.point(v[2]) - mesh.point(v[0]));
-    const double len = fn.norm();
-    if (!(len > 0)) continue;
-    fn /= len;
-    for (int k = 0; k < 3; ++k) {
-      const Vec3d a = mesh.point(v[(k + 1) % 3]) - mesh.point(v[k]);
-      const Vec3d b = mesh.point(v[(k + 2) % 3]) - mesh.point(v[k]);
-      const double la = a.norm(), lb = b.norm();
-      if (la == 0 || lb == 0) continue;
-      normals[v[k].idx()] += fn * std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
+  const int nf = static_cast<int>(mesh.n_faces()), nv = static_cast<int>(mesh.n_vertices());
+  std::vector<std::array<Vec3d, 3>> corner(nf);  // per face, per corner: n_f times the angle, or 0
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 4096), [&](const auto& range) {
+    for (int f = range.begin(); f != range.end(); ++f) {
+      std::array<VertexHandle, 3> v;
+      int i = 0;
+      for (auto fv : mesh.fv_range(FaceHandle(f))) v[i++] = fv;
+      corner[f].fill(Vec3d(0, 0, 0));
+      Vec3d fn = OpenMesh::cross(mesh.point(v[1]) - mesh.point(v[0]), mesh.point(v[2]) - mesh.point(v[0]));
+      const double len = fn.norm();
+      if (!(len > 0)) continue;
+      fn /= len;
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d a = mesh.point(v[(k + 1) % 3]) - mesh.point(v[k]);
+        const Vec3d b = mesh.point(v[(k + 2) % 3]) - mesh.point(v[k]);
+        const double la = a.norm(), lb = b.norm();
+        if (la == 0 || lb == 0) continue;
+        corner[f][k] = fn * std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
+      }
     }
-  }
-  for (auto& n : normals) {
-    const double len = n.norm();
-    n = len > 0 ? n / len : Vec3d(0, 0, 1);
-  }
+  });
+  std::vector<Vec3d> normals(nv);
+  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 2048), [&](const auto& range) {
+    std::vector<std::pair<int, int>> fan;  // (face, corner of v in it)
+    for (int v = range.begin(); v != range.end(); ++v) {
+      fan.clear();
+      for (auto h : mesh.voh_range(VertexHandle(v))) {
+        const auto f = mesh.face_handle(h);
+        if (!f.is_valid()) continue;
+        int k = 0;  // v's corner: its position in the face's circulation
+        for (auto fv : mesh.fv_range(f)) {
+          if (fv.idx() == v) break;
+          ++k;
+        }
+        fan.emplace_back(f.idx(), k);
+      }
+      std::sort(fan.begin(), fan.end());
+      Vec3d n(0, 0, 0);  // zero terms add nothing: the running sum is never -0
+      for (const auto& [f, k] : fan) n += corner[f][k];
+      const double len = n.norm();
+      normals[v] = len > 0 ? n / len : Vec3d(0, 0, 1);
+    }
+  });
   return normals;
 }
 
@@ -526,19 +574,26 @@ SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>
     edge_slot[e.idx()] = static_cast<int>(edges.size());
     edges.push_back({std::min(a, b), std::max(a, b)});
   }
+  // Per edge, its (at most two) faces' cotans: a sum of two terms does not
+  // depend on their order, so the edges are done in parallel.
   std::vector<double> w(edges.size(), 0.0);
   std::vector<char> has_triangle(edges.size(), 0);
-  for (auto f : surface.faces())
-    for (auto h : surface.fh_range(f)) {
-      const int slot = edge_slot[surface.edge_handle(h).idx()];
+  tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(surface.n_edges()), 4096), [&](const auto& range) {
+    for (int e = range.begin(); e != range.end(); ++e) {
+      const int slot = edge_slot[e];
       if (slot < 0) continue;
-      const auto cot = cot_at(surface.point(surface.from_vertex_handle(h)),
-                              surface.point(surface.to_vertex_handle(h)),
-                              surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h))));
-      if (!cot) continue;
-      w[slot] += 0.5 * *cot;
-      has_triangle[slot] = 1;
+      for (int side = 0; side < 2; ++side) {
+        const auto h = surface.halfedge_handle(EdgeHandle(e), side);
+        if (!surface.face_handle(h).is_valid()) continue;
+        const auto cot = cot_at(surface.point(surface.from_vertex_handle(h)),
+                                surface.point(surface.to_vertex_handle(h)),
+                                surface.point(surface.to_vertex_handle(surface.next_halfedge_handle(h))));
+        if (!cot) continue;
+        w[slot] += 0.5 * *cot;
+        has_triangle[slot] = 1;
+      }
     }
+  });
   finish_weights(w, has_triangle, params.min_weight);
   const Graph g = make_graph(nv, std::move(edges), std::move(w));
 
