@@ -400,6 +400,49 @@ struct Scratch {
 //! Small point sets are compared pairwise below this size (CGAL's cutoff).
 constexpr std::ptrdiff_t kCutoff = 64;
 
+//! The common part of two overlapping boxes.
+CGAL::Bbox_3 common_box(const CGAL::Bbox_3& a, const CGAL::Bbox_3& b) {
+  return CGAL::Bbox_3(std::max(a.xmin(), b.xmin()), std::max(a.ymin(), b.ymin()), std::max(a.zmin(), b.zmin()),
+                      std::min(a.xmax(), b.xmax()), std::min(a.ymax(), b.ymax()), std::min(a.zmax(), b.zmax()));
+}
+
+//! Replaces `out` by the faces of region r's scale whose boxes overlap
+//! `box`, without the degenerate ones when `skip_degenerate` (a certified
+//! scale has none). Most faces are rejected from their points alone, before
+//! a Face is made.
+void faces_in(const ScalePatch& patch, int r, const CGAL::Bbox_3& box, bool skip_degenerate, std::vector<Face>& out) {
+  out.clear();
+  for (const Tri& t : patch.triangles) {
+    if (!overlaps(box, patch.points[t[0]], patch.points[t[1]], patch.points[t[2]])) continue;
+    Face f = scale_face(patch, r, t);
+    if (skip_degenerate && collinear(f.p)) continue;
+    out.push_back(std::move(f));
+  }
+}
+
+//! Boxes of `faces` (info: the index) and pointers to them, in `boxes` and `ptr`.
+void face_boxes(const std::vector<Face>& faces, std::vector<Box>& boxes, std::vector<const Box*>& ptr) {
+  boxes.clear();
+  for (std::size_t i = 0; i < faces.size(); ++i) boxes.emplace_back(bbox(faces[i].p), static_cast<int>(i));
+  pointers(boxes, ptr);
+}
+
+//! The intersecting pairs of a face of `a` and a face of `b`: CGAL's broad
+//! phase on their boxes, the exact narrow phase on each box pair.
+std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& scratch, std::int64_t& tests) {
+  if (a.empty() || b.empty()) return 0;
+  face_boxes(a, scratch.own_boxes, scratch.own_ptr);
+  face_boxes(b, scratch.other_boxes, scratch.other_ptr);
+  std::int64_t found = 0;
+  CGAL::box_intersection_d(
+      scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(), scratch.other_ptr.end(),
+      [&](const Box* x, const Box* y) {
+        if (tested_intersect(a[x->info()], b[y->info()], tests)) ++found;
+      },
+      kCutoff);
+  return found;
+}
+
 //! The checks of one scale (see detect_intersections). Appends its records.
 class ScaleCheck {
 public:
@@ -411,81 +454,75 @@ public:
   //! Returns whether the scale was certified embedded (no test against itself).
   bool run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
     const ScalePatch& patch = *patches_[s];
-    const CGAL::Bbox_3& box_s = scale_box_[s];
-
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    std::vector<Face>& own = scratch.own;
-    std::vector<Face>& other = scratch.other;
-    own.clear();
-    other.clear();
-
-    // (a) The scale against itself, unless it is certainly embedded. A
-    //     degenerate face counts once, like PMP.
     const bool embedded = certainly_embedded(patch, scratch.embedding);
+    if (!embedded) self_test(s, records, tests, scratch);
+    neighbour_tests(s, embedded, records, tests, scratch);
+    surface_test(s, embedded, records, tests, scratch);
+    return embedded;
+  }
+
+private:
+  //! Every pair of the scale's faces, and its degenerate faces (each counts
+  //! once, like PMP).
+  void self_test(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, Scratch& scratch) const {
+    const ScalePatch& patch = *patches_[s];
+    std::vector<Face>& own = scratch.own;
+    own.clear();
     std::int64_t self = 0;
     for (const Tri& t : patch.triangles) {
       Face f = scale_face(patch, s, t);
-      if (!embedded && collinear(f.p))
+      if (collinear(f.p))
         ++self;
       else
         own.push_back(std::move(f));
     }
-    std::vector<Box>& own_boxes = scratch.own_boxes;
-    own_boxes.clear();
-    for (std::size_t i = 0; i < own.size(); ++i) own_boxes.emplace_back(bbox(own[i].p), static_cast<int>(i));
-    std::vector<const Box*>& own_ptr = scratch.own_ptr;
-    pointers(own_boxes, own_ptr);
-    if (!embedded)
-      CGAL::box_self_intersection_d(
-          own_ptr.begin(), own_ptr.end(),
-          [&](const Box* a, const Box* b) {
-            if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
-          },
-          kCutoff);
+    face_boxes(own, scratch.own_boxes, scratch.own_ptr);
+    CGAL::box_self_intersection_d(
+        scratch.own_ptr.begin(), scratch.own_ptr.end(),
+        [&](const Box* a, const Box* b) {
+          if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
+        },
+        kCutoff);
     if (self > 0) records.push_back({s, s, self});
+  }
 
-    // (b) The overlapping scales, each pair once; (c) the kept surface near it.
+  //! The overlapping scales, each pair once. A face pair of s and t can only
+  //! meet within the common part of the two scale boxes: only the faces of
+  //! either that overlap it go to the broad phase (half the boxes of testing
+  //! all of s against the faces of its neighbours within its box).
+  void neighbour_tests(int s, bool embedded, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                       Scratch& scratch) const {
+    const ScalePatch& patch = *patches_[s];
     scale_neighbours_.for_each(s, [&](int t) {
       if (t == s || (check_[t] && t < s)) return;
-      const ScalePatch& pt = *patches_[t];
-      for (const Tri& tri : pt.triangles) {
-        // Most of a neighbour's faces lie outside s's box: rejected from the
-        // points alone, before a Face is made.
-        if (!overlaps(box_s, pt.points[tri[0]], pt.points[tri[1]], pt.points[tri[2]])) continue;
-        Face f = scale_face(pt, t, tri);
-        if (collinear(f.p)) continue;
-        other.push_back(std::move(f));
-      }
+      const CGAL::Bbox_3 common = common_box(scale_box_[s], scale_box_[t]);
+      faces_in(patch, s, common, !embedded, scratch.own);
+      if (scratch.own.empty()) return;
+      faces_in(*patches_[t], t, common, true, scratch.other);
+      const std::int64_t n = count_pairs(scratch.own, scratch.other, scratch, tests);
+      if (n > 0) records.push_back({s, t, n});
     });
+  }
+
+  //! The kept surface faces near the scale.
+  void surface_test(int s, bool embedded, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                    Scratch& scratch) const {
+    std::vector<Face>& other = scratch.other;
+    other.clear();
+    CGAL::Bbox_3 near;
     near_kept_.for_each(s, [&](int face) {
       Face f = surface_face(regions_.surface, face);
       if (collinear(f.p)) return;
+      near += bbox(f.p);
       other.push_back(std::move(f));
     });
-    if (other.empty() || own.empty()) return embedded;
-    std::vector<Box>& other_boxes = scratch.other_boxes;
-    other_boxes.clear();
-    for (std::size_t i = 0; i < other.size(); ++i) other_boxes.emplace_back(bbox(other[i].p), static_cast<int>(i));
-    std::vector<const Box*>& other_ptr = scratch.other_ptr;
-    pointers(other_boxes, other_ptr);
-    std::vector<std::pair<int, std::int64_t>> counts;  // (owner, face pairs)
-    CGAL::box_intersection_d(
-        own_ptr.begin(), own_ptr.end(), other_ptr.begin(), other_ptr.end(),
-        [&](const Box* a, const Box* b) {
-          Face& fb = other[b->info()];
-          if (!tested_intersect(own[a->info()], fb, tests)) return;
-          for (auto& c : counts)
-            if (c.first == fb.owner) {
-              ++c.second;
-              return;
-            }
-          counts.emplace_back(fb.owner, 1);
-        },
-        kCutoff);
-    for (const auto& [owner, n] : counts) records.push_back({s, owner, n});
-    return embedded;
+    if (other.empty()) return;
+    faces_in(*patches_[s], s, near, !embedded, scratch.own);
+    const std::int64_t n = count_pairs(scratch.own, other, scratch, tests);
+    if (n > 0) records.push_back({s, kKeptSurface, n});
   }
 
 private:
