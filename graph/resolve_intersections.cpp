@@ -345,7 +345,7 @@ private:
   std::vector<double> height_;
   SynthesisParams params_;
   std::vector<IntersectionRecord> records_;
-  ScaleBoxes boxes_;  //!< kept between detections; every changed scale is rechecked (update)
+  DetectionCache boxes_;  //!< kept between detections; every changed scale is rechecked (update)
   std::vector<int> flattened_;
   std::set<int> pinned_;  //!< scales synthesised again with the skirt held on the surface
   std::int64_t face_tests_ = 0;

@@ -288,9 +288,9 @@ TEST(DetectIntersections, KeptBoxesGiveTheSameRecordsAsFreshOnes) {
   std::vector<ScalePatch> patches{pyramid(regions, 0, Vec3d(1.6, 0.5, 0.3)),
                                   pyramid(regions, 1, Vec3d(1.5, 0.5, 0.8))};
   const std::vector<const ScalePatch*> ptr{&patches[0], &patches[1]};
-  ScaleBoxes boxes;
+  DetectionCache boxes;
   const IntersectionResult first = detect_intersections(regions, ptr, {}, &boxes);
-  ASSERT_EQ(boxes.size(), 2u);
+  ASSERT_EQ(boxes.scales.size(), 2u);
   EXPECT_EQ(first.records, detect_intersections(regions, ptr).records);
   EXPECT_GT(first.face_pairs(), 0);
   // Scale 0 stands up again (a changed scale is checked): its new box is used,
@@ -300,7 +300,7 @@ TEST(DetectIntersections, KeptBoxesGiveTheSameRecordsAsFreshOnes) {
   const IntersectionResult again = detect_intersections(regions, ptr, changed, &boxes);
   EXPECT_EQ(again.records, detect_intersections(regions, ptr, changed).records);
   EXPECT_TRUE(again.records.empty());
-  EXPECT_EQ(boxes[0][3], 1.0);  // x max: the upright pyramid stays over region 0 (it leaned to 1.6)
+  EXPECT_EQ(boxes.scales[0][3], 1.0);  // x max: the upright pyramid stays over region 0 (it leaned to 1.6)
 }
 
 TEST(DetectIntersections, FoldedScaleIntersectsItself) {

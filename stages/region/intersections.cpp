@@ -562,27 +562,48 @@ bool scale_certainly_embedded(const ScalePatch& patch) {
   return certainly_embedded(patch, scratch);
 }
 
-IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check_in, ScaleBoxes* cache) {
-  const int n = static_cast<int>(regions.size());
-  if (static_cast<int>(patches.size()) != n)
-    throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
-                        std::to_string(n) + " regions");
-  if (!check_in.empty() && static_cast<int>(check_in.size()) != n)
-    throw InternalError("detect_intersections: the check mask does not match the regions");
-  std::vector<char> check(n, 0);
-  for (int r = 0; r < n; ++r) check[r] = patches[r] && (check_in.empty() || check_in[r]);
+namespace {
 
-  // Scale boxes (over the points the triangles use). The rounds of the
-  // resolution check a few scales each: everything here is linear and parallel.
-  const bool cached = cache && static_cast<int>(cache->size()) == n;
+Box box_of(const std::array<double, 6>& c, int info) {
+  return Box(CGAL::Bbox_3(c[0], c[1], c[2], c[3], c[4], c[5]), info);
+}
+
+std::array<double, 6> array_of(const CGAL::Bbox_3& b) {
+  return {b.xmin(), b.ymin(), b.zmin(), b.xmax(), b.ymax(), b.zmax()};
+}
+
+//! Below this many checked scales, their boxes are compared with every other
+//! box (CGAL's all-pairs scan) instead of sorting the others for the
+//! segment tree: the rounds of the resolution check a handful of scales
+//! against thousands of boxes, which the scan does in a fraction of a sort.
+constexpr std::size_t kAllPairsBelow = 32;
+
+//! The (checked, other) box pairs that overlap, as (info, info) pairs, by
+//! whichever of CGAL's two broad phases suits the sizes; both report every
+//! overlapping pair once.
+std::vector<std::pair<int, int>> overlapping(const std::vector<Box>& checked, const std::vector<Box>& others) {
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<const Box*> a = pointers(checked), b = pointers(others);
+  const auto report = [&](const Box* s, const Box* t) { pairs.emplace_back(s->info(), t->info()); };
+  if (a.size() < kAllPairsBelow)
+    CGAL::box_intersection_all_pairs_d(a.begin(), a.end(), b.begin(), b.end(), report);
+  else
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), report);
+  return pairs;
+}
+
+//! The scale boxes (over the points the triangles use): those of the
+//! unchecked scales from `cache` when it holds them, which it then holds for all.
+std::vector<CGAL::Bbox_3> scale_boxes(const std::vector<const ScalePatch*>& patches, const std::vector<char>& check,
+                                      DetectionCache* cache) {
+  const int n = static_cast<int>(patches.size());
+  const bool cached = cache && static_cast<int>(cache->scales.size()) == n;
   std::vector<CGAL::Bbox_3> scale_box(n);
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r) {
       if (!patches[r]) continue;
       if (cached && !check[r]) {
-        const auto& c = (*cache)[r];
-        scale_box[r] = CGAL::Bbox_3(c[0], c[1], c[2], c[3], c[4], c[5]);
+        scale_box[r] = box_of(cache->scales[r], r).bbox();
         continue;
       }
       CGAL::Bbox_3 b;
@@ -592,12 +613,56 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
     }
   });
   if (cache) {
-    cache->resize(n);
-    for (int r = 0; r < n; ++r) {
-      const CGAL::Bbox_3& b = scale_box[r];
-      (*cache)[r] = {b.xmin(), b.ymin(), b.zmin(), b.xmax(), b.ymax(), b.zmax()};
-    }
+    cache->scales.resize(n);
+    for (int r = 0; r < n; ++r) cache->scales[r] = array_of(scale_box[r]);
   }
+  return scale_box;
+}
+
+//! The boxes of the kept surface faces (outside the growth region or in a
+//! region without a scale), info the face. Made again only when the set of
+//! regions without a scale differs from the cached one's (a fallback pass).
+std::vector<Box> kept_boxes(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                            DetectionCache* cache) {
+  DetectionCache local;
+  DetectionCache& c = cache ? *cache : local;
+  std::vector<char> bare(patches.size());
+  for (std::size_t r = 0; r < patches.size(); ++r) bare[r] = patches[r] == nullptr;
+  if (!c.kept_made || c.kept_regions != bare) {
+    c.kept_made = true;
+    c.kept_regions = bare;
+    c.kept_faces.clear();
+    for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
+      const int r = regions.face_region[f];
+      if (r < 0 || bare[r]) c.kept_faces.push_back(f);
+    }
+    c.kept_boxes.resize(c.kept_faces.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.kept_faces.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i)
+                          c.kept_boxes[i] = array_of(bbox(surface_face(regions.surface, c.kept_faces[i]).p));
+                      });
+  }
+  std::vector<Box> out;
+  out.reserve(c.kept_faces.size());
+  for (std::size_t i = 0; i < c.kept_faces.size(); ++i) out.push_back(box_of(c.kept_boxes[i], c.kept_faces[i]));
+  return out;
+}
+
+}  // namespace
+
+IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                                        const std::vector<char>& check_in, DetectionCache* cache) {
+  const int n = static_cast<int>(regions.size());
+  if (static_cast<int>(patches.size()) != n)
+    throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
+                        std::to_string(n) + " regions");
+  if (!check_in.empty() && static_cast<int>(check_in.size()) != n)
+    throw InternalError("detect_intersections: the check mask does not match the regions");
+  std::vector<char> check(n, 0);
+  for (int r = 0; r < n; ++r) check[r] = patches[r] && (check_in.empty() || check_in[r]);
+
+  const std::vector<CGAL::Bbox_3> scale_box = scale_boxes(patches, check, cache);
   std::vector<Box> boxes, checked_boxes;
   for (int r = 0; r < n; ++r) {
     if (!patches[r] || patches[r]->triangles.empty()) continue;
@@ -606,35 +671,12 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
   }
 
   // Which scales overlap each checked one (a pair of checked scales appears
-  // both ways: once from each).
-  std::vector<std::pair<int, int>> pairs;
-  {
-    std::vector<const Box*> a = pointers(checked_boxes), b = pointers(boxes);
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box* s, const Box* t) {
-      if (s->info() != t->info()) pairs.emplace_back(s->info(), t->info());
-    });
-  }
+  // both ways: once from each), and the kept surface faces near each.
+  std::vector<std::pair<int, int>> pairs = overlapping(checked_boxes, boxes);
+  pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.first == p.second; }),
+              pairs.end());
   const Csr scale_neighbours = Csr::from_pairs(std::move(pairs), n);
-
-  // The kept surface faces near each checked scale.
-  std::vector<int> kept_faces;
-  for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
-    const int r = regions.face_region[f];
-    if (r < 0 || !patches[r]) kept_faces.push_back(f);
-  }
-  std::vector<Box> kept_boxes(kept_faces.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kept_faces.size(), 4096),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i)
-                        kept_boxes[i] = Box(bbox(surface_face(regions.surface, kept_faces[i]).p), kept_faces[i]);
-                    });
-  pairs.clear();
-  {
-    std::vector<const Box*> a = pointers(checked_boxes), b = pointers(kept_boxes);
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(),
-                             [&](const Box* s, const Box* f) { pairs.emplace_back(s->info(), f->info()); });
-  }
-  const Csr near_kept = Csr::from_pairs(std::move(pairs), n);
+  const Csr near_kept = Csr::from_pairs(overlapping(checked_boxes, kept_boxes(regions, patches, cache)), n);
 
   // The checked scales in parallel, one slot each, concatenated in order.
   std::vector<int> order;

@@ -99,14 +99,22 @@ bool scale_certainly_embedded(const ScalePatch& patch);
 //! \pre patches.size() == regions.size(); every scale is welded to
 //!      the surface by global id as the assembler does.
 //!
-//! `boxes`, when given, keeps the scales' bounding boxes (min xyz, max xyz)
-//! from one detection to the next over the same regions, as the rounds of the
-//! resolution run them: a round rechecks a dozen scales of thousands, and
-//! bounding all of them again was a third of its time. Only the checked
-//! scales' boxes are recomputed, so every scale whose patch changed since the
-//! last call must be checked (an empty cache is filled whole).
-using ScaleBoxes = std::vector<std::array<double, 6>>;
+//! `cache`, when given, keeps from one detection to the next over the same
+//! regions, as the rounds of the resolution run them (a round rechecks a
+//! dozen scales of thousands): the scales' bounding boxes, of which only the
+//! checked scales' are recomputed, so every scale whose patch changed since
+//! the last call must be checked (an empty cache is filled whole); and the
+//! boxes of the kept surface faces, made again when the set of regions
+//! without a scale changes.
+using ScaleBoxes = std::vector<std::array<double, 6>>;  //!< (min xyz, max xyz) per region
+struct DetectionCache {
+  ScaleBoxes scales;
+  bool kept_made = false;          //!< the kept boxes below were made
+  std::vector<char> kept_regions;  //!< regions without a scale when the kept boxes were made
+  std::vector<int> kept_faces;     //!< the kept surface faces
+  ScaleBoxes kept_boxes;           //!< their boxes
+};
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check = {}, ScaleBoxes* boxes = nullptr);
+                                        const std::vector<char>& check = {}, DetectionCache* cache = nullptr);
 
 }  // namespace scales
