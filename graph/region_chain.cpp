@@ -1,5 +1,7 @@
 #include "graph/region_chain.h"
 
+#include "stages/region/intersections.h"
+
 #include "engine/core/scale_random.h"
 
 #include <algorithm>
@@ -133,6 +135,9 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
       job.patch.instance = scale_instance(job.flat, job.placement);
       job.patch.height_factor = var.height_factor;
       job.patch.tilt_rad = var.tilt_rad;
+      // The intersection detection's certificate, here in the parallel
+      // region task rather than in the post stage.
+      job.patch.certified_embedded = scale_certainly_embedded(job.patch) ? 1 : 0;
       break;
     }
   }

@@ -460,7 +460,10 @@ void expect_certificates_sound(const Regions& regions, const std::vector<const S
                                const IntersectionResult& found, int min_certified) {
   int certified = 0;
   for (int r = 0; r < static_cast<int>(patches.size()); ++r) {
-    if (!patches[r] || !scale_certainly_embedded(*patches[r])) continue;
+    if (!patches[r]) continue;
+    // The region chain stored the certificate with the scale.
+    EXPECT_EQ(patches[r]->certified_embedded, scale_certainly_embedded(*patches[r]) ? 1 : 0) << "region " << r;
+    if (!scale_certainly_embedded(*patches[r])) continue;
     ++certified;
     EXPECT_EQ(patch_self_intersections(*patches[r]), 0) << "region " << r;
     for (const auto& rec : found.records) EXPECT_FALSE(rec.scale == r && rec.other == r) << "region " << r;
@@ -482,6 +485,18 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   EXPECT_GT(found.face_pairs(), 100);
   // The saddle's spikes: most are certified; those that meet themselves are not.
   expect_certificates_sound(regions, patches, found, static_cast<int>(regions.size()) / 2);
+  // Without the stored certificates the detection makes them itself: the same records.
+  std::vector<ScalePatch> unknown;
+  for (const auto* p : patches) unknown.push_back(*p);
+  std::vector<const ScalePatch*> unknown_ptr;
+  for (auto& p : unknown) {
+    p.certified_embedded = -1;
+    unknown_ptr.push_back(&p);
+  }
+  const IntersectionResult fresh = detect_intersections(regions, unknown_ptr);
+  EXPECT_EQ(fresh.records, found.records);
+  EXPECT_EQ(fresh.scales_embedded, found.scales_embedded);
+  EXPECT_EQ(fresh.face_tests, found.face_tests);
   const AssembledMesh before = s->assembler->assemble();
   EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
 

@@ -129,6 +129,10 @@ struct ScalePatch {
   //! The seeded variation's lean towards the frame's o_x, in radians
   //! (proxies.variation.tilt_deg; 0 without it): x += z tan(tilt_rad) in proxy coordinates.
   double tilt_rad = 0;
+  //! Whether scale_certainly_embedded (stages/region/intersections.h) holds,
+  //! as the region chain found it right after the deform: 1 or 0; -1 when
+  //! not known (the detection then decides). Stale once the points change.
+  std::int8_t certified_embedded = -1;
 };
 
 //! Why a region could not be synthesised; the engine then keeps its surface patch.

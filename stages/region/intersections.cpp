@@ -457,7 +457,8 @@ public:
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    const bool embedded = certainly_embedded(patch, scratch.embedding);
+    const bool embedded = patch.certified_embedded >= 0 ? patch.certified_embedded == 1
+                                                        : certainly_embedded(patch, scratch.embedding);
     if (!embedded) self_test(s, records, tests, scratch);
     neighbour_tests(s, embedded, records, tests, scratch);
     surface_test(s, embedded, records, tests, scratch);
@@ -558,7 +559,7 @@ bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_
 bool face_degenerate(const std::array<Vec3d, 3>& p) { return collinear(p); }
 
 bool scale_certainly_embedded(const ScalePatch& patch) {
-  EmbeddingScratch scratch;
+  static thread_local EmbeddingScratch scratch;  // no allocation per scale on the region path
   return certainly_embedded(patch, scratch);
 }
 

@@ -75,7 +75,8 @@ bool face_degenerate(const std::array<Vec3d, 3>& p);
 //! boundary around it: 0 or 1), so no two faces meet beyond the corners and
 //! edges they share and none is degenerate. False whenever a condition is
 //! not certain in floating point; it never says true of a scale that
-//! PMP::self_intersections would find a pair in.
+//! PMP::self_intersections would find a pair in. The region chain stores it
+//! in ScalePatch::certified_embedded, which the detection then uses.
 bool scale_certainly_embedded(const ScalePatch& patch);
 
 //! Detects the intersecting face pairs that involve the scales marked in
