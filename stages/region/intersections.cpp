@@ -1,6 +1,8 @@
 //! Per-scale intersection detection (the limit of paper section 5, Fig. 12):
-//! CGAL Box_intersection_d at two levels (scale boxes, then face boxes of one
-//! scale against its own faces and those near it) and the narrow phase of
+//! CGAL Box_intersection_d at two levels (scale boxes, then the face boxes of
+//! one scale against its own faces, of two overlapping scales within their
+//! common box, and of a scale against the kept surface near it; CGAL's
+//! all-pairs scan where a round checks only a few scales) and the narrow phase of
 //! CGAL's PMP::self_intersections (internal::do_faces_intersect, CGAL 5.5),
 //! with the faces' shared vertices taken from the weld identities instead of
 //! a halfedge structure.
