@@ -581,6 +581,11 @@ std::array<double, 6> array_of(const CGAL::Bbox_3& b) {
 //! against thousands of boxes, which the scan does in a fraction of a sort.
 constexpr std::size_t kAllPairsBelow = 32;
 
+//! The segment tree's cutoff for the scale boxes against the scale and kept
+//! face boxes: thousands of large boxes over tens of thousands, where the
+//! default (10) recursed so deep that this serial step took 4x as long.
+constexpr std::ptrdiff_t kScaleBoxCutoff = 1000;
+
 //! The (checked, other) box pairs that overlap, as (info, info) pairs, by
 //! whichever of CGAL's two broad phases suits the sizes; both report every
 //! overlapping pair once.
@@ -591,7 +596,7 @@ std::vector<std::pair<int, int>> overlapping(const std::vector<Box>& checked, co
   if (a.size() < kAllPairsBelow)
     CGAL::box_intersection_all_pairs_d(a.begin(), a.end(), b.begin(), b.end(), report);
   else
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), report);
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), report, kScaleBoxCutoff);
   return pairs;
 }
 
