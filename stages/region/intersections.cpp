@@ -1,6 +1,8 @@
 //! Per-scale intersection detection (the limit of paper section 5, Fig. 12):
-//! CGAL Box_intersection_d at two levels (scale boxes, then face boxes of one
-//! scale against its own faces and those near it) and the narrow phase of
+//! CGAL Box_intersection_d at two levels (scale boxes, then the face boxes of
+//! one scale against its own faces, of two overlapping scales within their
+//! common box, and of a scale against the kept surface near it; CGAL's
+//! all-pairs scan where a round checks only a few scales) and the narrow phase of
 //! CGAL's PMP::self_intersections (internal::do_faces_intersect, CGAL 5.5),
 //! with the faces' shared vertices taken from the weld identities instead of
 //! a halfedge structure.
@@ -400,6 +402,49 @@ struct Scratch {
 //! Small point sets are compared pairwise below this size (CGAL's cutoff).
 constexpr std::ptrdiff_t kCutoff = 64;
 
+//! The common part of two overlapping boxes.
+CGAL::Bbox_3 common_box(const CGAL::Bbox_3& a, const CGAL::Bbox_3& b) {
+  return CGAL::Bbox_3(std::max(a.xmin(), b.xmin()), std::max(a.ymin(), b.ymin()), std::max(a.zmin(), b.zmin()),
+                      std::min(a.xmax(), b.xmax()), std::min(a.ymax(), b.ymax()), std::min(a.zmax(), b.zmax()));
+}
+
+//! Replaces `out` by the faces of region r's scale whose boxes overlap
+//! `box`, without the degenerate ones when `skip_degenerate` (a certified
+//! scale has none). Most faces are rejected from their points alone, before
+//! a Face is made.
+void faces_in(const ScalePatch& patch, int r, const CGAL::Bbox_3& box, bool skip_degenerate, std::vector<Face>& out) {
+  out.clear();
+  for (const Tri& t : patch.triangles) {
+    if (!overlaps(box, patch.points[t[0]], patch.points[t[1]], patch.points[t[2]])) continue;
+    Face f = scale_face(patch, r, t);
+    if (skip_degenerate && collinear(f.p)) continue;
+    out.push_back(std::move(f));
+  }
+}
+
+//! Boxes of `faces` (info: the index) and pointers to them, in `boxes` and `ptr`.
+void face_boxes(const std::vector<Face>& faces, std::vector<Box>& boxes, std::vector<const Box*>& ptr) {
+  boxes.clear();
+  for (std::size_t i = 0; i < faces.size(); ++i) boxes.emplace_back(bbox(faces[i].p), static_cast<int>(i));
+  pointers(boxes, ptr);
+}
+
+//! The intersecting pairs of a face of `a` and a face of `b`: CGAL's broad
+//! phase on their boxes, the exact narrow phase on each box pair.
+std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& scratch, std::int64_t& tests) {
+  if (a.empty() || b.empty()) return 0;
+  face_boxes(a, scratch.own_boxes, scratch.own_ptr);
+  face_boxes(b, scratch.other_boxes, scratch.other_ptr);
+  std::int64_t found = 0;
+  CGAL::box_intersection_d(
+      scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(), scratch.other_ptr.end(),
+      [&](const Box* x, const Box* y) {
+        if (tested_intersect(a[x->info()], b[y->info()], tests)) ++found;
+      },
+      kCutoff);
+  return found;
+}
+
 //! The checks of one scale (see detect_intersections). Appends its records.
 class ScaleCheck {
 public:
@@ -411,81 +456,76 @@ public:
   //! Returns whether the scale was certified embedded (no test against itself).
   bool run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
     const ScalePatch& patch = *patches_[s];
-    const CGAL::Bbox_3& box_s = scale_box_[s];
-
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    std::vector<Face>& own = scratch.own;
-    std::vector<Face>& other = scratch.other;
-    own.clear();
-    other.clear();
+    const bool embedded = patch.certified_embedded >= 0 ? patch.certified_embedded == 1
+                                                        : certainly_embedded(patch, scratch.embedding);
+    if (!embedded) self_test(s, records, tests, scratch);
+    neighbour_tests(s, embedded, records, tests, scratch);
+    surface_test(s, embedded, records, tests, scratch);
+    return embedded;
+  }
 
-    // (a) The scale against itself, unless it is certainly embedded. A
-    //     degenerate face counts once, like PMP.
-    const bool embedded = certainly_embedded(patch, scratch.embedding);
+private:
+  //! Every pair of the scale's faces, and its degenerate faces (each counts
+  //! once, like PMP).
+  void self_test(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, Scratch& scratch) const {
+    const ScalePatch& patch = *patches_[s];
+    std::vector<Face>& own = scratch.own;
+    own.clear();
     std::int64_t self = 0;
     for (const Tri& t : patch.triangles) {
       Face f = scale_face(patch, s, t);
-      if (!embedded && collinear(f.p))
+      if (collinear(f.p))
         ++self;
       else
         own.push_back(std::move(f));
     }
-    std::vector<Box>& own_boxes = scratch.own_boxes;
-    own_boxes.clear();
-    for (std::size_t i = 0; i < own.size(); ++i) own_boxes.emplace_back(bbox(own[i].p), static_cast<int>(i));
-    std::vector<const Box*>& own_ptr = scratch.own_ptr;
-    pointers(own_boxes, own_ptr);
-    if (!embedded)
-      CGAL::box_self_intersection_d(
-          own_ptr.begin(), own_ptr.end(),
-          [&](const Box* a, const Box* b) {
-            if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
-          },
-          kCutoff);
+    face_boxes(own, scratch.own_boxes, scratch.own_ptr);
+    CGAL::box_self_intersection_d(
+        scratch.own_ptr.begin(), scratch.own_ptr.end(),
+        [&](const Box* a, const Box* b) {
+          if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
+        },
+        kCutoff);
     if (self > 0) records.push_back({s, s, self});
+  }
 
-    // (b) The overlapping scales, each pair once; (c) the kept surface near it.
+  //! The overlapping scales, each pair once. A face pair of s and t can only
+  //! meet within the common part of the two scale boxes: only the faces of
+  //! either that overlap it go to the broad phase (half the boxes of testing
+  //! all of s against the faces of its neighbours within its box).
+  void neighbour_tests(int s, bool embedded, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                       Scratch& scratch) const {
+    const ScalePatch& patch = *patches_[s];
     scale_neighbours_.for_each(s, [&](int t) {
       if (t == s || (check_[t] && t < s)) return;
-      const ScalePatch& pt = *patches_[t];
-      for (const Tri& tri : pt.triangles) {
-        // Most of a neighbour's faces lie outside s's box: rejected from the
-        // points alone, before a Face is made.
-        if (!overlaps(box_s, pt.points[tri[0]], pt.points[tri[1]], pt.points[tri[2]])) continue;
-        Face f = scale_face(pt, t, tri);
-        if (collinear(f.p)) continue;
-        other.push_back(std::move(f));
-      }
+      const CGAL::Bbox_3 common = common_box(scale_box_[s], scale_box_[t]);
+      faces_in(patch, s, common, !embedded, scratch.own);
+      if (scratch.own.empty()) return;
+      faces_in(*patches_[t], t, common, true, scratch.other);
+      const std::int64_t n = count_pairs(scratch.own, scratch.other, scratch, tests);
+      if (n > 0) records.push_back({s, t, n});
     });
+  }
+
+  //! The kept surface faces near the scale.
+  void surface_test(int s, bool embedded, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                    Scratch& scratch) const {
+    std::vector<Face>& other = scratch.other;
+    other.clear();
+    CGAL::Bbox_3 near;
     near_kept_.for_each(s, [&](int face) {
       Face f = surface_face(regions_.surface, face);
       if (collinear(f.p)) return;
+      near += bbox(f.p);
       other.push_back(std::move(f));
     });
-    if (other.empty() || own.empty()) return embedded;
-    std::vector<Box>& other_boxes = scratch.other_boxes;
-    other_boxes.clear();
-    for (std::size_t i = 0; i < other.size(); ++i) other_boxes.emplace_back(bbox(other[i].p), static_cast<int>(i));
-    std::vector<const Box*>& other_ptr = scratch.other_ptr;
-    pointers(other_boxes, other_ptr);
-    std::vector<std::pair<int, std::int64_t>> counts;  // (owner, face pairs)
-    CGAL::box_intersection_d(
-        own_ptr.begin(), own_ptr.end(), other_ptr.begin(), other_ptr.end(),
-        [&](const Box* a, const Box* b) {
-          Face& fb = other[b->info()];
-          if (!tested_intersect(own[a->info()], fb, tests)) return;
-          for (auto& c : counts)
-            if (c.first == fb.owner) {
-              ++c.second;
-              return;
-            }
-          counts.emplace_back(fb.owner, 1);
-        },
-        kCutoff);
-    for (const auto& [owner, n] : counts) records.push_back({s, owner, n});
-    return embedded;
+    if (other.empty()) return;
+    faces_in(*patches_[s], s, near, !embedded, scratch.own);
+    const std::int64_t n = count_pairs(scratch.own, other, scratch, tests);
+    if (n > 0) records.push_back({s, kKeptSurface, n});
   }
 
 private:
@@ -521,31 +561,57 @@ bool faces_intersect(const std::array<Vec3d, 3>& a, const std::array<std::int64_
 bool face_degenerate(const std::array<Vec3d, 3>& p) { return collinear(p); }
 
 bool scale_certainly_embedded(const ScalePatch& patch) {
-  EmbeddingScratch scratch;
+  static thread_local EmbeddingScratch scratch;  // no allocation per scale on the region path
   return certainly_embedded(patch, scratch);
 }
 
-IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check_in, ScaleBoxes* cache) {
-  const int n = static_cast<int>(regions.size());
-  if (static_cast<int>(patches.size()) != n)
-    throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
-                        std::to_string(n) + " regions");
-  if (!check_in.empty() && static_cast<int>(check_in.size()) != n)
-    throw InternalError("detect_intersections: the check mask does not match the regions");
-  std::vector<char> check(n, 0);
-  for (int r = 0; r < n; ++r) check[r] = patches[r] && (check_in.empty() || check_in[r]);
+namespace {
 
-  // Scale boxes (over the points the triangles use). The rounds of the
-  // resolution check a few scales each: everything here is linear and parallel.
-  const bool cached = cache && static_cast<int>(cache->size()) == n;
+Box box_of(const std::array<double, 6>& c, int info) {
+  return Box(CGAL::Bbox_3(c[0], c[1], c[2], c[3], c[4], c[5]), info);
+}
+
+std::array<double, 6> array_of(const CGAL::Bbox_3& b) {
+  return {b.xmin(), b.ymin(), b.zmin(), b.xmax(), b.ymax(), b.zmax()};
+}
+
+//! Below this many checked scales, their boxes are compared with every other
+//! box (CGAL's all-pairs scan) instead of sorting the others for the
+//! segment tree: the rounds of the resolution check a handful of scales
+//! against thousands of boxes, which the scan does in a fraction of a sort.
+constexpr std::size_t kAllPairsBelow = 32;
+
+//! The segment tree's cutoff for the scale boxes against the scale and kept
+//! face boxes: thousands of large boxes over tens of thousands, where the
+//! default (10) recursed so deep that this serial step took 4x as long.
+constexpr std::ptrdiff_t kScaleBoxCutoff = 1000;
+
+//! The (checked, other) box pairs that overlap, as (info, info) pairs, by
+//! whichever of CGAL's two broad phases suits the sizes; both report every
+//! overlapping pair once.
+std::vector<std::pair<int, int>> overlapping(const std::vector<Box>& checked, const std::vector<Box>& others) {
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<const Box*> a = pointers(checked), b = pointers(others);
+  const auto report = [&](const Box* s, const Box* t) { pairs.emplace_back(s->info(), t->info()); };
+  if (a.size() < kAllPairsBelow)
+    CGAL::box_intersection_all_pairs_d(a.begin(), a.end(), b.begin(), b.end(), report);
+  else
+    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), report, kScaleBoxCutoff);
+  return pairs;
+}
+
+//! The scale boxes (over the points the triangles use): those of the
+//! unchecked scales from `cache` when it holds them, which it then holds for all.
+std::vector<CGAL::Bbox_3> scale_boxes(const std::vector<const ScalePatch*>& patches, const std::vector<char>& check,
+                                      DetectionCache* cache) {
+  const int n = static_cast<int>(patches.size());
+  const bool cached = cache && static_cast<int>(cache->scales.size()) == n;
   std::vector<CGAL::Bbox_3> scale_box(n);
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
     for (int r = range.begin(); r != range.end(); ++r) {
       if (!patches[r]) continue;
       if (cached && !check[r]) {
-        const auto& c = (*cache)[r];
-        scale_box[r] = CGAL::Bbox_3(c[0], c[1], c[2], c[3], c[4], c[5]);
+        scale_box[r] = box_of(cache->scales[r], r).bbox();
         continue;
       }
       CGAL::Bbox_3 b;
@@ -555,12 +621,56 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
     }
   });
   if (cache) {
-    cache->resize(n);
-    for (int r = 0; r < n; ++r) {
-      const CGAL::Bbox_3& b = scale_box[r];
-      (*cache)[r] = {b.xmin(), b.ymin(), b.zmin(), b.xmax(), b.ymax(), b.zmax()};
-    }
+    cache->scales.resize(n);
+    for (int r = 0; r < n; ++r) cache->scales[r] = array_of(scale_box[r]);
   }
+  return scale_box;
+}
+
+//! The boxes of the kept surface faces (outside the growth region or in a
+//! region without a scale), info the face. Made again only when the set of
+//! regions without a scale differs from the cached one's (a fallback pass).
+std::vector<Box> kept_boxes(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                            DetectionCache* cache) {
+  DetectionCache local;
+  DetectionCache& c = cache ? *cache : local;
+  std::vector<char> bare(patches.size());
+  for (std::size_t r = 0; r < patches.size(); ++r) bare[r] = patches[r] == nullptr;
+  if (!c.kept_made || c.kept_regions != bare) {
+    c.kept_made = true;
+    c.kept_regions = bare;
+    c.kept_faces.clear();
+    for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
+      const int r = regions.face_region[f];
+      if (r < 0 || bare[r]) c.kept_faces.push_back(f);
+    }
+    c.kept_boxes.resize(c.kept_faces.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.kept_faces.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i)
+                          c.kept_boxes[i] = array_of(bbox(surface_face(regions.surface, c.kept_faces[i]).p));
+                      });
+  }
+  std::vector<Box> out;
+  out.reserve(c.kept_faces.size());
+  for (std::size_t i = 0; i < c.kept_faces.size(); ++i) out.push_back(box_of(c.kept_boxes[i], c.kept_faces[i]));
+  return out;
+}
+
+}  // namespace
+
+IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                                        const std::vector<char>& check_in, DetectionCache* cache) {
+  const int n = static_cast<int>(regions.size());
+  if (static_cast<int>(patches.size()) != n)
+    throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
+                        std::to_string(n) + " regions");
+  if (!check_in.empty() && static_cast<int>(check_in.size()) != n)
+    throw InternalError("detect_intersections: the check mask does not match the regions");
+  std::vector<char> check(n, 0);
+  for (int r = 0; r < n; ++r) check[r] = patches[r] && (check_in.empty() || check_in[r]);
+
+  const std::vector<CGAL::Bbox_3> scale_box = scale_boxes(patches, check, cache);
   std::vector<Box> boxes, checked_boxes;
   for (int r = 0; r < n; ++r) {
     if (!patches[r] || patches[r]->triangles.empty()) continue;
@@ -569,35 +679,12 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
   }
 
   // Which scales overlap each checked one (a pair of checked scales appears
-  // both ways: once from each).
-  std::vector<std::pair<int, int>> pairs;
-  {
-    std::vector<const Box*> a = pointers(checked_boxes), b = pointers(boxes);
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(), [&](const Box* s, const Box* t) {
-      if (s->info() != t->info()) pairs.emplace_back(s->info(), t->info());
-    });
-  }
+  // both ways: once from each), and the kept surface faces near each.
+  std::vector<std::pair<int, int>> pairs = overlapping(checked_boxes, boxes);
+  pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.first == p.second; }),
+              pairs.end());
   const Csr scale_neighbours = Csr::from_pairs(std::move(pairs), n);
-
-  // The kept surface faces near each checked scale.
-  std::vector<int> kept_faces;
-  for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
-    const int r = regions.face_region[f];
-    if (r < 0 || !patches[r]) kept_faces.push_back(f);
-  }
-  std::vector<Box> kept_boxes(kept_faces.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kept_faces.size(), 4096),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i)
-                        kept_boxes[i] = Box(bbox(surface_face(regions.surface, kept_faces[i]).p), kept_faces[i]);
-                    });
-  pairs.clear();
-  {
-    std::vector<const Box*> a = pointers(checked_boxes), b = pointers(kept_boxes);
-    CGAL::box_intersection_d(a.begin(), a.end(), b.begin(), b.end(),
-                             [&](const Box* s, const Box* f) { pairs.emplace_back(s->info(), f->info()); });
-  }
-  const Csr near_kept = Csr::from_pairs(std::move(pairs), n);
+  const Csr near_kept = Csr::from_pairs(overlapping(checked_boxes, kept_boxes(regions, patches, cache)), n);
 
   // The checked scales in parallel, one slot each, concatenated in order.
   std::vector<int> order;
