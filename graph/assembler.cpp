@@ -84,7 +84,7 @@ std::vector<int> MeshAssembler::number_shared_vertices(int& count) const {
   return surface_to_out;
 }
 
-AssembledMesh MeshAssembler::assemble() const {
+WeldedMesh MeshAssembler::weld() const {
   const TriMesh& surface = regions_.surface;
   const int n_regions = static_cast<int>(regions_.size());
   const int n_surface_vertices = static_cast<int>(surface.n_vertices());
@@ -105,7 +105,7 @@ AssembledMesh MeshAssembler::assemble() const {
     if (regions_.face_region[f.idx()] < 0) outside_faces.push_back(f.idx());
   std::vector<int> vertex_offset(n_regions + 1, n_shared);
   std::vector<int> face_offset(n_regions + 1, static_cast<int>(outside_faces.size()));
-  AssembledMesh out;
+  WeldedMesh out;
   for (int r = 0; r < n_regions; ++r) {
     int own = 0, faces = 0;
     if (patches_[r]) {
@@ -136,7 +136,8 @@ AssembledMesh MeshAssembler::assemble() const {
     assign_huge<char>(attributes.has_uv, n_out_faces, 0);
   }
 
-  std::vector<std::array<int, 3>> triangles = huge_vector<std::array<int, 3>>(n_out_faces);
+  std::vector<std::array<int, 3>>& triangles = out.mesh.triangles;
+  assign_huge<std::array<int, 3>>(triangles, n_out_faces);
   auto surface_triangle = [&](int f) {
     std::array<int, 3> t;
     int i = 0;
@@ -191,43 +192,42 @@ AssembledMesh MeshAssembler::assemble() const {
     }
   });
 
-  // 5. Points, through `set(vertex, point)`: the shared surface vertices,
-  //    then every region's own, each region in parallel.
-  auto place_points = [&](auto&& set) {
-    for (int v = 0; v < n_surface_vertices; ++v)
-      if (surface_to_out[v] >= 0) set(surface_to_out[v], surface.point(VertexHandle(v)));
-    tbb::parallel_for(tbb::blocked_range<int>(0, n_regions, 16), [&](const tbb::blocked_range<int>& range) {
-      for (int r = range.begin(); r != range.end(); ++r) {
-        if (!patches_[r]) continue;
-        const ScalePatch& patch = *patches_[r];
-        int next = vertex_offset[r];
-        for (size_t i = 0; i < patch.points.size(); ++i)
-          if (patch.global_id[i] < 0) set(next++, patch.points[i]);
-      }
-    });
-  };
-
-  // 6. Connectivity, then the points straight into the mesh. The direct
-  //    builder declines what is not an oriented 2-manifold; add_face then
-  //    either finds the first face it cannot add, or builds what it can
-  //    represent (a pinched vertex), which validation reports.
-  TriMesh& mesh = out.mesh;
-  if (build_trimesh_connectivity(static_cast<std::size_t>(n_out_vertices), triangles, mesh)) {
-    place_points([&](int v, const Vec3d& p) { mesh.set_point(VertexHandle(v), p); });
-  } else {
-    std::vector<Vec3d> points(n_out_vertices);
-    place_points([&](int v, const Vec3d& p) { points[v] = p; });
-    mesh.clear();
-    for (const Vec3d& p : points) mesh.add_vertex(p);
-    for (int f = 0; f < n_out_faces; ++f) {
-      const auto& t = triangles[f];
-      if (!mesh.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2])).is_valid())
-        throw InternalError("assembler: the welded mesh is not manifold at a face of " +
-                            (attributes.scale_id[f] >= 0 ? "the scale of region " + std::to_string(attributes.scale_id[f])
-                                                         : std::string("the kept surface")));
+  // 5. Points: the shared surface vertices, then every region's own, each
+  //    region in parallel.
+  std::vector<Vec3d>& points = out.mesh.points;
+  assign_huge(points, n_out_vertices);
+  for (int v = 0; v < n_surface_vertices; ++v)
+    if (surface_to_out[v] >= 0) points[surface_to_out[v]] = surface.point(VertexHandle(v));
+  tbb::parallel_for(tbb::blocked_range<int>(0, n_regions, 16), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r) {
+      if (!patches_[r]) continue;
+      const ScalePatch& patch = *patches_[r];
+      int next = vertex_offset[r];
+      for (size_t i = 0; i < patch.points.size(); ++i)
+        if (patch.global_id[i] < 0) points[next++] = patch.points[i];
     }
-  }
+  });
   return out;
+}
+
+AssembledMesh MeshAssembler::assemble() const {
+  WeldedMesh welded = weld();
+  AssembledMesh out;
+  static_cast<AssemblyFigures&>(out) = welded;
+  // The direct builder declines what is not an oriented 2-manifold; add_face
+  // then either finds the first face it cannot add, or builds what it can
+  // represent (a pinched vertex), which validation reports.
+  if (const int f = fill_trimesh(welded.mesh, out.mesh); f >= 0) {
+    const int scale = welded.attributes.scale_id[f];
+    throw InternalError("assembler: the welded mesh is not manifold at a face of " +
+                        (scale >= 0 ? "the scale of region " + std::to_string(scale) : std::string("the kept surface")));
+  }
+  out.attributes = std::move(welded.attributes);
+  return out;
+}
+
+void MeshAssembler::release_scales() {
+  for (auto& patch : patches_) patch.reset();
 }
 
 }  // namespace scales

@@ -1,14 +1,16 @@
 #pragma once
 //! The concurrent mesh assembler. Regions are added as they finish, from any
-//! thread, each into its own slot (no lock on the hot path). `assemble` then
+//! thread, each into its own slot (no lock on the hot path). `weld` then
 //! welds the scales to each other and to the surface kept outside the growth
-//! region by global vertex id (never by position) and orders the result by
-//! region id, so the output bytes do not depend on the thread count.
+//! region by global vertex id (never by position) into flat arrays and
+//! orders the result by region id, so the output bytes do not depend on the
+//! thread count.
 
 #include "engine/core/mesh.h"
 #include "engine/core/scale_types.h"
 #include "engine/core/squamation.h"
 #include "engine/io/mesh_io.h"
+#include "engine/mesh/mesh_arrays.h"
 
 #include <atomic>
 #include <optional>
@@ -16,15 +18,27 @@
 
 namespace scales {
 
-struct AssembledMesh {
-  TriMesh mesh;
+//! What the assembly counts, beside the mesh.
+struct AssemblyFigures {
+  int scales_placed = 0;
+  int scales_failed = 0;         //!< regions that fell back to their surface patch
+  int genus_added = 0;           //!< sum of the placed scales' genera
+};
+
+//! The welded output as flat arrays: what the run validates and writes.
+struct WeldedMesh : AssemblyFigures {
+  MeshArrays mesh;
   //! Per face: scale id (-1 = kept surface), proxy id (kSurfaceProxyId on
   //! the kept surface), scale_rand, UVs where the proxy has them; per
   //! vertex: the normalised height (0 on the weld and the kept surface).
   FaceAttributes attributes;
-  int scales_placed = 0;
-  int scales_failed = 0;         //!< regions that fell back to their surface patch
-  int genus_added = 0;           //!< sum of the placed scales' genera
+};
+
+//! The welded output as a TriMesh (the same vertices and faces in the same
+//! order), for what needs its connectivity.
+struct AssembledMesh : AssemblyFigures {
+  TriMesh mesh;
+  FaceAttributes attributes;     //!< as WeldedMesh's
 };
 
 class MeshAssembler {
@@ -40,9 +54,16 @@ public:
 
   int finished() const { return finished_.load(std::memory_order_relaxed); }
 
-  //! Welds everything into one mesh, ordered by region id.
+  //! Welds everything into flat arrays, ordered by region id.
   //! \pre every region was added or failed.
+  WeldedMesh weld() const;
+  //! weld() as a TriMesh. \throw InternalError naming the first face that
+  //! does not fit an oriented 2-manifold (a pinched vertex whose fans are
+  //! open is represented, and validate_mesh reports it).
   AssembledMesh assemble() const;
+  //! Frees the scales once welded, for the stages after the assembly: the
+  //! regions then read as bare to patch() (the failures stay).
+  void release_scales();
 
   //! The failures, ordered by region id.
   std::vector<RegionFailure> failures() const;

@@ -1,7 +1,8 @@
 // The end-to-end run: the flow graph (barriers + region phase), then the
 // post stages (PostStages): intersections, assembly, validation, Loop
 // subdivision, write; the report.
-// (Without subdivision the output is written while it is validated.)
+// (Without subdivision the output is written while it is validated.) The
+// output stays flat arrays unless subdivision needs OpenMesh's connectivity.
 
 #include "graph/pipeline.h"
 
@@ -10,8 +11,10 @@
 #include "engine/io/instances.h"
 #include "engine/io/mesh_io.h"
 #include "engine/io/output_files.h"
+#include "engine/mesh/mesh_builder.h"
 #include "engine/mesh/subdivision.h"
 #include "engine/mesh/validation.h"
+#include "engine/system/memory.h"
 #include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
 #include "engine/system/interrupt.h"
@@ -31,6 +34,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <optional>
 
 namespace scales {
@@ -49,7 +53,10 @@ double seconds_since(Clock::time_point start) {
 std::vector<std::string> validation_defects(const MeshValidation& v, const Topology& input, int genus_added) {
   std::vector<std::string> defects;
   if (input.closed && !v.closed) defects.push_back("the input is closed but the output is not");
-  if (!v.manifold) defects.push_back("the output is not 2-manifold");
+  if (!v.manifold)
+    defects.push_back("the output is not 2-manifold (" + std::to_string(v.non_manifold_edges) + " non-manifold edges, " +
+                      std::to_string(v.non_manifold_vertices) + " non-manifold vertices, " +
+                      std::to_string(v.invalid_faces) + " invalid faces)");
   if (v.components != input.components)
     defects.push_back("the output has " + std::to_string(v.components) + " components, the input " +
                       std::to_string(input.components));
@@ -81,7 +88,7 @@ public:
   void run() {
     resolve();
     if (state_.outputs.has(kInstancesRole)) stage_instances();
-    AssembledMesh out = assemble();  // built in place: a TriMesh has no move, assigning it copies
+    WeldedMesh out = assemble();
     validate_and_stage(out);
     if (config_.output.subdivision_levels > 0) subdivide(out);
     finish_output(out);
@@ -100,11 +107,16 @@ private:
 
   //! The welded mesh, the bare regions and the failure budget: every bare
   //! region counts, whatever the stage that left it bare.
-  AssembledMesh assemble() {
+  WeldedMesh assemble() {
     state_.enter_stage("assembly");
     throw_if_interrupted("assembly");
     const auto start = Clock::now();
-    AssembledMesh out = assembler_.assemble();
+    release_free_memory();  // what the region phase left free: the arrays then fit under the peak it set
+    WeldedMesh out = assembler_.weld();
+    // Welded: the scales' memory goes back to the system, since the validation
+    // and the write allocate from other threads' heaps than the scales did.
+    assembler_.release_scales();
+    release_free_memory();
     const std::vector<RegionFailure> failures = assembler_.failures();
     for (const RegionFailure& f : failures) {
       spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
@@ -127,16 +139,19 @@ private:
   //! is written to a temporary beside the target while it is validated (both
   //! only read it), and put in place only once the validation lets it; their
   //! wall times are reported each, and overlap.
-  void validate_and_stage(const AssembledMesh& out) {
+  //! The validation's time includes the triangles' angle figures.
+  void validate_and_stage(const WeldedMesh& out) {
     state_.enter_stage("validation");
     throw_if_interrupted("validation");
     using SelfIntersections = ValidationSpec::SelfIntersections;
     const SelfIntersections self_check = config_.validation.self_intersections;
     MeshValidation validation;
+    AngleFigures angles;
     auto validate = [&] {
       const auto start = Clock::now();
-      validation = validate_mesh(out.mesh, self_check == SelfIntersections::full);
+      validation = validate_mesh_arrays(out.mesh, self_check == SelfIntersections::full);
       if (self_check == SelfIntersections::neighbours) validation.self_intersections = resolved_.face_pairs_left;
+      angles = angle_figures(out.mesh);
       state_.timings.set("validate", seconds_since(start));
     };
     if (config_.output.subdivision_levels > 0) validate();
@@ -152,7 +167,7 @@ private:
                                                                : "neighbours";
     report_.set("validation", validation_json(validation)
                                   .set("self_intersections_check", check)
-                                  .set("angles", angles_json(angle_figures(out.mesh)))
+                                  .set("angles", angles_json(angles))
                                   .set("defects", std::move(defect_list)));
     state_.progress.update(kValidationDone);
     if (state_.options.strict && !defects.empty())  // the staged output is removed with the run's outputs
@@ -164,22 +179,32 @@ private:
   //! thin parts of the scales into each other, so the subdivided output is
   //! checked again with CGAL's whole-mesh test (unless validation is off) and
   //! its pairs are reported beside those before subdivision.
-  void subdivide(AssembledMesh& out) {
+  //! LoopT runs on a TriMesh: built here from the arrays, which it replaces.
+  void subdivide(WeldedMesh& out) {
     state_.enter_stage("subdivision");
     throw_if_interrupted("subdivision");
     const auto start = Clock::now();
-    loop_subdivide(out.mesh, out.attributes, config_.output.subdivision_levels);
+    subdivided_ = std::make_unique<TriMesh>();
+    TriMesh& mesh = *subdivided_;
+    if (const int f = fill_trimesh(out.mesh, mesh); f >= 0) {
+      const int scale = out.attributes.scale_id.empty() ? -1 : out.attributes.scale_id[f];
+      throw InternalError("subdivision: the output is not manifold at a face of " +
+                          (scale >= 0 ? "the scale of region " + std::to_string(scale) : std::string("the kept surface")));
+    }
+    out.mesh = MeshArrays{};
+    throw_if_interrupted("subdivision");
+    loop_subdivide(mesh, out.attributes, config_.output.subdivision_levels);
     state_.timings.set("subdivide", seconds_since(start));
     const bool check = config_.validation.self_intersections != ValidationSpec::SelfIntersections::off;
     const auto check_start = Clock::now();
-    const MeshValidation after = validate_mesh(out.mesh, check);
+    const MeshValidation after = validate_mesh(mesh, check);
     state_.timings.set("validate_subdivided", seconds_since(check_start));
     Json section = Json::object()
                        .set("levels", config_.output.subdivision_levels)
                        .set("closed", after.closed)
                        .set("manifold", after.manifold)
                        .set("euler", after.euler)
-                       .set("angles", angles_json(angle_figures(out.mesh)));
+                       .set("angles", angles_json(angle_figures(mesh)));
     if (check) {
       section.set("self_intersections", after.self_intersections);
       if (after.self_intersections > 0) {
@@ -221,25 +246,26 @@ private:
   }
 
   //! Writes the output to its temporary, unless validation already did.
-  void finish_output(const AssembledMesh& out) {
+  void finish_output(const WeldedMesh& out) {
     state_.enter_stage("writing");
     throw_if_interrupted("writing");
     if (!staged_) stage_output(out);
     state_.timings.set("write", write_seconds_);
     report_.set("output", Json::object()
                               .set("path", config_.output.path.string())
-                              .set("vertices", out.mesh.n_vertices())
-                              .set("faces", out.mesh.n_faces()));
+                              .set("vertices", subdivided_ ? subdivided_->n_vertices() : out.mesh.points.size())
+                              .set("faces", subdivided_ ? subdivided_->n_faces() : out.mesh.triangles.size()));
   }
 
-  void stage_output(const AssembledMesh& out) {
+  //! Writes the subdivided mesh, or else the arrays.
+  void stage_output(const WeldedMesh& out) {
     const auto start = Clock::now();
-    // The glTF options (the other formats ignore them).
     MeshWriteOptions options;
     options.gltf_split_by_proxy = config_.output.gltf_split == OutputSpec::GltfSplit::proxy;
     options.crease_angle_deg = config_.output.crease_angle_deg;
-    state_.outputs.stage(kOutputRole,
-                         stage_mesh(state_.outputs.target(kOutputRole), out.mesh, out.attributes, options));
+    const std::filesystem::path& target = state_.outputs.target(kOutputRole);
+    state_.outputs.stage(kOutputRole, subdivided_ ? stage_mesh(target, *subdivided_, out.attributes, options)
+                                                  : stage_mesh(target, out.mesh, out.attributes, options));
     staged_ = true;
     write_seconds_ += seconds_since(start);
   }
@@ -250,6 +276,7 @@ private:
   const RegionPhaseFigures& figures_;
   Json& report_;
   ResolveOutcome resolved_;
+  std::unique_ptr<TriMesh> subdivided_;  //!< the output once subdivided
   bool staged_ = false;
   double write_seconds_ = 0;
 };

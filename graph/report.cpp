@@ -354,7 +354,7 @@ Json bare_json(const FailureSummary& summary) {
       .set("lateral", Json::object().set("regions", summary.lateral_regions).set("bare", summary.lateral_bare));
 }
 
-Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
+Json scales_json(const AssemblyFigures& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures) {
   Json failure_list = Json::array();
   for (const RegionFailure& f : failures) {
@@ -395,6 +395,7 @@ Json validation_json(const MeshValidation& v) {
   return Json::object()
       .set("closed", v.closed).set("manifold", v.manifold).set("components", v.components)
       .set("euler", v.euler).set("boundary_edges", v.boundary_edges)
+      .set("non_manifold_edges", v.non_manifold_edges).set("non_manifold_vertices", v.non_manifold_vertices)
       .set("self_intersections", v.self_intersections);
 }
 

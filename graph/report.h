@@ -71,7 +71,7 @@ Json bare_json(const FailureSummary& summary);
 
 //! The "scales" section: counts, the bare regions (summary and list, each
 //! with its cause and likely fix), the region phase's figures.
-Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
+Json scales_json(const AssemblyFigures& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures);
 
 //! The seeded variation of a run (proxies.variation and the seed its draws

@@ -122,6 +122,66 @@ TEST(MeshIo, PlyRoundTripKeepsPositionsExactlyAndFaceAttributes) {
   EXPECT_EQ(bytes.size() - (bytes.find("end_header\n") + 11), 6u * 24 + 8u * 18);
 }
 
+//! The octahedron as flat arrays, vertex i and face f as in the mesh.
+MeshArrays arrays_of(const TriMesh& mesh) {
+  MeshArrays a;
+  for (const VertexHandle v : mesh.vertices()) a.points.push_back(mesh.point(v));
+  for (const FaceHandle f : mesh.faces()) {
+    std::array<int, 3> t;
+    int k = 0;
+    for (const VertexHandle v : mesh.fv_range(f)) t[k++] = v.idx();
+    a.triangles.push_back(t);
+  }
+  return a;
+}
+
+TEST(MeshIo, FlatArraysAreWrittenAsTheirMeshByteForByte) {
+  TempDir dir;
+  const TriMesh mesh = make_octahedron();
+  FaceAttributes attributes;
+  attributes.scale_id = {-1, 0, 7, 7, 123456, -1, 2, 3};
+  attributes.proxy_id = {0, 1, 2, 255, 4, 5, 6, 7};
+  attributes.scale_rand = {0, 0.5f, 0.25f, 0.25f, 1e-7f, 0, 0.75f, 0.125f};
+  attributes.vertex_height = {0, 0.5f, 1, 0.25f, 0, 0.125f};
+  attributes.face_uv.assign(8, CornerUvs{Vec2f(0.1f, 0.2f), Vec2f(0.3f, 0.4f), Vec2f(0.5f, 0.6f)});
+  attributes.has_uv = {1, 0, 1, 1, 0, 0, 1, 0};
+  for (const bool single : {false, true}) {
+    MeshWriteOptions options;
+    options.single_precision = single;
+    for (const char* extension : {".ply", ".obj", ".off"}) {
+      write_mesh(dir / (std::string("mesh") + extension), mesh, attributes, options);
+      write_mesh(dir / (std::string("arrays") + extension), arrays_of(mesh), attributes, options);
+      EXPECT_EQ(read_bytes(dir / (std::string("mesh") + extension)), read_bytes(dir / (std::string("arrays") + extension)))
+          << extension << (single ? " float" : " double");
+    }
+  }
+  MeshArrays bad = arrays_of(mesh);
+  bad.triangles[3][1] = 6;
+  expect_error<CannotWrite>([&] { write_mesh(dir / "bad.ply", bad); }, {"bad.ply", "vertex 6 of 6"});
+  EXPECT_FALSE(fs::exists(dir / "bad.ply"));
+}
+
+TEST(MeshIo, SinglePrecisionPlyHasFloatCoordinatesThatReadBackAsFloats) {
+  TempDir dir;
+  const TriMesh mesh = make_octahedron();
+  MeshWriteOptions options;
+  options.single_precision = true;
+  const auto file = dir / "float.ply";
+  write_mesh(file, arrays_of(mesh), {}, options);
+  const std::string bytes = read_bytes(file);
+  const std::string header = bytes.substr(0, bytes.find("end_header"));
+  EXPECT_NE(header.find("property float x\nproperty float y\nproperty float z\n"), std::string::npos) << header;
+  EXPECT_EQ(header.find("double"), std::string::npos);
+  // 6 vertices * 3 floats + 8 faces * (1 + 3*4) bytes of data.
+  EXPECT_EQ(bytes.size() - (bytes.find("end_header\n") + 11), 6u * 12 + 8u * 13);
+  const MeshData back = read_mesh(file);
+  ASSERT_EQ(back.mesh.n_vertices(), 6u);
+  for (const VertexHandle v : mesh.vertices())
+    for (int k = 0; k < 3; ++k)  // each coordinate is the float nearest the double
+      EXPECT_EQ(back.mesh.point(v)[k], static_cast<double>(static_cast<float>(mesh.point(v)[k]))) << v.idx();
+  for (const FaceHandle f : mesh.faces()) EXPECT_EQ(face_cycle(back.mesh, f), face_cycle(mesh, f));
+}
+
 TEST(MeshIo, LargePlyIsWrittenInChunksWithEveryRecordInPlace) {
   // A grid of 760 x 760 vertices: 577,600 vertices and 1,150,722 faces, so
   // both elements span several of the writer's chunks (2^19 records each).

@@ -299,4 +299,15 @@ TEST(Synthesis, SphereSquamationIsFreeOfSelfIntersections) {
   EXPECT_EQ(v.components, 1);
   EXPECT_EQ(v.euler, 2);
   EXPECT_EQ(v.self_intersections, 0);
+  // The run's flat-array validation of the same weld gives CGAL's figures.
+  const WeldedMesh welded = assembler.weld();
+  EXPECT_EQ(welded.mesh.points.size(), out.mesh.n_vertices());
+  EXPECT_EQ(welded.mesh.triangles.size(), out.mesh.n_faces());
+  const MeshValidation flat = validate_mesh_arrays(welded.mesh);
+  EXPECT_EQ(flat.closed, v.closed);
+  EXPECT_EQ(flat.manifold, v.manifold);
+  EXPECT_EQ(flat.components, v.components);
+  EXPECT_EQ(flat.euler, v.euler);
+  EXPECT_EQ(flat.boundary_edges, v.boundary_edges);
+  EXPECT_EQ(flat.self_intersections, v.self_intersections);
 }

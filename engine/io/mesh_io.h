@@ -9,6 +9,7 @@
 //! then a rename.
 
 #include "engine/core/mesh.h"
+#include "engine/mesh/mesh_arrays.h"
 
 #include <array>
 #include <cstdint>
@@ -96,8 +97,12 @@ private:
   std::filesystem::path target_, temporary_;  //!< temporary_ empty: committed or discarded
 };
 
-//! How a mesh is written, beyond its attributes (glTF only, for now).
+//! How a mesh is written, beyond its attributes.
 struct MeshWriteOptions {
+  //! PLY, OBJ, OFF: vertex coordinates as 32-bit floats (PLY `property float
+  //! x`; OBJ and OFF: the shortest text of the nearest float), as renderers
+  //! and glTF take them; false: doubles, exact. (glTF is always float.)
+  bool single_precision = false;
   //! glTF: one primitive per proxy id (`output.gltf_split: proxy`) instead of one.
   bool gltf_split_by_proxy = false;
   //! glTF: normals are smooth within a scale and split at the weld (and
@@ -111,11 +116,20 @@ struct MeshWriteOptions {
 //! \throw CannotWrite naming the file when it cannot be written.
 void write_mesh(const std::filesystem::path& file, const TriMesh& mesh,
                 const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
+//! write_mesh of flat arrays (attributes by point and triangle index); the
+//! same bytes as the TriMesh the arrays make (glTF builds that TriMesh, and
+//! throws CannotWrite where the arrays do not make one).
+void write_mesh(const std::filesystem::path& file, const MeshArrays& mesh,
+                const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
 
 //! write_mesh without the rename: the run writes its output while it
 //! validates the mesh, and puts it in place only once it may.
 //! \throw CannotWrite naming the file.
 StagedFile stage_mesh(const std::filesystem::path& file, const TriMesh& mesh,
+                      const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
+//! stage_mesh of flat arrays. \throw CannotWrite naming the file, also for a
+//! triangle corner out of range.
+StagedFile stage_mesh(const std::filesystem::path& file, const MeshArrays& mesh,
                       const FaceAttributes& attributes = {}, const MeshWriteOptions& options = {});
 
 //! Writes `bytes` to `file` atomically, like write_mesh (reports, dumps).

@@ -171,4 +171,21 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
   return true;
 }
 
+int fill_trimesh(const MeshArrays& arrays, TriMesh& mesh) {
+  if (build_trimesh(arrays.points, arrays.triangles, mesh)) return -1;
+  mesh.clear();
+  mesh.reserve(arrays.points.size(), 3 * arrays.triangles.size() / 2, arrays.triangles.size());
+  for (const Vec3d& p : arrays.points) mesh.add_vertex(p);
+  const int n_vertices = static_cast<int>(arrays.points.size());
+  for (std::size_t f = 0; f < arrays.triangles.size(); ++f) {
+    const auto& t = arrays.triangles[f];
+    for (int c : t)
+      if (c < 0 || c >= n_vertices) return static_cast<int>(f);
+    if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) return static_cast<int>(f);
+    if (!mesh.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2])).is_valid())
+      return static_cast<int>(f);
+  }
+  return -1;
+}
+
 }  // namespace scales

@@ -7,6 +7,7 @@
 //! arrays are filled in parallel, each element by exactly one task.
 
 #include "engine/core/mesh.h"
+#include "engine/mesh/mesh_arrays.h"
 
 #include <array>
 #include <vector>
@@ -34,5 +35,13 @@ bool build_trimesh(const std::vector<Vec3d>& points, const std::vector<std::arra
 //! connectivity otherwise.
 bool build_trimesh_connectivity(std::size_t n_vertices, const std::vector<std::array<int, 3>>& triangles,
                                 TriMesh& mesh);
+
+//! `arrays` as a TriMesh (cleared first), for what needs OpenMesh's
+//! connectivity: build_trimesh, or, where it declines, `add_face` face by
+//! face, which also represents a vertex whose faces form several open fans.
+//! Returns the index of the first face `add_face` could not add (a
+//! non-manifold edge, a flipped face, two closed fans at a vertex), the faces
+//! before it added; -1 when every face is in `mesh`.
+int fill_trimesh(const MeshArrays& arrays, TriMesh& mesh);
 
 }  // namespace scales

@@ -4,6 +4,7 @@
 //! the run report and the tests carry these next to the topology.
 
 #include "engine/core/mesh.h"
+#include "engine/mesh/mesh_arrays.h"
 
 namespace scales {
 
@@ -18,5 +19,7 @@ struct AngleFigures {
 //! The figures of `mesh`'s triangles (all zero for a mesh without faces). A
 //! triangle with a zero-length edge counts as 0 degrees.
 AngleFigures angle_figures(const TriMesh& mesh);
+//! The same figures of flat arrays' triangles (each corner a valid index).
+AngleFigures angle_figures(const MeshArrays& mesh);
 
 }  // namespace scales

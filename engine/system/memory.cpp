@@ -136,6 +136,12 @@ std::string parse_byte_size(const std::string& text, std::uint64_t& bytes) {
   return "";
 }
 
+void release_free_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 void configure_allocator(char** argv) {
   reexec_with_huge_page_heap(argv);
 #if defined(__GLIBC__)

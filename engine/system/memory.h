@@ -33,6 +33,13 @@ inline constexpr const char* kHugePageTunable = "glibc.malloc.hugetlb=1";
 //!    them in again.
 void configure_allocator(char** argv);
 
+//! Returns the free memory of every malloc heap to the system
+//! (malloc_trim): with the trim threshold configure_allocator sets, memory
+//! freed in one thread's heap stays resident and is reused only by that
+//! thread, so a stage that frees a lot before others allocate from other
+//! threads calls this to keep the peak down. A no-op off glibc.
+void release_free_memory();
+
 //! The memory this process may use, in bytes: the least of /proc/meminfo's
 //! MemTotal and the cgroup's limit (v2 /sys/fs/cgroup/memory.max, v1
 //! /sys/fs/cgroup/memory/memory.limit_in_bytes); 0 when none can be read.
