@@ -261,6 +261,7 @@ private:
   void stage_output(const WeldedMesh& out) {
     const auto start = Clock::now();
     MeshWriteOptions options;
+    options.single_precision = config_.output.precision == OutputSpec::Precision::single;
     options.gltf_split_by_proxy = config_.output.gltf_split == OutputSpec::GltfSplit::proxy;
     options.crease_angle_deg = config_.output.crease_angle_deg;
     const std::filesystem::path& target = state_.outputs.target(kOutputRole);

@@ -175,7 +175,8 @@ Json config_json(const Config& c) {
                         .set("subdivision_levels", c.output.subdivision_levels)
                         .set("instances", c.output.instances.string())
                         .set("gltf_split", c.output.gltf_split == OutputSpec::GltfSplit::proxy ? "proxy" : "none")
-                        .set("crease_angle_deg", c.output.crease_angle_deg));
+                        .set("crease_angle_deg", c.output.crease_angle_deg)
+                        .set("precision", c.output.precision == OutputSpec::Precision::single ? "float" : "double"));
   out.set("resolve", Json::object()
                          .set("enabled", c.resolve.enabled)
                          .set("max_rounds", c.resolve.max_rounds)

@@ -267,6 +267,22 @@ TEST(ConfigErrors, UnknownKeySuggestsTheValidOne) {
             "t.yaml:4:22: scales.gamma: duplicate key (first given at 4:10)");
 }
 
+TEST(Config, OutputPrecisionIsDoubleUnlessFloatIsAsked) {
+  EXPECT_EQ(parse_config(kMinimal, "/base").output.precision, OutputSpec::Precision::double_);
+  EXPECT_EQ(parse_config(kMinimal + "output: {precision: double}\n", "/base").output.precision,
+            OutputSpec::Precision::double_);
+  EXPECT_EQ(parse_config(kMinimal + "output: {precision: float}\n", "/base").output.precision,
+            OutputSpec::Precision::single);
+  EXPECT_EQ(parse_config(kMinimal, "/base", {"output.precision=float"}).output.precision,
+            OutputSpec::Precision::single);
+}
+
+TEST(ConfigErrors, OutputPrecisionNamesTheChoices) {
+  const std::string e = config_error(kHead + "output: {precision: half}\n");
+  EXPECT_NE(e.find("t.yaml:4:21: output.precision: unknown choice 'half' (valid: double, float)"), std::string::npos) << e;
+  EXPECT_NE(config_error(kHead + "output: {precision: floot}\n").find("did you mean 'float'?"), std::string::npos);
+}
+
 TEST(ConfigErrors, WrongTypes) {
   EXPECT_EQ(config_error(kHead + "scales:\n  gamma: abc\n"),
             "t.yaml:5:10: scales.gamma: expected a number (got 'abc')");

@@ -1123,6 +1123,14 @@ private:
       output.gltf_split = static_cast<OutputSpec::GltfSplit>(it - names.begin());
     }
     output.crease_angle_deg = number_in(node, "output", "crease_angle_deg", output.crease_angle_deg);
+    if (const auto precision = find(node, "precision")) {
+      const std::string name = string(*precision, "output.precision");
+      const std::vector<std::string>& names = config_key("output.precision").choices;
+      const auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end())
+        fail(*precision, "output.precision", "unknown choice '" + name + "'" + suggestion(name, names));
+      output.precision = static_cast<OutputSpec::Precision>(it - names.begin());
+    }
   }
 
   std::string display_;

@@ -150,6 +150,10 @@ struct OutputSpec {
   enum class GltfSplit { none, proxy };
   GltfSplit gltf_split = GltfSplit::none;     //!< glTF: one primitive, or one per proxy id
   double crease_angle_deg = 60;               //!< glTF normals split above this dihedral angle
+  //! Vertex coordinates of PLY, OBJ and OFF output: doubles (exact), or
+  //! 32-bit floats, what renderers and glTF take (`output.precision`).
+  enum class Precision { double_, single };
+  Precision precision = Precision::double_;
 };
 
 //! Resolution of intersections between scales (paper section 5's limit,

@@ -195,6 +195,8 @@ void add_stage_keys(std::vector<KeyInfo>& t) {
   t.push_back(choice("output.gltf_split", {"none", "proxy"}, "glTF: one primitive, or one per proxy id"));
   t.push_back(ranged("output.crease_angle_deg", T::number, "glTF normals split above this dihedral angle, degrees", "60",
                      0, false, 180, false));
+  t.push_back(choice("output.precision", {"double", "float"},
+                     "vertex coordinates of .ply, .obj, .off: 64-bit (exact) or 32-bit (as renderers and glTF take)"));
 
   t.push_back(key("resolve", T::map, "intersections between scales: detection and resolution (paper 5)"));
   t.push_back(key("resolve.enabled", T::boolean, "resolve the intersections found", "true"));
