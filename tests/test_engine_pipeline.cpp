@@ -163,6 +163,27 @@ TEST_F(EngineRuns, OneAndTwoThreadsGiveIdenticalBytes) {
   EXPECT_TRUE(a == b) << "the 1- and 2-thread outputs differ";
 }
 
+//! output.precision: float writes the same mesh with each coordinate the
+//! float nearest the default run's double, under a float PLY header.
+TEST_F(EngineRuns, FloatPrecisionWritesTheNearestFloats) {
+  const Cached& base = sphere();
+  TempDir dir;
+  Config config = base.config;
+  config.output.precision = OutputSpec::Precision::single;
+  const EngineRun single = test::run_engine(config, dir, "float");
+  EXPECT_EQ(single.report["config"]["effective"]["output"]["precision"].string(), "float");
+  const std::string bytes = test::read_bytes(single.output);
+  const std::string header = bytes.substr(0, bytes.find("end_header"));
+  EXPECT_NE(header.find("property float x\nproperty float y\nproperty float z\n"), std::string::npos) << header;
+  const MeshData a = read_mesh(base.run.output), b = read_mesh(single.output);
+  ASSERT_EQ(a.mesh.n_vertices(), b.mesh.n_vertices());
+  ASSERT_EQ(a.mesh.n_faces(), b.mesh.n_faces());
+  for (const VertexHandle v : a.mesh.vertices())
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(b.mesh.point(v)[k], static_cast<double>(static_cast<float>(a.mesh.point(v)[k]))) << v.idx();
+  EXPECT_EQ(a.face_properties.at("scale_id"), b.face_properties.at("scale_id"));
+}
+
 // ------------------------------------------------------------ failure isolation
 
 //! Faces of the refined surface per region id, from a --dump-regions file.
