@@ -194,7 +194,8 @@ Json config_json(const Config& c) {
                         .set("subdivision_levels", c.output.subdivision_levels)
                         .set("instances", c.output.instances.string())
                         .set("gltf_split", c.output.gltf_split == OutputSpec::GltfSplit::proxy ? "proxy" : "none")
-                        .set("crease_angle_deg", c.output.crease_angle_deg));
+                        .set("crease_angle_deg", c.output.crease_angle_deg)
+                        .set("precision", c.output.precision == OutputSpec::Precision::single ? "float" : "double"));
   out.set("resolve", Json::object()
                          .set("enabled", c.resolve.enabled)
                          .set("max_rounds", c.resolve.max_rounds)
@@ -373,7 +374,7 @@ Json bare_json(const FailureSummary& summary) {
       .set("lateral", Json::object().set("regions", summary.lateral_regions).set("bare", summary.lateral_bare));
 }
 
-Json scales_json(const AssembledMesh& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
+Json scales_json(const AssemblyFigures& out, const ResolveOutcome& resolved, const RegionPhaseFigures& figures,
                  const FailureSummary& bare, const std::vector<RegionFailure>& failures) {
   Json failure_list = Json::array();
   for (const RegionFailure& f : failures) {
@@ -414,6 +415,7 @@ Json validation_json(const MeshValidation& v) {
   return Json::object()
       .set("closed", v.closed).set("manifold", v.manifold).set("components", v.components)
       .set("euler", v.euler).set("boundary_edges", v.boundary_edges)
+      .set("non_manifold_edges", v.non_manifold_edges).set("non_manifold_vertices", v.non_manifold_vertices)
       .set("self_intersections", v.self_intersections);
 }
 
