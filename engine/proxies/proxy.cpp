@@ -75,15 +75,14 @@ using Curve2 = std::function<Vec2d(double angle)>;
 //! The local edge target of a ring of perimeter `perimeter`.
 double ring_edge(double perimeter) { return std::clamp(perimeter / kMinRing, kMinEdge, kRaisedEdge); }
 
-//! Angles of `n` points at equal arc length along the closed curve c, the
-//! first at `offset` (in [0, 1)) of a step.
+//! Angles of `n` points at equal arc length along c over [a0, a1) (sampled
+//! at `samples` angles), the first at `offset` (in [0, 1)) of a step.
 template <class PointAt>
-std::vector<double> equal_arc_angles(PointAt c, int n, double offset) {
-  constexpr int kSamples = 720;
-  std::vector<double> arc(kSamples + 1, 0.0);
-  auto prev = c(0.0);
-  for (int i = 1; i <= kSamples; ++i) {
-    const auto p = c(kTwoPi * i / kSamples);
+std::vector<double> equal_arc_angles_between(PointAt c, int n, double a0, double a1, int samples, double offset) {
+  std::vector<double> arc(samples + 1, 0.0);
+  auto prev = c(a0);
+  for (int i = 1; i <= samples; ++i) {
+    const auto p = c(a0 + (a1 - a0) * i / samples);
     arc[i] = arc[i - 1] + (p - prev).norm();
     prev = p;
   }
@@ -91,33 +90,18 @@ std::vector<double> equal_arc_angles(PointAt c, int n, double offset) {
   for (int k = 0; k < n; ++k) {
     const double s = (k + offset) * arc.back() / n;
     const auto it = std::upper_bound(arc.begin(), arc.end(), s);
-    const int i = std::clamp(static_cast<int>(it - arc.begin()) - 1, 0, kSamples - 1);
+    const int i = std::clamp(static_cast<int>(it - arc.begin()) - 1, 0, samples - 1);
     const double w = arc[i + 1] > arc[i] ? (s - arc[i]) / (arc[i + 1] - arc[i]) : 0.0;
-    angles[k] = kTwoPi * (i + w) / kSamples;
+    angles[k] = a0 + (a1 - a0) * (i + w) / samples;
   }
   return angles;
 }
 
-//! Angles of `n` points at equal arc length along c over [a0, a1), the first at a0.
+//! Angles of `n` points at equal arc length along the closed curve c, the
+//! first at `offset` (in [0, 1)) of a step.
 template <class PointAt>
-std::vector<double> equal_arc_angles_between(PointAt c, int n, double a0, double a1) {
-  constexpr int kSamples = 360;
-  std::vector<double> arc(kSamples + 1, 0.0);
-  auto prev = c(a0);
-  for (int i = 1; i <= kSamples; ++i) {
-    const auto p = c(a0 + (a1 - a0) * i / kSamples);
-    arc[i] = arc[i - 1] + (p - prev).norm();
-    prev = p;
-  }
-  std::vector<double> angles(n);
-  for (int k = 0; k < n; ++k) {
-    const double s = k * arc.back() / n;
-    const auto it = std::upper_bound(arc.begin(), arc.end(), s);
-    const int i = std::clamp(static_cast<int>(it - arc.begin()) - 1, 0, kSamples - 1);
-    const double w = arc[i + 1] > arc[i] ? (s - arc[i]) / (arc[i + 1] - arc[i]) : 0.0;
-    angles[k] = a0 + (a1 - a0) * (i + w) / kSamples;
-  }
-  return angles;
+std::vector<double> equal_arc_angles(PointAt c, int n, double offset) {
+  return equal_arc_angles_between(c, n, 0.0, kTwoPi, 720, offset);
 }
 
 template <class PointAt>
@@ -178,7 +162,7 @@ void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularR
       const int quarter = std::max(1, (n + 2) / 4);
       for (int side = 0; side < 4; ++side) {
         const double a0 = 0.5 * kPi * side;
-        for (double a : equal_arc_angles_between(ring_point, quarter, a0, a0 + 0.5 * kPi)) ring.angles.push_back(a);
+        for (double a : equal_arc_angles_between(ring_point, quarter, a0, a0 + 0.5 * kPi, 360, 0.0)) ring.angles.push_back(a);
       }
     }
     for (double a : ring.angles) ring.ids.push_back(soup.add(P(t, a)));
