@@ -53,7 +53,10 @@ inline std::string lateral_line_yaml(const TriMesh& mesh) {
 //! (-1 when there is none).
 inline double report_number(const std::string& report, const std::string& section, const std::string& key,
                             int n = 0) {
-  std::size_t at = report.find("\"" + section + "\": {");
+  // The top-level section first (the report's two-space indent): a key of
+  // the same name inside "config" or "intersections" comes earlier.
+  std::size_t at = report.find("\n  \"" + section + "\": {");
+  if (at == std::string::npos) at = report.find("\"" + section + "\": {");
   if (at == std::string::npos) at = report.find("\"" + section + "\": [");
   if (at == std::string::npos) return -1;
   const std::regex pattern("\"" + key + "\": *(-?[0-9.eE+-]+)");
