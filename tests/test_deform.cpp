@@ -165,7 +165,7 @@ TEST(Deform, PlanarRegionsReproduceTheMappedScale) {
 TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
   const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
   const RegionCase c = cap_case(4, 0.1);  // 0.4 rad of a unit sphere
-  Deformed d = run(c, p);  // default: membrane
+  Deformed d = run(c, p);  // default: the shell
   expect_valid_patch(d, c.region, 0);
   {
     double top = 0;
@@ -173,6 +173,7 @@ TEST(Deform, MildCapBendsTheScaleOntoTheSphere) {
     EXPECT_GT(top, 0.6 * kHeight / d.fit.similarity.scale);
   }
   DeformParams ls;
+  ls.method = DeformParams::Method::laplacian;
   ls.energy = DeformParams::Energy::least_squares;
   ls.rotation_rounds = 2;
   d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, ls);
@@ -217,6 +218,7 @@ TEST(Deform, PointOrderDoesNotChangeTheScale) {
   for (int& v : scrambled.boundary) v = to[v];
   for (DeformParams::Energy energy : {DeformParams::Energy::membrane, DeformParams::Energy::least_squares}) {
     DeformParams params;
+    params.method = DeformParams::Method::laplacian;
     params.energy = energy;
     const ScalePatch a = deform(d.stitched, d.flat, d.fit.similarity, p, params);
     const ScalePatch b = deform(scrambled, d.flat, d.fit.similarity, p, params);
@@ -237,6 +239,7 @@ TEST(Deform, RotationRoundsKeepTheConstraints) {
   for (auto energy : {DeformParams::Energy::least_squares, DeformParams::Energy::membrane}) {
     for (int rounds : {0, 1, 2}) {
       DeformParams dp;
+      dp.method = DeformParams::Method::laplacian;
       dp.rotation_rounds = rounds;
       dp.energy = energy;
       d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
@@ -264,8 +267,11 @@ TEST(Deform, FailsOnAnUnconstrainedPartOrBadRing) {
     island.points.push_back(Vec3d(0.1, 0, 1));
     island.points.push_back(Vec3d(0, 0.1, 1));
     island.triangles.push_back({n, n + 1, n + 2});
+    DeformParams laplacian;  // the shell places any point; the Laplacian needs each to reach a ring
+    laplacian.method = DeformParams::Method::laplacian;
+    EXPECT_NO_THROW(deform(island, f, r.similarity, p));
     try {
-      deform(island, f, r.similarity, p);
+      deform(island, f, r.similarity, p, laplacian);
       FAIL() << "an unconstrained island was solved";
     } catch (const RegionError& e) {
       EXPECT_EQ(e.stage(), "deform");
@@ -332,16 +338,18 @@ TEST(Deform, TiltedPlaneGivesTheSimilarityImageAtEveryHeightScale) {
 }
 
 TEST(Deform, PinnedSkirtLiesOnTheSurface) {
-  // With pin_skirt every flat skirt point (proxy z = 0) is held at its image
-  // through the flattened region, like ring 2; without it the membrane lifts
-  // them off the cap.
+  // The Laplacian with pin_skirt holds every flat skirt point (proxy z = 0)
+  // at its image through the flattened region, like ring 2; without it the
+  // membrane lifts them off the cap.
   const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
   const RegionCase c = cap_case(4, 0.1);
   Deformed d = run(c, p);
   const std::size_t nb = c.region.boundary.size();
   // The ring inside ring 2 flat too: a wider skirt.
   for (std::size_t i = 2 * nb; i < 3 * nb; ++i) d.stitched.points[i][2] = 0;
-  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+  DeformParams dp;
+  dp.method = DeformParams::Method::laplacian;
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
   auto off_surface = [&](std::size_t i) {
     const Vec3d& q = d.stitched.points[i];
     return (d.patch.points[i] - map_to_surface(d.flat, d.fit.similarity.invert(Vec2d(q[0], q[1])))).norm();
@@ -350,7 +358,6 @@ TEST(Deform, PinnedSkirtLiesOnTheSurface) {
   for (std::size_t i = 2 * nb; i < d.stitched.points.size(); ++i)
     if (d.stitched.points[i][2] == 0) free_off = std::max(free_off, off_surface(i));
   EXPECT_GT(free_off, 1e-6);
-  DeformParams dp;
   dp.pin_skirt = true;
   d.patch = deform(d.stitched, d.flat, d.fit.similarity, p, dp);
   expect_valid_patch(d, c.region, 0);
@@ -454,4 +461,55 @@ TEST(Deform, RejectsBadInputWithItsReason) {
     dp.height_scale = std::nan("");
     expect_reason(reason(m, r.similarity, dp), "height scale");
   }
+}
+
+namespace {
+
+//! The lowest point of the patch above the unit sphere and how many of its
+//! faces turn inwards (normal . centroid <= 0).
+struct SphereFit {
+  double low = 1e9, top = -1e9;
+  int inward = 0;
+};
+SphereFit on_unit_sphere(const ScalePatch& patch) {
+  SphereFit s;
+  for (const Vec3d& x : patch.points) {
+    s.low = std::min(s.low, x.norm() - 1);
+    s.top = std::max(s.top, x.norm() - 1);
+  }
+  for (const Tri& t : patch.triangles) {
+    const Vec3d& a = patch.points[t[0]];
+    const Vec3d n = (patch.points[t[1]] - a) % (patch.points[t[2]] - a);
+    s.inward += (n | (a + patch.points[t[1]] + patch.points[t[2]])) <= 0;
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Deform, ShellBendsTheScaleWithAStronglyCurvedRegion) {
+  // A cap of 1.2 rad (69 degrees) of the unit sphere under one scale: the
+  // shell keeps every point over the sphere and every face facing out, the
+  // bump at its height; the paper's Laplacian keeps the raised part rigid,
+  // so it stands lower and its rim sinks towards the sphere.
+  const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
+  const RegionCase c = cap_case(4, 0.3);
+  Deformed d;
+  d.flat = flatten(c.surface, c.region);
+  d.fit = fit(p, d.flat);
+  d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
+  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+  expect_valid_patch(d, c.region, 0);
+  const SphereFit shell = on_unit_sphere(d.patch);
+  DeformParams laplacian;
+  laplacian.method = DeformParams::Method::laplacian;
+  const SphereFit paper = on_unit_sphere(deform(d.stitched, d.flat, d.fit.similarity, p, laplacian));
+  const double h = kHeight / d.fit.similarity.scale;
+  const double chord_sag = 1 - std::cos(0.15);  // the polygonal sphere's faces lie this far inside it
+  EXPECT_GT(shell.low, -chord_sag);
+  EXPECT_EQ(shell.inward, 0);
+  EXPECT_NEAR(shell.top, h, 0.05 * h);  // measured: 3.6 % high (the similarity's scale on the cap)
+  // Measured: the Laplacian's top 0.07 against h = 0.66, its lowest point 0.13 inside.
+  EXPECT_LT(paper.top, 0.5 * h);
+  EXPECT_LT(paper.low, -5 * chord_sag);
 }

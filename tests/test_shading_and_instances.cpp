@@ -286,8 +286,11 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg, const std::
     // The instance sits near the sphere (on the site's tangent plane).
     EXPECT_NEAR(p.position.norm(), 1.0, 0.1 * gamma);
     // The raised part of the proxy, mapped by the instance, lies on the
-    // scale's raised part (the deformation bends it a little onto the
-    // sphere): the median distance to the nearest raised output vertex.
+    // scale's raised part: the median distance to the nearest raised output
+    // vertex, less what the bending explains. The instance is rigid on the
+    // site's tangent plane while the scale bends with the unit sphere, so a
+    // point at distance rho from the site and height h misses by about
+    // rho^2 / 2 + h rho (up to 0.15 gamma here).
     const std::vector<Eigen::Vector3d>& scale = raised_of[p.scale_id];
     if (scale.empty()) continue;
     std::vector<double> miss;
@@ -295,7 +298,8 @@ void check_instances_map_the_proxy_onto_its_scale(double rotate_deg, const std::
       const Eigen::Vector3d mapped = p.position + p.pscale * (p.orient * p.scale.cwiseProduct(q));
       double best = 1e30;
       for (const Eigen::Vector3d& s : scale) best = std::min(best, (mapped - s).norm());
-      miss.push_back(best);
+      const double rho = p.pscale * std::hypot(q[0], q[1]), h = p.pscale * q[2];
+      miss.push_back(best - (0.5 * rho * rho + h * rho));
     }
     std::nth_element(miss.begin(), miss.begin() + miss.size() / 2, miss.end());
     fitting += miss[miss.size() / 2] < 0.05 * gamma;

@@ -1,5 +1,6 @@
-//! Merging (paper 4.2): similarity [Umeyama 1991, in place of ZG07's], then
-//! Laplacian deformation with implicit optimisation [SCOL*04], two rings fixed.
+//! Merging (paper 4.2): the shell map, or similarity [Umeyama 1991, in place
+//! of ZG07's] then Laplacian deformation with implicit optimisation
+//! [SCOL*04], two rings fixed.
 
 #include "stages/region/deform.h"
 
@@ -60,6 +61,7 @@ Vec3d interpolate(const FlatRegion& region, const Tri& t, const Vec3d& l) {
 struct Location {
   int tri = -1;
   Vec3d l{0, 0, 0};
+  bool inside = false;  //!< p lies in the triangle (else l is its closest point's)
 };
 
 //! The flattened triangle containing p (the most interior one where several
@@ -75,7 +77,7 @@ Location locate_linear(const FlatRegion& region, const Vec2d& p) {
     const double m = std::min({l[0], l[1], l[2]});
     if (m > best_min) {
       best_min = m;
-      best = {static_cast<int>(f), l};
+      best = {static_cast<int>(f), l, true};
     }
   }
   if (best.tri >= 0) return best;
@@ -85,7 +87,7 @@ Location locate_linear(const FlatRegion& region, const Vec2d& p) {
     const double d = closest_barycentric(p, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l);
     if (d < best_d) {
       best_d = d;
-      best = {static_cast<int>(f), l};
+      best = {static_cast<int>(f), l, false};
     }
   }
   return best;
@@ -139,6 +141,13 @@ public:
   //! The flattened triangle containing p, as locate_linear finds it, in the
   //! triangles of p's grid cell first.
   Location locate(const Vec2d& p) const {
+    const Location in = containing(p);
+    return in.tri >= 0 ? in : locate_linear(region_, p);
+  }
+
+  //! The flattened triangle containing p (tri -1 when none does): every
+  //! triangle whose box holds p is in p's cell, so the cell alone decides.
+  Location containing(const Vec2d& p) const {
     const int x = cell(p[0], 0), y = cell(p[1], 1);
     const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
     Location best;
@@ -150,11 +159,10 @@ public:
       const double m = std::min({l[0], l[1], l[2]});
       if (m > best_min) {
         best_min = m;
-        best = {items_[i], l};
+        best = {items_[i], l, true};
       }
     }
-    if (best.tri >= 0) return best;
-    return locate_linear(region_, p);
+    return best;
   }
 
   Vec3d map(const Vec2d& p) const {
@@ -172,6 +180,293 @@ private:
   Vec2d lo_, hi_, inv_cell_;
   int g_ = 1;
   std::vector<int> start_, items_;
+};
+
+//! The scale's similarity scale: 3D length per scale-space length, from
+//! the best similarity (Umeyama, with scaling) of the flattened region
+//! (uv, 0) onto its surface positions; `rotation_translation` gets the whole
+//! map (sR, t) when asked for. \throw via `fail` when it is not finite.
+template <class Fail>
+double similarity_of(const FlatRegion& region, Fail fail, Eigen::Matrix4d* rotation_translation = nullptr) {
+  const int nr = static_cast<int>(region.positions.size());
+  Eigen::Matrix3Xd src(3, nr), dst(3, nr);
+  for (int i = 0; i < nr; ++i) {
+    src.col(i) << region.uv[i][0], region.uv[i][1], 0;
+    dst.col(i) << region.positions[i][0], region.positions[i][1], region.positions[i][2];
+  }
+  const Eigen::Matrix4d sim = Eigen::umeyama(src, dst, true);
+  if (!sim.allFinite()) fail("the similarity from the flattened region to the surface is not finite");
+  if (rotation_translation) *rotation_translation = sim;
+  return sim.topLeftCorner<3, 3>().col(0).norm();
+}
+
+//! The shell over a flattened region (DeformParams::Method::shell): a point
+//! (uv, h) of scale space with a height goes to B(uv) + f(h) N(uv).
+//! - B, the base, is Q(uv) + R(uv): Q the quadratic fitted to the region's
+//!   positions, R the residuals p_k - Q(uv_k) of a polygon (uv_k, p_k) of
+//!   surface points around the scale interpolated by mean value coordinates
+//!   [Floater 2003; Hormann & Floater 2006]. B is smooth off the polygon,
+//!   passes through the surface points on it (linearly along its edges), and
+//!   extends past it (an overhang reaching over the next cell) bending with
+//!   the region. Not the piecewise-linear surface itself: the scale's
+//!   triangles are not the region's, and over a kink of a refined surface
+//!   their chords would cross a thin plate lying just above them. Where the
+//!   region's projection folded (flatten's fallback: it wraps round a limb
+//!   or a fold) and the smooth base folds over it too, B is the surface
+//!   itself, continued past the boundary by Q from the boundary point on
+//!   the ray from the site (on the armadillo at 600 scales this keeps 4
+//!   more of them; a thin roof tile needs the smooth base everywhere else).
+//! - N is the unit normal of Q.
+//! - f limits the height smoothly below half the focal distance of Q (the
+//!   radius of its strongest concave curvature over the region), the same
+//!   increasing function at every uv: a point over another stays over it and
+//!   a plate keeps its thickness.
+class Shell {
+public:
+  //! \pre polygon_uv (at least 3, a simple loop) and polygon_points pair up.
+  Shell(const FlatRegion& region, const Locator& locator, std::vector<Vec2d> polygon_uv,
+        const std::vector<Eigen::Vector3d>& polygon_points)
+      : region_(region), locator_(locator), polygon_(std::move(polygon_uv)) {
+    fit_quadratic();
+    focal_distances();
+    const std::size_t n = polygon_.size();
+    residuals_.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      residuals_.push_back(polygon_points[k] - quadratic(polygon_[k]));
+      px_.push_back(polygon_[k][0]);
+      py_.push_back(polygon_[k][1]);
+      rx_.push_back(residuals_[k].x());
+      ry_.push_back(residuals_[k].y());
+      rz_.push_back(residuals_[k].z());
+    }
+    scratch_.resize(4 * (n + 1));
+    smooth_ = !region.used_fallback || !base_folds();
+  }
+
+  //! Whether the smooth base folds over the region: a region triangle whose
+  //! image through B faces against the surface's triangle.
+  bool base_folds() const {
+    std::vector<Eigen::Vector3d> b(region_.uv.size());
+    for (std::size_t v = 0; v < b.size(); ++v) b[v] = quadratic(region_.uv[v]) + boundary_residual(region_.uv[v]);
+    for (const Tri& t : region_.triangles) {
+      const Eigen::Vector3d nb = (b[t[1]] - b[t[0]]).cross(b[t[2]] - b[t[0]]);
+      const Eigen::Vector3d ns = (position(t[1]) - position(t[0])).cross(position(t[2]) - position(t[0]));
+      if (nb.dot(ns) <= 0) return true;
+    }
+    return false;
+  }
+
+  //! The point of scale-space point uv at height h (scale-space units times
+  //! the similarity's scale: a length) over the base. \pre the region's
+  //! boundary is a polygon of at least 3 vertices.
+  Eigen::Vector3d map(const Vec2d& uv, double h) const {
+    const Eigen::Vector3d base = smooth_ ? Eigen::Vector3d(quadratic(uv) + boundary_residual(uv)) : surface(uv);
+    if (h == 0) return base;
+    return base + limited(h, h > 0 ? focal_above_ : focal_below_) * quadratic_normal(uv);
+  }
+
+private:
+  Eigen::Vector3d position(int v) const {
+    const Vec3d& p = region_.positions[v];
+    return Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+
+  //! The piecewise-linear surface at uv, continued past the region's
+  //! boundary by Q from the boundary point on the ray from the site.
+  Eigen::Vector3d surface(const Vec2d& uv) const {
+    const Location at = locator_.containing(uv);
+    if (at.tri >= 0) {
+      const Tri& t = region_.triangles[at.tri];
+      return at.l[0] * position(t[0]) + at.l[1] * position(t[1]) + at.l[2] * position(t[2]);
+    }
+    const std::vector<int>& loop = region_.boundary;
+    const std::size_t n = loop.size();
+    int edge = -1;
+    double edge_s = 0, last_t = -std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Vec2d& a = region_.uv[loop[k]];
+      const Vec2d e = region_.uv[loop[(k + 1) % n]] - a;
+      const double den = cross2(uv, e);  // the ray t uv meets a + s e
+      if (den == 0) continue;
+      const double t = cross2(a, e) / den, s = cross2(a, uv) / den;
+      if (s < 0 || s > 1 || t <= 0 || t <= last_t) continue;
+      last_t = t, edge = static_cast<int>(k), edge_s = s;
+    }
+    if (edge < 0) edge = 0;
+    const int a = loop[edge], b = loop[(edge + 1) % n];
+    const Vec2d c = (1 - edge_s) * region_.uv[a] + edge_s * region_.uv[b];
+    return (1 - edge_s) * position(a) + edge_s * position(b) + quadratic(uv) - quadratic(c);
+  }
+
+  //! R(uv): the polygon's residuals at mean value coordinates of uv, with
+  //! tan(alpha_i / 2) = (r_i r_i+1 - D_i) / (2 A_i), signed, so that they are
+  //! defined on both sides of the polygon. Branch-free loops over the
+  //! polygon's coordinates (this runs for every point of every scale); a
+  //! point on a vertex or an edge of it takes boundary_residual_exactly.
+  Eigen::Vector3d boundary_residual(const Vec2d& uv) const {
+    const std::size_t n = polygon_.size();
+    double* sx = scratch_.data();
+    double* sy = sx + (n + 1);
+    double* r = sy + (n + 1);
+    double* t = r + (n + 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      sx[i] = px_[i] - uv[0];
+      sy[i] = py_[i] - uv[1];
+      r[i] = std::sqrt(sx[i] * sx[i] + sy[i] * sy[i]);
+    }
+    sx[n] = sx[0], sy[n] = sy[0], r[n] = r[0];
+    for (std::size_t i = 0; i < n; ++i) {
+      const double area = sx[i] * sy[i + 1] - sy[i] * sx[i + 1], dot = sx[i] * sx[i + 1] + sy[i] * sy[i + 1];
+      t[i + 1] = (r[i] * r[i + 1] - dot) / area;  // 2 tan(alpha_i / 2), stored one along
+    }
+    t[0] = t[n];
+    double x = 0, y = 0, z = 0, weights = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = (t[i] + t[i + 1]) / r[i];
+      x += w * rx_[i];
+      y += w * ry_[i];
+      z += w * rz_[i];
+      weights += w;
+    }
+    const Eigen::Vector3d result(x / weights, y / weights, z / weights);
+    return result.allFinite() ? result : boundary_residual_exactly(uv);
+  }
+
+  //! boundary_residual where a point lies on the polygon (or on the line of
+  //! an edge, outside it): the vertex's residual, the edge's interpolation,
+  //! or zero angles for the collinear edges.
+  Eigen::Vector3d boundary_residual_exactly(const Vec2d& uv) const {
+    const std::size_t n = polygon_.size();
+    std::vector<double> tangents(n), radii(n);
+    for (std::size_t i = 0; i < n; ++i) radii[i] = (polygon_[i] - uv).norm();
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = (i + 1) % n;
+      if (radii[i] == 0) return residuals_[i];
+      const Vec2d si = polygon_[i] - uv, sj = polygon_[j] - uv;
+      const double area = cross2(si, sj), dot = si | sj;
+      if (area == 0 && dot < 0) {  // on edge (i, j)
+        const double f = radii[i] / (radii[i] + radii[j]);
+        return (1 - f) * residuals_[i] + f * residuals_[j];
+      }
+      tangents[i] = area == 0 ? 0.0 : (radii[i] * radii[j] - dot) / area;
+    }
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double weights = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = (tangents[(i + n - 1) % n] + tangents[i]) / radii[i];
+      sum += w * residuals_[i];
+      weights += w;
+    }
+    const Eigen::Vector3d r = sum / weights;
+    return r.allFinite() ? r : Eigen::Vector3d::Zero();
+  }
+
+  //! h limited smoothly to half of `focal` (the distance, on h's side, at
+  //! which the normals meet): h (1 + (h / c)^4)^(-1/4), increasing, about h
+  //! well below c, never past c.
+  static double limited(double h, double focal) {
+    const double r = h / (0.5 * focal);
+    return h / std::sqrt(std::sqrt(1 + r * r * r * r));
+  }
+
+  //! focal_above_ / focal_below_: 1 / the largest curvature of Q that turns
+  //! its normals towards each other on the side of +N / -N, over the
+  //! region's vertices (kFar where none does).
+  void focal_distances() {
+    double above = 0, below = 0;  // largest curvature bending towards +N, -N
+    for (const Vec2d& p : region_.uv) {
+      const Eigen::Vector2d k = principal_curvatures(p);
+      above = std::max(above, k.maxCoeff());
+      below = std::max(below, -k.minCoeff());
+    }
+    focal_above_ = above > 1 / kFar ? 1 / above : kFar;
+    focal_below_ = below > 1 / kFar ? 1 / below : kFar;
+  }
+
+  //! Q's principal curvatures at uv, positive where the surface bends
+  //! towards its normal (concave seen from outside): the eigenvalues of
+  //! I^-1 II, of the first and second fundamental forms.
+  Eigen::Vector2d principal_curvatures(const Vec2d& uv) const {
+    Eigen::Vector3d qu, qv;
+    derivatives(uv, qu, qv);
+    const Eigen::Vector3d n = qu.cross(qv).normalized();
+    const double s = inv_extent_ * inv_extent_;  // d/du of the scaled basis
+    const Eigen::Vector3d quu = 2 * coefficients_.row(3).transpose() * s, quv = coefficients_.row(4).transpose() * s,
+                          qvv = 2 * coefficients_.row(5).transpose() * s;
+    Eigen::Matrix2d first, second;
+    first << qu.dot(qu), qu.dot(qv), qu.dot(qv), qv.dot(qv);
+    second << quu.dot(n), quv.dot(n), quv.dot(n), qvv.dot(n);
+    const Eigen::Matrix2d shape = first.inverse() * second;
+    if (!shape.allFinite()) return Eigen::Vector2d::Zero();
+    // The shape operator is self-adjoint in I: its eigenvalues are real.
+    const double tr = shape.trace(), det = shape.determinant();
+    const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+    return Eigen::Vector2d(0.5 * tr - disc, 0.5 * tr + disc);
+  }
+
+  //! quadratic_: the least-squares quadratic Q(uv) of the region's positions
+  //! in uv (centred and scaled to the region's extent); linear with fewer
+  //! than 12 vertices, where a quadratic is poorly held.
+  void fit_quadratic() {
+    const std::size_t nv = region_.uv.size();
+    Vec2d lo = region_.uv[0], hi = region_.uv[0];
+    for (const Vec2d& p : region_.uv) lo.minimize(p), hi.maximize(p);
+    centre_ = 0.5 * (lo + hi);
+    const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    inv_extent_ = extent > 0 ? 1 / extent : 1;
+    terms_ = nv >= 12 ? 6 : 3;
+    Eigen::MatrixXd ata = Eigen::MatrixXd::Zero(terms_, terms_), atb = Eigen::MatrixXd::Zero(terms_, 3);
+    for (std::size_t v = 0; v < nv; ++v) {
+      const Eigen::Matrix<double, 6, 1> b = basis(region_.uv[v]);
+      ata += b.head(terms_) * b.head(terms_).transpose();
+      atb += b.head(terms_) * position(static_cast<int>(v)).transpose();
+    }
+    coefficients_ = Eigen::Matrix<double, 6, 3>::Zero();
+    const Eigen::MatrixXd solved = ata.ldlt().solve(atb);
+    if (solved.allFinite()) coefficients_.topRows(terms_) = solved;
+  }
+
+  Eigen::Matrix<double, 6, 1> basis(const Vec2d& uv) const {
+    const double u = (uv[0] - centre_[0]) * inv_extent_, v = (uv[1] - centre_[1]) * inv_extent_;
+    Eigen::Matrix<double, 6, 1> b;
+    b << 1, u, v, u * u, u * v, v * v;
+    return b;
+  }
+
+  Eigen::Vector3d quadratic(const Vec2d& uv) const { return coefficients_.transpose() * basis(uv); }
+
+  //! dQ/du and dQ/dv at uv, in scale-space units.
+  void derivatives(const Vec2d& uv, Eigen::Vector3d& qu, Eigen::Vector3d& qv) const {
+    const double u = (uv[0] - centre_[0]) * inv_extent_, v = (uv[1] - centre_[1]) * inv_extent_;
+    qu = (coefficients_.row(1).transpose() + 2 * u * coefficients_.row(3).transpose() +
+          v * coefficients_.row(4).transpose()) * inv_extent_;
+    qv = (coefficients_.row(2).transpose() + u * coefficients_.row(4).transpose() +
+          2 * v * coefficients_.row(5).transpose()) * inv_extent_;
+  }
+
+  //! The unit normal Q_u x Q_v (zero where it vanishes): the region's
+  //! triangles are CCW in uv and oriented like the surface, so it points out.
+  Eigen::Vector3d quadratic_normal(const Vec2d& uv) const {
+    Eigen::Vector3d qu, qv;
+    derivatives(uv, qu, qv);
+    const Eigen::Vector3d n = qu.cross(qv);
+    const double len = n.norm();
+    return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+
+  static constexpr double kFar = 1e30;
+  const FlatRegion& region_;
+  const Locator& locator_;
+  bool smooth_ = true;  // the smooth base; else the surface itself
+  const std::vector<Vec2d> polygon_;                   // uv of the surface points B passes through
+  std::vector<Eigen::Vector3d> residuals_;             // per polygon point: p_k - Q(uv_k)
+  std::vector<double> px_, py_, rx_, ry_, rz_;         // the polygon and its residuals, by coordinate
+  mutable std::vector<double> scratch_;                // of boundary_residual: s_x, s_y, r, tan
+  double focal_above_ = kFar, focal_below_ = kFar;
+  Vec2d centre_{0, 0};
+  double inv_extent_ = 1;
+  int terms_ = 6;
+  Eigen::Matrix<double, 6, 3> coefficients_ = Eigen::Matrix<double, 6, 3>::Zero();
 };
 
 //! Area-weighted vertex normals (not normalised) of a triangle mesh.
@@ -293,6 +588,11 @@ public:
   ScalePatch run() {
     check_input();
     mark_rings();
+    if (params_.method == DeformParams::Method::shell) {
+      check_triangles();
+      shell_map();
+      return make_patch();
+    }
     map_by_similarity();
     const Locator locator(region_);
     place_rings(locator);
@@ -322,6 +622,14 @@ private:
     if (!(std::abs(params_.tilt_rad) < 0.5 * M_PI)) fail("the tilt is not finite and within (-pi/2, pi/2)");
   }
 
+  //! \throw on a triangle with a corner out of range or repeated (the
+  //! Laplacian's collect_edges finds them on its way).
+  void check_triangles() const {
+    for (const Tri& t : stitched_.triangles)
+      for (int k = 0; k < 3; ++k)
+        if (t[k] < 0 || t[k] >= n_ || t[k] == t[(k + 1) % 3]) fail("the stitched scale has an invalid triangle");
+  }
+
   //! fixed_: 1 on ring 1 (the first nb points) and ring 2 (stitched.ring2).
   //! \throw on a ring-2 point in ring 1, out of range or repeated.
   void mark_rings() {
@@ -338,14 +646,8 @@ private:
   //! with scaling) of the flattened region (uv, 0) onto its surface positions.
   //! \throw when the similarity is not finite.
   void map_by_similarity() {
-    const int nr = static_cast<int>(region_.positions.size());
-    Eigen::Matrix3Xd src(3, nr), dst(3, nr);
-    for (int i = 0; i < nr; ++i) {
-      src.col(i) << region_.uv[i][0], region_.uv[i][1], 0;
-      dst.col(i) << region_.positions[i][0], region_.positions[i][1], region_.positions[i][2];
-    }
-    const Eigen::Matrix4d sim = Eigen::umeyama(src, dst, true);
-    if (!sim.allFinite()) fail("the similarity from the flattened region to the surface is not finite");
+    Eigen::Matrix4d sim;
+    similarity_of(region_, [this](const std::string& r) { fail(r); }, &sim);
     const Eigen::Matrix3d sr = sim.topLeftCorner<3, 3>();
     const Eigen::Vector3d st = sim.topRightCorner<3, 1>();
     x0_.resize(n_);
@@ -359,6 +661,51 @@ private:
       const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
       x0_[i] = sr * Eigen::Vector3d(uv[0], uv[1], z / fit_.scale) + st;
     }
+  }
+
+  //! x_ by the shell map (DeformParams::Method::shell): point i of the
+  //! stitched scale at scale-space position fit.invert(xy) (after the tilt's
+  //! shear) and height z height_scale / fit.scale times the similarity's
+  //! scale, as the similarity would place it on a plane. The rings are where
+  //! paper 4.2 holds them: ring 1 on the region's boundary (make_patch puts
+  //! it there bit for bit), ring 2 at its barycentric image on the surface,
+  //! so that the stitch bands of two neighbours lie on the same surface and
+  //! cannot cross; the rest of the skirt lies on the shell's smooth base.
+  void shell_map() {
+    const double scale = similarity_of(region_, [this](const std::string& r) { fail(r); });
+    const Locator locator(region_);
+    // B passes through ring 2's surface images (or, without a ring 2, the
+    // region's boundary), so the skirt meets the stitch band on the surface.
+    std::vector<Vec2d> polygon_uv;
+    std::vector<Eigen::Vector3d> polygon_points;
+    if (stitched_.ring2.size() >= 3) {
+      for (int v : stitched_.ring2) {
+        polygon_uv.push_back(fit_.invert(xy(v)));
+        polygon_points.push_back(surface_image(locator, v));
+      }
+    } else {
+      for (int b : region_.boundary) {
+        polygon_uv.push_back(region_.uv[b]);
+        polygon_points.emplace_back(region_.positions[b][0], region_.positions[b][1], region_.positions[b][2]);
+      }
+    }
+    const Shell shell(region_, locator, polygon_uv, polygon_points);
+    const double shear = params_.tilt_rad != 0 ? std::tan(params_.tilt_rad) : 0.0;
+    x_.resize(n_);
+    // Ring 1 is the region's boundary (make_patch), ring 2 the polygon.
+    const bool ring2_placed = stitched_.ring2.size() >= 3;
+    for (int i = 0; i < nb_; ++i) x_[i] = Eigen::Vector3d::Zero();
+    if (ring2_placed)
+      for (std::size_t k = 0; k < stitched_.ring2.size(); ++k) x_[stitched_.ring2[k]] = polygon_points[k];
+    for (int i = nb_; i < n_; ++i) {
+      if (fixed_[i] && ring2_placed) continue;
+      const Vec3d& q = stitched_.points[i];
+      const double z = q[2] * params_.height_scale;
+      const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
+      x_[i] = shell.map(uv, z / fit_.scale * scale);
+      if (!x_[i].allFinite()) fail("the shell map of point " + std::to_string(i) + " is not finite");
+    }
+    shell_ = true;
   }
 
   //! The surface point of proxy point `i` through the flattened region.
@@ -715,7 +1062,7 @@ private:
     patch.proxy_id = static_cast<std::uint8_t>(proxy_.id);
     // With overhangs some edges are not in the Laplacian: count them from the
     // faces (each interior edge twice, the nb edges of ring 1 once).
-    const long n_edges = layered_ ? (3 * static_cast<long>(stitched_.triangles.size()) + nb_) / 2
+    const long n_edges = layered_ || shell_ ? (3 * static_cast<long>(stitched_.triangles.size()) + nb_) / 2
                                   : static_cast<long>(edges_.size());
     const long chi = static_cast<long>(n_) - n_edges + static_cast<long>(stitched_.triangles.size());
     patch.genus = static_cast<int>((1 - chi) / 2);
@@ -745,6 +1092,7 @@ private:
   std::vector<char> fixed_;           // per point: held in the solve
   std::vector<char> ring_fixed_;      // with overhangs: held before them
   bool layered_ = false;              // the scale has overhangs
+  bool shell_ = false;                // placed by the shell map
   std::vector<Eigen::Vector3d> x0_;   // the similarity-mapped scale
   std::vector<Eigen::Vector3d> x_;    // held positions, then the solution
   std::vector<std::uint64_t> edges_;  // (smaller << 32 | larger)

@@ -1,14 +1,31 @@
 #pragma once
-//! Merging a stitched scale onto its region of the surface (paper 4.2): the
-//! best similarity from the flattened region to the surface, then a Laplacian
-//! deformation with implicit optimisation [SCOL*04] whose hard constraints are
-//! the outer two rings of the scale.
+//! Merging a stitched scale onto its region of the surface (paper 4.2): a
+//! shell map over the region that generalises the paper's similarity to a
+//! curved region and keeps its two fixed rings, or the paper's Laplacian
+//! deformation with implicit optimisation [SCOL*04] itself.
 
 #include "engine/core/scale_types.h"
 
 namespace scales {
 
 struct DeformParams {
+  //! shell (default, the pipeline's): a shell map. Every point of the
+  //! stitched scale goes to a smooth base surface under its scale-space
+  //! position plus its height along the base's normal, the height limited
+  //! below the region's focal distance; see deform(). No solve: the scale
+  //! bends with the surface, a plate keeps its thickness and a point over
+  //! another stays over it. On a planar region it is the paper's
+  //! similarity-mapped scale, and both rings lie where the paper's
+  //! constraints hold them.
+  //! laplacian: the paper's 4.2 as written, the similarity-mapped scale
+  //! deformed by a Laplacian solve with the two rings held (energy,
+  //! rotation_rounds and pin_skirt apply to it alone). It keeps the raised
+  //! part rigid, so it folds where the surface bends within the region (a
+  //! cap of 69 degrees: its top at a tenth of the scale's height, its rim
+  //! 0.13 radii inside the sphere; test_deform), and it is kept for that
+  //! comparison and the tests that pin the paper's constraints.
+  enum class Method { shell, laplacian };
+  Method method = Method::shell;
   //! Rounds of the implicit optimisation [SCOL*04]: the Laplacian coordinates
   //! are turned by the per-vertex rotation (normal to normal) of the previous
   //! solve and solved again with the same factorisation. 0 (default): plain
@@ -48,9 +65,19 @@ struct DeformParams {
 //! Deforms `stitched` (proxy coordinates, from stitch) onto the surface region
 //! `region` was flattened from (paper 4.2).
 //!
-//! The scale is mapped back to scale space (xy by fit.invert after the tilt's
-//! shear, z times height_scale / fit.scale) and through the best similarity (Umeyama) of
-//! (uv, 0) onto the region's positions. Then the uniform Laplacian L = D - A
+//! The scale is mapped back to scale space: xy by fit.invert after the tilt's
+//! shear, z times height_scale / fit.scale, times the scale of the best
+//! similarity (Umeyama) of (uv, 0) onto the region's positions.
+//!
+//! Method::shell: a point (uv, h) goes to B(uv) + f(h) N(uv). B is the
+//! quadratic Q fitted to the region plus ring 2's residuals from it (ring 2
+//! at its barycentric image on the surface) interpolated by mean value
+//! coordinates: smooth, through ring 2, and continued past it over an
+//! overhang's neighbour; the surface itself where flatten used its fallback.
+//! N is Q's unit normal; f(h) = h (1 + (2h / F)^4)^(-1/4), F the focal
+//! distance of Q's strongest curvature towards that side.
+//!
+//! Method::laplacian: the scale is mapped through that similarity. Then the uniform Laplacian L = D - A
 //! of the stitched mesh, with the mapped scale's Laplacian coordinates, is
 //! solved (DeformParams::energy) with ring 1 (the first
 //! region.boundary.size() points) held at the region's boundary vertices and
@@ -62,9 +89,8 @@ struct DeformParams {
 //!      boundary vertices in loop order; ring2 lists distinct other points.
 //! \post ring-1 points equal the surface positions bit for bit and carry their
 //!       global ids; every other point has global_id -1. Triangles keep the
-//!       stitched order, which is oriented like the surface. Where the
-//!       constraints agree with the mapped scale (a planar region), the
-//!       result is the mapped scale.
+//!       stitched order, which is oriented like the surface. On a planar
+//!       region the result is the similarity-mapped scale, by either method.
 //! \throw RegionError (stage "deform") on an inconsistent stitched mesh, a
 //!        degenerate region, a failed factorisation or non-finite results.
 ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
