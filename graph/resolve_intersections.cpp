@@ -111,10 +111,14 @@ public:
 
   const std::vector<IntersectionRecord>& records() const { return records_; }
 
-  //! One lowering round: every scale in a pair synthesised again, lower.
+  //! One lowering round: every scale in a pair synthesised again, lower. A
+  //! scale that the lowering makes intersect itself (a thin plate pressed
+  //! onto its own skirt) keeps its previous height: its neighbour's lowering
+  //! may clear their pair instead.
   LoweringRound lower_round(int round, double factor) {
     throw_if_interrupted("intersections");
     const std::vector<int> involved = involved_scales(records_);
+    const std::vector<char> self_before = self_intersecting();
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
     std::vector<std::optional<ScalePatch>> lowered(involved.size());
@@ -135,10 +139,12 @@ public:
 
     std::vector<char> changed(n_, 0);
     std::vector<int> gone;
+    std::vector<std::pair<int, ScalePatch>> before;  // to put back where lowering folds the scale
     int failed = 0;
     for (std::size_t i = 0; i < involved.size(); ++i) {
       const int r = involved[i];
       if (lowered[i]) {
+        before.emplace_back(r, *patches_[r]);
         height_[r] *= factor;
         assembler_.replace(std::move(*lowered[i]));
         changed[r] = 1;
@@ -150,8 +156,28 @@ public:
     }
     for (int r : involved) patches_[r] = assembler_.patch(r);
     update(changed, gone);
+    const std::vector<char> self_after = self_intersecting();
+    std::vector<char> reverted(n_, 0);
+    bool any = false;
+    for (auto& [r, patch] : before) {
+      if (self_before[r] || !self_after[r]) continue;
+      height_[r] /= factor;
+      assembler_.replace(std::move(patch));
+      patches_[r] = assembler_.patch(r);
+      reverted[r] = 1;
+      any = true;
+    }
+    if (any) update(reverted, {});
     return LoweringRound{round, std::pow(factor, round), static_cast<int>(involved.size()) - failed, failed,
                          round_outcome(synthesize, detect_seconds_ - detect_before)};
+  }
+
+  //! Per scale: it is in a record with itself.
+  std::vector<char> self_intersecting() const {
+    std::vector<char> self(n_, 0);
+    for (const IntersectionRecord& rec : records_)
+      if (rec.other == rec.scale) self[rec.scale] = 1;
+    return self;
   }
 
   //! The rounds after the lowering: every scale still in a pair is
@@ -160,7 +186,9 @@ public:
   //! in a pair) at the height the lowering reached; lowering does not clear a
   //! skirt that folds where the surface bends strongly within its region,
   //! this does. A scale whose synthesis fails keeps its last scale for the
-  //! fallback passes.
+  //! fallback passes. With the shell deformation (whose skirt lies on the
+  //! surface's base already) the full-height round retries each scale at
+  //! its own height once its neighbours have been lowered.
   SkirtPinRound pin_round(bool full_height) {
     throw_if_interrupted("intersections");
     const std::vector<int> involved = involved_scales(records_);
