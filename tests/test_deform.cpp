@@ -494,11 +494,7 @@ TEST(Deform, ShellBendsTheScaleWithAStronglyCurvedRegion) {
   // so it stands lower and its rim sinks towards the sphere.
   const PreparedProxy p = prepare_proxy(bump_proxy(), 0, kSafety);
   const RegionCase c = cap_case(4, 0.3);
-  Deformed d;
-  d.flat = flatten(c.surface, c.region);
-  d.fit = fit(p, d.flat);
-  d.stitched = synthetic_stitch(d.flat, d.fit.similarity);
-  d.patch = deform(d.stitched, d.flat, d.fit.similarity, p);
+  const Deformed d = run(c, p);
   expect_valid_patch(d, c.region, 0);
   const SphereFit shell = on_unit_sphere(d.patch);
   DeformParams laplacian;
