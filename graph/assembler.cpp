@@ -48,10 +48,20 @@ void MeshAssembler::replace(ScalePatch patch) {
   const int id = patch.region_id;
   if (id < 0 || id >= static_cast<int>(patches_.size()) || !patches_[id])
     throw InternalError("assembler: no scale to replace in region " + std::to_string(id));
-  const ScalePatch& old = *patches_[id];
-  if (patch.triangles != old.triangles || patch.global_id != old.global_id || patch.points.size() != old.points.size())
-    throw InternalError("assembler: the replacement scale of region " + std::to_string(id) +
-                        " has another topology");
+  // The weld reads only the boundary's ids: they must be the same, in order.
+  const std::vector<int>& before = patches_[id]->global_id;
+  auto next_welded = [](const std::vector<int>& ids, std::size_t& i) {
+    while (i < ids.size() && ids[i] < 0) ++i;
+    return i < ids.size() ? ids[i++] : -1;
+  };
+  std::size_t i = 0, j = 0;
+  for (;;) {
+    const int a = next_welded(before, i), b = next_welded(patch.global_id, j);
+    if (a != b)
+      throw InternalError("assembler: the replacement scale of region " + std::to_string(id) +
+                          " has another boundary");
+    if (a < 0) break;
+  }
   patches_[id] = std::move(patch);
 }
 

@@ -70,10 +70,11 @@ public:
 
   //! Region `region`'s scale, or nullptr when it keeps its surface patch.
   const ScalePatch* patch(int region) const;
-  //! Replaces a placed scale by one of identical topology (same triangles and
-  //! weld ids, new positions): the resolution of intersections lowers scales
-  //! this way. Thread-safe for distinct region ids.
-  //! \throw InternalError when the region has no scale or the topology differs.
+  //! Replaces a placed scale by another of the same region with the same
+  //! weld ids (its boundary) in the same order: the resolution of
+  //! intersections lowers scales (new positions) and shrinks them (a new
+  //! cut) this way. Thread-safe for distinct region ids.
+  //! \throw InternalError when the region has no scale or the boundary differs.
   void replace(ScalePatch patch);
   //! Takes a placed scale back: the region keeps its surface patch and is
   //! listed among the failures with `failure`'s stage and reason.

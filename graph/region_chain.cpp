@@ -111,7 +111,7 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
     case RegionStep::fit:
       if (var.size_factor != 1) {
         FitParams params = in.params.fit;
-        params.footprint_factor = var.size_factor;
+        params.footprint_factor *= var.size_factor;  // the resolution may have shrunk it already
         job.placement = fit(in.proxy, job.flat, params).similarity;
       } else {
         job.placement = fit(in.proxy, job.flat, in.params.fit).similarity;

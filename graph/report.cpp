@@ -453,6 +453,12 @@ Json intersections_json(const ResolveOutcome& out) {
   for (const SkirtPinRound& r : out.pin_rounds)
     pin_rounds.push(with_outcome(
         Json::object().set("height", r.full_height ? "full" : "lowered").set("pinned", r.pinned), r.outcome));
+  Json shrink_rounds = Json::array();
+  for (const ShrinkRound& r : out.shrink_rounds)
+    shrink_rounds.push(with_outcome(
+        Json::object().set("footprint_factor", r.footprint_factor).set("shrunk", r.shrunk), r.outcome));
+  Json shrunk = Json::array();
+  for (int r : out.shrunk_regions) shrunk.push(r);
   Json flattened = Json::array();
   for (int r : out.flattened_regions) flattened.push(r);
   return Json::object()
@@ -472,6 +478,9 @@ Json intersections_json(const ResolveOutcome& out) {
       .set("height_factors", std::move(factors))
       .set("skirt_pinned_rounds", std::move(pin_rounds))
       .set("skirt_pinned", out.skirt_pinned)
+      .set("footprint_shrunk_rounds", std::move(shrink_rounds))
+      .set("footprint_shrunk", out.footprint_shrunk)
+      .set("footprint_shrunk_regions", std::move(shrunk))
       .set("fallback_passes", out.fallback_passes)
       .set("flattened", out.flattened)
       .set("flattened_regions", std::move(flattened))

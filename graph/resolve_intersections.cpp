@@ -73,6 +73,10 @@ std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
   return n;
 }
 
+//! The footprint factor of the round before the fallback: a scale three
+//! quarters the size, in the same cell.
+constexpr double kShrinkFootprint = 0.75;
+
 //! An axis-aligned box (closed) for the "which scales are near" test.
 struct Aabb {
   Vec3d lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
@@ -190,16 +194,48 @@ public:
   //! surface's base already) the full-height round retries each scale at
   //! its own height once its neighbours have been lowered.
   SkirtPinRound pin_round(bool full_height) {
+    const RetryOutcome done = retry([&](int r) { return synthesize(r, full_height ? 1.0 : height_[r], true); },
+                                    [&](int r) {
+                                      if (full_height) height_[r] = 1.0;
+                                      pinned_.insert(r);
+                                    });
+    return SkirtPinRound{full_height, done.kept, done.outcome};
+  }
+
+  //! The last round before the fallback: every scale still in a pair is
+  //! synthesised again with its footprint shrunk by `footprint` (the fit's
+  //! FitParams::footprint_factor: a smaller scale in the same cell, its
+  //! skirt wider) at the height the lowering reached, and kept so where
+  //! that clears it; issue 13 asks for the smaller scale before the bare
+  //! region.
+  ShrinkRound shrink_round(double footprint) {
+    const RetryOutcome done =
+        retry([&](int r) { return synthesize(r, height_[r], false, footprint); }, [&](int r) { shrunk_.insert(r); });
+    return ShrinkRound{footprint, done.kept, done.outcome};
+  }
+
+  //! What retry() kept, and the round's figures.
+  struct RetryOutcome {
+    int kept = 0;
+    RoundOutcome outcome;
+  };
+
+  //! Every scale still in a pair synthesised again by `again` (in parallel;
+  //! one whose synthesis fails keeps its last scale), detected, and kept
+  //! only where it is then in no pair (`on_kept` notes it); the others are
+  //! put back as they were.
+  template <class Again, class OnKept>
+  RetryOutcome retry(Again again, OnKept on_kept) {
     throw_if_interrupted("intersections");
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
-    std::vector<std::optional<ScalePatch>> pinned(involved.size());
+    std::vector<std::optional<ScalePatch>> candidate(involved.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
                           try {
-                            pinned[i] = synthesize(involved[i], full_height ? 1.0 : height_[involved[i]], true);
+                            candidate[i] = again(involved[i]);
                           } catch (const std::exception&) {
                           }
                         }
@@ -207,18 +243,18 @@ public:
     const double synthesize_time = seconds_since(start);
     synthesize_seconds_ += synthesize_time;
     std::vector<char> changed(n_, 0);
-    std::vector<std::pair<int, ScalePatch>> before;  // to put back where pinning does not clear the scale
+    std::vector<std::pair<int, ScalePatch>> before;  // to put back where the new scale does not clear the pair
     for (std::size_t i = 0; i < involved.size(); ++i) {
-      if (!pinned[i]) continue;
+      if (!candidate[i]) continue;
       const int r = involved[i];
       before.emplace_back(r, *patches_[r]);
-      assembler_.replace(std::move(*pinned[i]));
+      assembler_.replace(std::move(*candidate[i]));
       patches_[r] = assembler_.patch(r);
       changed[r] = 1;
     }
     update(changed, {});
     // Kept only where the scale is then in no pair, so that the scales it
-    // does not clear stay as the lowering left them.
+    // does not clear stay as they were.
     const std::vector<int> still = involved_scales(records_);
     std::vector<char> reverted(n_, 0);
     int count = 0;
@@ -228,13 +264,12 @@ public:
         patches_[r] = assembler_.patch(r);
         reverted[r] = 1;
       } else {
-        if (full_height) height_[r] = 1.0;
-        pinned_.insert(r);
+        on_kept(r);
         ++count;
       }
     }
     if (std::find(reverted.begin(), reverted.end(), 1) != reverted.end()) update(reverted, {});
-    return SkirtPinRound{full_height, count, round_outcome(synthesize_time, detect_seconds_ - detect_before)};
+    return RetryOutcome{count, round_outcome(synthesize_time, detect_seconds_ - detect_before)};
   }
 
   //! One pass of the final fallback: a scale that intersects itself or the
@@ -290,6 +325,9 @@ public:
       out.height_factors.emplace_back(std::pow(state_.config.resolve.height_factor, k), count);
     out.skirt_pinned = static_cast<int>(
         std::count_if(pinned_.begin(), pinned_.end(), [&](int r) { return patches_[r] != nullptr; }));
+    for (int r : shrunk_)
+      if (patches_[r]) out.shrunk_regions.push_back(r);
+    out.footprint_shrunk = static_cast<int>(out.shrunk_regions.size());
     out.flattened_regions = flattened_;
     out.face_tests = face_tests_;
     out.scales_certified_embedded = scales_embedded_;
@@ -308,14 +346,16 @@ private:
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
   //! Region r's chain again, with the scale's height multiplied by `height`
-  //! (and its skirt held on the surface with `pin_skirt`). params_ carries
+  //! (its skirt held on the surface with `pin_skirt`, its footprint shrunk by
+  //! `footprint`). params_ carries
   //! the seeded variation, which run_region_step draws from r alone: the
   //! scale keeps its turn, size and tilt, and `height` multiplies its varied
   //! height (the patch's height_factor stays the variation's).
-  ScalePatch synthesize(int r, double height, bool pin_skirt = false) const {
+  ScalePatch synthesize(int r, double height, bool pin_skirt = false, double footprint = 1.0) const {
     SynthesisParams params = params_;
     params.deform.height_scale = height;
     params.deform.pin_skirt = pin_skirt;
+    params.fit.footprint_factor *= footprint;
     return synthesize_region(regions_.surface, regions_[r], proxy_of(r), params);
   }
 
@@ -376,6 +416,7 @@ private:
   DetectionCache boxes_;  //!< kept between detections; every changed scale is rechecked (update)
   std::vector<int> flattened_;
   std::set<int> pinned_;  //!< scales synthesised again with the skirt held on the surface
+  std::set<int> shrunk_;  //!< scales synthesised again with a smaller footprint
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
@@ -404,6 +445,7 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
     for (const bool full : {true, false}) {
       if (!resolver.records().empty()) out.pin_rounds.push_back(resolver.pin_round(full));
     }
+    if (!resolver.records().empty()) out.shrink_rounds.push_back(resolver.shrink_round(kShrinkFootprint));
     while (!resolver.records().empty()) {
       resolver.fallback_pass(spec.max_rounds);
       ++out.fallback_passes;

@@ -45,6 +45,13 @@ struct SkirtPinRound {
   RoundOutcome outcome;
 };
 
+//! The round before the fallback: the scales still in a pair with a smaller footprint.
+struct ShrinkRound {
+  double footprint_factor = 1;             //!< FitParams::footprint_factor of the new scales
+  int shrunk = 0;                          //!< scales kept with the smaller footprint
+  RoundOutcome outcome;
+};
+
 //! The figures of the resolution (the report's "intersections" section).
 struct ResolveOutcome {
   bool detected = false;            //!< the detection ran (resolve enabled, or validation `neighbours`)
@@ -60,6 +67,9 @@ struct ResolveOutcome {
   std::vector<std::pair<double, int>> height_factors;  //!< (height factor, scales kept at it), ascending rounds
   std::vector<SkirtPinRound> pin_rounds;
   int skirt_pinned = 0;             //!< scales kept with their skirt held
+  std::vector<ShrinkRound> shrink_rounds;
+  int footprint_shrunk = 0;         //!< scales kept with a smaller footprint
+  std::vector<int> shrunk_regions;  //!< their regions, ascending
   int fallback_passes = 0;
   std::vector<int> flattened_regions;
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together

@@ -594,5 +594,59 @@ TEST(IntersectionsOnRuns, SpikesOnTheSphereMatchTheWholeMeshCheck) {
   EXPECT_EQ(validate_mesh(s->assembler->assemble().mesh).self_intersections, 0);
 }
 
+//! How far the upper half of a scale (normalised height > 0.5) reaches from its site.
+double reach_of(const ScalePatch& p, const Region& region) {
+  double far = 0;
+  for (std::size_t i = 0; i < p.points.size(); ++i)
+    if (p.height[i] > 0.5f) far = std::max(far, (p.points[i] - region.site.position).norm());
+  return far;
+}
+
+TEST(IntersectionsOnRuns, ShinglesOnTheBentCylinderShrinkBeforeTheyGoBare) {
+  // Thin shingles on the bend: lowering presses them onto their own skirts,
+  // so some pairs are left after it; a smaller scale in the same cell
+  // clears part of them before the fallback.
+  const Config config = load_config(test::source_path("configs/bent_cylinder.yaml"),
+                                    {"proxies.other=builtin:shingle", "proxies.lateral=builtin:shingle"});
+  auto s = squamate(config);
+  const ResolveOutcome out = resolve_intersections(*s->state, *s->assembler);
+  ASSERT_EQ(out.shrink_rounds.size(), 1u);
+  EXPECT_EQ(out.shrink_rounds[0].footprint_factor, 0.75);
+  EXPECT_GT(out.footprint_shrunk, 0);
+  EXPECT_EQ(out.footprint_shrunk, static_cast<int>(out.shrunk_regions.size()));
+  EXPECT_EQ(out.shrink_rounds[0].shrunk, out.footprint_shrunk);  // none taken back later
+  EXPECT_EQ(out.face_pairs_left, 0);
+  // Each kept smaller scale is its region's scale at three quarters of the
+  // footprint: its raised part reaches less far from the site than the
+  // full-size scale's does.
+  const SynthesisParams params = synthesis_params(s->config);
+  for (int r : out.shrunk_regions) {
+    const Region& region = s->state->regions[r];
+    const ScalePatch full = synthesize_region(s->state->regions.surface, region, s->state->proxies[region.proxy], params);
+    const ScalePatch* kept = s->assembler->patch(r);
+    ASSERT_NE(kept, nullptr) << "region " << r;
+    EXPECT_LT(reach_of(*kept, region), 0.9 * reach_of(full, region)) << "region " << r;
+  }
+  // The whole mesh, by CGAL: closed, the input's Euler characteristic, no pairs.
+  const AssembledMesh mesh = s->assembler->assemble();
+  // The assembler takes a scale of another cut in place of a region's (its
+  // boundary ids the same, in order), and refuses one of another boundary.
+  {
+    const int r = out.shrunk_regions.front();
+    const Region& region = s->state->regions[r];
+    ScalePatch full = synthesize_region(s->state->regions.surface, region, s->state->proxies[region.proxy], params);
+    ASSERT_NE(full.triangles.size(), s->assembler->patch(r)->triangles.size());
+    ScalePatch other = full;
+    std::swap(other.global_id[0], other.global_id[1]);
+    EXPECT_THROW(s->assembler->replace(std::move(other)), InternalError);
+    s->assembler->replace(std::move(full));
+    EXPECT_GT(reach_of(*s->assembler->patch(r), region), 0);
+  }
+  const MeshValidation v = validate_mesh(mesh.mesh);
+  EXPECT_TRUE(v.closed);
+  EXPECT_EQ(v.euler, 2);
+  EXPECT_EQ(v.self_intersections, 0);
+}
+
 }  // namespace
 }  // namespace scales
