@@ -442,7 +442,11 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
   if (spec.enabled) {
     for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
       out.rounds.push_back(resolver.lower_round(round, spec.height_factor));
+    // Under the shell the lowered-height round would synthesise each scale
+    // as it already is (pin_skirt acts on the Laplacian alone): skipped.
+    const bool laplacian = synthesis_params(state.config).deform.method == DeformParams::Method::laplacian;
     for (const bool full : {true, false}) {
+      if (!full && !laplacian) continue;
       if (!resolver.records().empty()) out.pin_rounds.push_back(resolver.pin_round(full));
     }
     if (!resolver.records().empty()) out.shrink_rounds.push_back(resolver.shrink_round(kShrinkFootprint));

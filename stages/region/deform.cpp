@@ -243,19 +243,6 @@ public:
     smooth_ = !region.used_fallback || !base_folds();
   }
 
-  //! Whether the smooth base folds over the region: a region triangle whose
-  //! image through B faces against the surface's triangle.
-  bool base_folds() const {
-    std::vector<Eigen::Vector3d> b(region_.uv.size());
-    for (std::size_t v = 0; v < b.size(); ++v) b[v] = quadratic(region_.uv[v]) + boundary_residual(region_.uv[v]);
-    for (const Tri& t : region_.triangles) {
-      const Eigen::Vector3d nb = (b[t[1]] - b[t[0]]).cross(b[t[2]] - b[t[0]]);
-      const Eigen::Vector3d ns = (position(t[1]) - position(t[0])).cross(position(t[2]) - position(t[0]));
-      if (nb.dot(ns) <= 0) return true;
-    }
-    return false;
-  }
-
   //! The point of scale-space point uv at height h (scale-space units times
   //! the similarity's scale: a length) over the base. \pre the region's
   //! boundary is a polygon of at least 3 vertices.
@@ -269,6 +256,19 @@ private:
   Eigen::Vector3d position(int v) const {
     const Vec3d& p = region_.positions[v];
     return Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+
+  //! Whether the smooth base folds over the region: a region triangle whose
+  //! image through B faces against the surface's triangle.
+  bool base_folds() const {
+    std::vector<Eigen::Vector3d> b(region_.uv.size());
+    for (std::size_t v = 0; v < b.size(); ++v) b[v] = quadratic(region_.uv[v]) + boundary_residual(region_.uv[v]);
+    for (const Tri& t : region_.triangles) {
+      const Eigen::Vector3d nb = (b[t[1]] - b[t[0]]).cross(b[t[2]] - b[t[0]]);
+      const Eigen::Vector3d ns = (position(t[1]) - position(t[0])).cross(position(t[2]) - position(t[0]));
+      if (nb.dot(ns) <= 0) return true;
+    }
+    return false;
   }
 
   //! The piecewise-linear surface at uv, continued past the region's
