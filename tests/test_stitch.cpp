@@ -213,7 +213,10 @@ TEST(Stitch, EachRegionEdgesStripTakesItsBestSplit) {
   // the ring-1 edge to the split: of the splits whose faces are all CCW, the
   // one with the largest smallest angle (the paper's "closer region vertex"
   // leaves slivers where ring 2 is dense). Checked by trying every split, on
-  // cuts with the walk's dense boundaries (no band re-meshing) and without.
+  // cuts with the walk's dense boundaries (no band re-meshing) and without,
+  // before the smoothing moves ring 2.
+  StitchParams unsmoothed;
+  unsmoothed.smooth_below_degrees = 0;
   CutParams walk_only;
   walk_only.band_angle_degrees = 0;
   const std::vector<Vec2d> hook = {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0},
@@ -224,7 +227,7 @@ TEST(Stitch, EachRegionEdgesStripTakesItsBestSplit) {
       SCOPED_TRACE(std::to_string(uv.size()) + " vertices, band " + std::to_string(cp.band_angle_degrees));
       const FlatRegion region = test::polygon_region(uv);
       const ScaleMesh c = cut(proxy, region, Similarity2{}, cp);
-      const ScaleMesh s = stitch(c, region, Similarity2{}, {});
+      const ScaleMesh s = stitch(c, region, Similarity2{}, unsmoothed);
       const int n = static_cast<int>(uv.size()), m = static_cast<int>(c.boundary.size());
       int j0 = 0;
       while (c.boundary_region_index[j0] != 0) ++j0;
@@ -401,13 +404,15 @@ TEST(Stitch, TheInsetIsTheFullWidthWhereThereIsRoom) {
   // Convex polygons far wider than the inset: every copy lies (1 - shrink) R
   // from the lines of both region edges at its vertex (the mitre point), and
   // every split between two copies on the segment joining them, at its
-  // fraction of the region edge.
+  // fraction of the region edge: ring 2 as placed, before the smoothing
+  // widens the strip along the long edges, whose ring faces are thin.
   const PreparedProxy proxy = test::grid_proxy();
   const std::vector<std::pair<std::vector<Vec2d>, Similarity2>> cases = {
       {regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}},
       {regular_polygon(17, 1.4, 0.05), Similarity2{}},
       {{{-0.75, -0.75}, {0.75, -0.75}, {0.75, 0.75}, {-0.75, 0.75}}, Similarity2{}}};
-  for (const StitchParams& params : {StitchParams{}, StitchParams{0.9}}) {
+  for (StitchParams params : {StitchParams{}, StitchParams{0.9}}) {
+    params.smooth_below_degrees = 0;
     for (std::size_t k = 0; k < cases.size(); ++k) {
       SCOPED_TRACE("case " + std::to_string(k) + ", shrink " + std::to_string(params.shrink));
       const FlatRegion region = test::polygon_region(cases[k].first);
@@ -508,6 +513,57 @@ TEST(Stitch, WithoutABandOnlyRingTwoMoves) {
   StitchParams no_sweeps;
   no_sweeps.band_sweeps = 0;
   stitch_and_check(regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}, false, no_sweeps);
+}
+
+TEST(Stitch, TheSmoothingRaisesTheSmallestAngleAndMovesOnlyTheStrip) {
+  // The same cuts stitched with and without the smoothing: the same
+  // triangles, ring 1 and the proxy's raised part exactly where they were,
+  // every point at its height, every triangle CCW (exact), and no smallest
+  // angle lower (each move raises the smallest angle around the vertex it
+  // moves), and on the polygons with room a higher one.
+  const PreparedProxy proxy = test::grid_proxy();
+  const std::vector<Vec2d> hook = {{-1.5, -1.5}, {1.5, -1.5}, {1.5, 1.0}, {0.8, 1.0},
+                                   {1.0, 0.7},   {0.7, 0.7},  {0.6, 1.5}, {-1.5, 1.5}};
+  const std::vector<std::pair<std::vector<Vec2d>, Similarity2>> cases = {
+      {regular_polygon(6, 1.0), Similarity2{1.3, Vec2d(0.03, -0.02)}},
+      {{{-0.75, -0.75}, {0.75, -0.75}, {0.75, 0.75}, {-0.75, 0.75}}, Similarity2{}},
+      {regular_polygon(17, 1.4, 0.05), Similarity2{}},
+      {hook, Similarity2{}}};
+  StitchParams unsmoothed;
+  unsmoothed.smooth_below_degrees = 0;
+  const StitchParams smoothed;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    SCOPED_TRACE("case " + std::to_string(k));
+    const FlatRegion region = test::polygon_region(cases[k].first);
+    const Similarity2& sim = cases[k].second;
+    const ScaleMesh c = cut(proxy, region, sim, {});
+    const ScaleMesh before = stitch(c, region, sim, unsmoothed);
+    const ScaleMesh after = stitch(c, region, sim, smoothed);
+    ASSERT_EQ(after.triangles, before.triangles);
+    ASSERT_EQ(after.source_face, before.source_face);
+    ASSERT_EQ(after.boundary, before.boundary);
+    ASSERT_EQ(after.ring2, before.ring2);
+    ASSERT_EQ(after.points.size(), before.points.size());
+    const int n = static_cast<int>(region.boundary.size());
+    for (int i = 0; i < n; ++i) EXPECT_EQ(after.points[i], before.points[i]) << "ring 1, vertex " << i;
+    for (std::size_t v = 0; v < after.points.size(); ++v) EXPECT_EQ(after.points[v][2], before.points[v][2]);
+    double low_before = 180, low_after = 180;
+    for (std::size_t f = 0; f < after.triangles.size(); ++f) {
+      const Tri& t = after.triangles[f];
+      EXPECT_TRUE(exactly_ccw(after, t)) << "triangle " << f;
+      const int sf = after.source_face[f];
+      if (sf >= 0 && !proxy.face_safe[sf]) {
+        for (const int v : t) EXPECT_EQ(after.points[v], before.points[v]) << "raised part, point " << v;
+      }
+      low_before = std::min(low_before, test::smallest_angle_xy(before, t));
+      low_after = std::min(low_after, test::smallest_angle_xy(after, t));
+    }
+    std::printf("[ smooth   ] case %zu: smallest angle %.2f -> %.2f degrees\n", k, low_before, low_after);
+    EXPECT_GE(low_after, low_before);
+    if (k < 3) {
+      EXPECT_GT(low_after, low_before + 0.01);
+    }
+  }
 }
 
 TEST(Stitch, OneStitchLeavesNothingForTheNext) {
@@ -616,6 +672,42 @@ TEST(StitchRealRegions, EverySphereRegionStitchesIntoAnOrientedDisk) {
   }
 }
 
+//! Smallest-angle figures (in xy) of the stitched skirt and strip of every
+//! region of `run` through the chain's own parameters with `stitch_params`:
+//! the raised part (the proxy's own triangles) left out.
+struct SliverFigures {
+  long faces = 0, below10 = 0, below1 = 0, strip_below10 = 0;
+  double smallest = 180;
+};
+
+SliverFigures stitched_slivers(const RealRun& run, const StitchParams& stitch_params) {
+  const Regions& regions = run.state->regions;
+  const SynthesisParams params = synthesis_params(run.config);
+  SliverFigures out;
+  for (const Region& r : regions) {
+    const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
+    const FlatRegion flat = flatten(regions.surface, r);
+    const Similarity2 sim = fit(proxy, flat, params.fit).similarity;
+    const ScaleMesh s = stitch(cut(proxy, flat, sim, params.cut), flat, sim, stitch_params);
+    for (std::size_t f = 0; f < s.triangles.size(); ++f) {
+      const int sf = s.source_face[f];
+      if (sf >= 0 && !proxy.face_safe[sf]) continue;
+      const double a = test::smallest_angle_xy(s, s.triangles[f]);
+      ++out.faces;
+      out.below10 += a < 10 ? 1 : 0;
+      out.below1 += a < 1 ? 1 : 0;
+      out.strip_below10 += a < 10 && sf < 0 ? 1 : 0;
+      out.smallest = std::min(out.smallest, a);
+    }
+  }
+  return out;
+}
+
+void print_slivers(const char* name, const SliverFigures& f) {
+  std::printf("[ slivers  ] %s: %ld skirt and strip faces: %ld below 10 degrees (%ld in the strip), %ld below 1, "
+              "smallest %.3f\n", name, f.faces, f.below10, f.strip_below10, f.below1, f.smallest);
+}
+
 TEST(StitchRealRegions, TheCutBandAndTheStripHaveNoSlivers) {
   // configs/example_sphere.yaml's regions through the chain's own parameters
   // (synthesis_params: the fit's room for the strip, the cut's band): the
@@ -623,30 +715,30 @@ TEST(StitchRealRegions, TheCutBandAndTheStripHaveNoSlivers) {
   // their triangles below 10 degrees and none below 1 degree (the walk's cut
   // and the paper's fan left 14 % below 10 and 1.5 % below 1 degree).
   const RealRun& run = sphere_run();
-  const Regions& regions = run.state->regions;
-  const SynthesisParams params = synthesis_params(run.config);
-  long faces = 0, below10 = 0, below1 = 0, ring_below10 = 0;
-  double smallest = 180;
-  for (const Region& r : regions) {
-    const PreparedProxy& proxy = run.state->proxies[static_cast<int>(r.proxy)];
-    const FlatRegion flat = flatten(regions.surface, r);
-    const Similarity2 sim = fit(proxy, flat, params.fit).similarity;
-    const ScaleMesh s = stitch(cut(proxy, flat, sim, params.cut), flat, sim, params.stitch);
-    for (std::size_t f = 0; f < s.triangles.size(); ++f) {
-      const int sf = s.source_face[f];
-      if (sf >= 0 && !proxy.face_safe[sf]) continue;  // the raised part: the proxy's own triangles
-      const double a = test::smallest_angle_xy(s, s.triangles[f]);
-      ++faces;
-      below10 += a < 10 ? 1 : 0;
-      below1 += a < 1 ? 1 : 0;
-      ring_below10 += a < 10 && sf < 0 ? 1 : 0;
-      smallest = std::min(smallest, a);
-    }
-  }
-  std::printf("[ slivers  ] %ld skirt and strip faces: %ld below 10 degrees (%ld in the strip), %ld below 1, "
-              "smallest %.3f\n", faces, below10, ring_below10, below1, smallest);
-  EXPECT_LT(below10, faces / 100);
-  EXPECT_EQ(below1, 0);
+  const SliverFigures f = stitched_slivers(run, synthesis_params(run.config).stitch);
+  print_slivers("sphere", f);
+  EXPECT_LT(f.below10, f.faces / 100);
+  EXPECT_EQ(f.below1, 0);
+}
+
+TEST(StitchRealRegions, TheSmoothingWidensTheStripWhereItNarrowedToASliver) {
+  // configs/saddle.yaml (paper Fig. 12): on the saddle's strongly curved
+  // regions the wide strip narrows to a sliver's width next to the tight
+  // spots, and its ring faces on the long region edges are thin. Without
+  // the smoothing 42 faces are below 1 degree and 1.2 % below 10; with it
+  // none below 1 and fewer than 0.5 % below 10.
+  static const RealRun run("configs/saddle.yaml");
+  StitchParams params = synthesis_params(run.config).stitch;
+  const SliverFigures smoothed = stitched_slivers(run, params);
+  params.smooth_below_degrees = 0;
+  const SliverFigures unsmoothed = stitched_slivers(run, params);
+  print_slivers("saddle, smoothed", smoothed);
+  print_slivers("saddle, as triangulated", unsmoothed);
+  EXPECT_EQ(smoothed.faces, unsmoothed.faces);
+  EXPECT_GT(unsmoothed.below1, 10);
+  EXPECT_EQ(smoothed.below1, 0);
+  EXPECT_LT(smoothed.below10, smoothed.faces / 200);
+  EXPECT_GT(smoothed.smallest, unsmoothed.smallest);
 }
 
 TEST(StitchRealRegions, TheStripIsWideAtEveryCorner) {

@@ -107,6 +107,11 @@ struct Workspace {
   std::vector<Vec2d> nb_mean;
   // Per split of one region edge: the worst fan face before and after it.
   std::vector<double> split_start, split_end;
+  // The smoothing: per output point its faces (CSR) and whether it may move.
+  // The smoothing: per output point its faces (CSR), whether it may move and
+  // the last sweep it was listed for; the sweep's work list and the next's.
+  std::vector<int> out_vf_start, out_vf, queued, work, work_next;
+  std::vector<char> movable;
 };
 
 //! One stitch of `cut` to `region`'s boundary: run() builds ring 1, moves ring
@@ -134,6 +139,7 @@ public:
     keep_positive_band();
     band_neighbours();
     if (!wide_strip()) capped_strip();
+    smooth_slivers();
     return take_result();
   }
 
@@ -735,6 +741,156 @@ private:
       fail("the ring between region boundary vertices " + std::to_string(folded) + " and " +
            std::to_string((folded + 1) % n_) + " folds however little the cut boundary moves inward");
     }
+  }
+
+  //! The smallest angle_quality of output point v's faces.
+  double star_quality(int v) const {
+    double worst = 1;
+    for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k) {
+      const Tri& t = out_.triangles[w_.out_vf[k]];
+      worst = std::min(worst, angle_quality(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]]));
+      if (worst < 0) break;
+    }
+    return worst;
+  }
+
+  //! Whether q keeps output point v, when it is a ring-2 vertex of a proxy
+  //! with an overhang, no farther from the line of its region edge (both
+  //! edges, for the copy of a region vertex) than the strip's full width at
+  //! that edge's ends. Under an overhang a wider strip would lift its faces,
+  //! chords of the skin, into the overhang above them where the skin is concave.
+  bool within_strip_width(int v, const Vec2d& q) const {
+    if (out_.point_over.empty()) return true;
+    const int j = w_.pos[v - n_];
+    if (j < 0) return true;
+    const int r = cut_.boundary_region_index[j];
+    const int edges[2] = {r >= 0 ? (r + n_ - 1) % n_ : w_.edge_of[j], r >= 0 ? r : -1};
+    for (const int e : edges) {
+      if (e < 0) continue;
+      const double limit = std::max(w_.wide[e], w_.wide[(e + 1) % n_]);
+      if (cross2(corner_[e].dir, q - corner_[e].b) > limit) return false;
+    }
+    return true;
+  }
+
+  //! Moves output point v towards the mean of its neighbours, towards the
+  //! mean of the apices of the equilateral triangles on its faces' opposite
+  //! edges, or towards the apex of its worst face alone (the means miss
+  //! where v sits on a neighbour's edge), all the way, halfway or a quarter
+  //! of the way, when that raises its star_quality; true when it moved.
+  bool smooth_vertex(int v) {
+    double before = 1;
+    Vec2d mean(0, 0), apex(0, 0), worst_apex(0, 0);
+    int faces = 0;
+    for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k, ++faces) {
+      const Tri& t = out_.triangles[w_.out_vf[k]];
+      const int c = t[0] == v ? 0 : t[1] == v ? 1 : 2;
+      const Vec3d& pa = out_.points[t[(c + 1) % 3]];
+      const Vec3d& pb = out_.points[t[(c + 2) % 3]];
+      const Vec2d a = xy(pa), b = xy(pb);
+      const Vec2d ideal = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
+      mean += a + b;
+      apex += ideal;
+      const double q = angle_quality(out_.points[v], pa, pb);
+      if (q < 0) return false;  // a face of its star folds already: not ours to fix
+      if (q < before) before = q, worst_apex = ideal;
+    }
+    mean /= 2.0 * faces;
+    apex /= static_cast<double>(faces);
+    Vec3d& p = out_.points[v];
+    const Vec2d start = xy(p);
+    for (const Vec2d& target : {mean, apex, worst_apex}) {
+      for (const double step : {1.0, 0.5, 0.25}) {
+        const Vec2d q = start + step * (target - start);
+        if (!within_strip_width(v, q)) continue;
+        p[0] = q[0];
+        p[1] = q[1];
+        if (star_quality(v) > before) return true;
+      }
+    }
+    p[0] = start[0];
+    p[1] = start[1];
+    return false;
+  }
+
+  //! See stitch.h (smooth_below_degrees): up to smooth_sweeps passes over the
+  //! faces below the bound, each moving their movable vertices, until a pass
+  //! moves none. O(faces) per pass, and the first pass finds none on most regions.
+  void smooth_slivers() {
+    if (!(params_.smooth_below_degrees > 0) || params_.smooth_sweeps <= 0) return;
+    const double sin_bound = std::sin(params_.smooth_below_degrees * M_PI / 180);
+    const double sin2_bound = sin_bound * sin_bound;
+    const int np = static_cast<int>(out_.points.size());
+    std::vector<char>& movable = w_.movable;
+    movable.assign(np, 0);
+    for (const int c : w_.band) movable[n_ + c] = 1;
+    for (const int c : cut_.boundary) movable[n_ + c] = 1;
+    if (!out_.point_over.empty()) {
+      for (int v = n_; v < np; ++v) movable[v] &= !out_.point_over[v];
+    }
+    // Work lists of the movable vertices of the faces below the bound: all of
+    // them first, then those around a vertex that moved. queued[v] is the
+    // last sweep v was listed for.
+    std::vector<int>& work = w_.work;
+    std::vector<int>& next = w_.work_next;
+    std::vector<int>& queued = w_.queued;
+    queued.assign(np, -1);
+    work.clear();
+    auto list_face = [&](const Tri& t, int sweep, std::vector<int>& list) {
+      if (!below_bound(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]], sin2_bound)) return;
+      for (const int v : t) {
+        if (movable[v] && queued[v] != sweep) queued[v] = sweep, list.push_back(v);
+      }
+    };
+    // Only the stitch's own faces can be new slivers: the ring faces and the
+    // cut faces it moved; the rest are the cut's, whose band is angle-bounded.
+    for (const int fc : w_.moved_faces) list_face(out_.triangles[fc], 0, work);
+    for (std::size_t f = cut_.triangles.size(); f < out_.triangles.size(); ++f) list_face(out_.triangles[f], 0, work);
+    if (work.empty()) return;
+    std::vector<int>& start = w_.out_vf_start;
+    std::vector<int>& vf = w_.out_vf;
+    start.assign(np + 1, 0);
+    for (const Tri& t : out_.triangles) {
+      for (const int v : t) ++start[v + 1];
+    }
+    for (int v = 0; v < np; ++v) start[v + 1] += start[v];
+    vf.resize(start[np]);
+    std::vector<int>& fill = w_.next;
+    fill.assign(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < out_.triangles.size(); ++f) {
+      for (const int v : out_.triangles[f]) vf[fill[v]++] = static_cast<int>(f);
+    }
+    for (int sweep = 1; sweep <= params_.smooth_sweeps && !work.empty(); ++sweep) {
+      next.clear();
+      for (const int v : work) {
+        if (!smooth_vertex(v)) continue;
+        for (int k = start[v]; k < start[v + 1]; ++k) list_face(out_.triangles[vf[k]], sweep, next);
+      }
+      work.swap(next);
+    }
+  }
+
+  //! The squared sine of the smallest angle of the triangle (a, b, c) in xy
+  //! (twice the area over the product of the two longer edges, by the law of
+  //! sines), or -1 when it is not CCW (exact).
+  static double angle_quality(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    if (!ccw(a, b, c)) return -1;
+    const double area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
+    const double product = std::max({la * lb, lb * lc, lc * la});
+    return product > 0 ? area2 * area2 / product : -1;
+  }
+
+  //! Whether the triangle (a, b, c) has an angle in xy whose sine squared is
+  //! below sin2_bound, or is not CCW (in double: it only picks the faces to
+  //! work on). By the law of sines, sin of the smallest angle = twice the area
+  //! over the product of the two longer edges.
+  static bool below_bound(const Vec3d& a, const Vec3d& b, const Vec3d& c, double sin2_bound) {
+    const double area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    if (!(area2 > 0)) return true;
+    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
+    const double product = std::max({la * lb, lb * lc, lc * la});
+    return area2 * area2 < sin2_bound * product;
   }
 
   //! Sets ring 1 as the boundary (region index i at vertex i) and ring 2, and

@@ -30,6 +30,13 @@ struct StitchParams {
   double band_width = 3;
   //! >= 0: Gauss-Seidel sweeps of that relaxation.
   int band_sweeps = 5;
+  //! In [0, 60): after the strip is triangulated, the vertices of every
+  //! strip or moved face whose smallest angle (in xy) is below this bound
+  //! move, where they may, when that raises the smallest angle around them
+  //! (see stitch()); 0 leaves the strip as triangulated.
+  double smooth_below_degrees = 15;
+  //! >= 0: passes of that smoothing over the faces below the bound.
+  int smooth_sweeps = 6;
 };
 
 //! Returns a mesh whose first n = region.boundary.size() points are ring 1,
@@ -60,6 +67,17 @@ struct StitchParams {
 //! face CCW, the one whose smallest angle is the largest (the paper fans
 //! each to the closer of the two, which leaves slivers where ring 2 is dense
 //! or the region edge long).
+//!
+//! Last, the strip's faces and the moved cut faces whose smallest angle is
+//! below smooth_below_degrees are smoothed: each of their vertices that may
+//! move (ring 2 and the band; never ring 1, the raised part beyond the band
+//! or a point under an overhang) moves in xy, z kept, towards the mean of its
+//! neighbours, the mean of the apices of the equilateral triangles on its
+//! faces' opposite edges, or the apex on its worst face's, when that keeps
+//! its faces CCW (exact) and raises their smallest angle. A strip narrowed to
+//! a sliver's width next to a tight spot gets its width back, a ring face on
+//! a long region edge gets a little more of it, and a band vertex that the
+//! relaxation pressed against its neighbour's edge moves off it.
 //! The cut faces come first, as they are (vertices shifted by n), then the
 //! n + m ring faces (m = cut.boundary.size()); every ring face, and every cut
 //! face that was CCW and has a moved vertex, is CCW (exact orientation).
