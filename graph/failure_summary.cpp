@@ -66,6 +66,10 @@ FailureCause classify_failure(const RegionFailure& f) {
             "lower scales.gamma where the surface bends strongly"};
   }
   if (f.stage == "resolve") {
+    if (has(r, "Loop subdivision")) {
+      return {f.stage, "Loop subdivision pulls the scale into itself, its neighbours or the skin",
+              "subdivide less (output.subdivision_levels), or use a thicker proxy"};
+    }
     if (has(r, "itself")) {
       return {f.stage, "the deformed scale still intersects itself after lowering",
               "lower scales.gamma where the surface bends strongly (the cells are too large for its curvature), "

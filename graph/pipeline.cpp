@@ -34,6 +34,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -84,13 +85,24 @@ public:
   PostStages(RunState& state, MeshAssembler& assembler, const RegionPhaseFigures& figures, Json& report)
       : state_(state), config_(state.config), assembler_(assembler), figures_(figures), report_(report) {}
 
-  //! Leaves the output staged in state.outputs; the run commits it.
+  //! Leaves the output staged in state.outputs; the run commits it. With
+  //! subdivision the scales stay in the assembler until the subdivided
+  //! output is free of intersections (subdivide_and_resolve), and the bare
+  //! regions are counted after it.
   void run() {
     resolve();
-    if (state_.outputs.has(kInstancesRole)) stage_instances();
-    WeldedMesh out = assemble();
-    validate_and_stage(out);
-    if (config_.output.subdivision_levels > 0) subdivide(out);
+    const bool subdivided = config_.output.subdivision_levels > 0;
+    if (!subdivided && state_.outputs.has(kInstancesRole)) stage_instances();
+    WeldedMesh out = assemble(subdivided);
+    if (subdivided) {
+      subdivide_and_resolve(out);
+      if (state_.outputs.has(kInstancesRole)) stage_instances();
+      assembler_.release_scales();
+      count_bare(out);
+    } else {
+      count_bare(out);
+      validate_and_stage(out);
+    }
     finish_output(out);
   }
 
@@ -105,9 +117,8 @@ private:
     report_.set("intersections", intersections_json(resolved_));
   }
 
-  //! The welded mesh, the bare regions and the failure budget: every bare
-  //! region counts, whatever the stage that left it bare.
-  WeldedMesh assemble() {
+  //! The welded mesh; the scales stay in the assembler with `keep_scales`.
+  WeldedMesh assemble(bool keep_scales) {
     state_.enter_stage("assembly");
     throw_if_interrupted("assembly");
     const auto start = Clock::now();
@@ -115,14 +126,22 @@ private:
     WeldedMesh out = assembler_.weld();
     // Welded: the scales' memory goes back to the system, since the validation
     // and the write allocate from other threads' heaps than the scales did.
-    assembler_.release_scales();
-    release_free_memory();
+    if (!keep_scales) {
+      assembler_.release_scales();
+      release_free_memory();
+    }
+    state_.timings.set("assemble", seconds_since(start));
+    return out;
+  }
+
+  //! The bare regions and the failure budget: every bare region counts,
+  //! whatever the stage that left it bare.
+  void count_bare(const WeldedMesh& out) {
     const std::vector<RegionFailure> failures = assembler_.failures();
     for (const RegionFailure& f : failures) {
       spdlog::warn("region {} fell back to its surface patch: {}: {} (likely fix: {})", f.region_id, f.stage, f.reason,
                    classify_failure(f).fix);
     }
-    state_.timings.set("assemble", seconds_since(start));
     const int n_regions = static_cast<int>(state_.regions.size());
     std::vector<char> lateral(n_regions, 0);
     for (int r = 0; r < n_regions; ++r) lateral[r] = state_.regions[r].site.lateral;
@@ -132,7 +151,6 @@ private:
     spdlog::info("scales: {} placed; {}; region phase {:.3f} s", out.scales_placed, bare.line(), figures_.seconds);
     const std::string budget = failure_budget_error(bare, config_.max_failed_fraction, state_.options.strict);
     if (!budget.empty()) throw InternalError(budget);
-    return out;
   }
 
   //! Validates the assembled mesh. Without subdivision it is the output: it
@@ -174,16 +192,121 @@ private:
       throw InternalError("--strict: the output has defects: " + defects.front());
   }
 
-  //! Loop subdivision of the whole output; it must stay closed where the
-  //! input is. Loop's scheme approximates: it moves every vertex, and pulls
-  //! thin parts of the scales into each other, so the subdivided output is
-  //! checked again with CGAL's whole-mesh test (unless validation is off) and
-  //! its pairs are reported beside those before subdivision.
+  //! Loop subdivision of the whole output, checked and resolved (issue 13:
+  //! subdivision keeps the guarantee). Loop's scheme approximates: it moves
+  //! every vertex and pulls thin parts of the scales into each other, so the
+  //! subdivided output is checked again, by the per-scale detection on it
+  //! (detect_subdivided_intersections, the same pairs as CGAL's whole-mesh
+  //! test on it), and while pairs are left (resolve.enabled) the scales in
+  //! them are lowered once more before the assembly (resolve.max_rounds
+  //! times), then the fallback's choice keeps its surface patch, and the
+  //! output is welded and subdivided again. Each round validates the welded
+  //! mesh before it is subdivided. With validation `full` the final output
+  //! also gets CGAL's whole-mesh count; with `off` nothing is checked.
+  void subdivide_and_resolve(WeldedMesh& out) {
+    using SelfIntersections = ValidationSpec::SelfIntersections;
+    const SelfIntersections self_check = config_.validation.self_intersections;
+    const bool check = self_check != SelfIntersections::off;
+    const int n_regions = static_cast<int>(state_.regions.size());
+    Json rounds = Json::array();
+    std::map<int, std::int64_t> lowered_pairs;  // scales lowered in the last round: their face pairs then
+    std::int64_t first_pairs = -1, pairs = 0;
+    double check_seconds = 0, resolve_seconds = 0, subdivide_seconds = 0;
+    for (int round = 0;; ++round) {
+      validate_and_stage(out);
+      const auto subdivide_start = Clock::now();
+      subdivide(out);
+      subdivide_seconds += seconds_since(subdivide_start);
+      if (!check) break;
+      state_.enter_stage("subdivision");
+      throw_if_interrupted("subdivision");
+      const auto check_start = Clock::now();
+      const IntersectionResult found =
+          detect_subdivided_intersections(*subdivided_, out.attributes.scale_id, n_regions);
+      check_seconds += seconds_since(check_start);
+      pairs = found.face_pairs();
+      if (first_pairs < 0) first_pairs = pairs;
+      if (pairs == 0 || !config_.resolve.enabled) break;
+      // Lower the scales in a pair; take back the fallback's choice among
+      // those that the last lowering did not help (their face pairs did not
+      // drop: the pair is not in the raised part, which Loop pulled into
+      // the skin or into itself), and among all after max_rounds. Then
+      // weld again from the scales.
+      const bool last = round >= config_.resolve.max_rounds;
+      std::map<int, std::int64_t> scale_pairs;
+      for (const auto& rec : found.records) {
+        scale_pairs[rec.scale] += rec.face_pairs;
+        if (rec.other >= 0 && rec.other != rec.scale) scale_pairs[rec.other] += rec.face_pairs;
+      }
+      auto stuck = [&](int r) {
+        const auto it = lowered_pairs.find(r);
+        return last || (it != lowered_pairs.end() && scale_pairs[r] >= it->second);
+      };
+      std::vector<IntersectionRecord> to_take_back, to_lower;
+      for (const auto& rec : found.records) {
+        const bool either = stuck(rec.scale) || (rec.other >= 0 && stuck(rec.other));
+        (either ? to_take_back : to_lower).push_back(rec);
+      }
+      const auto resolve_start = Clock::now();
+      const int taken = to_take_back.empty() ? 0
+                                             : resolve_after_subdivision(state_, assembler_, to_take_back, true, resolved_);
+      std::vector<IntersectionRecord> lowerable;
+      for (const auto& rec : to_lower) {
+        if (!assembler_.patch(rec.scale) || (rec.other >= 0 && !assembler_.patch(rec.other))) continue;
+        lowerable.push_back(rec);
+      }
+      const int lowered =
+          lowerable.empty() ? 0 : resolve_after_subdivision(state_, assembler_, lowerable, false, resolved_);
+      resolve_seconds += seconds_since(resolve_start);
+      lowered_pairs.clear();
+      for (const auto& rec : lowerable) {
+        for (const int r : {rec.scale, rec.other})
+          if (r >= 0 && assembler_.patch(r)) lowered_pairs[r] = scale_pairs[r];
+      }
+      rounds.push(Json::object()
+                      .set("round", round + 1)
+                      .set("face_pairs", pairs)
+                      .set("scales", static_cast<int>(scale_pairs.size()))
+                      .set("lowered", lowered)
+                      .set("taken_back", taken));
+      spdlog::info("subdivision: {} face pairs in {} scales after Loop; {} lowered, {} taken back", pairs,
+                   scale_pairs.size(), lowered, taken);
+      subdivided_.reset();
+      out = assemble(true);
+    }
+    state_.timings.set("subdivide", subdivide_seconds);
+    state_.timings.set("validate_subdivided", check_seconds);
+    if (resolve_seconds > 0) state_.timings.set("resolve_subdivided", resolve_seconds);
+    const TriMesh& mesh = *subdivided_;
+    const MeshValidation after = validate_mesh(mesh, self_check == SelfIntersections::full);
+    Json section = Json::object()
+                       .set("levels", config_.output.subdivision_levels)
+                       .set("closed", after.closed)
+                       .set("manifold", after.manifold)
+                       .set("euler", after.euler)
+                       .set("angles", angles_json(angle_figures(mesh)));
+    if (check) {
+      const std::int64_t left = self_check == SelfIntersections::full ? after.self_intersections : pairs;
+      section.set("self_intersections_check", self_check == SelfIntersections::full ? "full" : "neighbours")
+          .set("face_pairs_before_resolution", first_pairs)
+          .set("rounds", std::move(rounds))
+          .set("self_intersections", left);
+      if (left > 0) {
+        const std::string defect = std::to_string(left) + " self-intersecting face pairs after subdivision";
+        spdlog::warn("validation: {}", defect);
+        if (state_.options.strict) throw InternalError("--strict: the output has defects: " + defect);
+      }
+    }
+    report_.set("subdivision", std::move(section));
+    if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
+  }
+
+  //! Loop subdivision of the whole output, levels times, in subdivided_;
   //! LoopT runs on a TriMesh: built here from the arrays, which it replaces.
+  //! Per-face attributes go to the children (out.attributes).
   void subdivide(WeldedMesh& out) {
     state_.enter_stage("subdivision");
     throw_if_interrupted("subdivision");
-    const auto start = Clock::now();
     subdivided_ = std::make_unique<TriMesh>();
     TriMesh& mesh = *subdivided_;
     if (const int f = fill_trimesh(out.mesh, mesh); f >= 0) {
@@ -194,28 +317,6 @@ private:
     out.mesh = MeshArrays{};
     throw_if_interrupted("subdivision");
     loop_subdivide(mesh, out.attributes, config_.output.subdivision_levels);
-    state_.timings.set("subdivide", seconds_since(start));
-    const bool check = config_.validation.self_intersections != ValidationSpec::SelfIntersections::off;
-    const auto check_start = Clock::now();
-    const MeshValidation after = validate_mesh(mesh, check);
-    state_.timings.set("validate_subdivided", seconds_since(check_start));
-    Json section = Json::object()
-                       .set("levels", config_.output.subdivision_levels)
-                       .set("closed", after.closed)
-                       .set("manifold", after.manifold)
-                       .set("euler", after.euler)
-                       .set("angles", angles_json(angle_figures(mesh)));
-    if (check) {
-      section.set("self_intersections", after.self_intersections);
-      if (after.self_intersections > 0) {
-        const std::string defect =
-            std::to_string(after.self_intersections) + " self-intersecting face pairs after subdivision";
-        spdlog::warn("validation: {}", defect);
-        if (state_.options.strict) throw InternalError("--strict: the output has defects: " + defect);
-      }
-    }
-    report_.set("subdivision", std::move(section));
-    if (state_.input_topology.closed && !after.closed) throw InternalError("Loop subdivision opened the mesh");
   }
 
   //! The instancing point set: one point per scale placed after the

@@ -77,6 +77,53 @@ std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
 //! quarters the size, in the same cell.
 constexpr double kShrinkFootprint = 0.75;
 
+//! The scales one pass of the final fallback takes back, with what each
+//! still intersects: a scale that intersects itself or the kept surface; of
+//! two intersecting scales, only the one in more intersecting face pairs
+//! (the larger id on a tie), since that alone may clear the pair (the next
+//! pass sees).
+std::map<int, std::string> fallback_choice(const std::vector<IntersectionRecord>& records) {
+  std::map<int, std::int64_t> weight;  // face pairs per scale, over all its records
+  for (const auto& r : records) {
+    weight[r.scale] += r.face_pairs;
+    if (r.other >= 0 && r.other != r.scale) weight[r.other] += r.face_pairs;
+  }
+  std::map<int, std::string> chosen;  // scale -> what it still intersects
+  auto what = [](int other, std::int64_t pairs) {
+    return (other == kKeptSurface ? std::string("the kept surface") : "scale " + std::to_string(other)) + " (" +
+           std::to_string(pairs) + " face pairs)";
+  };
+  for (const auto& r : records) {
+    if (r.other == r.scale) {
+      chosen.emplace(r.scale, "itself (" + std::to_string(r.face_pairs) + " face pairs)");
+    } else if (r.other == kKeptSurface) {
+      chosen.emplace(r.scale, what(r.other, r.face_pairs));
+    }
+  }
+  for (const auto& r : records) {
+    if (r.other < 0 || r.other == r.scale || chosen.count(r.scale) || chosen.count(r.other)) continue;
+    const bool first = weight[r.scale] > weight[r.other] || (weight[r.scale] == weight[r.other] && r.scale > r.other);
+    chosen.emplace(first ? r.scale : r.other, what(first ? r.other : r.scale, r.face_pairs));
+  }
+  return chosen;
+}
+
+//! Region r's chain again with the scale's height multiplied by `height`
+//! (its skirt held on the surface with `pin_skirt`, its footprint shrunk by
+//! `footprint`). `params` carries the seeded variation, which
+//! run_region_step draws from r alone: the scale keeps its turn, size and
+//! tilt, and `height` multiplies its varied height (the patch's
+//! height_factor stays the variation's).
+ScalePatch synthesize_again(const RunState& state, const SynthesisParams& base, int r, double height,
+                            bool pin_skirt = false, double footprint = 1.0) {
+  SynthesisParams params = base;
+  params.deform.height_scale = height;
+  params.deform.pin_skirt = pin_skirt;
+  params.fit.footprint_factor *= footprint;
+  const Region& region = state.regions[r];
+  return synthesize_region(state.regions.surface, region, state.proxies[region.proxy], params);
+}
+
 //! An axis-aligned box (closed) for the "which scales are near" test.
 struct Aabb {
   Vec3d lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
@@ -272,36 +319,11 @@ public:
     return RetryOutcome{count, round_outcome(synthesize_time, detect_seconds_ - detect_before)};
   }
 
-  //! One pass of the final fallback: a scale that intersects itself or the
-  //! kept surface keeps its surface patch; of two intersecting scales, only
-  //! the one in more intersecting face pairs (the larger id on a tie), since
-  //! that alone may clear the pair (the next pass sees). Returns how many
+  //! One pass of the final fallback (fallback_choice): returns how many
   //! were taken back.
   int fallback_pass(int rounds) {
-    std::map<int, std::int64_t> weight;  // face pairs per scale, over all its records
-    for (const auto& r : records_) {
-      weight[r.scale] += r.face_pairs;
-      if (r.other >= 0 && r.other != r.scale) weight[r.other] += r.face_pairs;
-    }
-    std::map<int, std::string> chosen;  // scale -> what it still intersects
-    auto what = [](int other, std::int64_t pairs) {
-      return (other == kKeptSurface ? std::string("the kept surface") : "scale " + std::to_string(other)) + " (" +
-             std::to_string(pairs) + " face pairs)";
-    };
-    for (const auto& r : records_) {
-      if (r.other == r.scale) {
-        chosen.emplace(r.scale, "itself (" + std::to_string(r.face_pairs) + " face pairs)");
-      } else if (r.other == kKeptSurface) {
-        chosen.emplace(r.scale, what(r.other, r.face_pairs));
-      }
-    }
-    for (const auto& r : records_) {
-      if (r.other < 0 || r.other == r.scale || chosen.count(r.scale) || chosen.count(r.other)) continue;
-      const bool first = weight[r.scale] > weight[r.other] || (weight[r.scale] == weight[r.other] && r.scale > r.other);
-      chosen.emplace(first ? r.scale : r.other, what(first ? r.other : r.scale, r.face_pairs));
-    }
     std::vector<int> gone;
-    for (const auto& [r, reason] : chosen) {
+    for (const auto& [r, reason] : fallback_choice(records_)) {
       take_back(r, "still intersects " + reason + " after " + std::to_string(rounds) + " lowering rounds");
       gone.push_back(r);
     }
@@ -329,6 +351,7 @@ public:
       if (patches_[r]) out.shrunk_regions.push_back(r);
     out.footprint_shrunk = static_cast<int>(out.shrunk_regions.size());
     out.flattened_regions = flattened_;
+    out.heights = height_;
     out.face_tests = face_tests_;
     out.scales_certified_embedded = scales_embedded_;
     out.first_detect_seconds = first_detect_seconds_;
@@ -345,18 +368,8 @@ private:
 
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
-  //! Region r's chain again, with the scale's height multiplied by `height`
-  //! (its skirt held on the surface with `pin_skirt`, its footprint shrunk by
-  //! `footprint`). params_ carries
-  //! the seeded variation, which run_region_step draws from r alone: the
-  //! scale keeps its turn, size and tilt, and `height` multiplies its varied
-  //! height (the patch's height_factor stays the variation's).
   ScalePatch synthesize(int r, double height, bool pin_skirt = false, double footprint = 1.0) const {
-    SynthesisParams params = params_;
-    params.deform.height_scale = height;
-    params.deform.pin_skirt = pin_skirt;
-    params.fit.footprint_factor *= footprint;
-    return synthesize_region(regions_.surface, regions_[r], proxy_of(r), params);
+    return synthesize_again(state_, params_, r, height, pin_skirt, footprint);
   }
 
   void take_back(int r, const std::string& reason) {
@@ -461,6 +474,53 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
     spdlog::info("intersections: {} scales lowered, {} kept their surface patch, {} face pairs left ({:.3f} s)",
                  out.lowered, out.flattened, out.face_pairs_left, out.seconds);
   return out;
+}
+
+int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
+                              const std::vector<IntersectionRecord>& records, bool take_back,
+                              ResolveOutcome& outcome) {
+  throw_if_interrupted("subdivision");
+  const int n = static_cast<int>(state.regions.size());
+  if (outcome.heights.size() != static_cast<std::size_t>(n)) outcome.heights.assign(n, 1.0);
+  auto back = [&](int r, const std::string& reason) {
+    assembler.fall_back(RegionFailure{r, "resolve", reason + " after Loop subdivision"});
+    outcome.flattened_regions.push_back(r);
+    ++outcome.flattened;
+    outcome.heights[r] = 1.0;
+  };
+  if (take_back) {
+    const std::map<int, std::string> chosen = fallback_choice(records);
+    for (const auto& [r, reason] : chosen) back(r, "still intersects " + reason);
+    return static_cast<int>(chosen.size());
+  }
+  const std::vector<int> involved = involved_scales(records);
+  const SynthesisParams params = synthesis_params(state.config);
+  const double factor = state.config.resolve.height_factor;
+  const std::set<int> shrunk(outcome.shrunk_regions.begin(), outcome.shrunk_regions.end());
+  std::vector<std::optional<ScalePatch>> lowered(involved.size());
+  std::vector<std::string> errors(involved.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        const int r = involved[i];
+                        try {
+                          lowered[i] = synthesize_again(state, params, r, outcome.heights[r] * factor, false,
+                                                        shrunk.count(r) ? kShrinkFootprint : 1.0);
+                        } catch (const std::exception& e) {
+                          errors[i] = e.what();
+                        }
+                      }
+                    });
+  for (std::size_t i = 0; i < involved.size(); ++i) {
+    const int r = involved[i];
+    if (lowered[i]) {
+      outcome.heights[r] *= factor;
+      assembler.replace(std::move(*lowered[i]));
+    } else {
+      back(r, "synthesis at height factor " + std::to_string(outcome.heights[r] * factor) + " failed: " + errors[i]);
+    }
+  }
+  return static_cast<int>(involved.size());
 }
 
 }  // namespace scales

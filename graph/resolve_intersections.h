@@ -5,6 +5,7 @@
 
 #include "graph/assembler.h"
 #include "graph/run_state.h"
+#include "stages/region/intersections.h"
 
 #include <cstdint>
 #include <utility>
@@ -72,6 +73,7 @@ struct ResolveOutcome {
   std::vector<int> shrunk_regions;  //!< their regions, ascending
   int fallback_passes = 0;
   std::vector<int> flattened_regions;
+  std::vector<double> heights;      //!< per region: the height factor its scale was kept at (1: not lowered)
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
   int scales_certified_embedded = 0;
   double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
@@ -103,5 +105,19 @@ struct ResolveOutcome {
 //! thread count.
 //! \pre every region of state.regions was added to (or failed in) `assembler`.
 ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assembler);
+
+//! One step of the resolution of the pairs that Loop subdivision makes
+//! (`records`, found on the subdivided output; see
+//! detect_subdivided_intersections), for the assembler's scales before
+//! subdivision: every scale in a record is synthesised again with its
+//! height factor (outcome.heights) times resolve.height_factor, its
+//! footprint as the resolution left it; or, with `take_back`, the scales
+//! that a fallback pass of resolve_intersections would choose keep their
+//! surface patch (stage "resolve"), as does a scale whose synthesis fails.
+//! `outcome` is resolve_intersections' and is updated (heights, flattened).
+//! Returns how many scales changed. The caller welds and subdivides again.
+int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
+                              const std::vector<IntersectionRecord>& records, bool take_back,
+                              ResolveOutcome& outcome);
 
 }  // namespace scales

@@ -10,6 +10,7 @@
 #include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
 #include "graph/run_state.h"
+#include "stages/region/intersections.h"
 
 #include <gtest/gtest.h>
 
@@ -263,6 +264,50 @@ TEST(ShippedConfigFigures, SubdividedSphereHasNoIntersectingPairs) {
     EXPECT_EQ(v.self_intersections, 0);
     EXPECT_EQ(run.report["subdivision"]["self_intersections"].integer(), 0);
   }
+}
+
+TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
+  // configs/bent_cylinder.yaml with one Loop level: Loop pulls one scale's
+  // narrow strip, next to where its raised part reaches the region
+  // boundary, into the scale itself (11 face pairs, none before Loop).
+  // Without the resolution, the report's count is CGAL's whole-mesh test on
+  // the file, and the per-scale detection on the file read back (split by
+  // its scale ids) finds the same pairs. With it (the default), lowering
+  // does not clear them, the scale keeps its surface patch, and the output
+  // is closed, has the input's Euler characteristic and no pair, the same
+  // bytes for one and two threads.
+  TempDir dir;
+  const std::string path = test::source_path("configs/bent_cylinder.yaml");
+  const test::EngineRun unresolved = test::run_engine(
+      load_config(path, {"output.subdivision_levels=1", "resolve.enabled=false", "validation.self_intersections=full"}),
+      dir, "unresolved");
+  const MeshData out = read_mesh(unresolved.output);
+  const MeshValidation v = validate_mesh(out.mesh, true);
+  EXPECT_GT(v.self_intersections, 0);
+  EXPECT_EQ(unresolved.report["subdivision"]["self_intersections"].integer(), v.self_intersections);
+  const auto& ids = out.face_properties.at("scale_id");
+  std::vector<int> scale_id(ids.begin(), ids.end());
+  const int regions = unresolved.report["scales"]["regions"].integer();
+  EXPECT_EQ(detect_subdivided_intersections(out.mesh, scale_id, regions).face_pairs(), v.self_intersections);
+
+  const Config config = load_config(path, {"output.subdivision_levels=1"});
+  const test::EngineRun resolved = test::run_engine(config, dir, "resolved");
+  const test::JsonValue& sub = resolved.report["subdivision"];
+  EXPECT_EQ(sub["face_pairs_before_resolution"].integer(), v.self_intersections);
+  EXPECT_EQ(sub["self_intersections"].integer(), 0);
+  ASSERT_GE(sub["rounds"].array().size(), 1u);
+  int taken_back = 0;
+  for (const test::JsonValue& round : sub["rounds"].array()) taken_back += round["taken_back"].integer();
+  EXPECT_GE(taken_back, 1);
+  EXPECT_LE(resolved.report["scales"]["bare"]["bare"].integer(), 0.01 * regions);
+  const MeshData final_out = read_mesh(resolved.output);
+  const MeshValidation w = validate_mesh(final_out.mesh, true);
+  EXPECT_TRUE(w.closed);
+  EXPECT_TRUE(w.manifold);
+  EXPECT_EQ(w.euler, resolved.report["input"]["euler"].integer());
+  EXPECT_EQ(w.self_intersections, 0);
+  const test::EngineRun one_thread = test::run_engine(config, dir, "one_thread", 1);
+  EXPECT_EQ(test::read_bytes(one_thread.output), test::read_bytes(resolved.output));
 }
 
 TEST(ShippedConfigFigures, TwoStrokesEachSeedAndOrientTheirOwnSide) {

@@ -369,16 +369,35 @@ Face scale_face(const ScalePatch& patch, int region, const Tri& t) {
   return f;
 }
 
-Face surface_face(const TriMesh& surface, int face) {
-  Face f;
-  int k = 0;
-  for (auto v : surface.fv_range(FaceHandle(face))) {
-    f.p[k] = surface.point(v);
-    f.id[k] = v.idx();
-    ++k;
+//! The surface whose faces outside every scale are kept, as the detection
+//! reads it: a mesh's points, its faces' corners (from the mesh, or given),
+//! and per face the region whose scale covers it (< 0: none). Weld ids of
+//! its corners are the mesh's vertex ids.
+struct SurfaceFaces {
+  const TriMesh& mesh;
+  const std::vector<int>& face_region;
+  const std::vector<std::array<int, 3>>* corners = nullptr;  //!< per face; nullptr: the mesh's
+
+  int size() const { return static_cast<int>(face_region.size()); }
+  Face face(int face) const {
+    Face f;
+    if (corners) {
+      for (int k = 0; k < 3; ++k) {
+        const int v = (*corners)[face][k];
+        f.p[k] = mesh.point(VertexHandle(v));
+        f.id[k] = v;
+      }
+      return f;
+    }
+    int k = 0;
+    for (auto v : mesh.fv_range(FaceHandle(face))) {
+      f.p[k] = mesh.point(v);
+      f.id[k] = v.idx();
+      ++k;
+    }
+    return f;
   }
-  return f;
-}
+};
 
 void pointers(const std::vector<Box>& boxes, std::vector<const Box*>& out) {
   out.clear();
@@ -448,9 +467,9 @@ std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& sc
 //! The checks of one scale (see detect_intersections). Appends its records.
 class ScaleCheck {
 public:
-  ScaleCheck(const Regions& regions, const std::vector<const ScalePatch*>& patches, const std::vector<char>& check,
+  ScaleCheck(const SurfaceFaces& surface, const std::vector<const ScalePatch*>& patches, const std::vector<char>& check,
              const std::vector<CGAL::Bbox_3>& scale_box, const Csr& scale_neighbours, const Csr& near_kept)
-      : regions_(regions), patches_(patches), check_(check), scale_box_(scale_box),
+      : surface_(surface), patches_(patches), check_(check), scale_box_(scale_box),
         scale_neighbours_(scale_neighbours), near_kept_(near_kept) {}
 
   //! Returns whether the scale was certified embedded (no test against itself).
@@ -517,7 +536,7 @@ private:
     other.clear();
     CGAL::Bbox_3 near;
     near_kept_.for_each(s, [&](int face) {
-      Face f = surface_face(regions_.surface, face);
+      Face f = surface_.face(face);
       if (collinear(f.p)) return;
       near += bbox(f.p);
       other.push_back(std::move(f));
@@ -529,7 +548,7 @@ private:
   }
 
 private:
-  const Regions& regions_;
+  const SurfaceFaces& surface_;
   const std::vector<const ScalePatch*>& patches_;
   const std::vector<char>& check_;
   const std::vector<CGAL::Bbox_3>& scale_box_;
@@ -630,7 +649,7 @@ std::vector<CGAL::Bbox_3> scale_boxes(const std::vector<const ScalePatch*>& patc
 //! The boxes of the kept surface faces (outside the growth region or in a
 //! region without a scale), info the face. Made again only when the set of
 //! regions without a scale differs from the cached one's (a fallback pass).
-std::vector<Box> kept_boxes(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+std::vector<Box> kept_boxes(const SurfaceFaces& surface, const std::vector<const ScalePatch*>& patches,
                             DetectionCache* cache) {
   DetectionCache local;
   DetectionCache& c = cache ? *cache : local;
@@ -640,15 +659,15 @@ std::vector<Box> kept_boxes(const Regions& regions, const std::vector<const Scal
     c.kept_made = true;
     c.kept_regions = bare;
     c.kept_faces.clear();
-    for (int f = 0; f < static_cast<int>(regions.face_region.size()); ++f) {
-      const int r = regions.face_region[f];
+    for (int f = 0; f < surface.size(); ++f) {
+      const int r = surface.face_region[f];
       if (r < 0 || bare[r]) c.kept_faces.push_back(f);
     }
     c.kept_boxes.resize(c.kept_faces.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.kept_faces.size(), 4096),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i)
-                          c.kept_boxes[i] = array_of(bbox(surface_face(regions.surface, c.kept_faces[i]).p));
+                          c.kept_boxes[i] = array_of(bbox(surface.face(c.kept_faces[i]).p));
                       });
   }
   std::vector<Box> out;
@@ -657,11 +676,9 @@ std::vector<Box> kept_boxes(const Regions& regions, const std::vector<const Scal
   return out;
 }
 
-}  // namespace
-
-IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check_in, DetectionCache* cache) {
-  const int n = static_cast<int>(regions.size());
+//! detect_intersections over `n` regions whose kept surface is `surface`.
+IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<const ScalePatch*>& patches,
+                          const std::vector<char>& check_in, DetectionCache* cache) {
   if (static_cast<int>(patches.size()) != n)
     throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
                         std::to_string(n) + " regions");
@@ -684,7 +701,7 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
   pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.first == p.second; }),
               pairs.end());
   const Csr scale_neighbours = Csr::from_pairs(std::move(pairs), n);
-  const Csr near_kept = Csr::from_pairs(overlapping(checked_boxes, kept_boxes(regions, patches, cache)), n);
+  const Csr near_kept = Csr::from_pairs(overlapping(checked_boxes, kept_boxes(surface, patches, cache)), n);
 
   // The checked scales in parallel, one slot each, concatenated in order.
   std::vector<int> order;
@@ -693,7 +710,7 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
   std::vector<std::vector<IntersectionRecord>> slots(order.size());
   std::vector<std::int64_t> tests(order.size(), 0);
   std::vector<char> embedded(order.size(), 0);
-  const ScaleCheck scale_check(regions, patches, check, scale_box, scale_neighbours, near_kept);
+  const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
       embedded[i] = scale_check.run(order[i], slots[i], tests[i]);
@@ -709,6 +726,78 @@ IntersectionResult detect_intersections(const Regions& regions, const std::vecto
     result.scales_embedded += embedded[i];
   }
   return result;
+}
+
+}  // namespace
+
+IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
+                                        const std::vector<char>& check, DetectionCache* cache) {
+  return detect(SurfaceFaces{regions.surface, regions.face_region}, static_cast<int>(regions.size()), patches, check,
+                cache);
+}
+
+IntersectionResult detect_subdivided_intersections(const TriMesh& mesh, const std::vector<int>& scale_id,
+                                                   int regions) {
+  const int nf = static_cast<int>(mesh.n_faces()), nv = static_cast<int>(mesh.n_vertices());
+  // Per vertex: the one scale (>= 0) or kept surface (-1) all its faces
+  // belong to, or kShared when they belong to several: the weld.
+  constexpr int kUnseen = -3, kShared = -2;
+  std::vector<int> owner(nv, kUnseen);
+  // The faces of each scale, by a counting sort (in face order).
+  std::vector<int> start(static_cast<std::size_t>(regions) + 1, 0);
+  std::vector<std::array<int, 3>> corners(nf);
+  for (int f = 0; f < nf; ++f) {
+    int k = 0;
+    for (auto v : mesh.fv_range(FaceHandle(f))) corners[f][k++] = v.idx();
+    const int s = scale_id[f] < 0 ? -1 : scale_id[f];
+    for (const int v : corners[f]) {
+      owner[v] = owner[v] == kUnseen || owner[v] == s ? s : kShared;
+    }
+    if (s >= 0) ++start[s + 1];
+  }
+  for (int r = 0; r < regions; ++r) start[r + 1] += start[r];
+  std::vector<int> faces_of(start[regions]);
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      if (scale_id[f] >= 0) faces_of[fill[scale_id[f]]++] = f;
+  }
+  // Each scale's patch: its vertices in increasing id, local triangles, the
+  // weld's ids where shared.
+  std::vector<ScalePatch> patches(regions);
+  tbb::parallel_for(tbb::blocked_range<int>(0, regions, 16), [&](const tbb::blocked_range<int>& range) {
+    std::vector<int> ids;
+    for (int r = range.begin(); r != range.end(); ++r) {
+      if (start[r] == start[r + 1]) continue;
+      ids.clear();
+      for (int i = start[r]; i < start[r + 1]; ++i)
+        for (const int v : corners[faces_of[i]]) ids.push_back(v);
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      ScalePatch& patch = patches[r];
+      patch.region_id = r;
+      patch.points.reserve(ids.size());
+      patch.global_id.reserve(ids.size());
+      for (const int v : ids) {
+        patch.points.push_back(mesh.point(VertexHandle(v)));
+        patch.global_id.push_back(owner[v] == kShared ? v : -1);
+      }
+      patch.triangles.reserve(start[r + 1] - start[r]);
+      for (int i = start[r]; i < start[r + 1]; ++i) {
+        Tri t;
+        for (int k = 0; k < 3; ++k) {
+          t[k] = static_cast<int>(std::lower_bound(ids.begin(), ids.end(), corners[faces_of[i]][k]) - ids.begin());
+        }
+        patch.triangles.push_back(t);
+      }
+    }
+  });
+  std::vector<const ScalePatch*> pointers(regions, nullptr);
+  for (int r = 0; r < regions; ++r)
+    if (!patches[r].triangles.empty()) pointers[r] = &patches[r];
+  std::vector<int> face_region(nf);
+  for (int f = 0; f < nf; ++f) face_region[f] = scale_id[f] < 0 ? -1 : scale_id[f];
+  return detect(SurfaceFaces{mesh, face_region, &corners}, regions, pointers, {}, nullptr);
 }
 
 }  // namespace scales

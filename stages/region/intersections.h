@@ -118,4 +118,17 @@ struct DetectionCache {
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
                                         const std::vector<char>& check = {}, DetectionCache* cache = nullptr);
 
+//! detect_intersections on an assembled (e.g. Loop-subdivided) output
+//! rather than on the scales the assembler holds: `mesh` is split back into
+//! its scales by `scale_id` (per face, the region whose scale it belongs
+//! to, < 0 for the kept surface; `regions` regions), each a patch welded to
+//! the rest by the mesh's vertex ids wherever a vertex is shared with a
+//! face of another scale or of the kept surface, and the faces with
+//! scale_id < 0 are the kept surface. The records are those of
+//! PMP::self_intersections on `mesh` restricted to the pairs that involve
+//! a scale face (pairs within the kept surface are not looked at).
+//! \pre scale_id.size() == mesh.n_faces(), every id < regions.
+IntersectionResult detect_subdivided_intersections(const TriMesh& mesh, const std::vector<int>& scale_id,
+                                                   int regions);
+
 }  // namespace scales
