@@ -124,6 +124,25 @@ ScalePatch synthesize_again(const RunState& state, const SynthesisParams& base, 
   return synthesize_region(state.regions.surface, region, state.proxies[region.proxy], params);
 }
 
+//! `again(r)` for every region r of `regions`, in parallel: each new scale
+//! in `out`, or, where `again` threw, nothing and the error in `errors`.
+template <class Again>
+void synthesize_each(const std::vector<int>& regions, Again again, std::vector<std::optional<ScalePatch>>& out,
+                     std::vector<std::string>& errors) {
+  out.assign(regions.size(), std::nullopt);
+  errors.assign(regions.size(), std::string());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, regions.size(), 1),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        try {
+                          out[i] = again(regions[i]);
+                        } catch (const std::exception& e) {
+                          errors[i] = e.what();
+                        }
+                      }
+                    });
+}
+
 //! An axis-aligned box (closed) for the "which scales are near" test.
 struct Aabb {
   Vec3d lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
@@ -172,19 +191,9 @@ public:
     const std::vector<char> self_before = self_intersecting();
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
-    std::vector<std::optional<ScalePatch>> lowered(involved.size());
-    std::vector<std::string> errors(involved.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                          const int r = involved[i];
-                          try {
-                            lowered[i] = synthesize(r, height_[r] * factor);
-                          } catch (const std::exception& e) {
-                            errors[i] = e.what();
-                          }
-                        }
-                      });
+    std::vector<std::optional<ScalePatch>> lowered;
+    std::vector<std::string> errors;
+    synthesize_each(involved, [&](int r) { return synthesize(r, height_[r] * factor); }, lowered, errors);
     const double synthesize = seconds_since(start);
     synthesize_seconds_ += synthesize;
 
@@ -277,16 +286,9 @@ public:
     const std::vector<int> involved = involved_scales(records_);
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
-    std::vector<std::optional<ScalePatch>> candidate(involved.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                          try {
-                            candidate[i] = again(involved[i]);
-                          } catch (const std::exception&) {
-                          }
-                        }
-                      });
+    std::vector<std::optional<ScalePatch>> candidate;
+    std::vector<std::string> errors;  // such a scale keeps its last one
+    synthesize_each(involved, again, candidate, errors);
     const double synthesize_time = seconds_since(start);
     synthesize_seconds_ += synthesize_time;
     std::vector<char> changed(n_, 0);
@@ -497,20 +499,14 @@ int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
   const SynthesisParams params = synthesis_params(state.config);
   const double factor = state.config.resolve.height_factor;
   const std::set<int> shrunk(outcome.shrunk_regions.begin(), outcome.shrunk_regions.end());
-  std::vector<std::optional<ScalePatch>> lowered(involved.size());
-  std::vector<std::string> errors(involved.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, involved.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        const int r = involved[i];
-                        try {
-                          lowered[i] = synthesize_again(state, params, r, outcome.heights[r] * factor, false,
-                                                        shrunk.count(r) ? kShrinkFootprint : 1.0);
-                        } catch (const std::exception& e) {
-                          errors[i] = e.what();
-                        }
-                      }
-                    });
+  std::vector<std::optional<ScalePatch>> lowered;
+  std::vector<std::string> errors;
+  synthesize_each(involved,
+                  [&](int r) {
+                    return synthesize_again(state, params, r, outcome.heights[r] * factor, false,
+                                            shrunk.count(r) ? kShrinkFootprint : 1.0);
+                  },
+                  lowered, errors);
   for (std::size_t i = 0; i < involved.size(); ++i) {
     const int r = involved[i];
     if (lowered[i]) {

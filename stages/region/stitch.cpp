@@ -66,6 +66,22 @@ constexpr int kWideRounds = 10;
 //! narrows the strip.
 constexpr int kPinRounds = 4;
 
+//! The faces of each of the np points of `triangles`, as CSR: point v's are
+//! faces[start[v] .. start[v + 1]), ascending. `cursor` is scratch.
+void vertex_faces(const std::vector<Tri>& triangles, int np, std::vector<int>& start, std::vector<int>& faces,
+                  std::vector<int>& cursor) {
+  start.assign(np + 1, 0);
+  for (const Tri& t : triangles) {
+    for (const int v : t) ++start[v + 1];
+  }
+  for (int v = 0; v < np; ++v) start[v + 1] += start[v];
+  faces.resize(start[np]);
+  cursor.assign(start.begin(), start.end() - 1);
+  for (std::size_t f = 0; f < triangles.size(); ++f) {
+    for (const int v : triangles[f]) faces[cursor[v]++] = static_cast<int>(f);
+  }
+}
+
 //! Region boundary vertex k of ring 1: its outgoing edge and interior angle.
 struct Corner {
   Vec2d b;              //!< position (fit.apply(uv))
@@ -350,19 +366,7 @@ private:
   //! Post: the faces of cut vertex v are vf[vf_start[v] .. vf_start[v + 1]),
   //! in increasing order.
   void index_vertex_faces() {
-    std::vector<int>& vf_start = w_.vf_start;
-    std::vector<int>& vf = w_.vf;
-    vf_start.assign(np_ + 1, 0);
-    for (const Tri& t : cut_.triangles) {
-      for (const int v : t) ++vf_start[v + 1];
-    }
-    for (int v = 0; v < np_; ++v) vf_start[v + 1] += vf_start[v];
-    vf.resize(vf_start[np_]);
-    std::vector<int>& fill = w_.depth;  // the insertion cursor until grow_band
-    fill.assign(vf_start.begin(), vf_start.end() - 1);
-    for (std::size_t fc = 0; fc < cut_.triangles.size(); ++fc) {
-      for (const int v : cut_.triangles[fc]) vf[fill[v]++] = static_cast<int>(fc);
-    }
+    vertex_faces(cut_.triangles, np_, w_.vf_start, w_.vf, w_.depth);  // depth: the cursor until grow_band
   }
 
   //! The band, in BFS order from the cut boundary: the cut vertices within
@@ -849,17 +853,7 @@ private:
     if (work.empty()) return;
     std::vector<int>& start = w_.out_vf_start;
     std::vector<int>& vf = w_.out_vf;
-    start.assign(np + 1, 0);
-    for (const Tri& t : out_.triangles) {
-      for (const int v : t) ++start[v + 1];
-    }
-    for (int v = 0; v < np; ++v) start[v + 1] += start[v];
-    vf.resize(start[np]);
-    std::vector<int>& fill = w_.next;
-    fill.assign(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < out_.triangles.size(); ++f) {
-      for (const int v : out_.triangles[f]) vf[fill[v]++] = static_cast<int>(f);
-    }
+    vertex_faces(out_.triangles, np, start, vf, w_.next);
     for (int sweep = 1; sweep <= params_.smooth_sweeps && !work.empty(); ++sweep) {
       next.clear();
       for (const int v : work) {
