@@ -168,8 +168,7 @@ inline JsonValue parse_json(const std::string& text) {
 //! What one in-process run left behind.
 struct EngineRun {
   fs::path output;                    //!< the mesh the run wrote (may not exist)
-  JsonValue report;                   //!< the run report
-  Topology input;                     //!< the input surface, computed here from the config's mesh
+  JsonValue report;                   //!< the run report (its `input` section: the input's figures)
 };
 
 //! Builds a Config from YAML text; relative paths resolve against the source tree.
