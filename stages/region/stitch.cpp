@@ -123,7 +123,6 @@ struct Workspace {
   std::vector<Vec2d> nb_mean;
   // Per split of one region edge: the worst fan face before and after it.
   std::vector<double> split_start, split_end;
-  // The smoothing: per output point its faces (CSR) and whether it may move.
   // The smoothing: per output point its faces (CSR), whether it may move and
   // the last sweep it was listed for; the sweep's work list and the next's.
   std::vector<int> out_vf_start, out_vf, queued, work, work_next;
@@ -864,27 +863,32 @@ private:
     }
   }
 
-  //! The squared sine of the smallest angle of the triangle (a, b, c) in xy
-  //! (twice the area over the product of the two longer edges, by the law of
-  //! sines), or -1 when it is not CCW (exact).
-  static double angle_quality(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-    if (!ccw(a, b, c)) return -1;
+  //! Twice the signed area of the triangle (a, b, c) in xy, and the product
+  //! of the squares of its two longer edges: the squared sine of its
+  //! smallest angle is area2^2 / product (law of sines).
+  struct SineTerms {
+    double area2, product;
+  };
+  static SineTerms sine_terms(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
     const double area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
-    const double product = std::max({la * lb, lb * lc, lc * la});
-    return product > 0 ? area2 * area2 / product : -1;
+    return {area2, std::max({la * lb, lb * lc, lc * la})};
+  }
+
+  //! The squared sine of the smallest angle of the triangle (a, b, c) in xy,
+  //! or -1 when it is not CCW (exact).
+  static double angle_quality(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    if (!ccw(a, b, c)) return -1;
+    const SineTerms s = sine_terms(a, b, c);
+    return s.product > 0 ? s.area2 * s.area2 / s.product : -1;
   }
 
   //! Whether the triangle (a, b, c) has an angle in xy whose sine squared is
   //! below sin2_bound, or is not CCW (in double: it only picks the faces to
-  //! work on). By the law of sines, sin of the smallest angle = twice the area
-  //! over the product of the two longer edges.
+  //! work on).
   static bool below_bound(const Vec3d& a, const Vec3d& b, const Vec3d& c, double sin2_bound) {
-    const double area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-    if (!(area2 > 0)) return true;
-    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
-    const double product = std::max({la * lb, lb * lc, lc * la});
-    return area2 * area2 < sin2_bound * product;
+    const SineTerms s = sine_terms(a, b, c);
+    return !(s.area2 > 0) || s.area2 * s.area2 < sin2_bound * s.product;
   }
 
   //! Sets ring 1 as the boundary (region index i at vertex i) and ring 2, and
