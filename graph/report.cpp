@@ -199,7 +199,8 @@ Json config_json(const Config& c) {
   out.set("resolve", Json::object()
                          .set("enabled", c.resolve.enabled)
                          .set("max_rounds", c.resolve.max_rounds)
-                         .set("height_factor", c.resolve.height_factor));
+                         .set("height_factor", c.resolve.height_factor)
+                         .set("max_lift", c.resolve.max_lift));
   const char* const self_intersections[] = {"neighbours", "full", "off"};
   out.set("validation", Json::object().set("self_intersections",
                                            self_intersections[static_cast<int>(c.validation.self_intersections)]));
@@ -438,6 +439,14 @@ Json intersections_json(const ResolveOutcome& out) {
         .set("detect_seconds", o.detect_seconds);
     return line;
   };
+  Json lift_rounds = Json::array();
+  for (const LiftRound& r : out.lift_rounds)
+    lift_rounds.push(with_outcome(Json::object()
+                                      .set("round", r.round)
+                                      .set("overhang_lift", r.overhang_lift)
+                                      .set("lifted", r.lifted)
+                                      .set("failed", r.failed),
+                                  r.outcome));
   Json rounds = Json::array();
   for (const LoweringRound& r : out.rounds)
     rounds.push(with_outcome(Json::object()
@@ -472,6 +481,9 @@ Json intersections_json(const ResolveOutcome& out) {
                         .set("face_pairs_within_scales", found.face_pairs_within_scales)
                         .set("scales_against_surface", found.scales_against_surface)
                         .set("face_pairs_with_surface", found.face_pairs_with_surface))
+      .set("lift_rounds", std::move(lift_rounds))
+      .set("lifted", out.lifted)
+      .set("max_overhang_lift", out.max_overhang_lift)
       .set("rounds", std::move(rounds))
       .set("adjusted", out.lowered)
       .set("min_height_factor", out.min_height_factor)

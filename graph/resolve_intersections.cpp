@@ -17,9 +17,10 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <set>
 #include <optional>
+#include <set>
 #include <string>
+#include <tuple>
 
 namespace scales {
 namespace {
@@ -108,18 +109,24 @@ std::map<int, std::string> fallback_choice(const std::vector<IntersectionRecord>
   return chosen;
 }
 
-//! Region r's chain again with the scale's height multiplied by `height`
-//! (its skirt held on the surface with `pin_skirt`, its footprint shrunk by
-//! `footprint`). `params` carries the seeded variation, which
-//! run_region_step draws from r alone: the scale keeps its turn, size and
-//! tilt, and `height` multiplies its varied height (the patch's
-//! height_factor stays the variation's).
-ScalePatch synthesize_again(const RunState& state, const SynthesisParams& base, int r, double height,
-                            bool pin_skirt = false, double footprint = 1.0) {
+//! How the resolution synthesises a scale again.
+struct Resynthesis {
+  double height = 1.0;     //!< DeformParams::height_scale (times the variation's)
+  double lift = 1.0;       //!< DeformParams::overhang_lift
+  bool pin_skirt = false;  //!< DeformParams::pin_skirt
+  double footprint = 1.0;  //!< on FitParams::footprint_factor
+};
+
+//! Region r's chain again with the changes of `how`. `params` carries the
+//! seeded variation, which run_region_step draws from r alone: the scale
+//! keeps its turn, size and tilt, and how.height multiplies its varied
+//! height (the patch's height_factor stays the variation's).
+ScalePatch synthesize_again(const RunState& state, const SynthesisParams& base, int r, const Resynthesis& how) {
   SynthesisParams params = base;
-  params.deform.height_scale = height;
-  params.deform.pin_skirt = pin_skirt;
-  params.fit.footprint_factor *= footprint;
+  params.deform.height_scale = how.height;
+  params.deform.overhang_lift = how.lift;
+  params.deform.pin_skirt = how.pin_skirt;
+  params.fit.footprint_factor *= how.footprint;
   const Region& region = state.regions[r];
   return synthesize_region(state.regions.surface, region, state.proxies[region.proxy], params);
 }
@@ -163,7 +170,7 @@ class Resolver {
 public:
   Resolver(const RunState& state, MeshAssembler& assembler)
       : state_(state), regions_(state.regions), assembler_(assembler),
-        n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0),
+        n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0), lift_(n_, 1.0),
         params_(synthesis_params(state.config)) {
     for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
   }
@@ -181,37 +188,141 @@ public:
 
   const std::vector<IntersectionRecord>& records() const { return records_; }
 
-  //! One lowering round: every scale in a pair synthesised again, lower. A
-  //! scale that the lowering makes intersect itself (a thin plate pressed
-  //! onto its own skirt) keeps its previous height: its neighbour's lowering
-  //! may clear their pair instead.
-  LoweringRound lower_round(int round, double factor) {
-    throw_if_interrupted("intersections");
-    const std::vector<int> involved = involved_scales(records_);
-    const std::vector<char> self_before = self_intersecting();
+  //! One lifting round, before any lowering: of every pair of two scales,
+  //! the one that lies over the other (covering), when it is imbricate (its
+  //! proxy has a reach_above), is synthesised again with the height of its
+  //! overhang above reach_above multiplied by `factor` more
+  //! (DeformParams::overhang_lift), up to `max_lift`. Lowering such a scale
+  //! would press its free rear into the neighbour it lies over; the lift
+  //! moves the rear away from it and leaves the anchored part, the skirt
+  //! and the welded rim where they were. A scale that a lift makes
+  //! intersect itself is not lifted again. Returns lifted = 0 when no
+  //! scale's lift grew: each round either raises a lift towards max_lift
+  //! or refuses a scale, so the rounds end.
+  LiftRound lift_round(int round, double factor, double max_lift) {
+    std::vector<int> involved;
+    for (const IntersectionRecord& rec : records_) {
+      if (rec.other < 0 || rec.other == rec.scale) continue;
+      const int r = covering(rec.scale, rec.other);
+      if (std::isfinite(proxy_of(r).reach_above) && lift_[r] < max_lift && !lift_refused_.count(r))
+        involved.push_back(r);
+    }
+    std::sort(involved.begin(), involved.end());
+    involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
     const double detect_before = detect_seconds_;
+    const AdjustOutcome done = adjust(
+        involved, [&](int r) { return std::min(max_lift, lift_[r] * factor); },
+        [&](int r, double lift) {
+          Resynthesis how = current(r);
+          how.lift = lift;
+          return how;
+        },
+        lift_, "overhang lift", &lift_refused_);
+    LiftRound out{round, 1.0, done.kept, done.failed, round_outcome(done.synthesize_seconds, detect_seconds_ - detect_before)};
+    for (int r : involved) out.overhang_lift = std::max(out.overhang_lift, lift_[r]);
+    return out;
+  }
+
+  //! The scales a lowering round lowers: every scale in a pair, except, in a
+  //! pair of two imbricate scales, the one that lies over the other, whose
+  //! lowering would press its free rear into the other (it was lifted
+  //! instead): the one under it is lowered away from it.
+  std::vector<int> to_lower() const {
+    std::vector<int> out;
+    for (const IntersectionRecord& rec : records_) {
+      out.push_back(rec.scale);
+      if (rec.other < 0 || rec.other == rec.scale) continue;
+      out.push_back(rec.other);
+      const int over = covering(rec.scale, rec.other);
+      if (std::isfinite(proxy_of(over).reach_above)) out.pop_back(), out.back() = over == rec.scale ? rec.other : rec.scale;
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
+  //! Of two intersecting scales, the one that lies over the other: the one
+  //! whose high part leans towards the other's site (the direction from its
+  //! site to its height-weighted centroid; a shingle's free rear), by the
+  //! larger projection of the other's offset; `a` on a tie.
+  int covering(int a, int b) const {
+    const Vec3d pa = regions_[a].site.position, pb = regions_[b].site.position;
+    const double towards_b = OpenMesh::dot(pb - pa, lean(a)), towards_a = OpenMesh::dot(pa - pb, lean(b));
+    return towards_b >= towards_a ? a : b;
+  }
+
+  //! Unit direction from region r's site to its scale's height-weighted centroid (0 when flat).
+  Vec3d lean(int r) const {
+    const ScalePatch& p = *patches_[r];
+    if (p.height.size() != p.points.size()) return Vec3d(0, 0, 0);
+    Vec3d c(0, 0, 0);
+    double w = 0;
+    for (std::size_t i = 0; i < p.points.size(); ++i) {
+      c += static_cast<double>(p.height[i]) * p.points[i];
+      w += p.height[i];
+    }
+    if (!(w > 0)) return Vec3d(0, 0, 0);
+    const Vec3d d = c / w - regions_[r].site.position;
+    const double len = d.norm();
+    return len > 0 ? d / len : Vec3d(0, 0, 0);
+  }
+
+  //! One lowering round: every scale in a pair synthesised again, lower.
+  LoweringRound lower_round(int round, double factor) {
+    const std::vector<int> involved = to_lower();
+    const double detect_before = detect_seconds_;
+    const AdjustOutcome done = adjust(
+        involved, [&](int r) { return height_[r] * factor; },
+        [&](int r, double height) {
+          Resynthesis how = current(r);
+          how.height = height;
+          return how;
+        },
+        height_, "height factor");
+    return LoweringRound{round, std::pow(factor, round), done.kept, done.failed,
+                         round_outcome(done.synthesize_seconds, detect_seconds_ - detect_before)};
+  }
+
+  //! What adjust() did.
+  struct AdjustOutcome {
+    int kept = 0, failed = 0, reverted = 0;  //!< changed and kept; taken back; put back as they were
+    double synthesize_seconds = 0;
+  };
+
+  //! Every scale r of `involved` synthesised again (in parallel) by
+  //! how(r, next(r)) and kept with value[r] = next(r), without waiting for
+  //! the pair to clear (the next round goes on from there). A scale that
+  //! the change makes intersect itself (a thin plate pressed onto its own
+  //! skirt) keeps its previous scale and value: its neighbour's change may
+  //! clear their pair instead. One whose synthesis fails keeps its surface
+  //! patch.
+  template <class Next, class How>
+  AdjustOutcome adjust(const std::vector<int>& involved, Next next, How how, std::vector<double>& value,
+                       const char* what, std::set<int>* refused = nullptr) {
+    throw_if_interrupted("intersections");
+    const std::vector<char> self_before = self_intersecting();
     const auto start = Clock::now();
-    std::vector<std::optional<ScalePatch>> lowered;
+    std::vector<std::optional<ScalePatch>> changed_scales;
     std::vector<std::string> errors;
-    synthesize_each(involved, [&](int r) { return synthesize(r, height_[r] * factor); }, lowered, errors);
-    const double synthesize = seconds_since(start);
-    synthesize_seconds_ += synthesize;
+    synthesize_each(involved, [&](int r) { return synthesize(r, how(r, next(r))); }, changed_scales, errors);
+    AdjustOutcome out;
+    out.synthesize_seconds = seconds_since(start);
+    synthesize_seconds_ += out.synthesize_seconds;
 
     std::vector<char> changed(n_, 0);
     std::vector<int> gone;
-    std::vector<std::pair<int, ScalePatch>> before;  // to put back where lowering folds the scale
-    int failed = 0;
+    std::vector<std::tuple<int, ScalePatch, double>> before;  // to put back where the change folds the scale
     for (std::size_t i = 0; i < involved.size(); ++i) {
       const int r = involved[i];
-      if (lowered[i]) {
-        before.emplace_back(r, *patches_[r]);
-        height_[r] *= factor;
-        assembler_.replace(std::move(*lowered[i]));
+      if (changed_scales[i]) {
+        before.emplace_back(r, *patches_[r], value[r]);
+        value[r] = next(r);
+        assembler_.replace(std::move(*changed_scales[i]));
         changed[r] = 1;
       } else {
-        take_back(r, "synthesis at height factor " + std::to_string(height_[r] * factor) + " failed: " + errors[i]);
+        take_back(r, std::string("synthesis at ") + what + " " + std::to_string(next(r)) + " failed: " + errors[i]);
         gone.push_back(r);
-        ++failed;
+        ++out.failed;
       }
     }
     for (int r : involved) patches_[r] = assembler_.patch(r);
@@ -219,17 +330,19 @@ public:
     const std::vector<char> self_after = self_intersecting();
     std::vector<char> reverted(n_, 0);
     bool any = false;
-    for (auto& [r, patch] : before) {
+    for (auto& [r, patch, old] : before) {
       if (self_before[r] || !self_after[r]) continue;
-      height_[r] /= factor;
+      value[r] = old;
       assembler_.replace(std::move(patch));
       patches_[r] = assembler_.patch(r);
       reverted[r] = 1;
       any = true;
+      ++out.reverted;
+      if (refused) refused->insert(r);
     }
     if (any) update(reverted, {});
-    return LoweringRound{round, std::pow(factor, round), static_cast<int>(involved.size()) - failed, failed,
-                         round_outcome(synthesize, detect_seconds_ - detect_before)};
+    out.kept = static_cast<int>(involved.size()) - out.failed - out.reverted;
+    return out;
   }
 
   //! Per scale: it is in a record with itself.
@@ -250,7 +363,13 @@ public:
   //! surface's base already) the full-height round retries each scale at
   //! its own height once its neighbours have been lowered.
   SkirtPinRound pin_round(bool full_height) {
-    const RetryOutcome done = retry([&](int r) { return synthesize(r, full_height ? 1.0 : height_[r], true); },
+    const RetryOutcome done = retry(
+        [&](int r) {
+          Resynthesis how = current(r);
+          if (full_height) how.height = 1.0;
+          how.pin_skirt = true;
+          return synthesize(r, how);
+        },
                                     [&](int r) {
                                       if (full_height) height_[r] = 1.0;
                                       pinned_.insert(r);
@@ -266,7 +385,13 @@ public:
   //! region.
   ShrinkRound shrink_round(double footprint) {
     const RetryOutcome done =
-        retry([&](int r) { return synthesize(r, height_[r], false, footprint); }, [&](int r) { shrunk_.insert(r); });
+        retry(
+            [&](int r) {
+              Resynthesis how = current(r);
+              how.footprint = footprint;
+              return synthesize(r, how);
+            },
+            [&](int r) { shrunk_.insert(r); });
     return ShrinkRound{footprint, done.kept, done.outcome};
   }
 
@@ -354,6 +479,12 @@ public:
     out.footprint_shrunk = static_cast<int>(out.shrunk_regions.size());
     out.flattened_regions = flattened_;
     out.heights = height_;
+    out.lifts = lift_;
+    for (int r = 0; r < n_; ++r) {
+      if (!patches_[r] || lift_[r] == 1.0) continue;
+      ++out.lifted;
+      out.max_overhang_lift = std::max(out.max_overhang_lift, lift_[r]);
+    }
     out.face_tests = face_tests_;
     out.scales_certified_embedded = scales_embedded_;
     out.first_detect_seconds = first_detect_seconds_;
@@ -370,9 +501,10 @@ private:
 
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
-  ScalePatch synthesize(int r, double height, bool pin_skirt = false, double footprint = 1.0) const {
-    return synthesize_again(state_, params_, r, height, pin_skirt, footprint);
-  }
+  //! How scale r is now: its height and overhang lift, its skirt free, its full footprint.
+  Resynthesis current(int r) const { return Resynthesis{height_[r], lift_[r], false, 1.0}; }
+
+  ScalePatch synthesize(int r, const Resynthesis& how) const { return synthesize_again(state_, params_, r, how); }
 
   void take_back(int r, const std::string& reason) {
     assembler_.fall_back(RegionFailure{r, "resolve", reason});
@@ -426,6 +558,8 @@ private:
   const int n_;
   std::vector<const ScalePatch*> patches_;
   std::vector<double> height_;
+  std::vector<double> lift_;  //!< per region: DeformParams::overhang_lift its scale is kept at
+  std::set<int> lift_refused_;  //!< scales that a lift made intersect themselves
   SynthesisParams params_;
   std::vector<IntersectionRecord> records_;
   DetectionCache boxes_;  //!< kept between detections; every changed scale is rechecked (update)
@@ -455,6 +589,12 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
                static_cast<int>(involved_scales(resolver.records()).size()));
 
   if (spec.enabled) {
+    // Overhangs first: a lift of the free rear, up to resolve.max_lift.
+    for (int round = 1; spec.max_lift > 1.0 && !resolver.records().empty(); ++round) {
+      const LiftRound lifted = resolver.lift_round(round, 1.0 / spec.height_factor, spec.max_lift);
+      if (lifted.lifted == 0 && lifted.failed == 0) break;  // no lift grew (see lift_round)
+      out.lift_rounds.push_back(lifted);
+    }
     for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
       out.rounds.push_back(resolver.lower_round(round, spec.height_factor));
     // Under the shell the lowered-height round would synthesise each scale
@@ -484,11 +624,13 @@ int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
   throw_if_interrupted("subdivision");
   const int n = static_cast<int>(state.regions.size());
   if (outcome.heights.size() != static_cast<std::size_t>(n)) outcome.heights.assign(n, 1.0);
+  if (outcome.lifts.size() != static_cast<std::size_t>(n)) outcome.lifts.assign(n, 1.0);
   auto back = [&](int r, const std::string& reason) {
     assembler.fall_back(RegionFailure{r, "resolve", reason + " after Loop subdivision"});
     outcome.flattened_regions.push_back(r);
     ++outcome.flattened;
     outcome.heights[r] = 1.0;
+    outcome.lifts[r] = 1.0;
   };
   if (take_back) {
     const std::map<int, std::string> chosen = fallback_choice(records);
@@ -503,8 +645,9 @@ int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
   std::vector<std::string> errors;
   synthesize_each(involved,
                   [&](int r) {
-                    return synthesize_again(state, params, r, outcome.heights[r] * factor, false,
-                                            shrunk.count(r) ? kShrinkFootprint : 1.0);
+                    return synthesize_again(state, params, r,
+                                            Resynthesis{outcome.heights[r] * factor, outcome.lifts[r], false,
+                                                        shrunk.count(r) ? kShrinkFootprint : 1.0});
                   },
                   lowered, errors);
   for (std::size_t i = 0; i < involved.size(); ++i) {

@@ -31,6 +31,15 @@ struct RoundOutcome {
   double synthesize_seconds = 0, detect_seconds = 0;
 };
 
+//! One lifting round (every imbricate scale in a pair with another scale
+//! synthesised again with its overhang higher).
+struct LiftRound {
+  int round = 0;
+  double overhang_lift = 1;                //!< the largest DeformParams::overhang_lift of the round
+  int lifted = 0, failed = 0;
+  RoundOutcome outcome;
+};
+
 //! One lowering round (every scale in a pair synthesised again, lower).
 struct LoweringRound {
   int round = 0;
@@ -63,6 +72,9 @@ struct ResolveOutcome {
   int flattened = 0;                //!< regions taken back to their surface patch by the resolution
   double seconds = 0;
   PairFigures found;                //!< the pairs of the first detection
+  std::vector<LiftRound> lift_rounds;
+  int lifted = 0;                   //!< scales kept with their overhang lifted
+  double max_overhang_lift = 1;     //!< over them
   std::vector<LoweringRound> rounds;
   double min_height_factor = 1;     //!< over the lowered scales kept
   std::vector<std::pair<double, int>> height_factors;  //!< (height factor, scales kept at it), ascending rounds
@@ -74,16 +86,26 @@ struct ResolveOutcome {
   int fallback_passes = 0;
   std::vector<int> flattened_regions;
   std::vector<double> heights;      //!< per region: the height factor its scale was kept at (1: not lowered)
+  std::vector<double> lifts;        //!< per region: the overhang lift its scale was kept at (1: none)
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
   int scales_certified_embedded = 0;
   double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
 };
+
 //! Detects the intersecting face pairs of the placed scales (see
 //! detect_intersections: each scale against itself, the scales whose boxes
 //! overlap its own, and the kept surface near it) and, when
 //! config.resolve.enabled, resolves them in rounds:
 //!
-//!  1. every scale in an intersecting pair (scale-scale: both; scale-surface
+//!  0. imbricate scales first (a proxy with reach_above): of every pair of
+//!     two scales, the one that lies over the other is synthesised again
+//!     with its overhang lifted (DeformParams::overhang_lift, times
+//!     1 / resolve.height_factor a round, up to resolve.max_lift), until no
+//!     lift grows; a lift that makes the scale intersect itself is undone
+//!     and not tried again;
+//!  1. every scale in an intersecting pair (scale-scale: both, but of two
+//!     imbricate scales only the covered one, since lowering the covering
+//!     one presses its rear into the other; scale-surface
 //!     or within one scale: that scale) is synthesised again with its height
 //!     multiplied by resolve.height_factor (DeformParams::height_scale;
 //!     flatten, fit, cut and stitch do not depend on it, so the topology and
@@ -111,7 +133,7 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
 //! detect_subdivided_intersections), for the assembler's scales before
 //! subdivision: every scale in a record is synthesised again with its
 //! height factor (outcome.heights) times resolve.height_factor, its
-//! footprint as the resolution left it; or, with `take_back`, the scales
+//! footprint and overhang lift as the resolution left them; or, with `take_back`, the scales
 //! that a fallback pass of resolve_intersections would choose keep their
 //! surface patch (stage "resolve"), as does a scale whose synthesis fails.
 //! `outcome` is resolve_intersections' and is updated (heights, flattened).

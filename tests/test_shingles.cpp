@@ -5,12 +5,15 @@
 // measured independently of the engine by casting rays with CGAL's AABB tree.
 
 #include "engine_fixtures.h"
+#include "region_fixtures.h"
 
 #include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/validation.h"
 #include "engine/proxies/proxy.h"
+#include "graph/region_chain.h"
 #include "stages/barrier/proxy_choice.h"
+#include "stages/region/pad_proxy.h"
 #include "stages/region/prepare_proxy.h"
 
 #include <CGAL/AABB_traits.h>
@@ -216,6 +219,57 @@ TEST(ShingleConfig, TheCommandLineTakesParams) {
   EXPECT_NE(unknown.stderr_text.find("params.tilt: unknown parameter"), std::string::npos) << unknown.stderr_text;
   EXPECT_FALSE(fs::exists(dir / "x.ply"));
   EXPECT_FALSE(fs::exists(dir / "y.ply"));
+}
+
+TEST(Shingles, TheOverhangLiftRaisesOnlyWhatLiesAboveReachAbove) {
+  // DeformParams::overhang_lift, on a planar region (where the deformation
+  // is exactly the mapped scale): z -> H + f (z - H) above H = reach_above,
+  // in proxy units; below H every point stays where it was, the weld bit
+  // for bit; the topology is the same.
+  PreparedProxy p = prepare_proxy(make_builtin_proxy("shingle"), 0, kSafety);
+  pad_proxy(p, 3.2 * safety_hull_radius(p));
+  ASSERT_TRUE(std::isfinite(p.reach_above));
+  const test::RegionCase c = test::hexagon_case(6, 1.0);
+  auto chain = [&](double lift) {
+    SynthesisParams params = synthesis_params(Config{});
+    params.deform.overhang_lift = lift;
+    const RegionInputs in{c.surface, c.region, p, params};
+    RegionJob job;
+    job.region_id = c.region.id;
+    for (RegionStep step : kRegionStepOrder) run_region_step(step, in, job);
+    return job;
+  };
+  const RegionJob plain = chain(1.0), lifted = chain(2.0);
+  ASSERT_EQ(plain.patch.points.size(), lifted.patch.points.size());
+  EXPECT_EQ(plain.patch.triangles, lifted.patch.triangles);
+  EXPECT_EQ(plain.stitched.points, lifted.stitched.points);  // the cut and stitch do not depend on it
+  // The placed height over the proxy height (one factor on a planar region), from the points below H.
+  double world_per_proxy = 0;
+  for (std::size_t i = 0; i < plain.patch.points.size(); ++i) {
+    const double z = plain.stitched.points[i][2];
+    if (z > 0.5 * p.reach_above && z <= p.reach_above) world_per_proxy = plain.patch.points[i][2] / z;
+  }
+  ASSERT_GT(world_per_proxy, 0);
+  int above = 0, below = 0;
+  for (std::size_t i = 0; i < plain.patch.points.size(); ++i) {
+    const double z = plain.stitched.points[i][2];
+    const Vec3d &a = plain.patch.points[i], &b = lifted.patch.points[i];
+    if (plain.patch.global_id[i] >= 0) {
+      EXPECT_EQ(a, b) << "ring-1 point " << i;
+    }
+    if (z <= p.reach_above) {
+      ++below;
+      EXPECT_NEAR((a - b).norm(), 0, 1e-12) << "point " << i << " at proxy height " << z;
+    } else {
+      ++above;
+      // xy stays, the height above H doubles.
+      EXPECT_NEAR(b[0], a[0], 1e-9);
+      EXPECT_NEAR(b[1], a[1], 1e-9);
+      EXPECT_NEAR(b[2] - a[2], world_per_proxy * (z - p.reach_above), 1e-9) << "point " << i;
+    }
+  }
+  EXPECT_GT(above, 50);
+  EXPECT_GT(below, 200);
 }
 
 // ------------------------------------------------------------- whole runs

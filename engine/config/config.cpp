@@ -614,6 +614,7 @@ private:
       if (const auto enabled = find(*node, "enabled")) r.enabled = boolean(*enabled, "resolve.enabled");
       r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds);
       r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor);
+      r.max_lift = number_in(*node, "resolve", "max_lift", r.max_lift);
     });
     if (const auto node = find(root, "validation")) attempt([&] {
       expect_map(*node, "validation");

@@ -167,6 +167,10 @@ struct ResolveSpec {
   bool enabled = true;
   int max_rounds = 8;          //!< lowering rounds; scales still intersecting then keep their surface patch
   double height_factor = 0.75; //!< a lowered scale's height is multiplied by this each round
+  //! Largest factor on the height of an imbricate scale's overhang (what lies
+  //! above its proxy's reach_above), raised by 1 / height_factor a round
+  //! before any lowering; 1: no lifting.
+  double max_lift = 3.0;
 };
 
 //! What the run's validation checks (the report's validation section).

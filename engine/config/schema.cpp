@@ -206,6 +206,9 @@ void add_stage_keys(std::vector<KeyInfo>& t) {
                      false, kMaxResolveRounds, false));
   t.push_back(ranged("resolve.height_factor", T::number, "a lowered scale's height is multiplied by this each round",
                      "0.75", 0, true, 1, true));
+  t.push_back(ranged("resolve.max_lift", T::number,
+                     "largest factor on the height of an imbricate scale's overhang, lifted before any lowering (1: none)",
+                     "3", 1, false, 8, false));
 
   t.push_back(key("validation", T::map, "what the run's validation checks"));
   t.push_back(choice("validation.self_intersections", {"neighbours", "full", "off"},

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ struct PreparedProxy {
   //! a roof tile's underside, a horn bent over the skirt)
   std::vector<char> point_over;
   bool has_overhang = false;               //!< some point is over another part
+  //! Proxy::reach_above: what lies above this height may reach past the
+  //! cell, over the neighbours (an imbricate scale's free rear); infinity: none.
+  double reach_above = std::numeric_limits<double>::infinity();
   std::vector<std::array<Vec2d, 2>> safety_boundary;  //!< xy segments bounding the unsafe part
   Vec2d safety_centroid{0, 0};             //!< area centroid of the unsafe (protruding) part in xy
   Vec2d bbox_min{0, 0}, bbox_max{0, 0};    //!< xy bounding box of the proxy

@@ -620,6 +620,8 @@ private:
     if (!(params_.height_scale >= 0) || !std::isfinite(params_.height_scale))
       fail("the height scale is not finite and >= 0");
     if (!(std::abs(params_.tilt_rad) < 0.5 * M_PI)) fail("the tilt is not finite and within (-pi/2, pi/2)");
+    if (!(params_.overhang_lift >= 1.0) || !std::isfinite(params_.overhang_lift))
+      fail("the overhang lift is not finite and >= 1");
   }
 
   //! \throw on a triangle with a corner out of range or repeated (the
@@ -641,6 +643,14 @@ private:
     }
   }
 
+  //! Proxy height z as placed: the overhang above reach_above raised by
+  //! overhang_lift, then everything times height_scale (z = 0 stays 0).
+  double placed_height(double z) const {
+    const double h = proxy_.reach_above;
+    if (params_.overhang_lift != 1.0 && z > h) z = h + params_.overhang_lift * (z - h);
+    return z * params_.height_scale;
+  }
+
   //! (a) x0_: every point mapped to scale space (xy by fit.invert, z by
   //! height_scale / fit.scale), then through the best similarity (Umeyama,
   //! with scaling) of the flattened region (uv, 0) onto its surface positions.
@@ -657,7 +667,7 @@ private:
     const double shear = params_.tilt_rad != 0 ? std::tan(params_.tilt_rad) : 0.0;
     for (int i = 0; i < n_; ++i) {
       const Vec3d& q = stitched_.points[i];
-      const double z = q[2] * params_.height_scale;
+      const double z = placed_height(q[2]);
       const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
       x0_[i] = sr * Eigen::Vector3d(uv[0], uv[1], z / fit_.scale) + st;
     }
@@ -700,7 +710,7 @@ private:
     for (int i = nb_; i < n_; ++i) {
       if (fixed_[i] && ring2_placed) continue;
       const Vec3d& q = stitched_.points[i];
-      const double z = q[2] * params_.height_scale;
+      const double z = placed_height(q[2]);
       const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
       x_[i] = shell.map(uv, z / fit_.scale * scale);
       if (!x_[i].allFinite()) fail("the shell map of point " + std::to_string(i) + " is not finite");

@@ -55,6 +55,13 @@ struct DeformParams {
   //! height. Points at z = 0 (the skirt, both fixed rings) do not move, so
   //! the weld and the skirt are those of the unleaned scale.
   double tilt_rad = 0;
+  //! Factor (>= 1) on the height above proxy.reach_above: z -> H + f (z - H)
+  //! for z > H, before height_scale. It raises an imbricate scale's free rear
+  //! off the neighbour it lies over and leaves everything below H (the
+  //! anchored part, the skirt, the rings) where it was; the resolution of
+  //! intersections uses it before lowering, which would drive the rear into
+  //! that neighbour. No effect on a proxy without reach_above.
+  double overhang_lift = 1.0;
   //! true: every flat skirt point (proxy z = 0, not under an overhang) is held
   //! on the surface at its image through the flattened region, like ring 2,
   //! and only the raised part is solved, so the skirt cannot fold where the

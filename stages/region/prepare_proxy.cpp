@@ -97,6 +97,7 @@ PreparedProxy prepare_proxy(const Proxy& proxy, int id, double safety_height) {
   out.id = id;
   out.name = proxy.name;
   out.genus = proxy.genus;
+  out.reach_above = proxy.reach_above;
   out.points.reserve(mesh.n_vertices());
   for (auto v : mesh.vertices()) out.points.push_back(mesh.point(v));
 
