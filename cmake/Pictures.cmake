@@ -10,7 +10,8 @@ set(SCALES_PICTURES
   "forehead|--view 180,15 --zoom 2.2 --look-at 0,0.6,-0.5 --width 900 --height 800"
   "saddle|--up z --view 30,35 --width 900 --height 700"
   "graded_lizard|--view 0,0 --width 1400 --height 400"
-  "two_strokes|--view 45,20 --width 800 --height 700")
+  "two_strokes|--view 45,20 --width 800 --height 700"
+  "snake|--view 0,60 --width 1000 --height 800")
 
 set(picture_commands)
 foreach(entry ${SCALES_PICTURES})

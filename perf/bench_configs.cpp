@@ -33,7 +33,8 @@ namespace fs = std::filesystem;
 using namespace scales;
 
 const std::vector<std::string> kConfigs = {"fish",   "bent_cylinder", "sphere_ring", "lizard",      "forehead",
-                                           "saddle", "graded_lizard", "two_strokes", "example_sphere"};
+                                           "saddle", "graded_lizard", "two_strokes", "example_sphere",
+                                           "snake"};
 
 std::vector<int>& thread_counts() {
   static std::vector<int> threads = {2};

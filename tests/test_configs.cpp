@@ -43,6 +43,7 @@ const std::vector<ConfigCase>& config_cases() {
       {"lizard", {"scales.gamma=14"}, 14},
       {"forehead", {"scales.gamma=0.07"}, 0.07},
       {"two_strokes", {"scales.gamma=0.25"}, 0.25},
+      {"snake", {"scales.gamma=0.3"}, 0.3},
       {"saddle", {}, 0.4},  // as shipped: 124 scales
       // Graded: its counts and areas are tested in test_sizing.
       {"graded_lizard", {"scales.gamma=22"}, 22, false},

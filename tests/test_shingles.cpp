@@ -7,6 +7,7 @@
 #include "engine_fixtures.h"
 #include "region_fixtures.h"
 
+#include "engine/config/config.h"
 #include "engine/core/errors.h"
 #include "engine/io/mesh_io.h"
 #include "engine/mesh/validation.h"
@@ -365,6 +366,77 @@ TEST(ShingleRuns, OnAFlatPatchEachRearLiesOverItsNeighbourWithoutTouchingIt) {
     EXPECT_GT(coverage[proxy], 0.04) << proxy;
     EXPECT_GT(covered_scales[proxy], 0.5) << proxy;
   }
+}
+
+//! A run of configs/snake.yaml, with `overrides`, checked as a user would:
+//! CGAL's whole-mesh tests on the file and the rays of covered_fraction.
+struct SnakeRun {
+  test::EngineRun run;
+  MeshValidation validation;
+  double covered_area = 0, covered_scales = 0;
+};
+
+SnakeRun run_snake(const TempDir& dir, const std::string& name, const std::vector<std::string>& overrides = {}) {
+  SnakeRun s;
+  s.run = test::run_engine(load_config(test::source_path("configs/snake.yaml"), overrides), dir, name);
+  const MeshData out = read_mesh(s.run.output);
+  s.validation = validate_mesh(out.mesh, true);
+  s.covered_area = covered_fraction(out, s.covered_scales);
+  std::cout << name << ": " << 100 * s.covered_area << " % of the scaled area under another scale, "
+            << 100 * s.covered_scales << " % of the scales at least 5 % covered, "
+            << s.run.report["scales"]["bare"]["bare"].integer() << " of " << s.run.report["scales"]["regions"].integer()
+            << " regions bare\n";
+  return s;
+}
+
+//! configs/snake.yaml as shipped, run once for the tests below.
+const SnakeRun& shipped_snake() {
+  static TempDir dir;
+  static const SnakeRun s = run_snake(dir, "snake");
+  return s;
+}
+
+TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
+  // configs/snake.yaml at full size (598 regions, about 3 s): keeled
+  // shingles along the bent cylinder, each rear over the next scale's front
+  // (measured: 30 % of the area, 97 % of the scales; 3 bare).
+  const SnakeRun& s = shipped_snake();
+  const auto& report = s.run.report;
+  EXPECT_EQ(report["status"].string(), "ok");
+  EXPECT_LE(report["scales"]["bare"]["fraction"].number(), 0.01);
+  EXPECT_GT(report["scales"]["regions"].integer(), 500);
+  EXPECT_TRUE(s.validation.closed);
+  EXPECT_TRUE(s.validation.manifold);
+  EXPECT_EQ(s.validation.euler, 2);  // the capped tube is a sphere, and so is the output
+  EXPECT_EQ(s.validation.self_intersections, 0);
+  EXPECT_GE(s.covered_area, 0.25);
+  EXPECT_GE(s.covered_scales, 0.70);
+  // The overlapping pairs were resolved by lifting the overhangs first.
+  const auto& found = report["intersections"];
+  EXPECT_GT(found["found"]["scale_pairs"].integer(), 20);
+  EXPECT_GT(found["lift_rounds"].array().size(), 0u);
+  EXPECT_GT(found["lifted"].integer(), 20);
+  EXPECT_LE(found["max_overhang_lift"].number(), 3.0);
+  EXPECT_EQ(found["face_pairs_left"].integer(), 0);
+  // The lifts are synthesised in parallel and applied in region order: one
+  // thread gives the same bytes.
+  TempDir dir;
+  const test::EngineRun one = test::run_engine(load_config(test::source_path("configs/snake.yaml")), dir, "one", 1);
+  EXPECT_EQ(test::read_bytes(one.output), test::read_bytes(s.run.output));
+}
+
+TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanLoweringThem) {
+  // The same snake with resolve.max_lift = 1 (no lifting; the scales in a
+  // pair are lowered, the covering one no more than the lift rounds would
+  // leave it): measured 11 bare against 3.
+  TempDir dir;
+  const SnakeRun& lifted = shipped_snake();
+  const SnakeRun lowered = run_snake(dir, "lowered", {"resolve.max_lift=1", "max_failed_fraction=1"});
+  EXPECT_EQ(lowered.run.report["intersections"]["lift_rounds"].array().size(), 0u);
+  EXPECT_EQ(lowered.run.report["intersections"]["lifted"].integer(), 0);
+  EXPECT_EQ(lowered.validation.self_intersections, 0);
+  EXPECT_LT(lifted.run.report["scales"]["bare"]["bare"].integer(),
+            lowered.run.report["scales"]["bare"]["bare"].integer());
 }
 
 }  // namespace
