@@ -101,7 +101,7 @@ struct ResolveOutcome {
 //!     two scales, the one that lies over the other is synthesised again
 //!     with its overhang lifted (DeformParams::overhang_lift, times
 //!     1 / resolve.height_factor a round, up to resolve.max_lift), until no
-//!     lift grows; a lift that makes the scale intersect itself is undone
+//!     lift grows or after resolve.max_rounds rounds; a lift that makes the scale intersect itself is undone
 //!     and not tried again;
 //!  1. every scale in an intersecting pair (scale-scale: both, but of two
 //!     imbricate scales only the covered one, since lowering the covering
