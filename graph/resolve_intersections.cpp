@@ -218,7 +218,8 @@ public:
           return how;
         },
         lift_, "overhang lift", &lift_refused_);
-    LiftRound out{round, 1.0, done.kept, done.failed, round_outcome(done.synthesize_seconds, detect_seconds_ - detect_before)};
+    LiftRound out{round, 1.0, done.kept, done.failed,
+                  round_outcome(done.synthesize_seconds, detect_seconds_ - detect_before)};
     for (int r : involved) out.overhang_lift = std::max(out.overhang_lift, lift_[r]);
     return out;
   }
@@ -230,11 +231,13 @@ public:
   std::vector<int> to_lower() const {
     std::vector<int> out;
     for (const IntersectionRecord& rec : records_) {
-      out.push_back(rec.scale);
-      if (rec.other < 0 || rec.other == rec.scale) continue;
-      out.push_back(rec.other);
-      const int over = covering(rec.scale, rec.other);
-      if (std::isfinite(proxy_of(over).reach_above)) out.pop_back(), out.back() = over == rec.scale ? rec.other : rec.scale;
+      if (rec.other < 0 || rec.other == rec.scale) {
+        out.push_back(rec.scale);
+        continue;
+      }
+      const int over = covering(rec.scale, rec.other), under = over == rec.scale ? rec.other : rec.scale;
+      out.push_back(under);
+      if (!std::isfinite(proxy_of(over).reach_above)) out.push_back(over);
     }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -370,10 +373,10 @@ public:
           how.pin_skirt = true;
           return synthesize(r, how);
         },
-                                    [&](int r) {
-                                      if (full_height) height_[r] = 1.0;
-                                      pinned_.insert(r);
-                                    });
+        [&](int r) {
+          if (full_height) height_[r] = 1.0;
+          pinned_.insert(r);
+        });
     return SkirtPinRound{full_height, done.kept, done.outcome};
   }
 
@@ -384,14 +387,13 @@ public:
   //! that clears it; issue 13 asks for the smaller scale before the bare
   //! region.
   ShrinkRound shrink_round(double footprint) {
-    const RetryOutcome done =
-        retry(
-            [&](int r) {
-              Resynthesis how = current(r);
-              how.footprint = footprint;
-              return synthesize(r, how);
-            },
-            [&](int r) { shrunk_.insert(r); });
+    const RetryOutcome done = retry(
+        [&](int r) {
+          Resynthesis how = current(r);
+          how.footprint = footprint;
+          return synthesize(r, how);
+        },
+        [&](int r) { shrunk_.insert(r); });
     return ShrinkRound{footprint, done.kept, done.outcome};
   }
 
