@@ -8,6 +8,7 @@
 #include "graph/region_chain.h"
 #include "stages/region/intersections.h"
 
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -449,11 +450,14 @@ public:
   }
 
   //! One pass of the final fallback (fallback_choice): returns how many
-  //! were taken back.
+  //! were taken back. The reason says how far the scale's overhang was
+  //! lifted, where it was.
   int fallback_pass(int rounds) {
     std::vector<int> gone;
     for (const auto& [r, reason] : fallback_choice(records_)) {
-      take_back(r, "still intersects " + reason + " after " + std::to_string(rounds) + " lowering rounds");
+      const std::string lifted =
+          lift_[r] > 1.0 ? fmt::format("its overhang was lifted {:.3g}x above reach_above and ", lift_[r]) : "";
+      take_back(r, "still intersects " + reason + " after " + lifted + std::to_string(rounds) + " lowering rounds");
       gone.push_back(r);
     }
     update(std::vector<char>(n_, 0), gone);
