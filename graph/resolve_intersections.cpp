@@ -174,6 +174,12 @@ public:
         n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0), lift_(n_, 1.0),
         params_(synthesis_params(state.config)) {
     for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
+    // ScalePatch::height is proxy z over the scale's highest, the proxy's.
+    for (const PreparedProxy& proxy : state.proxies) {
+      double top = 0;
+      for (const Vec3d& q : proxy.points) top = std::max(top, q[2]);
+      overhang_height_.push_back(top > 0 ? proxy.reach_above / top : std::numeric_limits<double>::infinity());
+    }
   }
 
   //! Detection over every scale.
@@ -246,25 +252,31 @@ public:
   }
 
   //! Of two intersecting scales, the one that lies over the other: the one
-  //! whose high part leans towards the other's site (the direction from its
-  //! site to its height-weighted centroid; a shingle's free rear), by the
-  //! larger projection of the other's offset; `a` on a tie.
+  //! whose overhang leans towards the other's site (lean), by the larger
+  //! projection of the other's offset; `a` on a tie.
   int covering(int a, int b) const {
     const Vec3d pa = regions_[a].site.position, pb = regions_[b].site.position;
     const double towards_b = OpenMesh::dot(pb - pa, lean(a)), towards_a = OpenMesh::dot(pa - pb, lean(b));
     return towards_b >= towards_a ? a : b;
   }
 
-  //! Unit direction from region r's site to its scale's height-weighted centroid (0 when flat).
+  //! Unit direction from region r's site to the centroid of its overhang
+  //! (the points above its proxy's reach_above: a shingle's free rear, a
+  //! roof tile's free edge), or of its points weighted by height when it has
+  //! none; 0 when the scale is flat.
   Vec3d lean(int r) const {
     const ScalePatch& p = *patches_[r];
     if (p.height.size() != p.points.size()) return Vec3d(0, 0, 0);
+    const double over = overhang_height_[regions_[r].proxy];  // in ScalePatch::height's units
     Vec3d c(0, 0, 0);
     double w = 0;
-    for (std::size_t i = 0; i < p.points.size(); ++i) {
-      c += static_cast<double>(p.height[i]) * p.points[i];
-      w += p.height[i];
-    }
+    for (std::size_t i = 0; i < p.points.size(); ++i)
+      if (p.height[i] > over) c += p.points[i], w += 1;
+    if (w == 0)
+      for (std::size_t i = 0; i < p.points.size(); ++i) {
+        c += static_cast<double>(p.height[i]) * p.points[i];
+        w += p.height[i];
+      }
     if (!(w > 0)) return Vec3d(0, 0, 0);
     const Vec3d d = c / w - regions_[r].site.position;
     const double len = d.norm();
@@ -566,6 +578,7 @@ private:
   std::vector<double> height_;
   std::vector<double> lift_;  //!< per region: DeformParams::overhang_lift its scale is kept at
   std::set<int> lift_refused_;  //!< scales that a lift made intersect themselves
+  std::vector<double> overhang_height_;  //!< per proxy: reach_above over its highest z (infinity: none)
   SynthesisParams params_;
   std::vector<IntersectionRecord> records_;
   DetectionCache boxes_;  //!< kept between detections; every changed scale is rechecked (update)
