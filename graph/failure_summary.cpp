@@ -75,6 +75,10 @@ FailureCause classify_failure(const RegionFailure& f) {
               "lower scales.gamma where the surface bends strongly (the cells are too large for its curvature), "
               "or use a thicker proxy"};
     }
+    if (has(r, "overhang was lifted")) {
+      return {f.stage, "the lifted overhang still meets the scale under it or the skin",
+              "give the imbricate proxy a steeper lift (lift_deg) or a shorter overhang, or raise resolve.max_lift"};
+    }
     return {f.stage, "the scale still intersects its neighbours or the skin after lowering",
             "lower scales.gamma, or raise resolve.max_rounds / lower resolve.height_factor"};
   }

@@ -418,6 +418,11 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   EXPECT_GT(found["lifted"].integer(), 20);
   EXPECT_LE(found["max_overhang_lift"].number(), 3.0);
   EXPECT_EQ(found["face_pairs_left"].integer(), 0);
+  // Each bare region was lifted first, and its cause says what to change.
+  const auto& causes = report["scales"]["bare"]["causes"].array();
+  ASSERT_EQ(causes.size(), 1u);
+  EXPECT_EQ(causes[0]["cause"].string(), "the lifted overhang still meets the scale under it or the skin");
+  EXPECT_EQ(causes[0]["regions"].integer(), report["scales"]["bare"]["bare"].integer());
   // The lifts are synthesised in parallel and applied in region order: one
   // thread gives the same bytes.
   TempDir dir;
