@@ -137,7 +137,7 @@ void run_region_step(RegionStep step, const RegionInputs& in, RegionJob& job) {
       job.patch.tilt_rad = var.tilt_rad;
       // The intersection detection's certificate, here in the parallel
       // region task rather than in the post stage.
-      job.patch.certified_embedded = scale_certainly_embedded(job.patch) ? 1 : 0;
+      job.patch.certified_embedded = scale_embedding(job.patch);
       break;
     }
   }

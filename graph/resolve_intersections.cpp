@@ -190,6 +190,7 @@ public:
     first_detect_seconds_ = detect_seconds_;
     face_tests_ += result.face_tests;
     scales_embedded_ = result.scales_embedded;
+    scales_embedded_by_sheets_ = result.scales_embedded_by_sheets;
     records_ = result.records;
   }
 
@@ -505,6 +506,7 @@ public:
     }
     out.face_tests = face_tests_;
     out.scales_certified_embedded = scales_embedded_;
+    out.scales_certified_by_sheets = scales_embedded_by_sheets_;
     out.first_detect_seconds = first_detect_seconds_;
     out.detect_seconds = detect_seconds_;
     out.synthesize_seconds = synthesize_seconds_;
@@ -587,6 +589,7 @@ private:
   std::set<int> shrunk_;  //!< scales synthesised again with a smaller footprint
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
+  int scales_embedded_by_sheets_ = 0;  //!< and those tested only between their sheets
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
 };
 

@@ -88,7 +88,8 @@ struct ResolveOutcome {
   std::vector<double> heights;      //!< per region: the height factor its scale was kept at (1: not lowered)
   std::vector<double> lifts;        //!< per region: the overhang lift its scale was kept at (1: none)
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
-  int scales_certified_embedded = 0;
+  int scales_certified_embedded = 0;   //!< at the first detection (see scale_embedding)
+  int scales_certified_by_sheets = 0;
   double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
 };
 

@@ -425,6 +425,77 @@ TEST(EmbeddedCertificate, DeclinesWhatItCannotProve) {
   EXPECT_FALSE(scale_certainly_embedded(degenerate));
 }
 
+TEST(EmbeddedCertificate, AFlatAnnulusIsCertifiedWhole) {
+  // A square with a square hole: one counter-clockwise loop, one clockwise.
+  ScalePatch p;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) p.points.push_back(Vec3d(i, j, 0.1 * i * j));
+  p.global_id.assign(p.points.size(), -1);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) {
+      if (i == 1 && j == 1) continue;  // the hole
+      const int a = 4 * j + i;
+      p.triangles.push_back({a, a + 1, a + 5});
+      p.triangles.push_back({a, a + 5, a + 4});
+    }
+  EXPECT_TRUE(scale_certainly_embedded(p));
+  EXPECT_EQ(scale_embedding(p), Embedding::whole);
+}
+
+//! A skin square (height 0) with a flap hinged on its edge x = 1 that rises
+//! and folds back over it, its far end at height `end_z` above the skin
+//! (below 0: through it), all 4 units above the strip surface of strip().
+ScalePatch folded_flap(double end_z) {
+  const int n = 5, m = 4;  // skin columns (x) and rows (y)
+  std::vector<std::pair<double, double>> columns;  // (x, z)
+  for (int i = 0; i <= n; ++i) columns.push_back({static_cast<double>(i) / n, 0.0});
+  columns.push_back({1.05, 0.1});
+  for (double x : {0.9, 0.7, 0.5}) columns.push_back({x, 0.2});
+  columns.push_back({0.3, end_z});
+  ScalePatch p;
+  for (const auto& [x, z] : columns)
+    for (int j = 0; j <= m; ++j) {
+      p.points.push_back(Vec3d(x, static_cast<double>(j) / m, 4 + z));
+      p.height.push_back(z == 0 && x <= 1 ? 0.0f : 0.5f);
+    }
+  p.global_id.assign(p.points.size(), -1);
+  for (std::size_t c = 0; c + 1 < columns.size(); ++c)
+    for (int j = 0; j < m; ++j) {
+      const int a = static_cast<int>(c) * (m + 1) + j, b = a + m + 1;
+      p.triangles.push_back({a, b, b + 1});
+      p.triangles.push_back({a, b + 1, a + 1});
+    }
+  return p;
+}
+
+TEST(EmbeddedCertificate, AFlapFoldedOverItsSkinIsCertifiedSheetBySheet) {
+  const Regions regions = strip(true, false);
+  // Above the skin: no projection of the whole is one to one, each sheet's
+  // is (the skin, the rising hinge row, the folded-back flap), and nothing meets.
+  const ScalePatch clear = folded_flap(0.15);
+  EXPECT_FALSE(scale_certainly_embedded(clear));
+  EXPECT_EQ(scale_embedding(clear), Embedding::sheets);
+  const IntersectionResult none = detect_intersections(regions, {&clear});
+  EXPECT_EQ(none.scales_embedded_by_sheets, 1);
+  EXPECT_TRUE(none.records.empty());
+  EXPECT_EQ(patch_self_intersections(clear), 0);
+  // Its far end dips through the skin: the test between the sheets finds
+  // every pair CGAL finds in the patch.
+  const ScalePatch dipping = folded_flap(-0.1);
+  EXPECT_EQ(scale_embedding(dipping), Embedding::sheets);
+  const IntersectionResult found = detect_intersections(regions, {&dipping});
+  ASSERT_EQ(found.records.size(), 1u);
+  EXPECT_EQ(found.records[0].other, 0);
+  EXPECT_GT(found.records[0].face_pairs, 0);
+  EXPECT_EQ(found.records[0].face_pairs, patch_self_intersections(dipping));
+  // The flap flattened into the skin's plane over it: coplanar overlaps,
+  // which the sheets' certificates allow and their test counts like CGAL.
+  const ScalePatch flattened = folded_flap(0.0);
+  const IntersectionResult flat = detect_intersections(regions, {&flattened});
+  ASSERT_EQ(flat.records.size(), 1u);
+  EXPECT_EQ(flat.records[0].face_pairs, patch_self_intersections(flattened));
+}
+
 // ------------------------------------------------------------- real runs
 
 //! The built-in saddle with spike proxies, gamma large against the curvature
@@ -459,24 +530,37 @@ std::vector<const ScalePatch*> patches_of(const Squamated& s) {
   return out;
 }
 
-//! On a real run: every certified scale is clean by CGAL's test on it alone,
-//! every scale found intersecting itself was not certified, and the
-//! certificate spared at least `min_certified` scales their own test.
+//! On a real run: every scale certified whole is clean by CGAL's test on it
+//! alone, and the count within every scale certified sheet by sheet (only
+//! pairs of faces of different sheets tested) is CGAL's on it alone; the
+//! certificates spared at least `min_certified` scales the full test, of
+//! them at least `min_by_sheets` by their sheets.
 void expect_certificates_sound(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                               const IntersectionResult& found, int min_certified) {
-  int certified = 0;
+                               const IntersectionResult& found, int min_certified, int min_by_sheets = 0) {
+  int whole = 0, by_sheets = 0;
   for (int r = 0; r < static_cast<int>(patches.size()); ++r) {
     if (!patches[r]) continue;
     // The region chain stored the certificate with the scale.
-    EXPECT_EQ(patches[r]->certified_embedded, scale_certainly_embedded(*patches[r]) ? 1 : 0) << "region " << r;
-    if (!scale_certainly_embedded(*patches[r])) continue;
-    ++certified;
-    EXPECT_EQ(patch_self_intersections(*patches[r]), 0) << "region " << r;
-    for (const auto& rec : found.records) EXPECT_FALSE(rec.scale == r && rec.other == r) << "region " << r;
+    const Embedding embedding = scale_embedding(*patches[r]);
+    EXPECT_EQ(patches[r]->certified_embedded, embedding) << "region " << r;
+    EXPECT_EQ(scale_certainly_embedded(*patches[r]), embedding == Embedding::whole) << "region " << r;
+    if (embedding == Embedding::none) continue;
+    std::int64_t within = 0;
+    for (const auto& rec : found.records)
+      if (rec.scale == r && rec.other == r) within = rec.face_pairs;
+    EXPECT_EQ(within, patch_self_intersections(*patches[r])) << "region " << r;
+    if (embedding == Embedding::whole) {
+      ++whole;
+      EXPECT_EQ(within, 0) << "region " << r;
+    } else {
+      ++by_sheets;
+    }
   }
-  EXPECT_EQ(found.scales_embedded, certified);
-  EXPECT_GE(certified, min_certified);
-  EXPECT_LE(certified, static_cast<int>(regions.size()));
+  EXPECT_EQ(found.scales_embedded, whole);
+  EXPECT_EQ(found.scales_embedded_by_sheets, by_sheets);
+  EXPECT_GE(whole + by_sheets, min_certified);
+  EXPECT_GE(by_sheets, min_by_sheets);
+  EXPECT_LE(whole + by_sheets, static_cast<int>(regions.size()));
 }
 
 TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
@@ -496,12 +580,13 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   for (const auto* p : patches) unknown.push_back(*p);
   std::vector<const ScalePatch*> unknown_ptr;
   for (auto& p : unknown) {
-    p.certified_embedded = -1;
+    p.certified_embedded = Embedding::unknown;
     unknown_ptr.push_back(&p);
   }
   const IntersectionResult fresh = detect_intersections(regions, unknown_ptr);
   EXPECT_EQ(fresh.records, found.records);
   EXPECT_EQ(fresh.scales_embedded, found.scales_embedded);
+  EXPECT_EQ(fresh.scales_embedded_by_sheets, found.scales_embedded_by_sheets);
   EXPECT_EQ(fresh.face_tests, found.face_tests);
   const AssembledMesh before = s->assembler->assemble();
   EXPECT_EQ(found.face_pairs(), validate_mesh(before.mesh).self_intersections);
@@ -598,6 +683,19 @@ TEST(IntersectionsOnRuns, SpikesOnTheSphereMatchTheWholeMeshCheck) {
   expect_certificates_sound(s->state->regions, patches_of(*s), found, 0);
   resolve_intersections(*s->state, *s->assembler);
   EXPECT_EQ(validate_mesh(s->assembler->assemble().mesh).self_intersections, 0);
+}
+
+TEST(IntersectionsOnRuns, ShinglesAreCertifiedSheetBySheetAndMatchTheWholeMeshCheck) {
+  // An imbricate scale's overhang lies over its own skirt: no projection of
+  // it is one to one, but those of its skin, its top and its underside are.
+  const Config config = load_config(test::source_path("configs/example_sphere.yaml"),
+                                    {"proxies.other=builtin:keeled_shingle", "proxies.lateral=builtin:shingle"});
+  auto s = squamate(config);
+  const IntersectionResult found = detect_intersections(s->state->regions, patches_of(*s));
+  EXPECT_EQ(found.face_pairs(), validate_mesh(s->assembler->assemble().mesh).self_intersections);
+  const int n = static_cast<int>(s->state->regions.size());
+  EXPECT_EQ(found.scales_embedded, 0);
+  expect_certificates_sound(s->state->regions, patches_of(*s), found, n * 9 / 10, n * 9 / 10);
 }
 
 //! How far the upper half of a scale (normalised height > 0.5) reaches from its site.

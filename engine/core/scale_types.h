@@ -112,6 +112,11 @@ struct ScaleInstance {
   double pscale = 1;         //!< model units per proxy unit
 };
 
+//! How much of a scale a certificate proved free of self-intersections
+//! (see scale_embedding): nothing, the whole scale, or each of its sheets
+//! on its own (then only pairs of faces of different sheets are tested).
+enum class Embedding : std::int8_t { unknown = -1, none = 0, whole = 1, sheets = 2 };
+
 //! The synthesized scale of one region, on the surface: what the assembler welds.
 struct ScalePatch {
   int region_id = -1;
@@ -133,10 +138,10 @@ struct ScalePatch {
   //! The seeded variation's lean towards the frame's o_x, in radians
   //! (proxies.variation.tilt_deg; 0 without it): x += z tan(tilt_rad) in proxy coordinates.
   double tilt_rad = 0;
-  //! Whether scale_certainly_embedded (stages/region/intersections.h) holds,
-  //! as the region chain found it right after the deform: 1 or 0; -1 when
-  //! not known (the detection then decides). Stale once the points change.
-  std::int8_t certified_embedded = -1;
+  //! What scale_embedding (stages/region/intersections.h) certified, as the
+  //! region chain found it right after the deform; unknown: the detection
+  //! then decides. Stale once the points change.
+  Embedding certified_embedded = Embedding::unknown;
 };
 
 //! Why a region could not be synthesised; the engine then keeps its surface patch.

@@ -188,14 +188,16 @@ bool intersect(const Face& hf, const Face& gf, bool filter = true) {
 
 // ---- an embedded scale needs no test against itself -----------------------
 //
-// The scale is a disk with one boundary loop. When every face projects with a
-// certainly positive orientation along one direction d, and its boundary
-// projects to a simple closed polygon, the projection is injective (the
-// number of preimages of a point is the winding number of the projected
-// boundary around it, 0 or 1), so no two faces meet except in the corners and
-// edges they share, and no face is degenerate: PMP::self_intersections would
-// count no pair within it. Every sign below is a certain one (see above);
-// anything uncertain declines, and the scale gets the full test.
+// A set of faces whose every face projects with a certainly positive
+// orientation along one direction d, whose directed edges are each used once
+// and whose boundary projects to disjoint simple polygons, exactly one of them
+// counter-clockwise, projects one to one: the number of preimages of a point
+// is the winding number of the projected boundary around it, which is then 1
+// inside the counter-clockwise loop and outside the others (the holes), else
+// 0. So no two of its faces meet except in the corners and edges they share,
+// and none is degenerate: PMP::self_intersections would count no pair within
+// it. Every sign below is a certain one (see above); anything uncertain
+// declines, and the faces get the full test.
 
 //! Certain sign of ((b - a) x (c - a)) . d: the orientation of a, b, c seen along d.
 inline int oriented_along(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
@@ -224,41 +226,50 @@ inline bool turn_apart(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec
 
 //! Per-thread buffers of the certificate (no allocation per scale).
 struct EmbeddingScratch {
-  std::vector<int> out_start, out_to, fill, boundary_next, loop;
-  std::vector<std::array<double, 4>> loop_box;  // projected boxes of the loop's edges
-  std::vector<int> by_x;                        // the loop's edges by the low x of their boxes
+  std::vector<int> faces;  // the faces of the set being certified
+  std::vector<int> out_start, out_to, fill, boundary_next, boundary_edge;  // directed edges by vertex
+  std::vector<int> edge_from, edge_next;              // boundary edges: start vertex, next edge in its loop
+  std::vector<std::array<double, 4>> edge_box;        // projected boxes of the boundary edges
+  std::vector<int> by_x;                              // the boundary edges by the low x of their boxes
+  std::vector<int> sheet;                             // per face: its sheet (scale_sheets)
 };
 
-bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
-  const std::vector<Vec3d>& p = patch.points;
+//! The certificate above for faces `faces` of (p, tris).
+bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri>& tris, const std::vector<int>& faces,
+                              Vec3d d, EmbeddingScratch& s) {
   const int nv = static_cast<int>(p.size());
-  if (patch.triangles.empty()) return false;
+  if (faces.empty()) return false;
 
-  // 1. The direction: the area-weighted normal. All faces certainly positive along it.
-  Vec3d d(0, 0, 0);
-  for (const Tri& t : patch.triangles) d += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+  // 1. The direction (the faces' area-weighted normal unless given). All faces certainly positive along it.
+  if (d == Vec3d(0, 0, 0)) {
+    for (int f : faces) {
+      const Tri& t = tris[f];
+      d += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+    }
+  }
   if (!(l1(d) > 0)) return false;
   d /= l1(d);
-  for (const Tri& t : patch.triangles)
-    if (oriented_along(p[t[0]], p[t[1]], p[t[2]], d) <= 0) return false;
+  for (int f : faces)
+    if (oriented_along(p[tris[f][0]], p[tris[f][1]], p[tris[f][2]], d) <= 0) return false;
 
-  // 2. Consistently oriented edges: each directed edge once; boundary edges
-  //    (those without their opposite) form one loop through distinct vertices.
+  // 2. Consistently oriented edges: each directed edge once; the boundary
+  //    edges (those without their opposite) leave every vertex at most once,
+  //    so that they form loops through distinct vertices.
   s.out_start.assign(nv + 1, 0);
-  for (const Tri& t : patch.triangles)
-    for (int k = 0; k < 3; ++k) ++s.out_start[t[k] + 1];
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) ++s.out_start[tris[f][k] + 1];
   for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
-  s.out_to.resize(3 * patch.triangles.size());
+  s.out_to.resize(3 * faces.size());
   s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
-  for (const Tri& t : patch.triangles)
-    for (int k = 0; k < 3; ++k) s.out_to[s.fill[t[k]]++] = t[(k + 1) % 3];
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) s.out_to[s.fill[tris[f][k]]++] = tris[f][(k + 1) % 3];
   auto has_edge = [&](int a, int b) {
     for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
       if (s.out_to[i] == b) return true;
     return false;
   };
   s.boundary_next.assign(nv, -1);
-  int boundary_edges = 0, first = -1;
+  int boundary_edges = 0;
   for (int a = 0; a < nv; ++a)
     for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i) {
       const int b = s.out_to[i];
@@ -268,56 +279,124 @@ bool certainly_embedded(const ScalePatch& patch, EmbeddingScratch& s) {
       if (s.boundary_next[a] >= 0) return false;  // two boundary edges leave a
       s.boundary_next[a] = b;
       ++boundary_edges;
-      first = a;
     }
   if (boundary_edges < 3) return false;
-  s.loop.clear();
-  for (int v = first; static_cast<int>(s.loop.size()) <= boundary_edges;) {
-    s.loop.push_back(v);
-    v = s.boundary_next[v];
-    if (v < 0) return false;
-    if (v == first) break;
-  }
-  if (static_cast<int>(s.loop.size()) != boundary_edges) return false;  // more than one loop
 
-  // 3. The projected boundary is a simple polygon. Broad phase on boxes in an
-  //    orthonormal frame of the plane normal to d, widened by far more than
-  //    their rounding; the decisions are the certain signs along d.
+  // 3. The loops, in an orthonormal frame of the plane normal to d: edge k
+  //    starts at edge_from[k], edge_next[k] follows it in its loop. Exactly
+  //    one loop may turn counter-clockwise (a certain signed area).
   const Vec3d e1 = (std::abs(d[0]) < 0.6 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0)) % d;
   const Vec3d x_axis = e1 / e1.norm(), y_axis = (d % x_axis) / (d % x_axis).norm();
-  const int m = boundary_edges;
-  s.loop_box.resize(m);
+  s.boundary_edge.assign(nv, -1);
+  s.edge_from.clear();
+  s.edge_next.clear();
   double extent = 0;
+  int counter_clockwise = 0;
+  for (int start = 0; start < nv; ++start) {
+    if (s.boundary_next[start] < 0 || s.boundary_edge[start] >= 0) continue;
+    const int first = static_cast<int>(s.edge_from.size());
+    double area = 0, area_scale = 0;
+    for (int v = start; s.boundary_edge[v] < 0;) {
+      s.boundary_edge[v] = static_cast<int>(s.edge_from.size());
+      s.edge_from.push_back(v);
+      const int w = s.boundary_next[v];
+      if (w < 0) return false;  // the boundary does not close
+      const double ax = p[v] | x_axis, ay = p[v] | y_axis, bx = p[w] | x_axis, by = p[w] | y_axis;
+      area += ax * by - ay * bx;
+      area_scale += std::abs(ax * by) + std::abs(ay * bx);
+      extent = std::max(extent, l1(p[v]));
+      v = w;
+      if (v != start && s.boundary_edge[v] >= 0) return false;  // joins another loop
+    }
+    const int last = static_cast<int>(s.edge_from.size());
+    for (int k = first; k < last; ++k) s.edge_next.push_back(k + 1 < last ? k + 1 : first);
+    // The shoelace sum's rounding stays far below 1e-12 of its scale.
+    const int sign = certain_sign(area, area_scale);
+    if (sign == 0) return false;
+    if (sign > 0 && ++counter_clockwise > 1) return false;
+  }
+  if (counter_clockwise != 1) return false;
+  const int m = static_cast<int>(s.edge_from.size());
+
+  // 4. The projected loops are disjoint simple polygons. Broad phase on boxes
+  //    in the frame, widened by far more than their rounding; the decisions
+  //    are the certain signs along d.
+  s.edge_box.resize(m);
   for (int i = 0; i < m; ++i) {
-    const Vec3d& a = p[s.loop[i]];
-    const Vec3d& b = p[s.loop[(i + 1) % m]];
+    const Vec3d& a = p[s.edge_from[i]];
+    const Vec3d& b = p[s.edge_from[s.edge_next[i]]];
     const double ax = a | x_axis, ay = a | y_axis, bx = b | x_axis, by = b | y_axis;
-    s.loop_box[i] = {std::min(ax, bx), std::max(ax, bx), std::min(ay, by), std::max(ay, by)};
-    extent = std::max(extent, l1(a));
+    s.edge_box[i] = {std::min(ax, bx), std::max(ax, bx), std::min(ay, by), std::max(ay, by)};
   }
   // The frame is orthogonal to d up to rounding, so the boxes may be off by
   // a few ulps of the points' coordinates (along d too): far below the pad.
   const double pad = 1e-9 * extent;
-  // The next edge (b, c) of each: they share b only, unless the loop turns back.
-  for (int i = 0; i < m; ++i)
-    if (!turn_apart(p[s.loop[i]], p[s.loop[(i + 1) % m]], p[s.loop[(i + 2) % m]], d)) return false;
-  // Edges that are not neighbours in the loop: a sweep along x (m log m plus the box pairs).
+  auto from = [&](int edge) -> const Vec3d& { return p[s.edge_from[edge]]; };
+  // The next edge of each: they share a vertex only, unless the loop turns back.
+  for (int i = 0; i < m; ++i) {
+    const int j = s.edge_next[i];
+    if (!turn_apart(from(i), from(j), from(s.edge_next[j]), d)) return false;
+  }
+  // Edges that are not neighbours in a loop: a sweep along x (m log m plus the box pairs).
   s.by_x.resize(m);
   std::iota(s.by_x.begin(), s.by_x.end(), 0);
-  std::sort(s.by_x.begin(), s.by_x.end(), [&](int i, int j) { return s.loop_box[i][0] < s.loop_box[j][0]; });
+  std::sort(s.by_x.begin(), s.by_x.end(), [&](int i, int j) { return s.edge_box[i][0] < s.edge_box[j][0]; });
   for (int k = 0; k < m; ++k) {
     const int i = s.by_x[k];
-    const auto& bi = s.loop_box[i];
-    for (int l = k + 1; l < m && s.loop_box[s.by_x[l]][0] <= bi[1] + pad; ++l) {
+    const auto& bi = s.edge_box[i];
+    for (int l = k + 1; l < m && s.edge_box[s.by_x[l]][0] <= bi[1] + pad; ++l) {
       const int j = s.by_x[l];
-      const auto& bj = s.loop_box[j];
+      const auto& bj = s.edge_box[j];
       if (bi[3] + pad < bj[2] || bj[3] + pad < bi[2]) continue;
-      if ((i + 1) % m == j || (j + 1) % m == i) continue;  // neighbours: checked above
-      if (!segments_apart(p[s.loop[i]], p[s.loop[(i + 1) % m]], p[s.loop[j]], p[s.loop[(j + 1) % m]], d))
-        return false;
+      if (s.edge_next[i] == j || s.edge_next[j] == i) continue;  // neighbours: checked above
+      if (!segments_apart(from(i), from(s.edge_next[i]), from(j), from(s.edge_next[j]), d)) return false;
     }
   }
   return true;
+}
+
+//! The sheets of a scale that is not embedded as a whole: its faces on the
+//! skin (every corner at height 0: the skirt and the stitch's ring), and its
+//! raised faces by their orientation along the scale's area-weighted normal
+//! N, certainly facing along it (a plate's top) or not (the underside of an
+//! imbricate scale's overhang, which lies over its own skirt). Each sheet on
+//! its own projects one to one far more often than the whole. Fills
+//! s.sheet (per face) and returns N.
+Vec3d scale_sheets(const ScalePatch& patch, EmbeddingScratch& s) {
+  const std::vector<Vec3d>& p = patch.points;
+  Vec3d normal(0, 0, 0);
+  for (const Tri& t : patch.triangles) normal += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+  const bool heights = patch.height.size() == p.size();
+  s.sheet.resize(patch.triangles.size());
+  for (std::size_t f = 0; f < patch.triangles.size(); ++f) {
+    const Tri& t = patch.triangles[f];
+    if (heights && patch.height[t[0]] == 0 && patch.height[t[1]] == 0 && patch.height[t[2]] == 0) {
+      s.sheet[f] = 0;
+    } else {
+      s.sheet[f] = oriented_along(p[t[0]], p[t[1]], p[t[2]], normal) > 0 ? 1 : 2;
+    }
+  }
+  return normal;
+}
+constexpr int kSheets = 3;
+
+//! How much of a scale is certainly embedded (ScalePatch::certified_embedded):
+//! the skin's sheet along its own normal, the raised sheets along N and -N.
+Embedding certify(const ScalePatch& patch, EmbeddingScratch& s) {
+  if (patch.triangles.empty()) return Embedding::none;
+  s.faces.resize(patch.triangles.size());
+  std::iota(s.faces.begin(), s.faces.end(), 0);
+  if (faces_certainly_embedded(patch.points, patch.triangles, s.faces, Vec3d(0, 0, 0), s)) return Embedding::whole;
+  const Vec3d normal = scale_sheets(patch, s);
+  const Vec3d along[kSheets] = {Vec3d(0, 0, 0), normal, -normal};
+  for (int k = 0; k < kSheets; ++k) {
+    s.faces.clear();
+    for (std::size_t f = 0; f < patch.triangles.size(); ++f)
+      if (s.sheet[f] == k) s.faces.push_back(static_cast<int>(f));
+    if (s.faces.empty()) continue;
+    if (!faces_certainly_embedded(patch.points, patch.triangles, s.faces, along[k], s)) return Embedding::none;
+  }
+  return Embedding::sheets;
 }
 
 //! One narrow-phase test of a box pair: both faces prepared on first use, counted in `tests`.
@@ -448,12 +527,58 @@ void face_boxes(const std::vector<Face>& faces, std::vector<Box>& boxes, std::ve
   pointers(boxes, ptr);
 }
 
+//! An orthonormal frame (x, y, z) with z along a given direction.
+struct BoxFrame {
+  Vec3d x{1, 0, 0}, y{0, 1, 0}, z{0, 0, 1};
+  //! The frame along d; x, y, z when d is 0.
+  static BoxFrame along(const Vec3d& d) {
+    BoxFrame f;
+    const double n = d.norm();
+    if (!(n > 0)) return f;
+    f.z = d / n;
+    const Vec3d e = (std::abs(f.z[0]) < 0.6 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0)) % f.z;
+    f.x = e / e.norm();
+    f.y = f.z % f.x;
+    return f;
+  }
+};
+
+//! face_boxes in `frame`: boxes of the faces' corners in its coordinates.
+//! Two faces that meet have overlapping boxes in any orthonormal frame; the
+//! boxes are widened by far more than the rounding of the coordinates.
+void frame_boxes(const std::vector<Face>& faces, const BoxFrame& frame, std::vector<Box>& boxes,
+                 std::vector<const Box*>& ptr) {
+  boxes.clear();
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    std::array<double, 3> lo, hi;
+    lo.fill(std::numeric_limits<double>::infinity());
+    hi.fill(-std::numeric_limits<double>::infinity());
+    double extent = 0;
+    for (const Vec3d& p : faces[i].p) {
+      const std::array<double, 3> c = {p | frame.x, p | frame.y, p | frame.z};
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+      extent = std::max(extent, l1(p));
+    }
+    const double pad = 1e-12 * extent;
+    boxes.emplace_back(CGAL::Bbox_3(lo[0] - pad, lo[1] - pad, lo[2] - pad, hi[0] + pad, hi[1] + pad, hi[2] + pad),
+                       static_cast<int>(i));
+  }
+  pointers(boxes, ptr);
+}
+
 //! The intersecting pairs of a face of `a` and a face of `b`: CGAL's broad
-//! phase on their boxes, the exact narrow phase on each box pair.
-std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& scratch, std::int64_t& tests) {
+//! phase on their boxes (in `frame`, when given), the exact narrow phase on
+//! each box pair.
+std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& scratch, std::int64_t& tests,
+                         const BoxFrame* frame = nullptr) {
   if (a.empty() || b.empty()) return 0;
-  face_boxes(a, scratch.own_boxes, scratch.own_ptr);
-  face_boxes(b, scratch.other_boxes, scratch.other_ptr);
+  if (frame) {
+    frame_boxes(a, *frame, scratch.own_boxes, scratch.own_ptr);
+    frame_boxes(b, *frame, scratch.other_boxes, scratch.other_ptr);
+  } else {
+    face_boxes(a, scratch.own_boxes, scratch.own_ptr);
+    face_boxes(b, scratch.other_boxes, scratch.other_ptr);
+  }
   std::int64_t found = 0;
   CGAL::box_intersection_d(
       scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(), scratch.other_ptr.end(),
@@ -472,18 +597,21 @@ public:
       : surface_(surface), patches_(patches), check_(check), scale_box_(scale_box),
         scale_neighbours_(scale_neighbours), near_kept_(near_kept) {}
 
-  //! Returns whether the scale was certified embedded (no test against itself).
-  bool run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
+  //! Returns what the certificate proved of the scale (what it was spared).
+  Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
     const ScalePatch& patch = *patches_[s];
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    const bool embedded = patch.certified_embedded >= 0 ? patch.certified_embedded == 1
-                                                        : certainly_embedded(patch, scratch.embedding);
-    if (!embedded) self_test(s, records, tests, scratch);
-    neighbour_tests(s, embedded, records, tests, scratch);
-    surface_test(s, embedded, records, tests, scratch);
-    return embedded;
+    const Embedding embedding =
+        patch.certified_embedded != Embedding::unknown ? patch.certified_embedded : certify(patch, scratch.embedding);
+    if (embedding == Embedding::none) self_test(s, records, tests, scratch);
+    if (embedding == Embedding::sheets) sheets_test(s, records, tests, scratch);
+    // A certified scale has no degenerate face.
+    const bool clean = embedding != Embedding::none;
+    neighbour_tests(s, clean, records, tests, scratch);
+    surface_test(s, clean, records, tests, scratch);
+    return embedding;
   }
 
 private:
@@ -508,6 +636,27 @@ private:
           if (tested_intersect(own[a->info()], own[b->info()], tests)) ++self;
         },
         kCutoff);
+    if (self > 0) records.push_back({s, s, self});
+  }
+
+  //! A scale whose sheets are each certified: the pairs of faces of two
+  //! different sheets, sheet k against every later one. The boxes are taken
+  //! in a frame along the scale's normal, where a thin plate's top and
+  //! underside, which are apart along it, overlap far less than in x, y, z.
+  void sheets_test(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, Scratch& scratch) const {
+    const ScalePatch& patch = *patches_[s];
+    const BoxFrame frame = BoxFrame::along(scale_sheets(patch, scratch.embedding));
+    std::int64_t self = 0;
+    for (int k = 0; k + 1 < kSheets; ++k) {
+      scratch.own.clear();
+      scratch.other.clear();
+      for (std::size_t f = 0; f < patch.triangles.size(); ++f) {
+        const int sheet = scratch.embedding.sheet[f];
+        if (sheet < k) continue;
+        (sheet == k ? scratch.own : scratch.other).push_back(scale_face(patch, s, patch.triangles[f]));
+      }
+      self += count_pairs(scratch.own, scratch.other, scratch, tests, &frame);
+    }
     if (self > 0) records.push_back({s, s, self});
   }
 
@@ -581,7 +730,14 @@ bool face_degenerate(const std::array<Vec3d, 3>& p) { return collinear(p); }
 
 bool scale_certainly_embedded(const ScalePatch& patch) {
   static thread_local EmbeddingScratch scratch;  // no allocation per scale on the region path
-  return certainly_embedded(patch, scratch);
+  scratch.faces.resize(patch.triangles.size());
+  std::iota(scratch.faces.begin(), scratch.faces.end(), 0);
+  return faces_certainly_embedded(patch.points, patch.triangles, scratch.faces, Vec3d(0, 0, 0), scratch);
+}
+
+Embedding scale_embedding(const ScalePatch& patch) {
+  static thread_local EmbeddingScratch scratch;
+  return certify(patch, scratch);
 }
 
 namespace {
@@ -709,7 +865,7 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
     if (check[r]) order.push_back(r);
   std::vector<std::vector<IntersectionRecord>> slots(order.size());
   std::vector<std::int64_t> tests(order.size(), 0);
-  std::vector<char> embedded(order.size(), 0);
+  std::vector<Embedding> embedded(order.size(), Embedding::none);
   const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
@@ -723,7 +879,8 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
               [](const IntersectionRecord& a, const IntersectionRecord& b) { return a.other < b.other; });
     result.records.insert(result.records.end(), slots[i].begin(), slots[i].end());
     result.face_tests += tests[i];
-    result.scales_embedded += embedded[i];
+    result.scales_embedded += embedded[i] == Embedding::whole;
+    result.scales_embedded_by_sheets += embedded[i] == Embedding::sheets;
   }
   return result;
 }

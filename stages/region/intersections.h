@@ -42,7 +42,8 @@ struct IntersectionResult {
   std::vector<IntersectionRecord> records;
   int scales_checked = 0;
   std::int64_t face_tests = 0;   //!< narrow-phase tests run (box pairs)
-  int scales_embedded = 0;       //!< checked scales certified embedded (see scale_certainly_embedded)
+  int scales_embedded = 0;            //!< checked scales certified embedded as a whole (see scale_embedding)
+  int scales_embedded_by_sheets = 0;  //!< checked scales certified sheet by sheet
   std::int64_t face_pairs() const;
 };
 
@@ -68,16 +69,27 @@ bool face_degenerate(const std::array<Vec3d, 3>& p);
 
 //! Whether the scale certainly does not intersect itself, by a certificate
 //! that costs a fraction of the test: its directed edges are each used once,
-//! its boundary edges form one loop, every face projects with a certainly
-//! positive orientation along one direction (the area-weighted normal), and
-//! the projected boundary is certainly a simple polygon. The projection is
-//! then injective (a point's preimages number the winding of the projected
+//! every face projects with a certainly positive orientation along one
+//! direction (the area-weighted normal), and the projected boundary is
+//! certainly a set of disjoint simple polygons of which exactly one runs
+//! counter-clockwise (the others are holes in it). The projection is then
+//! injective (a point's preimages number the winding of the projected
 //! boundary around it: 0 or 1), so no two faces meet beyond the corners and
 //! edges they share and none is degenerate. False whenever a condition is
 //! not certain in floating point; it never says true of a scale that
-//! PMP::self_intersections would find a pair in. The region chain stores it
-//! in ScalePatch::certified_embedded, which the detection then uses.
+//! PMP::self_intersections would find a pair in.
 bool scale_certainly_embedded(const ScalePatch& patch);
+
+//! The certificate above on the whole scale (Embedding::whole), else on each
+//! of its sheets on its own (Embedding::sheets): the faces on the skin
+//! (every corner at height 0), and the raised faces facing along the
+//! scale's area-weighted normal and against it. An imbricate scale, whose
+//! overhang's underside lies over its own skirt, is never embedded as a
+//! whole along one direction but usually sheet by sheet; its test is then
+//! only between faces of different sheets. Embedding::none when neither
+//! holds. The region chain stores it in ScalePatch::certified_embedded,
+//! which the detection then uses.
+Embedding scale_embedding(const ScalePatch& patch);
 
 //! Detects the intersecting face pairs that involve the scales marked in
 //! `check` (all scales when `check` is empty).
@@ -87,7 +99,8 @@ bool scale_certainly_embedded(const ScalePatch& patch);
 //! surface, as do the faces outside the growth region (face_region < 0). The
 //! scale of region s (when checked) is tested against
 //!  - itself (every pair of its faces, and its degenerate faces), unless
-//!    scale_certainly_embedded says it need not be,
+//!    scale_embedding says it need not be (the pairs of faces of two
+//!    different sheets when it certified the sheets),
 //!  - every scale t whose bounding box overlaps its own, except a checked t < s
 //!    (that pair is found from t): this includes every region adjacent to s,
 //!    which shares boundary vertices with it, and whatever a tall scale reaches
