@@ -18,6 +18,7 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/convex_hull_2.h>
 #include <CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h>
 
 #include <gtest/gtest.h>
@@ -102,6 +103,61 @@ RaisedExtent raised_extent(const TriMesh& mesh) {
   out.centroid /= area;
   for (const Vec2d& q : out.points) out.reach = std::max(out.reach, (q - out.centroid).norm());
   return out;
+}
+
+//! The convex hull in xy of `points` (counter-clockwise), by CGAL.
+std::vector<Vec2d> hull_of(const std::vector<Vec2d>& points) {
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  std::vector<K::Point_2> in, out;
+  for (const Vec2d& q : points) in.emplace_back(q[0], q[1]);
+  CGAL::convex_hull_2(in.begin(), in.end(), std::back_inserter(out));
+  std::vector<Vec2d> loop;
+  for (const auto& q : out) loop.emplace_back(q.x(), q.y());
+  return loop;
+}
+
+//! xy distance from p to the boundary of the convex polygon `loop`, and whether p is inside it.
+double to_boundary(const std::vector<Vec2d>& loop, const Vec2d& p, bool& inside) {
+  inside = true;
+  double d = 1e9;
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    const Vec2d a = loop[i], e = loop[(i + 1) % loop.size()] - a;
+    inside = inside && e[0] * (p - a)[1] - e[1] * (p - a)[0] >= 0;
+    const double t = std::clamp(((p - a) | e) / e.sqrnorm(), 0.0, 1.0);
+    d = std::min(d, (p - a - t * e).norm());
+  }
+  return d;
+}
+
+//! The distance the skirt's grading follows (SkirtLayout::distance): from
+//! the raised part, or for an overhanging proxy from the hull of what lies
+//! at or below reach_above, and inside that hull, where the skirt is hidden
+//! under the overhang, from its boundary or the base (where the raised part
+//! leaves the skirt), whichever is nearer.
+std::function<double(const Vec2d&)> grading_distance(const Proxy& proxy, const RaisedExtent& raised) {
+  if (!std::isfinite(proxy.reach_above)) {
+    return [points = raised.points](const Vec2d& m) {
+      double d = 1e9;
+      for (const Vec2d& q : points) d = std::min(d, (m - q).norm());
+      return d;
+    };
+  }
+  std::vector<Vec2d> kept, base;
+  for (auto f : proxy.mesh.faces()) {
+    const auto p = corners(proxy.mesh, f);
+    if (std::max({p[0][2], p[1][2], p[2][2]}) <= 0) continue;
+    for (const Vec3d& q : p) {
+      if (q[2] <= proxy.reach_above) kept.emplace_back(q[0], q[1]);
+      if (q[2] <= 0) base.emplace_back(q[0], q[1]);
+    }
+  }
+  return [kept = hull_of(kept), base = hull_of(base)](const Vec2d& m) {
+    bool inside = false, in_base = false;
+    const double edge = to_boundary(kept, m, inside);
+    if (!inside) return edge;
+    const double to_base = to_boundary(base, m, in_base);
+    return std::min(edge, in_base ? 0.0 : to_base);
+  };
 }
 
 //! A copy of `mesh` through its face lists, every face reversed when `flip`.
@@ -229,9 +285,11 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
               << ", height " << zmax << "\n";
 
     // A graded skirt: fine next to the raised part (edges at most 0.15 + 0.8 d
-    // at distance d from it; d is measured here up to one fine edge, 0.15, as
-    // the generator sizes the skirt by a first, unit-square pass's raised
-    // part), several times coarser at the rim of the footprint.
+    // at distance d from it, see grading_distance; d is measured here up to
+    // one fine edge, 0.15, as the generator sizes the skirt by a first,
+    // unit-square pass's raised part), several times coarser at the rim of
+    // the footprint.
+    const auto distance_of = grading_distance(proxy, raised);
     double outer_sum = 0, near_sum = 0;
     int outer = 0, near = 0;
     for (auto f : mesh.faces()) {
@@ -239,8 +297,7 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
       if (std::max({p[0][2], p[1][2], p[2][2]}) != 0.0) continue;
       const double longest = std::max({(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()});
       const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
-      double d = 1e9;
-      for (const Vec2d& q : raised.points) d = std::min(d, (Vec2d(m[0], m[1]) - q).norm());
+      const double d = distance_of(Vec2d(m[0], m[1]));
       EXPECT_LE(longest, 0.15 + 0.8 * (d + 0.15) + 1e-9) << "skirt face " << f.idx() << " at distance " << d;
       if (d < 0.1) near_sum += longest, ++near;
       bool on_rim = false;

@@ -58,6 +58,14 @@ constexpr double kSkirtEdgeMax = 1.0;   // far out, where only the tips of elong
 constexpr double kRaisedEdge = 0.09;    // loft edge target on the raised parts
 constexpr double kMinEdge = 0.02;       // finest loft edge, near apexes
 constexpr int kMinRing = 8;             // loft rings keep this many vertices until kMinEdge
+// A shingle bends little along its length (its mid-line's slope changes by
+// 1.2 tan(lift) over it): between its ends its rings lie twice the edge
+// target apart, which takes a third of its triangles (and of the scales'
+// cost downstream) off at a smallest angle of 28 degrees. Over the first and
+// last kShingleEnds of t, where the cross-section turns upright and where it
+// closes, the spacing falls smoothly back to one edge.
+constexpr double kShingleRingSpacing = 2.0;
+constexpr double kShingleEnds = 0.2;
 // A 3:1 rhombus that encloses a disk of radius r about its centre reaches
 // sqrt(10) r = 3.16 r from it; the footprint reaches kReach r, the rest being
 // room for jagged cells, the fit's moves and its margin.
@@ -118,7 +126,8 @@ enum class RingSampling { staggered, on_rims };
 //! Adds the rings of P for 0 < t < 1 and stitches start -> rings -> end, or
 //! -> the apex P(1, .) when `end` is null. Rings are spaced so that the step
 //! between them, measured along P at the angle where it is longest, matches
-//! the local edge target; each ring gets vertices at that target spacing.
+//! spacing(t) times the local edge target (1 when not given); each ring gets
+//! vertices at that target spacing.
 //! Rings are staggered (every other starts half a step on), or, for thin
 //! plates whose rims lie at the angles 0 and pi, `on_rims`: every ring has a
 //! multiple of 4 vertices, half of them on each side of the plate, and a
@@ -126,7 +135,7 @@ enum class RingSampling { staggered, on_rims };
 //! are edges, not zigzags.
 //! \pre P(0, .) runs along `start` with its angles; P(1, .) along `end`.
 void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularRing* end,
-          RingSampling sampling = RingSampling::staggered) {
+          RingSampling sampling = RingSampling::staggered, const std::function<double(double)>& spacing = {}) {
   constexpr int kSteps = 400, kAngles = 96;
   std::vector<double> length(kSteps + 1, 0.0);  // cumulative steps in units of the local edge target
   auto edge_at = [&](double t) { return ring_edge(perimeter([&](double a) { return P(t, a); })); };
@@ -139,7 +148,7 @@ void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularR
       step = std::max(step, (P(t1, a) - P(t0, a)).norm());
     }
     const double next_edge = edge_at(t1);
-    length[i + 1] = length[i] + step / std::min(prev_edge, next_edge);
+    length[i + 1] = length[i] + step / ((spacing ? spacing(0.5 * (t0 + t1)) : 1.0) * std::min(prev_edge, next_edge));
     prev_edge = next_edge;
   }
   const int bands = std::max(1, static_cast<int>(std::lround(length.back())));
@@ -202,24 +211,48 @@ using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel, CGAL::Triangulati
 //! The footprint [-half_width, half_width]^2 and the skirt's size bound over it.
 struct SkirtLayout {
   double half_width = 1.0;
-  //! The raised part's convex hull in xy (CCW); empty: the bound is kSkirtEdge everywhere.
+  //! The convex hull in xy (CCW) of the raised part that the fit keeps
+  //! within the cell (all of it but for an overhanging proxy's part above
+  //! reach_above); empty: the bound is kSkirtEdge everywhere.
   std::vector<Vec2d> raised_hull;
+  //! Only for an overhanging proxy: the hull of its base, where the raised
+  //! part meets the skirt. The skirt under the raised part, between the base
+  //! and the raised hull's boundary (where the cut runs), is hidden and only
+  //! carries the deformation: it coarsens away from both.
+  std::vector<Vec2d> base_hull;
 
-  //! xy distance from p to the raised hull (0 inside it).
-  double distance(const Vec2d& p) const {
-    const std::size_t n = raised_hull.size();
-    if (n < 3) return 0.0;
+  //! xy distance from p to the convex polygon `hull` (0 inside it), and
+  //! whether p is inside.
+  static double distance(const std::vector<Vec2d>& hull, const Vec2d& p, bool* inside_out = nullptr) {
+    const std::size_t n = hull.size();
     bool inside = true;
     double d = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < n; ++i) {
-      const Vec2d& a = raised_hull[i];
-      const Vec2d e = raised_hull[(i + 1) % n] - a;
+      const Vec2d& a = hull[i];
+      const Vec2d e = hull[(i + 1) % n] - a;
       const Vec2d w = p - a;
       inside = inside && e[0] * w[1] - e[1] * w[0] >= 0;
       const double t = std::clamp((w | e) / e.sqrnorm(), 0.0, 1.0);
       d = std::min(d, (w - t * e).norm());
     }
+    if (inside_out) *inside_out = inside;
     return inside ? 0.0 : d;
+  }
+  //! The distance the grading grows with: from the raised hull, and inside
+  //! it, for an overhanging proxy, from its boundary or the base.
+  double distance(const Vec2d& p) const {
+    if (raised_hull.size() < 3) return 0.0;
+    bool inside = false;
+    const double outside = distance(raised_hull, p, &inside);
+    if (!inside || base_hull.size() < 3) return outside;
+    double to_boundary = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < raised_hull.size(); ++i) {
+      const Vec2d& a = raised_hull[i];
+      const Vec2d e = raised_hull[(i + 1) % raised_hull.size()] - a;
+      const double t = std::clamp(((p - a) | e) / e.sqrnorm(), 0.0, 1.0);
+      to_boundary = std::min(to_boundary, (p - a - t * e).norm());
+    }
+    return std::min(to_boundary, distance(base_hull, p));
   }
   //! The skirt's edge bound at p: fine by the raised part, coarser outward.
   double edge_bound(const Vec2d& p) const {
@@ -592,7 +625,11 @@ Proxy shingle(const SkirtLayout& layout, const std::string& name, const ShingleS
                                   },
                                   plate.anchor()}},
                           flat, layout);
-  loft(soup, plate, rims[0], nullptr, RingSampling::on_rims);
+  const auto spacing = [](double t) {
+    const double x = std::clamp(std::min(t, 1 - t) / kShingleEnds, 0.0, 1.0);
+    return 1 + (kShingleRingSpacing - 1) * x * x * (3 - 2 * x);
+  };
+  loft(soup, plate, rims[0], nullptr, RingSampling::on_rims, spacing);
   Proxy proxy = finish(name, soup, 0);
   proxy.reach_above = plate.reach_above();
   return proxy;
@@ -607,10 +644,13 @@ Proxy shingle(const SkirtLayout& layout, const std::string& name, const ShingleS
 //! [-R, R]^2 with R = max(|c_x|, |c_y|) + kReach r. A region scaled about c
 //! to enclose the disk of radius r stays within (its outer radius / its inner
 //! radius) r of c: sqrt(10) = 3.16 for a 3:1 rhombus, 1.15 for a hexagon.
-SkirtLayout footprint_for(const TriMesh& mesh) {
+SkirtLayout footprint_for(const Proxy& proxy) {
+  const TriMesh& mesh = proxy.mesh;
+  const bool overhangs = std::isfinite(proxy.reach_above);
   Vec2d c(0, 0);
   double area = 0;
   std::vector<Vec2d> raised;
+  std::vector<Kernel::Point_2> kept, base;
   for (auto f : mesh.faces()) {
     Vec3d p[3];
     int k = 0;
@@ -621,7 +661,11 @@ SkirtLayout footprint_for(const TriMesh& mesh) {
     const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
     c += a * Vec2d(m[0], m[1]);
     area += a;
-    for (const Vec3d& q : p) raised.emplace_back(q[0], q[1]);
+    for (const Vec3d& q : p) {
+      raised.emplace_back(q[0], q[1]);
+      if (q[2] <= proxy.reach_above) kept.emplace_back(q[0], q[1]);
+      if (overhangs && q[2] <= 0) base.emplace_back(q[0], q[1]);
+    }
   }
   if (!(area > 0)) throw InternalError("built-in proxy: no raised part to size the footprint by");
   c /= area;
@@ -631,10 +675,15 @@ SkirtLayout footprint_for(const TriMesh& mesh) {
   SkirtLayout layout;
   // Rounded up to 0.05: plain numbers in the files and the docs.
   layout.half_width = std::ceil(20.0 * (std::max(std::abs(c[0]), std::abs(c[1])) + kReach * r)) / 20.0;
-  std::vector<Kernel::Point_2> pts, hull;
-  for (const Vec2d& p : raised) pts.emplace_back(p[0], p[1]);
-  CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));  // CCW
-  for (const auto& p : hull) layout.raised_hull.emplace_back(p.x(), p.y());
+  auto hull_of = [](const std::vector<Kernel::Point_2>& pts) {
+    std::vector<Kernel::Point_2> hull;
+    CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));  // CCW
+    std::vector<Vec2d> out;
+    for (const auto& p : hull) out.emplace_back(p.x(), p.y());
+    return out;
+  };
+  layout.raised_hull = hull_of(kept);
+  layout.base_hull = hull_of(base);
   return layout;
 }
 
@@ -643,7 +692,7 @@ using Builder = std::function<Proxy(const SkirtLayout&)>;
 //! Two passes: the first, on the unit square with a uniform skirt, measures
 //! the raised part (which depends on the rims alone); the second lays the
 //! graded skirt out around it.
-Proxy build(const Builder& builder) { return builder(footprint_for(builder(SkirtLayout{}).mesh)); }
+Proxy build(const Builder& builder) { return builder(footprint_for(builder(SkirtLayout{}))); }
 
 ShapeParam real_param(const std::string& name, double def, double lo, double hi, bool lo_exclusive,
                       const std::string& doc) {
@@ -748,7 +797,7 @@ Proxy make_lofted_proxy(const std::string& name, const std::vector<RaisedPart>& 
     for (std::size_t k = 0; k < parts.size(); ++k) loft(soup, parts[k].surface, rims[k], nullptr);
     return finish(name, soup, 0);
   };
-  SkirtLayout layout = footprint_for(make(SkirtLayout{half_width, {}}).mesh);
+  SkirtLayout layout = footprint_for(make(SkirtLayout{half_width, {}, {}}));
   layout.half_width = half_width;
   return make(layout);
 }
