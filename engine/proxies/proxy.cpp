@@ -221,38 +221,32 @@ struct SkirtLayout {
   //! carries the deformation: it coarsens away from both.
   std::vector<Vec2d> base_hull;
 
-  //! xy distance from p to the convex polygon `hull` (0 inside it), and
-  //! whether p is inside.
-  static double distance(const std::vector<Vec2d>& hull, const Vec2d& p, bool* inside_out = nullptr) {
-    const std::size_t n = hull.size();
-    bool inside = true;
+  //! xy distance from p to the boundary of the convex polygon `hull`, and
+  //! whether p is inside it.
+  static double to_boundary(const std::vector<Vec2d>& hull, const Vec2d& p, bool& inside) {
+    inside = true;
     double d = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < hull.size(); ++i) {
       const Vec2d& a = hull[i];
-      const Vec2d e = hull[(i + 1) % n] - a;
+      const Vec2d e = hull[(i + 1) % hull.size()] - a;
       const Vec2d w = p - a;
       inside = inside && e[0] * w[1] - e[1] * w[0] >= 0;
       const double t = std::clamp((w | e) / e.sqrnorm(), 0.0, 1.0);
       d = std::min(d, (w - t * e).norm());
     }
-    if (inside_out) *inside_out = inside;
-    return inside ? 0.0 : d;
+    return d;
   }
-  //! The distance the grading grows with: from the raised hull, and inside
-  //! it, for an overhanging proxy, from its boundary or the base.
+  //! The distance the grading grows with: from the raised hull (0 inside
+  //! it), but inside it, for an overhanging proxy, from its boundary or the
+  //! base, whichever is nearer.
   double distance(const Vec2d& p) const {
     if (raised_hull.size() < 3) return 0.0;
-    bool inside = false;
-    const double outside = distance(raised_hull, p, &inside);
-    if (!inside || base_hull.size() < 3) return outside;
-    double to_boundary = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < raised_hull.size(); ++i) {
-      const Vec2d& a = raised_hull[i];
-      const Vec2d e = raised_hull[(i + 1) % raised_hull.size()] - a;
-      const double t = std::clamp(((p - a) | e) / e.sqrnorm(), 0.0, 1.0);
-      to_boundary = std::min(to_boundary, (p - a - t * e).norm());
-    }
-    return std::min(to_boundary, distance(base_hull, p));
+    bool inside = false, in_base = false;
+    const double edge = to_boundary(raised_hull, p, inside);
+    if (!inside) return edge;
+    if (base_hull.size() < 3) return 0.0;
+    const double base = to_boundary(base_hull, p, in_base);
+    return std::min(edge, in_base ? 0.0 : base);
   }
   //! The skirt's edge bound at p: fine by the raised part, coarser outward.
   double edge_bound(const Vec2d& p) const {
