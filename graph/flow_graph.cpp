@@ -108,7 +108,8 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
       return nullptr;
     }
     auto job = std::make_shared<RegionJob>();
-    job->region_id = next_region++;
+    job->region_id = state.shard.empty() ? next_region : state.shard[next_region];
+    ++next_region;
     return job;
   });
   limiter_node<RegionJobPtr> limiter(g, static_cast<std::size_t>(4 * threads));
@@ -134,10 +135,10 @@ RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAsse
 
   // After the last barrier: size the region phase and open the source.
   continue_node<continue_msg> start_regions(g, [&](const continue_msg&) {
-    if (state.stopped) return;
+    if (state.stopped || state.barriers_only) return;
     throw_if_interrupted("regions");
     state.enter_stage("region phase");
-    n_regions = static_cast<int>(state.regions.size());
+    n_regions = static_cast<int>(state.shard.empty() ? state.regions.size() : state.shard.size());
     if (start == GraphStart::load) release_barrier_data(state);  // the caller's state otherwise
     region_start = Clock::now();
     assembler = std::make_unique<MeshAssembler>(state.regions, state.config.seed);

@@ -37,7 +37,8 @@ enum class GraphStart { load, regions };
 //! From GraphStart::load, what only the barriers read is released when the
 //! region phase starts (release_barrier_data). With GraphStart::regions the
 //! barrier nodes do not run: `state` must hold their results, and keeps them.
-//! Progress goes to `state.progress`.
+//! Only the regions in state.shard when it is not empty (grow); none when
+//! state.barriers_only (prepare). Progress goes to `state.progress`.
 //! \throw whatever a barrier stage throws; Interrupted on SIGINT/SIGTERM.
 RegionPhaseFigures build_and_run_graph(RunState& state, std::unique_ptr<MeshAssembler>& assembler,
                                        GraphStart start = GraphStart::load);

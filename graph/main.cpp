@@ -59,6 +59,14 @@ struct ProxyArgs {
   bool raised_only = false;
 };
 
+//! prepare / grow / merge: the job files of a sharded run (graph/checkpoint.h).
+struct ShardArgs {
+  std::string checkpoint, shard, output, report, instances;
+  std::vector<std::string> parts;
+  int threads = -1;
+  bool strict = false, no_progress = false;
+};
+
 struct RenderArgs {
   std::string mesh, output, color_by = "auto", shading = "smooth", view, up = "y", look_at, background;
   scales::RenderOptions options;
@@ -113,6 +121,53 @@ int cmd_run(const RunArgs& args) {
   options.strict = args.strict;
   options.progress = !args.no_progress;
   scales::run_pipeline(config, options);
+  return 0;
+}
+
+int cmd_prepare(const RunArgs& args) {
+  const scales::Config config = scales::load_config(args.config, args.sets);
+  scales::RunOptions options;
+  if (args.threads >= 0) options.threads = args.threads;
+  if (!args.report.empty()) options.report = args.report;
+  options.progress = !args.no_progress;
+  scales::prepare_job(config, args.sets, options, args.output);
+  return 0;
+}
+
+//! "I/N" with 1 <= I <= N. \throw UsageError.
+std::pair<int, int> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  auto number = [&](const std::string& part) {
+    if (part.empty() || part.size() > 9 || !std::all_of(part.begin(), part.end(), [](unsigned char c) { return std::isdigit(c); }))
+      throw scales::UsageError("--shard: expected I/N (e.g. 3/16), got '" + text + "'");
+    return std::stoi(part);
+  };
+  if (slash == std::string::npos) throw scales::UsageError("--shard: expected I/N (e.g. 3/16), got '" + text + "'");
+  const int index = number(text.substr(0, slash)), count = number(text.substr(slash + 1));
+  if (count < 1 || index < 1 || index > count)
+    throw scales::UsageError("--shard " + text + ": expected I/N with 1 <= I <= N");
+  return {index, count};
+}
+
+int cmd_grow(const ShardArgs& args) {
+  const auto [index, count] = parse_shard(args.shard);
+  scales::RunOptions options;
+  if (args.threads >= 0) options.threads = args.threads;
+  options.progress = !args.no_progress;
+  scales::grow_shard(args.checkpoint, index, count, args.output, options);
+  return 0;
+}
+
+int cmd_merge(const ShardArgs& args) {
+  scales::RunOptions options;
+  if (!args.output.empty()) options.output = args.output;
+  if (args.threads >= 0) options.threads = args.threads;
+  if (!args.report.empty()) options.report = args.report;
+  if (!args.instances.empty()) options.instances = args.instances;
+  options.strict = args.strict;
+  options.progress = !args.no_progress;
+  std::vector<std::filesystem::path> parts(args.parts.begin(), args.parts.end());
+  scales::merge_shards(args.checkpoint, parts, options);
   return 0;
 }
 
@@ -336,6 +391,39 @@ int main(int argc, char** argv) {
   run->add_flag("--strict", run_args.strict, "fail on any defect the final validation finds");
   run->add_flag("--no-progress", run_args.no_progress, "no progress display on stderr");
 
+  // A job split across farm nodes (README "Sharding a job"): prepare once,
+  // grow each shard anywhere, merge once.
+  RunArgs prepare_args;
+  ShardArgs grow_args, merge_args;
+  auto* prepare = app.add_subcommand("prepare", "run the global stages of a config once and write a checkpoint");
+  add_config_options(*prepare, prepare_args);
+  prepare->add_option("-o,--output", prepare_args.output, "the checkpoint to write (job.ckpt)")->required();
+  prepare->add_option("--threads", prepare_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  prepare->add_option("--report", prepare_args.report, "write a JSON report of the global stages here");
+  prepare->add_flag("--no-progress", prepare_args.no_progress, "no progress display on stderr");
+
+  auto* grow = app.add_subcommand("grow", "synthesise the scales of one shard of a checkpoint");
+  grow->add_option("checkpoint", grow_args.checkpoint, "the checkpoint (from scales prepare)")->required();
+  grow->add_option("--shard", grow_args.shard, "which shard: I/N, 1 <= I <= N (e.g. $SLURM_ARRAY_TASK_ID/16)")
+      ->required()
+      ->type_name("I/N");
+  grow->add_option("-o,--output", grow_args.output, "the part to write (part_I.bin)")->required();
+  grow->add_option("--threads", grow_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  grow->add_flag("--no-progress", grow_args.no_progress, "no progress display on stderr");
+
+  auto* merge = app.add_subcommand("merge", "resolve, assemble, validate and write the parts of every shard");
+  merge->add_option("checkpoint", merge_args.checkpoint, "the checkpoint (from scales prepare)")->required();
+  merge->add_option("parts", merge_args.parts, "one part per shard (from scales grow), in any order")->required();
+  merge->add_option("-o,--output", merge_args.output, "output mesh (.ply, .obj, .off, .glb, .gltf); overrides output.path");
+  merge->add_option("--threads", merge_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  merge->add_option("--report", merge_args.report, "write a JSON run report here");
+  merge->add_option("--instances", merge_args.instances, "write the instancing point set; overrides output.instances");
+  merge->add_flag("--strict", merge_args.strict, "fail on any defect the final validation finds");
+  merge->add_flag("--no-progress", merge_args.no_progress, "no progress display on stderr");
+
   auto* validate = app.add_subcommand("validate", "check a config and its inputs without running");
   add_config_options(*validate, validate_args);
 
@@ -397,7 +485,7 @@ int main(int argc, char** argv) {
     render->add_option("--background", r.background, "background colour (default ffffff)")->type_name("RRGGBB");
   }
 
-  for (auto* sub : {run, validate, schema, info, proxy, render}) sub->fallthrough();  // -v / -q after the command too
+  for (auto* sub : {run, prepare, grow, merge, validate, schema, info, proxy, render}) sub->fallthrough();  // -v / -q after the command too
   app.require_subcommand(0, 1);
 
   try {
@@ -429,6 +517,9 @@ int main(int argc, char** argv) {
   };
   try {
     if (run->parsed()) return cmd_run(run_args);
+    if (prepare->parsed()) return cmd_prepare(prepare_args);
+    if (grow->parsed()) return cmd_grow(grow_args);
+    if (merge->parsed()) return cmd_merge(merge_args);
     if (validate->parsed()) return cmd_validate(validate_args);
     if (schema->parsed()) {
       std::cout << scales::config_json_schema();

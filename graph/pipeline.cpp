@@ -1,10 +1,12 @@
 // The end-to-end run: the flow graph (barriers + region phase), then the
 // post stages (PostStages): intersections, assembly, validation, Loop
-// subdivision, write; the report.
+// subdivision, write; the report; and the frame every command of a job
+// runs in (run_job; the sharded commands are in graph/sharding.cpp).
 // (Without subdivision the output is written while it is validated.) The
 // output stays flat arrays unless subdivision needs OpenMesh's connectivity.
 
 #include "graph/pipeline.h"
+#include "graph/job.h"
 
 #include "engine/core/errors.h"
 #include "engine/core/scale_random.h"
@@ -383,25 +385,26 @@ private:
   double write_seconds_ = 0;
 };
 
-}  // namespace
-
-void run_pipeline(const Config& config_in, const RunOptions& options, const PipelineHooks& hooks) {
-  install_interrupt_handlers();
-  const auto run_start = Clock::now();
-  Config config = config_in;
-  if (options.output) config.output.path = *options.output;
-  if (options.threads) config.threads = *options.threads;
+//! The threads a job runs with: config.threads (0: every core), at most the cores.
+int job_threads(const Config& config) {
   if (config.threads < 0) throw UsageError("--threads: must be >= 0 (0 = all cores)");
-  check_run_options(options);
-  OutputFiles outputs = plan_outputs(config, options);
-  if (const int stale = outputs.remove_stale_temporaries(); stale > 0)
-    spdlog::info("removed {} stale temporar{} of killed runs", stale, stale == 1 ? "y" : "ies");
-
   const int cores = tbb::info::default_concurrency();
   if (config.threads > cores) spdlog::warn("threads: {} is more than the {} cores here; using {}", config.threads, cores, cores);
-  const int threads = config.threads > 0 ? std::min(config.threads, cores) : cores;
+  return config.threads > 0 ? std::min(config.threads, cores) : cores;
+}
+
+}  // namespace
+
+
+void run_job(const Config& config, const RunOptions& options, const PipelineHooks& hooks, OutputFiles outputs,
+             const char* what, const JobBody& body) {
+  install_interrupt_handlers();
+  const auto run_start = Clock::now();
+  if (const int stale = outputs.remove_stale_temporaries(); stale > 0)
+    spdlog::info("removed {} stale temporar{} of killed runs", stale, stale == 1 ? "y" : "ies");
+  const int threads = job_threads(config);
   tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  spdlog::info("scales {}: {} with {} threads", SCALES_VERSION, config.file.string(), threads);
+  spdlog::info("scales {}: {} {} with {} threads", SCALES_VERSION, what, config.file.string(), threads);
 
   RunState state(config, options, hooks);
   state.outputs = std::move(outputs);
@@ -413,9 +416,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     ~WatchdogReport() { set_interrupt_report(""); }
   } watchdog_report(options.report ? state.outputs.target(kReportRole).string() : std::string());
   Json report = report_header(config, threads);
-  // The report of a run, also of one that fails (status, stage, reason), so
-  // that the farm can see where and why. It is staged like every output;
-  // a failed run commits it alone.
+  // The report is staged like every output; a failed run commits it alone.
   auto stage_report = [&](const char* status, const std::string& error, int exit_code) {
     if (!options.report) return;
     for (auto& [key, value] : std::get<Json::Object>(state.report.raw())) report.set(key, value);
@@ -440,9 +441,7 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     }
   };
   try {
-    std::unique_ptr<MeshAssembler> assembler;
-    const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
-    if (assembler) PostStages(state, *assembler, figures, report).run();
+    body(state, report);
     state.enter_stage("writing");
     throw_if_interrupted("writing");
     stage_report("ok", "", 0);
@@ -460,6 +459,30 @@ void run_pipeline(const Config& config_in, const RunOptions& options, const Pipe
     throw;
   }
   state.progress.finish();  // 100% only once the run has completed
+}
+
+Config with_options(Config config, const RunOptions& options) {
+  if (options.output) config.output.path = *options.output;
+  if (options.threads) config.threads = *options.threads;
+  return config;
+}
+
+void run_post_stages(RunState& state, MeshAssembler& assembler, const RegionPhaseFigures& figures, Json& report) {
+  PostStages(state, assembler, figures, report).run();
+}
+
+void run_pipeline(const Config& config_in, const RunOptions& options, const PipelineHooks& hooks) {
+  const Config config = with_options(config_in, options);
+  if (config.threads < 0) throw UsageError("--threads: must be >= 0 (0 = all cores)");
+  check_run_options(options);
+  OutputFiles outputs = plan_outputs(config, options);
+  run_job(config, options, hooks, std::move(outputs), "run", [&](RunState& state, Json& report) {
+    // prepare (the barrier nodes), one shard of every region (the region
+    // nodes), then merge's post stages.
+    std::unique_ptr<MeshAssembler> assembler;
+    const RegionPhaseFigures figures = build_and_run_graph(state, assembler);
+    if (assembler) run_post_stages(state, *assembler, figures, report);
+  });
 }
 
 }  // namespace scales

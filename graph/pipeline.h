@@ -50,9 +50,10 @@ inline constexpr const char* kDumpSitesRole = "--dump-sites";
 inline constexpr const char* kDumpRegionsRole = "--dump-regions";
 inline constexpr const char* kInstancesRole = "instances";
 
-//! Every file the run will write, checked against its inputs and each other
-//! (cheap; run before any heavy work). \throw CannotWrite, ConfigError.
-OutputFiles plan_outputs(const Config& config, const RunOptions& options);
+//! Every file the run will write, checked against its inputs (the config's
+//! and `extra_inputs`) and each other (cheap; run before any heavy work).
+//! \throw CannotWrite, ConfigError.
+OutputFiles plan_outputs(const Config& config, const RunOptions& options, std::vector<NamedInput> extra_inputs = {});
 
 //! Every file a run of `config` reads, named for messages: the config file,
 //! the mesh, the growth-region, sizing and lateral-line files, every proxy file.
@@ -66,7 +67,33 @@ void check_output_path(const Config& config);
 //! \throw UsageError.
 void check_run_options(const RunOptions& options);
 
-//! Runs the whole pipeline. \throw Error with the documented exit code.
+//! Runs the whole pipeline: prepare, one shard of all regions and merge, in
+//! one process (the three functions below run the same stages, apart).
+//! \throw Error with the documented exit code.
 void run_pipeline(const Config& config, const RunOptions& options, const PipelineHooks& hooks = {});
+
+//! `scales prepare`: the barrier stages of `config` (section 3), written to
+//! `checkpoint` (graph/checkpoint.h). `config` is load_config(its file,
+//! `overrides`): the checkpoint keeps the file's text and the overrides.
+//! Reads options.threads and report. \throw UsageError for a config not
+//! read from a file.
+void prepare_job(const Config& config, const std::vector<std::string>& overrides, const RunOptions& options,
+                 const std::filesystem::path& checkpoint);
+
+//! `scales grow`: the region phase (section 4) of shard `index` (1-based) of
+//! `count` of a checkpoint, written to `part`. Reads options.threads.
+//! \throw ConfigError (78) when the checkpoint's hash does not match its
+//! config, inputs and this program; UsageError for a shard out of range.
+void grow_shard(const std::filesystem::path& checkpoint, int index, int count, const std::filesystem::path& part,
+                const RunOptions& options, const PipelineHooks& hooks = {});
+
+//! `scales merge`: the post stages (intersections, assembly, validation,
+//! subdivision, write) on the parts of every shard of a checkpoint; the
+//! output is the same bytes as `scales run` of its config. Reads
+//! options.output, threads, report, instances and strict.
+//! \throw InvalidInput (65) naming the part when one is missing, given
+//! twice, of another checkpoint or damaged.
+void merge_shards(const std::filesystem::path& checkpoint, const std::vector<std::filesystem::path>& parts,
+                  const RunOptions& options);
 
 }  // namespace scales

@@ -37,6 +37,10 @@ struct RunState {
   Json report = Json::object();        //!< per-stage figures, in stage order
   Json timings = Json::object();       //!< per-stage wall seconds
   bool stopped = false;                //!< --stop-after reached: later stages do nothing
+  bool barriers_only = false;          //!< prepare: the graph ends after the barrier stages
+  //! grow: the regions of the shard the region phase synthesises (ascending);
+  //! empty: every region.
+  std::vector<int> shard;
   const char* current_stage = "setup"; //!< for the report of a failed run (a static name)
   //! Names the stage now running, for the report of a failed run and for
   //! the one the interrupt watchdog writes.

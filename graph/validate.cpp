@@ -65,7 +65,7 @@ std::vector<NamedInput> run_inputs(const Config& config) {
   return inputs;
 }
 
-OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
+OutputFiles plan_outputs(const Config& config, const RunOptions& options, std::vector<NamedInput> extra_inputs) {
   const std::string where = config.file.empty() ? "" : config.file.string() + ": ";
   std::string extension = config.output.path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -87,7 +87,9 @@ OutputFiles plan_outputs(const Config& config, const RunOptions& options) {
                         instances.string() + ": the instancing point set is a PLY file");
     outputs.add(kInstancesRole, instances);
   }
-  outputs.check(run_inputs(config));
+  std::vector<NamedInput> inputs = run_inputs(config);
+  inputs.insert(inputs.end(), extra_inputs.begin(), extra_inputs.end());
+  outputs.check(inputs);
   return outputs;
 }
 

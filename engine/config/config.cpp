@@ -190,7 +190,8 @@ struct Recorded {
 //! errors recorded so far.
 class Parser {
 public:
-  Parser(std::string display, fs::path base_dir) : display_(std::move(display)), base_dir_(std::move(base_dir)) {}
+  Parser(std::string display, fs::path base_dir, bool check_inputs)
+      : display_(std::move(display)), base_dir_(std::move(base_dir)), check_inputs_(check_inputs) {}
 
   Config parse(const std::string& text, const std::vector<std::string>& overrides) {
     if (text.size() > kMaxConfigBytes)
@@ -565,6 +566,7 @@ private:
   //! Resolves an input file and checks it exists (MissingFile otherwise).
   fs::path input_file(const YAML::Node& node, const std::string& path) const {
     const fs::path file = resolve(string(node, path));
+    if (!check_inputs_) return file;
     std::error_code ec;
     const auto status = fs::status(file, ec);
     if (!fs::exists(status)) throw MissingFile(message(node, path, "file not found: " + file.string()));
@@ -1183,6 +1185,7 @@ private:
 
   std::string display_;
   fs::path base_dir_;
+  bool check_inputs_ = true;
   std::vector<std::pair<std::string, std::string>> overrides_;  // (key path, "--set text")
   mutable std::vector<Recorded> errors_;                         // see attempt()
 };
@@ -1190,8 +1193,9 @@ private:
 }  // namespace
 
 Config parse_config(const std::string& yaml_text, const std::filesystem::path& base_dir,
-                    const std::vector<std::string>& overrides, const std::string& display_name) {
-  Parser parser(display_name, base_dir);
+                    const std::vector<std::string>& overrides, const std::string& display_name,
+                    bool check_inputs) {
+  Parser parser(display_name, base_dir, check_inputs);
   try {
     return parser.parse(yaml_text, overrides);
   } catch (const YAML::Exception& e) {

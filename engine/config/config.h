@@ -234,8 +234,10 @@ struct Config {
 Config load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 
 //! Parses a config from a string; relative paths resolve against `base_dir`.
+//! Without `check_inputs` the files it names need not exist (a checkpoint's
+//! config, whose inputs the checkpoint holds: graph/checkpoint.h).
 Config parse_config(const std::string& yaml_text, const std::filesystem::path& base_dir,
                     const std::vector<std::string>& overrides = {},
-                    const std::string& display_name = "<config>");
+                    const std::string& display_name = "<config>", bool check_inputs = true);
 
 }  // namespace scales

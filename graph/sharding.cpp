@@ -1,0 +1,206 @@
+// The commands of a job split across farm nodes (graph/checkpoint.h):
+// prepare, grow --shard I/N and merge, each inside run_job's frame and on the
+// same stages as `scales run`.
+
+#include "graph/job.h"
+
+#include "engine/core/errors.h"
+#include "engine/io/input_files.h"
+#include "engine/system/interrupt.h"
+#include "graph/checkpoint.h"
+#include "graph/flow_graph.h"
+#include "graph/stage_table.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <memory>
+
+namespace scales {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+//! A job file given on the command line, read whole.
+std::string read_job_file(const std::filesystem::path& file) { return read_input_file(file); }
+
+//! The state a checkpoint hands on: what the region phase and the post
+//! stages read, as prepare left it.
+void load_checkpoint_state(RunState& state, Checkpoint& checkpoint) {
+  state.input_topology = checkpoint.input_topology;
+  state.proxies = std::move(checkpoint.proxies);
+  state.regions = std::move(checkpoint.regions);
+  for (auto& [key, value] : std::get<Json::Object>(checkpoint.report.raw())) state.report.set(key, value);
+  for (auto& [key, value] : std::get<Json::Object>(checkpoint.timings.raw())) state.timings.set(key, value);
+}
+
+//! The roles of the job files among a command's outputs.
+constexpr const char* kCheckpointRole = "the checkpoint (-o)";
+constexpr const char* kPartRole = "the part (-o)";
+
+//! Checks the parts of a merge against the checkpoint and each other: one
+//! part for each of the N shards, all of this checkpoint, each with the
+//! regions of its shard and a scale or failure for every one of them.
+//! \throw InvalidInput naming the part (or the missing shard).
+std::vector<ShardPart> read_parts(const std::vector<std::filesystem::path>& files, const Checkpoint& checkpoint,
+                                  const std::string& checkpoint_name) {
+  if (files.empty()) throw UsageError("merge: no parts given");
+  std::vector<ShardPart> parts;
+  std::map<int, std::string> seen;  // shard index -> the file that holds it
+  for (const auto& file : files) {
+    throw_if_interrupted("merge");
+    const std::string name = file.string();
+    ShardPart part = parse_part(read_job_file(file), name);
+    if (part.checkpoint_hash != checkpoint.content_hash)
+      throw InvalidInput(name + ": a part of another checkpoint (not " + checkpoint_name + "); grow it again from this one");
+    if (!parts.empty() && part.count != parts.front().count)
+      throw InvalidInput(name + ": shard " + std::to_string(part.index) + " of " + std::to_string(part.count) + ", but " +
+                         files.front().string() + " is of " + std::to_string(parts.front().count));
+    if (const auto it = seen.find(part.index); it != seen.end())
+      throw InvalidInput(name + ": shard " + std::to_string(part.index) + "/" + std::to_string(part.count) +
+                         " is given twice (also " + it->second + ")");
+    if (part.region_ids != shard_regions(checkpoint.regions, part.index, part.count))
+      throw InvalidInput(name + ": damaged (its regions are not those of shard " + std::to_string(part.index) + "/" +
+                         std::to_string(part.count) + ")");
+    // A scale or a failure for each of its regions, once; each scale welded
+    // to vertices of the surface and placing a proxy of the job.
+    const auto n_vertices = static_cast<int>(checkpoint.regions.surface.n_vertices());
+    std::vector<int> done;
+    for (const ScalePatch& p : part.scales) {
+      const bool welds = std::all_of(p.global_id.begin(), p.global_id.end(), [&](int g) { return g >= -1 && g < n_vertices; });
+      if (!welds || p.region_id < 0 || p.region_id >= static_cast<int>(checkpoint.regions.size()) ||
+          p.proxy_id != checkpoint.proxies[checkpoint.regions[p.region_id].proxy].id)
+        throw InvalidInput(name + ": damaged (the scale of region " + std::to_string(p.region_id) +
+                           " does not fit the checkpoint's surface)");
+      done.push_back(p.region_id);
+    }
+    for (const RegionFailure& f : part.failures) done.push_back(f.region_id);
+    std::sort(done.begin(), done.end());
+    if (done != part.region_ids)
+      throw InvalidInput(name + ": damaged (its scales and failures do not cover its regions once each)");
+    seen[part.index] = name;
+    parts.push_back(std::move(part));
+  }
+  const int count = parts.front().count;
+  for (int i = 1; i <= count; ++i)
+    if (!seen.count(i))
+      throw InvalidInput("merge: shard " + std::to_string(i) + "/" + std::to_string(count) + " of " + checkpoint_name +
+                         " is missing (" + std::to_string(parts.size()) + " of " + std::to_string(count) + " parts given)");
+  return parts;
+}
+
+}  // namespace
+
+void prepare_job(const Config& config_in, const std::vector<std::string>& overrides, const RunOptions& options,
+                 const std::filesystem::path& checkpoint) {
+  if (config_in.file.empty()) throw UsageError("prepare: the config must come from a file");
+  const Config config = with_options(config_in, options);
+  if (config.threads < 0) throw UsageError("--threads: must be >= 0 (0 = all cores)");
+  OutputFiles outputs(config.file.empty() ? "" : config.file.string() + ": ");
+  outputs.add(kCheckpointRole, checkpoint);
+  if (options.report) outputs.add(kReportRole, *options.report);
+  const std::vector<NamedInput> inputs = run_inputs(config);
+  outputs.check(inputs);
+  run_job(config, options, {}, std::move(outputs), "prepare", [&](RunState& state, Json&) {
+    state.barriers_only = true;
+    std::unique_ptr<MeshAssembler> none;
+    build_and_run_graph(state, none);
+    state.enter_stage("checkpoint");
+    const auto start = Clock::now();
+    Checkpoint c;
+    c.program_version = SCALES_VERSION;
+    c.config_name = config.file.string();
+    c.config_base = (config.file.parent_path().empty() ? std::filesystem::path(".") : config.file.parent_path()).string();
+    c.config_text = read_job_file(config.file);
+    c.overrides = overrides;
+    for (const NamedInput& in : inputs)
+      if (in.path != config.file) c.inputs.push_back({in.role, in.path.string(), read_job_file(in.path)});
+    c.content_hash = job_hash(c.program_version, c.config_text, c.overrides, c.inputs);
+    c.input_topology = state.input_topology;
+    c.proxies = state.proxies;
+    c.regions = std::move(state.regions);
+    c.report = state.report;
+    c.timings = state.timings;
+    const std::string bytes = checkpoint_bytes(c);
+    state.outputs.stage(kCheckpointRole, stage_bytes(state.outputs.target(kCheckpointRole), bytes));
+    state.timings.set("checkpoint", seconds_since(start));
+    state.report.set("checkpoint", Json::object()
+                                       .set("path", state.outputs.target(kCheckpointRole).string())
+                                       .set("bytes", bytes.size())
+                                       .set("regions", c.regions.size())
+                                       .set("hash", hash_hex(c.content_hash)));
+    spdlog::info("checkpoint: {} regions, {:.1f} MB", c.regions.size(), bytes.size() / 1e6);
+  });
+}
+
+void grow_shard(const std::filesystem::path& checkpoint_file, int index, int count, const std::filesystem::path& part,
+                const RunOptions& options, const PipelineHooks& hooks) {
+  install_interrupt_handlers();
+  Checkpoint checkpoint = parse_checkpoint(read_job_file(checkpoint_file), checkpoint_file.string());
+  RunOptions threads_only;
+  threads_only.threads = options.threads;
+  const Config config = with_options(checkpoint_config(checkpoint), threads_only);
+  std::vector<int> ids = shard_regions(checkpoint.regions, index, count);
+  OutputFiles outputs(checkpoint_file.string() + ": ");
+  outputs.add(kPartRole, part);
+  outputs.check({{checkpoint_file, "the checkpoint"}});
+  const std::string what = "grow shard " + std::to_string(index) + "/" + std::to_string(count) + " of";
+  run_job(config, options, hooks, std::move(outputs), what.c_str(), [&](RunState& state, Json&) {
+    load_checkpoint_state(state, checkpoint);
+    state.shard = std::move(ids);
+    std::unique_ptr<MeshAssembler> assembler;
+    const RegionPhaseFigures figures = build_and_run_graph(state, assembler, GraphStart::regions);
+    state.enter_stage("part");
+    ShardPart out;
+    out.checkpoint_hash = checkpoint.content_hash;
+    out.index = index;
+    out.count = count;
+    out.region_ids = state.shard;
+    for (const int r : state.shard)
+      if (const ScalePatch* p = assembler->patch(r)) out.scales.push_back(*p);
+    for (RegionFailure& f : assembler->failures()) out.failures.push_back(std::move(f));
+    out.figures.step_seconds = figures.step_seconds.seconds;
+    out.figures.fallback_flattenings = figures.fallback_flattenings;
+    out.figures.seconds = figures.seconds;
+    assembler.reset();
+    state.outputs.stage(kPartRole, stage_bytes(state.outputs.target(kPartRole), part_bytes(out)));
+    spdlog::info("shard {}/{}: {} regions, {} scales, {} failed, region phase {:.3f} s", index, count,
+                 out.region_ids.size(), out.scales.size(), out.failures.size(), figures.seconds);
+  });
+}
+
+void merge_shards(const std::filesystem::path& checkpoint_file, const std::vector<std::filesystem::path>& part_files,
+                  const RunOptions& options) {
+  install_interrupt_handlers();
+  check_run_options(options);
+  Checkpoint checkpoint = parse_checkpoint(read_job_file(checkpoint_file), checkpoint_file.string());
+  const Config config = with_options(checkpoint_config(checkpoint), options);
+  std::vector<NamedInput> job_files{{checkpoint_file, "the checkpoint"}};
+  for (const auto& file : part_files) job_files.push_back({file, "a part"});
+  OutputFiles outputs = plan_outputs(config, options, job_files);
+  std::vector<ShardPart> parts = read_parts(part_files, checkpoint, checkpoint_file.string());
+  run_job(config, options, {}, std::move(outputs), "merge", [&](RunState& state, Json& report) {
+    load_checkpoint_state(state, checkpoint);
+    state.enter_stage("merge");
+    auto assembler = std::make_unique<MeshAssembler>(state.regions, config.seed);
+    RegionPhaseFigures figures;
+    for (ShardPart& part : parts) {
+      for (int k = 0; k < kRegionSteps; ++k) figures.step_seconds.seconds[k] += part.figures.step_seconds[k];
+      figures.fallback_flattenings += part.figures.fallback_flattenings;
+      figures.seconds += part.figures.seconds;
+      for (ScalePatch& p : part.scales) assembler->add(std::move(p));
+      for (RegionFailure& f : part.failures) assembler->add_failure(std::move(f));
+      part = ShardPart();
+    }
+    state.progress.update(kRegionPhaseDone);
+    run_post_stages(state, *assembler, figures, report);
+  });
+}
+
+}  // namespace scales
