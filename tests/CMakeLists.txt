@@ -28,3 +28,10 @@ if(TARGET test_config_schema)
 endif()
 # The include rules between engine/, stages/ and graph/ (cmake/CheckLayering.cmake).
 add_test(NAME Layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)
+# A sharded job on a real Slurm cluster of one node, which the test starts and
+# stops (tests/slurm/sharded_run.sh): prepare, an sbatch array of grow, merge,
+# compared with run. SKIPPED (exit 77) where Slurm or munge cannot start.
+add_test(NAME SlurmShardedRun
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sharded_run.sh $<TARGET_FILE:scales>
+                 ${PROJECT_SOURCE_DIR}/configs/snake.yaml 4)
+set_tests_properties(SlurmShardedRun PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# A sharded job on a real Slurm cluster of one node, started here and stopped
+# after: `scales prepare`, an sbatch array of `scales grow --shard I/N` (one
+# task per shard), `scales merge`; the merged output must be byte-identical
+# to `scales run` of the same config. Prints SKIPPED and exits 77 (ctest's
+# skip code) where Slurm or munge is not installed or cannot start (no root).
+#
+# usage: sharded_run.sh SCALES_BINARY CONFIG SHARDS
+set -uo pipefail
+scales=$(realpath "$1") config=$(realpath "$2") shards=$3
+
+skip() { echo "SKIPPED: $*"; exit 77; }
+for tool in munged slurmctld slurmd sbatch squeue; do
+  command -v "$tool" >/dev/null 2>&1 || skip "$tool is not installed (apt-get install slurmctld slurmd slurm-client munge)"
+done
+[ "$(id -u)" = 0 ] || skip "slurmd and munged need root here"
+
+work=$(mktemp -d /tmp/scales-slurm.XXXXXX)
+chmod 755 "$work"
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null; done
+  sleep 1
+  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# munge with a key of its own, on a socket of its own.
+mkdir -p "$work/munge"
+dd if=/dev/urandom of="$work/munge/key" bs=1024 count=1 status=none
+chmod 400 "$work/munge/key"
+munged --force --key-file="$work/munge/key" --socket="$work/munge/socket" \
+       --pid-file="$work/munge/pid" --log-file="$work/munge/log" --seed-file="$work/munge/seed" \
+  || skip "munged did not start: $(cat "$work/munge/log" 2>/dev/null | tail -1)"
+pids+=("$(cat "$work/munge/pid")")
+
+# One node, this host, on ports of our own (not a site's 6817/6818).
+host=$(hostname -s)
+cpus=$(nproc)
+port=$(( 20000 + RANDOM % 20000 ))
+mkdir -p "$work/state" "$work/spool"
+cat > "$work/slurm.conf" <<CONF
+ClusterName=scales-ci
+SlurmctldHost=$host
+SlurmctldPort=$port
+SlurmdPort=$(( port + 1 ))
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+AuthInfo=socket=$work/munge/socket
+CredType=cred/munge
+StateSaveLocation=$work/state
+SlurmdSpoolDir=$work/spool
+SlurmctldPidFile=$work/slurmctld.pid
+SlurmdPidFile=$work/slurmd.pid
+SlurmctldLogFile=$work/slurmctld.log
+SlurmdLogFile=$work/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+SchedulerType=sched/builtin
+JobCompType=jobcomp/none
+AccountingStorageType=accounting_storage/none
+MpiDefault=none
+ReturnToService=2
+NodeName=$host CPUs=$cpus State=UNKNOWN
+PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
+CONF
+export SLURM_CONF=$work/slurm.conf
+slurmctld -f "$SLURM_CONF" || skip "slurmctld did not start: $(tail -2 "$work/slurmctld.log" 2>/dev/null)"
+sleep 1
+pids+=("$(cat "$work/slurmctld.pid" 2>/dev/null)")
+slurmd -f "$SLURM_CONF" || skip "slurmd did not start: $(tail -2 "$work/slurmd.log" 2>/dev/null)"
+sleep 1
+pids+=("$(cat "$work/slurmd.pid" 2>/dev/null)")
+for _ in $(seq 60); do
+  state=$(sinfo -h -o %t 2>/dev/null | head -1)
+  [ "$state" = idle ] && break
+  sleep 1
+done
+[ "$state" = idle ] || skip "the Slurm node did not come up (state '$state'): $(tail -2 "$work/slurmd.log")"
+
+fail() { echo "FAILED: $*"; for f in "$work"/*.log "$work"/grow-*.out; do [ -f "$f" ] && { echo "--- $f"; tail -5 "$f"; }; done; exit 1; }
+
+"$scales" prepare "$config" -o "$work/job.ckpt" --no-progress -q || fail "prepare"
+# One array task per shard; each writes its part, exactly as a farm would.
+sbatch --wait --array=1-"$shards" --cpus-per-task=1 --output="$work/grow-%a.out" --chdir="$work" \
+  --wrap "'$scales' grow '$work/job.ckpt' --shard \${SLURM_ARRAY_TASK_ID}/$shards -o \"$work/part_\${SLURM_ARRAY_TASK_ID}.bin\" --threads 1 --no-progress -q" \
+  > "$work/sbatch.out" 2>&1 || fail "sbatch: $(cat "$work/sbatch.out")"
+parts=()
+for i in $(seq "$shards"); do
+  [ -s "$work/part_$i.bin" ] || fail "shard $i wrote no part"
+  parts+=("$work/part_$i.bin")
+done
+"$scales" merge "$work/job.ckpt" "${parts[@]}" -o "$work/merged.ply" --no-progress -q || fail "merge"
+"$scales" run "$config" -o "$work/run.ply" --no-progress -q || fail "run"
+cmp "$work/run.ply" "$work/merged.ply" || fail "the merged output differs from scales run's"
+echo "ok: $shards Slurm array tasks, merged output byte-identical to scales run ($(stat -c %s "$work/merged.ply") bytes)"
