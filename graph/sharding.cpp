@@ -190,7 +190,15 @@ void merge_shards(const std::filesystem::path& checkpoint_file, const std::vecto
     state.enter_stage("merge");
     auto assembler = std::make_unique<MeshAssembler>(state.regions, config.seed);
     RegionPhaseFigures figures;
+    // Per shard, what its node did: for the farm's accounting of a job.
+    Json shards = Json::array();
     for (ShardPart& part : parts) {
+      shards.push(Json::object()
+                      .set("shard", part.index)
+                      .set("regions", part.region_ids.size())
+                      .set("scales", part.scales.size())
+                      .set("failed", part.failures.size())
+                      .set("region_phase_seconds", part.figures.seconds));
       for (int k = 0; k < kRegionSteps; ++k) figures.step_seconds.seconds[k] += part.figures.step_seconds[k];
       figures.fallback_flattenings += part.figures.fallback_flattenings;
       figures.seconds += part.figures.seconds;
@@ -198,6 +206,11 @@ void merge_shards(const std::filesystem::path& checkpoint_file, const std::vecto
       for (RegionFailure& f : part.failures) assembler->add_failure(std::move(f));
       part = ShardPart();
     }
+    state.report.set("shards", Json::object()
+                                   .set("count", static_cast<int>(parts.size()))
+                                   .set("checkpoint", checkpoint_file.string())
+                                   .set("checkpoint_hash", hash_hex(checkpoint.content_hash))
+                                   .set("parts", std::move(shards)));
     state.progress.update(kRegionPhaseDone);
     run_post_stages(state, *assembler, figures, report);
   });

@@ -213,7 +213,12 @@ TEST(ShardedRuns, MergedShardsAreByteIdenticalToRunForAnyShardCount) {
                                    q(dir / "merged.json"));
     ASSERT_EQ(merged.code, 0) << merged.output;
     EXPECT_TRUE(test::read_bytes(dir / "merged.ply") == expected) << count << " shards differ from run";
-    EXPECT_TRUE(contains(test::read_bytes(dir / "merged.json"), "\"status\": \"ok\""));
+    const std::string report = test::read_bytes(dir / "merged.json");
+    EXPECT_TRUE(contains(report, "\"status\": \"ok\""));
+    // One entry per shard in the report's `shards`.
+    int entries = 0;
+    for (auto at = report.find("\"shard\": "); at != std::string::npos; at = report.find("\"shard\": ", at + 1)) ++entries;
+    EXPECT_EQ(entries, count) << report;
   }
 }
 
