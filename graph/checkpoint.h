@@ -2,7 +2,7 @@
 //! The files of a run split across farm nodes (README "Sharding a job"):
 //!
 //!   scales prepare CONFIG -o job.ckpt          the barrier stages, once
-//!   scales grow job.ckpt --shard I/N -o part   the region phase of shard I
+//!   scales grow job.ckpt --shard I/N -o part   the region phase of shard I (0 <= I < N)
 //!   scales merge job.ckpt part... -o OUT       intersections, assembly, write
 //!
 //! A checkpoint holds what the region phase and the post stages read: the
@@ -69,9 +69,10 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& name);
 //! need not exist here: the checkpoint holds them). \throw ConfigError.
 Config checkpoint_config(const Checkpoint& checkpoint);
 
-//! Shard `index` (1-based) of `count`: the regions in a contiguous run of the
-//! Morton order of their sites (spatially compact: a shard's scales touch
-//! few other shards'), ascending by id. The shards of one count partition the
+//! Shard `index` (0-based, like a Slurm array's task ids) of `count`: the
+//! regions at positions [index R/count, (index+1) R/count) of the
+//! Morton order of their R sites (spatially compact: a shard's scales touch
+//! few other shards'), ascending by id. \throw UsageError unless 0 <= index < count. The shards of one count partition the
 //! regions, and differ in size by at most one.
 std::vector<int> shard_regions(const Regions& regions, int index, int count);
 
@@ -85,7 +86,7 @@ struct PartFigures {
 
 struct ShardPart {
   std::uint64_t checkpoint_hash = 0;
-  int index = 0, count = 0;              //!< shard index (1-based) of count
+  int index = 0, count = 0;              //!< shard index (0-based) of count
   std::vector<int> region_ids;           //!< shard_regions(index, count)
   std::vector<ScalePatch> scales;        //!< the placed ones, ascending by region
   std::vector<RegionFailure> failures;   //!< the rest, ascending by region

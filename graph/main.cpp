@@ -134,7 +134,7 @@ int cmd_prepare(const RunArgs& args) {
   return 0;
 }
 
-//! "I/N" with 1 <= I <= N. \throw UsageError.
+//! "I/N" with 0 <= I < N. \throw UsageError.
 std::pair<int, int> parse_shard(const std::string& text) {
   const auto slash = text.find('/');
   auto number = [&](const std::string& part) {
@@ -144,8 +144,8 @@ std::pair<int, int> parse_shard(const std::string& text) {
   };
   if (slash == std::string::npos) throw scales::UsageError("--shard: expected I/N (e.g. 3/16), got '" + text + "'");
   const int index = number(text.substr(0, slash)), count = number(text.substr(slash + 1));
-  if (count < 1 || index < 1 || index > count)
-    throw scales::UsageError("--shard " + text + ": expected I/N with 1 <= I <= N");
+  if (count < 1 || index >= count)
+    throw scales::UsageError("--shard " + text + ": expected I/N with 0 <= I < N");
   return {index, count};
 }
 
@@ -153,6 +153,7 @@ int cmd_grow(const ShardArgs& args) {
   const auto [index, count] = parse_shard(args.shard);
   scales::RunOptions options;
   if (args.threads >= 0) options.threads = args.threads;
+  if (!args.report.empty()) options.report = args.report;
   options.progress = !args.no_progress;
   scales::grow_shard(args.checkpoint, index, count, args.output, options);
   return 0;
@@ -405,10 +406,11 @@ int main(int argc, char** argv) {
 
   auto* grow = app.add_subcommand("grow", "synthesise the scales of one shard of a checkpoint");
   grow->add_option("checkpoint", grow_args.checkpoint, "the checkpoint (from scales prepare)")->required();
-  grow->add_option("--shard", grow_args.shard, "which shard: I/N, 1 <= I <= N (e.g. $SLURM_ARRAY_TASK_ID/16)")
+  grow->add_option("--shard", grow_args.shard, "which shard: I/N, 0 <= I < N (e.g. $SLURM_ARRAY_TASK_ID/16)")
       ->required()
       ->type_name("I/N");
   grow->add_option("-o,--output", grow_args.output, "the part to write (part_I.bin)")->required();
+  grow->add_option("--report", grow_args.report, "write a JSON report of the shard here");
   grow->add_option("--threads", grow_args.threads, "worker threads, 0 = all cores; overrides threads")
       ->transform(threads_check());
   grow->add_flag("--no-progress", grow_args.no_progress, "no progress display on stderr");

@@ -80,8 +80,9 @@ void run_pipeline(const Config& config, const RunOptions& options, const Pipelin
 void prepare_job(const Config& config, const std::vector<std::string>& overrides, const RunOptions& options,
                  const std::filesystem::path& checkpoint);
 
-//! `scales grow`: the region phase (section 4) of shard `index` (1-based) of
-//! `count` of a checkpoint, written to `part`. Reads options.threads.
+//! `scales grow`: the region phase (section 4) of shard `index` (0-based) of
+//! `count` of a checkpoint, written to `part`. Reads options.threads and
+//! report.
 //! \throw ConfigError (78) when the checkpoint's hash does not match its
 //! config, inputs and this program; UsageError for a shard out of range.
 void grow_shard(const std::filesystem::path& checkpoint, int index, int count, const std::filesystem::path& part,

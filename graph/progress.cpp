@@ -8,9 +8,15 @@ namespace scales {
 
 Progress::Progress(bool enabled) : enabled_(enabled), terminal_(isatty(STDERR_FILENO) == 1) {}
 
+void Progress::set_span(double from, double to) {
+  from_ = from;
+  to_ = to;
+}
+
 void Progress::update(double fraction) {
   if (!enabled_) return;
-  const int percent = std::clamp(static_cast<int>(fraction * 100.0), 0, 100);
+  const double share = (fraction - from_) / (to_ - from_);
+  const int percent = std::clamp(static_cast<int>(share * 100.0), 0, 100);
   // Most calls change nothing: check without the lock first. Compare, store
   // and print under the lock, so that lines from concurrent regions come out
   // in increasing order.
@@ -28,6 +34,6 @@ void Progress::update(double fraction) {
   std::fflush(stderr);
 }
 
-void Progress::finish() { update(1.0); }
+void Progress::finish() { update(to_); }
 
 }  // namespace scales

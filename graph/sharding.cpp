@@ -31,11 +31,13 @@ double seconds_since(Clock::time_point start) {
 std::string read_job_file(const std::filesystem::path& file) { return read_input_file(file); }
 
 //! The state a checkpoint hands on: what the region phase and the post
-//! stages read, as prepare left it.
-void load_checkpoint_state(RunState& state, Checkpoint& checkpoint) {
+//! stages read, as prepare left it; with `barrier_figures`, also the barrier
+//! stages' report and timings (merge's report is that of the whole job).
+void load_checkpoint_state(RunState& state, Checkpoint& checkpoint, bool barrier_figures) {
   state.input_topology = checkpoint.input_topology;
   state.proxies = std::move(checkpoint.proxies);
   state.regions = std::move(checkpoint.regions);
+  if (!barrier_figures) return;
   for (auto& [key, value] : std::get<Json::Object>(checkpoint.report.raw())) state.report.set(key, value);
   for (auto& [key, value] : std::get<Json::Object>(checkpoint.timings.raw())) state.timings.set(key, value);
 }
@@ -88,7 +90,7 @@ std::vector<ShardPart> read_parts(const std::vector<std::filesystem::path>& file
     parts.push_back(std::move(part));
   }
   const int count = parts.front().count;
-  for (int i = 1; i <= count; ++i)
+  for (int i = 0; i < count; ++i)
     if (!seen.count(i))
       throw InvalidInput("merge: shard " + std::to_string(i) + "/" + std::to_string(count) + " of " + checkpoint_name +
                          " is missing (" + std::to_string(parts.size()) + " of " + std::to_string(count) + " parts given)");
@@ -108,6 +110,7 @@ void prepare_job(const Config& config_in, const std::vector<std::string>& overri
   const std::vector<NamedInput> inputs = run_inputs(config);
   outputs.check(inputs);
   run_job(config, options, {}, std::move(outputs), "prepare", [&](RunState& state, Json&) {
+    state.progress.set_span(0, kBarrierStages.back().progress_at);  // its own share, 0 to 100 %
     state.barriers_only = true;
     std::unique_ptr<MeshAssembler> none;
     build_and_run_graph(state, none);
@@ -116,7 +119,9 @@ void prepare_job(const Config& config_in, const std::vector<std::string>& overri
     Checkpoint c;
     c.program_version = SCALES_VERSION;
     c.config_name = config.file.string();
-    c.config_base = (config.file.parent_path().empty() ? std::filesystem::path(".") : config.file.parent_path()).string();
+    // Absolute: grow and merge may run in another folder, and the config's
+    // relative paths (output.path) stay relative to the config file.
+    c.config_base = std::filesystem::absolute(config.file).parent_path().lexically_normal().string();
     c.config_text = read_job_file(config.file);
     c.overrides = overrides;
     for (const NamedInput& in : inputs)
@@ -149,10 +154,12 @@ void grow_shard(const std::filesystem::path& checkpoint_file, int index, int cou
   std::vector<int> ids = shard_regions(checkpoint.regions, index, count);
   OutputFiles outputs(checkpoint_file.string() + ": ");
   outputs.add(kPartRole, part);
+  if (options.report) outputs.add(kReportRole, *options.report);
   outputs.check({{checkpoint_file, "the checkpoint"}});
   const std::string what = "grow shard " + std::to_string(index) + "/" + std::to_string(count) + " of";
   run_job(config, options, hooks, std::move(outputs), what.c_str(), [&](RunState& state, Json&) {
-    load_checkpoint_state(state, checkpoint);
+    state.progress.set_span(kBarrierStages.back().progress_at, kRegionPhaseDone);
+    load_checkpoint_state(state, checkpoint, false);
     state.shard = std::move(ids);
     std::unique_ptr<MeshAssembler> assembler;
     const RegionPhaseFigures figures = build_and_run_graph(state, assembler, GraphStart::regions);
@@ -170,6 +177,18 @@ void grow_shard(const std::filesystem::path& checkpoint_file, int index, int cou
     out.figures.seconds = figures.seconds;
     assembler.reset();
     state.outputs.stage(kPartRole, stage_bytes(state.outputs.target(kPartRole), part_bytes(out)));
+    Json steps = Json::object();
+    for (int k = 0; k < kRegionSteps; ++k) steps.set(kRegionStepNames[k], figures.step_seconds.seconds[k]);
+    state.report.set("shard", Json::object()
+                                  .set("index", index)
+                                  .set("count", count)
+                                  .set("checkpoint_hash", hash_hex(checkpoint.content_hash))
+                                  .set("regions", out.region_ids.size())
+                                  .set("scales", out.scales.size())
+                                  .set("failed", out.failures.size())
+                                  .set("fallback_flattenings", figures.fallback_flattenings)
+                                  .set("region_phase_seconds", figures.seconds)
+                                  .set("step_seconds", std::move(steps)));
     spdlog::info("shard {}/{}: {} regions, {} scales, {} failed, region phase {:.3f} s", index, count,
                  out.region_ids.size(), out.scales.size(), out.failures.size(), figures.seconds);
   });
@@ -186,7 +205,8 @@ void merge_shards(const std::filesystem::path& checkpoint_file, const std::vecto
   OutputFiles outputs = plan_outputs(config, options, job_files);
   std::vector<ShardPart> parts = read_parts(part_files, checkpoint, checkpoint_file.string());
   run_job(config, options, {}, std::move(outputs), "merge", [&](RunState& state, Json& report) {
-    load_checkpoint_state(state, checkpoint);
+    state.progress.set_span(kRegionPhaseDone, 1.0);
+    load_checkpoint_state(state, checkpoint, true);
     state.enter_stage("merge");
     auto assembler = std::make_unique<MeshAssembler>(state.regions, config.seed);
     RegionPhaseFigures figures;

@@ -33,17 +33,26 @@ struct CliResult {
   std::string output;  // stdout and stderr together
 };
 
-//! Runs build/scales with `args` (shell-quoted where needed), quietly.
-CliResult scales_cli(const std::string& args) {
+//! Runs build/scales with `args` (shell-quoted where needed), in `cwd` when
+//! given, quietly unless `progress` (then stderr, not a terminal, has
+//! ALF_PROGRESS lines).
+CliResult scales_cli(const std::string& args, bool progress = false, const fs::path& cwd = {}) {
   TempDir dir;
   const fs::path capture = dir / "output.txt";
-  const std::string command =
-      std::string("'") + SCALES_BINARY + "' " + args + " --no-progress >'" + capture.string() + "' 2>&1";
+  std::string command = cwd.empty() ? "" : "cd '" + cwd.string() + "' && ";
+  command += std::string("'") + SCALES_BINARY + "' " + args + (progress ? "" : " --no-progress") + " >'" +
+             capture.string() + "' 2>&1";
   const int status = std::system(command.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::read_bytes(capture)};
 }
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+//! `p` in single quotes, for the shell.
+std::string q(const fs::path& p) {
+  std::string quoted(1, '\'');
+  quoted += p.string();
+  quoted += '\'';
+  return quoted;
+}
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -54,11 +63,11 @@ std::vector<fs::path> prepare_and_grow(const fs::path& config, const std::string
   const auto prepared = scales_cli("prepare " + q(config) + sets + " -o " + q(dir / "job.ckpt"));
   EXPECT_EQ(prepared.code, 0) << prepared.output;
   std::vector<fs::path> parts;
-  for (int i = 1; i <= count; ++i) {
+  for (int i = 0; i < count; ++i) {
     parts.push_back(dir / ("part_" + std::to_string(i) + ".bin"));
     const auto grown = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/" +
                                   std::to_string(count) + " -o " + q(parts.back()) + " --threads " +
-                                  std::to_string(threads[(i - 1) % threads.size()]));
+                                  std::to_string(threads[i % threads.size()]));
     EXPECT_EQ(grown.code, 0) << grown.output;
   }
   return parts;
@@ -107,7 +116,7 @@ TEST(Sharding, ShardsPartitionTheRegionsIntoCompactRuns) {
   for (const int count : {1, 2, 3, 8, n, n + 5}) {
     std::vector<int> seen, shard_of(n, -1);
     std::size_t smallest = n, largest = 0;
-    for (int i = 1; i <= count; ++i) {
+    for (int i = 0; i < count; ++i) {
       const std::vector<int> ids = shard_regions(regions, i, count);
       EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
       EXPECT_EQ(ids, shard_regions(regions, i, count)) << "deterministic";
@@ -127,8 +136,8 @@ TEST(Sharding, ShardsPartitionTheRegionsIntoCompactRuns) {
       EXPECT_LT(static_cast<double>(cut), 0.35 * neighbours.size()) << cut << " of " << neighbours.size();
     }
   }
-  EXPECT_THROW(shard_regions(regions, 0, 3), UsageError);
-  EXPECT_THROW(shard_regions(regions, 4, 3), UsageError);
+  EXPECT_THROW(shard_regions(regions, -1, 3), UsageError);
+  EXPECT_THROW(shard_regions(regions, 3, 3), UsageError);
 }
 
 TEST(Sharding, ACheckpointRoundTripsItsState) {
@@ -240,13 +249,14 @@ TEST(ShardedRuns, ImbricateScalesResolvedAcrossShardBorders) {
   EXPECT_TRUE(test::read_bytes(dir / "merged.ply") == test::read_bytes(dir / "run.ply"));
 
   // A shard grown again alone (say its node failed) merges to the same bytes.
-  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 3/4 -o " + q(parts[2]) + " --threads 1").code, 0);
+  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 2/4 -o " + q(parts[2]) + " --threads 1").code, 0);
   ASSERT_EQ(scales_cli(merge_args(dir, parts) + " -o " + q(dir / "again.ply")).code, 0);
   EXPECT_TRUE(test::read_bytes(dir / "again.ply") == test::read_bytes(dir / "run.ply"));
 }
 
 TEST(ShardedRuns, GrowAndMergeNeedOnlyTheCheckpoint) {
-  // The config and its mesh in a folder of their own, gone after prepare.
+  // The config and its mesh in a folder of their own, gone after prepare;
+  // prepare run there with relative paths, grow and merge elsewhere.
   TempDir dir, inputs;
   fs::copy_file(test::source_path("configs/meshes/spot_forehead.ply"), inputs / "head.ply");
   const std::string body = "mesh: head.ply\n"
@@ -254,22 +264,24 @@ TEST(ShardedRuns, GrowAndMergeNeedOnlyTheCheckpoint) {
                            "lateral_line:\n"
                            "  polyline: [[0, 0.44, -0.60], [0, 0.60, -0.55], [0, 0.76, -0.45]]\n"
                            "scales: {gamma: 0.08}\n"
-                           "output: {path: " + (dir / "out.ply").string() + "}\n";
+                           "output: {path: result.ply}\n";
   const fs::path config = inputs.write("job.yaml", body);
   const auto run = scales_cli("run " + q(config) + " -o " + q(dir / "run.ply"));
   ASSERT_EQ(run.code, 0) << run.output;
-  ASSERT_EQ(scales_cli("prepare " + q(config) + " -o " + q(dir / "job.ckpt")).code, 0);
+  const auto prepared = scales_cli("prepare job.yaml -o " + q(dir / "job.ckpt"), false, inputs.path());
+  ASSERT_EQ(prepared.code, 0) << prepared.output;
   fs::remove(inputs / "head.ply");
   fs::remove(config);
   std::vector<fs::path> parts;
-  for (int i = 1; i <= 2; ++i) {
+  for (int i = 0; i < 2; ++i) {
     parts.push_back(dir / ("p" + std::to_string(i)));
     const auto grown = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/2 -o " + q(parts.back()));
     ASSERT_EQ(grown.code, 0) << grown.output;
   }
-  const auto merged = scales_cli(merge_args(dir, parts));  // to the config's output.path
+  // To the config's output.path, relative to the config file as in a run.
+  const auto merged = scales_cli(merge_args(dir, parts), false, dir.path());
   ASSERT_EQ(merged.code, 0) << merged.output;
-  EXPECT_TRUE(test::read_bytes(dir / "out.ply") == test::read_bytes(dir / "run.ply"));
+  EXPECT_TRUE(test::read_bytes(inputs / "result.ply") == test::read_bytes(dir / "run.ply"));
 }
 
 TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
@@ -282,7 +294,7 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
 
   const auto missing = merge({parts[0], parts[2]});
   EXPECT_EQ(missing.code, 65);
-  EXPECT_TRUE(contains(missing.output, "shard 2/3")) << missing.output;
+  EXPECT_TRUE(contains(missing.output, "shard 1/3")) << missing.output;
   EXPECT_TRUE(contains(missing.output, "missing")) << missing.output;
 
   const auto twice = merge({parts[0], parts[1], parts[1], parts[2]});
@@ -302,11 +314,11 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   EXPECT_FALSE(fs::exists(out)) << "a refused merge wrote its output";
 
   // A part of another shard count, and a shard out of range.
-  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 1/2 -o " + q(dir / "half.bin")).code, 0);
+  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "half.bin")).code, 0);
   const auto mixed = merge({dir / "half.bin", parts[1], parts[2]});
   EXPECT_EQ(mixed.code, 65);
   EXPECT_TRUE(contains(mixed.output, "of 2")) << mixed.output;
-  for (const char* shard : {"0/3", "4/3", "3", "a/b", "1/0"}) {
+  for (const char* shard : {"3/3", "4/3", "3", "a/b", "0/0", "1/-2"}) {
     const auto bad = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + shard + " -o " + q(dir / "x.bin"));
     EXPECT_EQ(bad.code, 64) << shard << ": " << bad.output;
   }
@@ -314,9 +326,41 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   std::string job = test::read_bytes(dir / "job.ckpt");
   job[job.size() / 3] ^= 0x01;
   const fs::path bent = dir.write("bent.ckpt", job);
-  const auto grow_bent = scales_cli("grow " + q(bent) + " --shard 1/3 -o " + q(dir / "y.bin"));
+  const auto grow_bent = scales_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin"));
   EXPECT_EQ(grow_bent.code, 65) << grow_bent.output;
   EXPECT_TRUE(contains(grow_bent.output, bent.string())) << grow_bent.output;
+}
+
+//! The ALF_PROGRESS percentages in `output`, in order.
+std::vector<int> progress_of(const std::string& output) {
+  std::vector<int> percents;
+  for (auto at = output.find("ALF_PROGRESS "); at != std::string::npos; at = output.find("ALF_PROGRESS ", at + 1))
+    percents.push_back(std::stoi(output.substr(at + 13)));
+  return percents;
+}
+
+TEST(ShardedRuns, EachCommandShowsItsOwnProgressAndReport) {
+  TempDir dir;
+  const fs::path config = test::source_path("configs/example_sphere.yaml");
+  const auto prepare = scales_cli("prepare " + q(config) + " -o " + q(dir / "job.ckpt"), true);
+  const auto grow = scales_cli("grow " + q(dir / "job.ckpt") + " --shard 1/2 -o " + q(dir / "p1") + " --report " +
+                               q(dir / "grow.json"), true);
+  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "p0")).code, 0);
+  const auto merge = scales_cli("merge " + q(dir / "job.ckpt") + " " + q(dir / "p0") + " " + q(dir / "p1") + " -o " +
+                                q(dir / "out.ply"), true);
+  for (const auto* r : {&prepare, &grow, &merge}) {
+    ASSERT_EQ(r->code, 0) << r->output;
+    const std::vector<int> percents = progress_of(r->output);
+    ASSERT_GE(percents.size(), 2u) << r->output;
+    EXPECT_LE(percents.front(), 10) << "each command starts near 0 %:\n" << r->output;
+    EXPECT_EQ(percents.back(), 100) << r->output;
+    EXPECT_TRUE(std::is_sorted(percents.begin(), percents.end())) << r->output;
+  }
+  const std::string report = test::read_bytes(dir / "grow.json");
+  EXPECT_TRUE(contains(report, "\"shard\": {")) << report;
+  EXPECT_TRUE(contains(report, "\"index\": 1")) << report;
+  EXPECT_TRUE(contains(report, "\"status\": \"ok\"")) << report;
+  EXPECT_FALSE(contains(report, "\"site_graph_edges\"")) << "a shard's report holds no barrier figures";
 }
 
 TEST(ShardedRuns, TheJobFilesAreNeverAnInputOrEachOther) {
@@ -325,7 +369,7 @@ TEST(ShardedRuns, TheJobFilesAreNeverAnInputOrEachOther) {
   const std::vector<fs::path> parts = prepare_and_grow(config, "", dir, 1);
   const std::string job_before = test::read_bytes(dir / "job.ckpt");
   // grow onto its own checkpoint, merge onto the checkpoint or a part: 78, nothing written.
-  EXPECT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 1/1 -o " + q(dir / "job.ckpt")).code, 78);
+  EXPECT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/1 -o " + q(dir / "job.ckpt")).code, 78);
   EXPECT_EQ(scales_cli(merge_args(dir, parts) + " -o " + q(dir / "job.ckpt")).code, 78);
   EXPECT_EQ(scales_cli(merge_args(dir, parts) + " --report " + q(parts[0]) + " -o " + q(dir / "o.ply")).code, 78);
   EXPECT_EQ(test::read_bytes(dir / "job.ckpt"), job_before);
