@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # A sharded job on a real Slurm cluster of one node, started here and stopped
-# after: `scales prepare`, an sbatch array of `scales grow --shard I/N` (one
-# task per shard), `scales merge`; the merged output must be byte-identical
-# to `scales run` of the same config. Prints SKIPPED and exits 77 (ctest's
-# skip code) where Slurm or munge is not installed or cannot start (no root).
+# after: configs/slurm_fish.sh submits `scales prepare`, an array of `scales
+# grow --shard I/N` (one task per shard) after it and `scales merge` after
+# them; the merged output must be byte-identical to `scales run` of the same
+# config. Prints SKIPPED and exits 77 (ctest's skip code) where Slurm or munge
+# is not installed or cannot start (no root).
 #
 # usage: sharded_run.sh SCALES_BINARY CONFIG SHARDS
 set -uo pipefail
@@ -61,6 +62,8 @@ TaskPlugin=task/none
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 SchedulerType=sched/builtin
+# Every second (default 60 s): dependent jobs start as soon as their dependency ends.
+SchedulerParameters=sched_interval=1
 JobCompType=jobcomp/none
 AccountingStorageType=accounting_storage/none
 MpiDefault=none
@@ -82,19 +85,15 @@ for _ in $(seq 60); do
 done
 [ "$state" = idle ] || skip "the Slurm node did not come up (state '$state'): $(tail -2 "$work/slurmd.log")"
 
-fail() { echo "FAILED: $*"; for f in "$work"/*.log "$work"/grow-*.out; do [ -f "$f" ] && { echo "--- $f"; tail -5 "$f"; }; done; exit 1; }
+fail() { echo "FAILED: $*"; for f in "$work"/*.log "$work"/job/*.out; do [ -f "$f" ] && { echo "--- $f"; tail -5 "$f"; }; done; exit 1; }
 
-"$scales" prepare "$config" -o "$work/job.ckpt" --no-progress -q || fail "prepare"
-# One array task per shard; each writes its part, exactly as a farm would.
-sbatch --wait --array=1-"$shards" --cpus-per-task=1 --output="$work/grow-%a.out" --chdir="$work" \
-  --wrap "'$scales' grow '$work/job.ckpt' --shard \${SLURM_ARRAY_TASK_ID}/$shards -o \"$work/part_\${SLURM_ARRAY_TASK_ID}.bin\" --threads 1 --no-progress -q" \
-  > "$work/sbatch.out" 2>&1 || fail "sbatch: $(cat "$work/sbatch.out")"
-parts=()
-for i in $(seq "$shards"); do
-  [ -s "$work/part_$i.bin" ] || fail "shard $i wrote no part"
-  parts+=("$work/part_$i.bin")
+# The farm's way: the shipped submission script, waiting for its merge.
+WAIT=1 SCALES="$scales" WORK="$work/job" THREADS=1 \
+  bash "$(dirname "$0")/../../configs/slurm_fish.sh" "$shards" "$config" "$work/merged.ply" > "$work/submit.out" 2>&1 \
+  || fail "configs/slurm_fish.sh: $(cat "$work/submit.out")"
+for ((i = 0; i < shards; ++i)); do
+  [ -s "$work/job/part_$i.bin" ] || fail "shard $i/$shards wrote no part"
 done
-"$scales" merge "$work/job.ckpt" "${parts[@]}" -o "$work/merged.ply" --no-progress -q || fail "merge"
-"$scales" run "$config" -o "$work/run.ply" --no-progress -q || fail "run"
+"$scales" run "$config" -o "$work/run.ply" --no-progress -q > "$work/run.log" 2>&1 || fail "run"
 cmp "$work/run.ply" "$work/merged.ply" || fail "the merged output differs from scales run's"
-echo "ok: $shards Slurm array tasks, merged output byte-identical to scales run ($(stat -c %s "$work/merged.ply") bytes)"
+echo "ok: prepare, $shards Slurm array tasks and merge; merged output byte-identical to scales run ($(stat -c %s "$work/merged.ply") bytes)"
