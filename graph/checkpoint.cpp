@@ -202,11 +202,9 @@ Config checkpoint_config(const Checkpoint& c) {
   return config;
 }
 
-std::vector<int> shard_regions(const Regions& regions, int index, int count) {
+std::vector<std::vector<int>> shard_plan(const Regions& regions, int count) {
+  if (count < 1) throw UsageError("--shard: expected I/N with N >= 1, got N = " + std::to_string(count));
   const int n = static_cast<int>(regions.size());
-  if (count < 1 || index < 0 || index >= count)
-    throw UsageError("--shard " + std::to_string(index) + "/" + std::to_string(count) +
-                     ": expected I/N with 0 <= I < N");
   // The sites' box, 2^21 cells a side; ties in the code go by id.
   Vec3d lo(0, 0, 0), hi(0, 0, 0);
   for (int r = 0; r < n; ++r) {
@@ -226,13 +224,21 @@ std::vector<int> shard_regions(const Regions& regions, int index, int count) {
     order[r] = {morton(cell[0], cell[1], cell[2]), r};
   }
   std::sort(order.begin(), order.end());
-  const auto begin = static_cast<std::size_t>(static_cast<std::int64_t>(n) * index / count);
-  const auto end = static_cast<std::size_t>(static_cast<std::int64_t>(n) * (index + 1) / count);
-  std::vector<int> ids;
-  ids.reserve(end - begin);
-  for (std::size_t i = begin; i < end; ++i) ids.push_back(order[i].second);
-  std::sort(ids.begin(), ids.end());
-  return ids;
+  std::vector<std::vector<int>> shards(count);
+  for (int index = 0; index < count; ++index) {
+    const auto begin = static_cast<std::size_t>(static_cast<std::int64_t>(n) * index / count);
+    const auto end = static_cast<std::size_t>(static_cast<std::int64_t>(n) * (index + 1) / count);
+    for (std::size_t i = begin; i < end; ++i) shards[index].push_back(order[i].second);
+    std::sort(shards[index].begin(), shards[index].end());
+  }
+  return shards;
+}
+
+std::vector<int> shard_regions(const Regions& regions, int index, int count) {
+  if (count < 1 || index < 0 || index >= count)
+    throw UsageError("--shard " + std::to_string(index) + "/" + std::to_string(count) +
+                     ": expected I/N with 0 <= I < N");
+  return std::move(shard_plan(regions, count)[index]);
 }
 
 std::string part_bytes(const ShardPart& part) {

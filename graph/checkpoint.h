@@ -69,11 +69,15 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& name);
 //! need not exist here: the checkpoint holds them). \throw ConfigError.
 Config checkpoint_config(const Checkpoint& checkpoint);
 
-//! Shard `index` (0-based, like a Slurm array's task ids) of `count`: the
-//! regions at positions [index R/count, (index+1) R/count) of the
+//! The `count` shards of a job: shard I (0-based, like a Slurm array's task
+//! ids) holds the regions at positions [I R/count, (I+1) R/count) of the
 //! Morton order of their R sites (spatially compact: a shard's scales touch
-//! few other shards'), ascending by id. \throw UsageError unless 0 <= index < count. The shards of one count partition the
-//! regions, and differ in size by at most one.
+//! few other shards'), ascending by id. They partition the regions and
+//! differ in size by at most one. \throw UsageError unless count >= 1.
+std::vector<std::vector<int>> shard_plan(const Regions& regions, int count);
+
+//! Shard `index` of shard_plan(regions, count).
+//! \throw UsageError unless 0 <= index < count.
 std::vector<int> shard_regions(const Regions& regions, int index, int count);
 
 //! The region phase's figures a part carries (graph/flow_graph.h's

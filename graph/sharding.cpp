@@ -55,6 +55,7 @@ std::vector<ShardPart> read_parts(const std::vector<std::filesystem::path>& file
   if (files.empty()) throw UsageError("merge: no parts given");
   std::vector<ShardPart> parts;
   std::map<int, std::string> seen;  // shard index -> the file that holds it
+  std::vector<std::vector<int>> plan;  // the shards of the parts' count, once
   for (const auto& file : files) {
     throw_if_interrupted("merge");
     const std::string name = file.string();
@@ -67,7 +68,10 @@ std::vector<ShardPart> read_parts(const std::vector<std::filesystem::path>& file
     if (const auto it = seen.find(part.index); it != seen.end())
       throw InvalidInput(name + ": shard " + std::to_string(part.index) + "/" + std::to_string(part.count) +
                          " is given twice (also " + it->second + ")");
-    if (part.region_ids != shard_regions(checkpoint.regions, part.index, part.count))
+    if (part.count < 1 || part.index < 0 || part.index >= part.count)
+      throw InvalidInput(name + ": damaged (shard " + std::to_string(part.index) + " of " + std::to_string(part.count) + ")");
+    if (plan.empty()) plan = shard_plan(checkpoint.regions, part.count);
+    if (part.region_ids != plan[part.index])
       throw InvalidInput(name + ": damaged (its regions are not those of shard " + std::to_string(part.index) + "/" +
                          std::to_string(part.count) + ")");
     // A scale or a failure for each of its regions, once; each scale welded

@@ -313,6 +313,17 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   EXPECT_TRUE(contains(damaged.output, cut.string())) << damaged.output;
   EXPECT_FALSE(fs::exists(out)) << "a refused merge wrote its output";
 
+  // A part of this checkpoint, its checksum right, but naming a shard that
+  // no N has (a writer's bug or a crafted file): damaged, not a usage error.
+  ShardPart crafted;
+  crafted.checkpoint_hash = parse_checkpoint(test::read_bytes(dir / "job.ckpt"), "job.ckpt").content_hash;
+  crafted.index = 5;
+  crafted.count = 3;
+  const fs::path odd = dir.write("odd.bin", part_bytes(crafted));
+  const auto out_of_range = merge({odd, parts[1], parts[2]});
+  EXPECT_EQ(out_of_range.code, 65) << out_of_range.output;
+  EXPECT_TRUE(contains(out_of_range.output, odd.string())) << out_of_range.output;
+
   // A part of another shard count, and a shard out of range.
   ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "half.bin")).code, 0);
   const auto mixed = merge({dir / "half.bin", parts[1], parts[2]});
