@@ -192,6 +192,9 @@ Checkpoint parse_checkpoint(const std::string& bytes, const std::string& name) {
                          std::to_string(region.proxy) + " of " + std::to_string(c.proxies.size()) + ")");
   c.report = get_json(r);
   c.timings = get_json(r);
+  for (const Json* section : {&c.report, &c.timings})
+    if (!std::holds_alternative<Json::Object>(section->raw()))
+      throw InvalidInput(name + ": damaged (a report section is not an object)");
   if (r.left() != 0) throw InvalidInput(name + ": damaged (" + std::to_string(r.left()) + " bytes after its end)");
   return c;
 }

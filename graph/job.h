@@ -19,9 +19,10 @@ using JobBody = std::function<void(RunState& state, Json& report)>;
 //! state, the report (also of a failed run: status, stage, reason, so that the
 //! farm sees where and why), the interrupt watchdog, and the commit of every
 //! output together at the end, or of nothing. `outputs` are planned and
-//! checked; `what` names the command in the log.
+//! checked; `what` names the command in the log. `config_section`: the
+//! report's `config` when not this config's own (a checkpoint's).
 void run_job(const Config& config, const RunOptions& options, const PipelineHooks& hooks, OutputFiles outputs,
-             const char* what, const JobBody& body);
+             const char* what, const JobBody& body, const Json* config_section = nullptr);
 
 //! The config with the command line's -o and --threads.
 Config with_options(Config config, const RunOptions& options);

@@ -397,7 +397,7 @@ int job_threads(const Config& config) {
 
 
 void run_job(const Config& config, const RunOptions& options, const PipelineHooks& hooks, OutputFiles outputs,
-             const char* what, const JobBody& body) {
+             const char* what, const JobBody& body, const Json* config_section) {
   install_interrupt_handlers();
   const auto run_start = Clock::now();
   if (const int stale = outputs.remove_stale_temporaries(); stale > 0)
@@ -415,7 +415,7 @@ void run_job(const Config& config, const RunOptions& options, const PipelineHook
     explicit WatchdogReport(const std::string& path) { set_interrupt_report(path); }
     ~WatchdogReport() { set_interrupt_report(""); }
   } watchdog_report(options.report ? state.outputs.target(kReportRole).string() : std::string());
-  Json report = report_header(config, threads);
+  Json report = report_header(config, threads, config_section);
   // The report is staged like every output; a failed run commits it alone.
   auto stage_report = [&](const char* status, const std::string& error, int exit_code) {
     if (!options.report) return;

@@ -139,13 +139,17 @@ struct Fnv1a {
 
 }  // namespace
 
-Json report_header(const Config& config, int threads) {
+Json config_section(const Config& config, const HeldInputs* held) {
+  return Json::object()
+      .set("file", config.file.string())
+      .set("hash", config_hash(config, held))
+      .set("effective", config_json(config));
+}
+
+Json report_header(const Config& config, int threads, const Json* given_config) {
   Json report = Json::object();
   report.set("program", Json::object().set("name", "scales").set("version", SCALES_VERSION));
-  report.set("config", Json::object()
-                           .set("file", config.file.string())
-                           .set("hash", config_hash(config))
-                           .set("effective", config_json(config)));
+  report.set("config", given_config ? *given_config : config_section(config));
   report.set("seed", exact_json(config.seed));
   report.set("threads", threads);
   return report;
@@ -215,7 +219,7 @@ Json config_json(const Config& c) {
   return out;
 }
 
-std::string config_hash(const Config& config) {
+std::string config_hash(const Config& config, const HeldInputs* held) {
   Fnv1a fnv;
   // The effective config without its thread count: the result is the same
   // for any (engine tests pin identical bytes for 1 and 2 threads).
@@ -229,6 +233,13 @@ std::string config_hash(const Config& config) {
   for (const NamedInput& input : run_inputs(config)) {
     if (!config.file.empty() && input.path == config.file) continue;
     fnv.add_piece(input.role);
+    if (held) {
+      if (const auto it = held->find(input.path.string()); it != held->end()) {
+        fnv.add(it->second);
+        fnv.add_piece(std::to_string(it->second.size()));
+        continue;
+      }
+    }
     // An input that is not a regular file (a FIFO would block the open) or
     // cannot be opened is left out: the run's reader refuses it with its own
     // message (exit 66) before anything is made.

@@ -22,14 +22,23 @@
 #include "stages/region/pad_proxy.h"
 #include "stages/region/prepare_proxy.h"
 
+#include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace scales {
 
-//! The program (name, version), the config (file, hash, the effective config),
-//! the seed and the thread count.
-Json report_header(const Config& config, int threads);
+//! Input bytes by path (a checkpoint's: graph/checkpoint.h), for the hash
+//! of a config whose input files need not be on this machine.
+using HeldInputs = std::map<std::string, std::string_view>;
+
+//! The report's `config`: the file, config_hash and the effective config.
+Json config_section(const Config& config, const HeldInputs* held = nullptr);
+
+//! The program (name, version), the config (config_section, or
+//! `*config_section` when given: a sharded job's), the seed and the thread count.
+Json report_header(const Config& config, int threads, const Json* config_section = nullptr);
 
 //! The effective config: every key with the value the run uses, after --set
 //! and the defaults, in the config's own layout (configs/README.md); input
@@ -42,7 +51,7 @@ Json config_json(const Config& config);
 //! The config file's own bytes are not in it: its comments do not count.
 //! An input that is not a readable regular file is left out (the run's
 //! reader refuses it).
-std::string config_hash(const Config& config);
+std::string config_hash(const Config& config, const HeldInputs* held = nullptr);
 
 // load, growth, sites, field, cvt, regions (paper 3, 3.1-3.3, 6)
 Json topology_json(const Topology& topology);

@@ -9,6 +9,7 @@
 #include "engine/system/interrupt.h"
 #include "graph/checkpoint.h"
 #include "graph/flow_graph.h"
+#include "graph/report.h"
 #include "graph/stage_table.h"
 
 #include <spdlog/spdlog.h>
@@ -40,6 +41,48 @@ void load_checkpoint_state(RunState& state, Checkpoint& checkpoint, bool barrier
   if (!barrier_figures) return;
   for (auto& [key, value] : std::get<Json::Object>(checkpoint.report.raw())) state.report.set(key, value);
   for (auto& [key, value] : std::get<Json::Object>(checkpoint.timings.raw())) state.timings.set(key, value);
+}
+
+//! The report of a command that failed before its job could start (its
+//! checkpoint or a part is refused): status, stage and reason, as run_job
+//! writes them, so that the farm sees why. Best effort: a report that cannot
+//! be written is logged.
+void report_early_failure(const RunOptions& options, const std::vector<NamedInput>& inputs, const char* stage,
+                          const Error& error) {
+  if (!options.report) return;
+  try {
+    OutputFiles outputs;
+    outputs.add(kReportRole, *options.report);
+    outputs.check(inputs);
+    Json report = Json::object();
+    report.set("program", Json::object().set("name", "scales").set("version", SCALES_VERSION));
+    report.set("status", "failed");
+    report.set("error", Json::object().set("stage", stage).set("reason", error.what()).set("exit_code", error.exit_code()));
+    outputs.stage(kReportRole, stage_bytes(outputs.target(kReportRole), report.dump()));
+    outputs.commit(kReportRole);
+  } catch (const std::exception& e) {
+    spdlog::warn("the report of the failed run was not written: {}", e.what());
+  }
+}
+
+//! The checkpoint of a grow or merge. \throw as parse_checkpoint, after the
+//! failure report.
+Checkpoint load_checkpoint(const std::filesystem::path& file, const RunOptions& options,
+                           const std::vector<NamedInput>& inputs) {
+  try {
+    return parse_checkpoint(read_job_file(file), file.string());
+  } catch (const Error& e) {
+    report_early_failure(options, inputs, "checkpoint", e);
+    throw;
+  }
+}
+
+//! The report's `config` of a grow or merge: as run's, the input files'
+//! bytes taken from the checkpoint (they need not be on this node).
+Json checkpoint_config_section(const Config& config, const Checkpoint& checkpoint) {
+  HeldInputs held;
+  for (const InputBytes& in : checkpoint.inputs) held[in.path] = in.bytes;
+  return config_section(config, &held);
 }
 
 //! The roles of the job files among a command's outputs.
@@ -79,9 +122,21 @@ std::vector<ShardPart> read_parts(const std::vector<std::filesystem::path>& file
     const auto n_vertices = static_cast<int>(checkpoint.regions.surface.n_vertices());
     std::vector<int> done;
     for (const ScalePatch& p : part.scales) {
-      const bool welds = std::all_of(p.global_id.begin(), p.global_id.end(), [&](int g) { return g >= -1 && g < n_vertices; });
-      if (!welds || p.region_id < 0 || p.region_id >= static_cast<int>(checkpoint.regions.size()) ||
-          p.proxy_id != checkpoint.proxies[checkpoint.regions[p.region_id].proxy].id)
+      // Welded by id to exactly its region's boundary (the assembler and the
+      // resolution's replace() rely on it), placing its region's proxy.
+      std::vector<int> welded;
+      for (const int g : p.global_id)
+        if (g >= 0) welded.push_back(g);
+      std::sort(welded.begin(), welded.end());
+      bool fits = p.region_id >= 0 && p.region_id < static_cast<int>(checkpoint.regions.size()) &&
+                  std::all_of(p.global_id.begin(), p.global_id.end(), [&](int g) { return g >= -1 && g < n_vertices; });
+      if (fits) {
+        const Region& region = checkpoint.regions[p.region_id];
+        std::vector<int> boundary = region.boundary;
+        std::sort(boundary.begin(), boundary.end());
+        fits = welded == boundary && p.proxy_id == checkpoint.proxies[region.proxy].id;
+      }
+      if (!fits)
         throw InvalidInput(name + ": damaged (the scale of region " + std::to_string(p.region_id) +
                            " does not fit the checkpoint's surface)");
       done.push_back(p.region_id);
@@ -113,6 +168,19 @@ void prepare_job(const Config& config_in, const std::vector<std::string>& overri
   if (options.report) outputs.add(kReportRole, *options.report);
   const std::vector<NamedInput> inputs = run_inputs(config);
   outputs.check(inputs);
+  // What the job is, read before the stages use it: the hash then names the
+  // bytes they read (an input rewritten during a long prepare aside).
+  Checkpoint c;
+  c.program_version = SCALES_VERSION;
+  c.config_name = config.file.string();
+  // Absolute: grow and merge may run in another folder, and the config's
+  // relative paths (output.path) stay relative to the config file.
+  c.config_base = std::filesystem::absolute(config.file).parent_path().lexically_normal().string();
+  c.config_text = read_job_file(config.file);
+  c.overrides = overrides;
+  for (const NamedInput& in : inputs)
+    if (in.path != config.file) c.inputs.push_back({in.role, in.path.string(), read_job_file(in.path)});
+  c.content_hash = job_hash(c.program_version, c.config_text, c.overrides, c.inputs);
   run_job(config, options, {}, std::move(outputs), "prepare", [&](RunState& state, Json&) {
     state.progress.set_span(0, kBarrierStages.back().progress_at);  // its own share, 0 to 100 %
     state.barriers_only = true;
@@ -120,17 +188,6 @@ void prepare_job(const Config& config_in, const std::vector<std::string>& overri
     build_and_run_graph(state, none);
     state.enter_stage("checkpoint");
     const auto start = Clock::now();
-    Checkpoint c;
-    c.program_version = SCALES_VERSION;
-    c.config_name = config.file.string();
-    // Absolute: grow and merge may run in another folder, and the config's
-    // relative paths (output.path) stay relative to the config file.
-    c.config_base = std::filesystem::absolute(config.file).parent_path().lexically_normal().string();
-    c.config_text = read_job_file(config.file);
-    c.overrides = overrides;
-    for (const NamedInput& in : inputs)
-      if (in.path != config.file) c.inputs.push_back({in.role, in.path.string(), read_job_file(in.path)});
-    c.content_hash = job_hash(c.program_version, c.config_text, c.overrides, c.inputs);
     c.input_topology = state.input_topology;
     c.proxies = state.proxies;
     c.regions = std::move(state.regions);
@@ -151,7 +208,7 @@ void prepare_job(const Config& config_in, const std::vector<std::string>& overri
 void grow_shard(const std::filesystem::path& checkpoint_file, int index, int count, const std::filesystem::path& part,
                 const RunOptions& options, const PipelineHooks& hooks) {
   install_interrupt_handlers();
-  Checkpoint checkpoint = parse_checkpoint(read_job_file(checkpoint_file), checkpoint_file.string());
+  Checkpoint checkpoint = load_checkpoint(checkpoint_file, options, {{checkpoint_file, "the checkpoint"}});
   RunOptions threads_only;
   threads_only.threads = options.threads;
   const Config config = with_options(checkpoint_config(checkpoint), threads_only);
@@ -161,7 +218,7 @@ void grow_shard(const std::filesystem::path& checkpoint_file, int index, int cou
   if (options.report) outputs.add(kReportRole, *options.report);
   outputs.check({{checkpoint_file, "the checkpoint"}});
   const std::string what = "grow shard " + std::to_string(index) + "/" + std::to_string(count) + " of";
-  run_job(config, options, hooks, std::move(outputs), what.c_str(), [&](RunState& state, Json&) {
+  const JobBody grow = [&](RunState& state, Json&) {
     state.progress.set_span(kBarrierStages.back().progress_at, kRegionPhaseDone);
     load_checkpoint_state(state, checkpoint, false);
     state.shard = std::move(ids);
@@ -195,21 +252,24 @@ void grow_shard(const std::filesystem::path& checkpoint_file, int index, int cou
                                   .set("step_seconds", std::move(steps)));
     spdlog::info("shard {}/{}: {} regions, {} scales, {} failed, region phase {:.3f} s", index, count,
                  out.region_ids.size(), out.scales.size(), out.failures.size(), figures.seconds);
-  });
+  };
+  const Json section = checkpoint_config_section(config, checkpoint);
+  run_job(config, options, hooks, std::move(outputs), what.c_str(), grow, &section);
 }
 
 void merge_shards(const std::filesystem::path& checkpoint_file, const std::vector<std::filesystem::path>& part_files,
                   const RunOptions& options) {
   install_interrupt_handlers();
   check_run_options(options);
-  Checkpoint checkpoint = parse_checkpoint(read_job_file(checkpoint_file), checkpoint_file.string());
-  const Config config = with_options(checkpoint_config(checkpoint), options);
   std::vector<NamedInput> job_files{{checkpoint_file, "the checkpoint"}};
   for (const auto& file : part_files) job_files.push_back({file, "a part"});
+  Checkpoint checkpoint = load_checkpoint(checkpoint_file, options, job_files);
+  const Config config = with_options(checkpoint_config(checkpoint), options);
   OutputFiles outputs = plan_outputs(config, options, job_files);
-  std::vector<ShardPart> parts = read_parts(part_files, checkpoint, checkpoint_file.string());
-  run_job(config, options, {}, std::move(outputs), "merge", [&](RunState& state, Json& report) {
+  const JobBody merge = [&](RunState& state, Json& report) {
     state.progress.set_span(kRegionPhaseDone, 1.0);
+    state.enter_stage("parts");
+    std::vector<ShardPart> parts = read_parts(part_files, checkpoint, checkpoint_file.string());
     load_checkpoint_state(state, checkpoint, true);
     state.enter_stage("merge");
     auto assembler = std::make_unique<MeshAssembler>(state.regions, config.seed);
@@ -237,7 +297,9 @@ void merge_shards(const std::filesystem::path& checkpoint_file, const std::vecto
                                    .set("parts", std::move(shards)));
     state.progress.update(kRegionPhaseDone);
     run_post_stages(state, *assembler, figures, report);
-  });
+  };
+  const Json section = checkpoint_config_section(config, checkpoint);
+  run_job(config, options, {}, std::move(outputs), "merge", merge, &section);
 }
 
 }  // namespace scales

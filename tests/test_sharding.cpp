@@ -212,18 +212,22 @@ TEST(ShardedRuns, MergedShardsAreByteIdenticalToRunForAnyShardCount) {
   // The forehead: an input mesh file, a painted growth region, Loop subdivision.
   TempDir dir;
   const fs::path config = test::source_path("configs/forehead.yaml");
-  const auto run = scales_cli("run " + q(config) + " -o " + q(dir / "run.ply"));
+  const auto run = scales_cli("run " + q(config) + " -o " + q(dir / "run.ply") + " --report " + q(dir / "run.json"));
   ASSERT_EQ(run.code, 0) << run.output;
   const std::string expected = test::read_bytes(dir / "run.ply");
   ASSERT_FALSE(expected.empty());
   for (const int count : {1, 3}) {
     const std::vector<fs::path> parts = prepare_and_grow(config, "", dir, count, {1, 2});
-    const auto merged = scales_cli(merge_args(dir, parts) + " -o " + q(dir / "merged.ply") + " --report " +
+    const auto merged = scales_cli(merge_args(dir, parts) + " -o " + q(dir / "run.ply") + " --report " +
                                    q(dir / "merged.json"));
     ASSERT_EQ(merged.code, 0) << merged.output;
-    EXPECT_TRUE(test::read_bytes(dir / "merged.ply") == expected) << count << " shards differ from run";
+    EXPECT_TRUE(test::read_bytes(dir / "run.ply") == expected) << count << " shards differ from run";
     const std::string report = test::read_bytes(dir / "merged.json");
     EXPECT_TRUE(contains(report, "\"status\": \"ok\""));
+    // The report's config (file, hash, effective config) is the run's with
+    // the same -o.
+    auto config_of = [](const std::string& r) { return r.substr(r.find("\"config\":"), r.find("\"seed\":") - r.find("\"config\":")); };
+    EXPECT_EQ(config_of(report), config_of(test::read_bytes(dir / "run.json")));
     // One entry per shard in the report's `shards`.
     int entries = 0;
     for (auto at = report.find("\"shard\": "); at != std::string::npos; at = report.find("\"shard\": ", at + 1)) ++entries;
@@ -301,8 +305,13 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   EXPECT_EQ(twice.code, 65);
   EXPECT_TRUE(contains(twice.output, "given twice")) << twice.output;
 
-  const auto alien = merge({parts[0], foreign[1], parts[2]});
+  // Refused with its report, as a failed run's: status, stage, reason, code.
+  const auto alien = scales_cli(merge_args(dir, {parts[0], foreign[1], parts[2]}) + " -o " + q(out) + " --report " +
+                                q(dir / "alien.json"));
   EXPECT_EQ(alien.code, 65);
+  const std::string alien_report = test::read_bytes(dir / "alien.json");
+  EXPECT_TRUE(contains(alien_report, "\"status\": \"failed\"")) << alien_report;
+  EXPECT_TRUE(contains(alien_report, "\"exit_code\": 65")) << alien_report;
   EXPECT_TRUE(contains(alien.output, foreign[1].string())) << alien.output;
   EXPECT_TRUE(contains(alien.output, "another checkpoint")) << alien.output;
 
@@ -340,6 +349,14 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   const auto grow_bent = scales_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin"));
   EXPECT_EQ(grow_bent.code, 65) << grow_bent.output;
   EXPECT_TRUE(contains(grow_bent.output, bent.string())) << grow_bent.output;
+  // Refused before its job could start, it still writes its report.
+  const auto reported = scales_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin") + " --report " +
+                                   q(dir / "bent.json"));
+  EXPECT_EQ(reported.code, 65);
+  const std::string bent_report = test::read_bytes(dir / "bent.json");
+  EXPECT_TRUE(contains(bent_report, "\"stage\": \"checkpoint\"")) << bent_report;
+  EXPECT_TRUE(contains(bent_report, bent.filename().string())) << bent_report;
+  EXPECT_FALSE(fs::exists(dir / "y.bin"));
 }
 
 //! The ALF_PROGRESS percentages in `output`, in order.

@@ -8,6 +8,7 @@
 #include "engine/mesh/mesh_builder.h"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace scales {
@@ -22,6 +23,13 @@ bool ids_within(const Ids& ids, int lo, std::size_t hi) {
 //! Every corner of every triangle in [0, n).
 bool triangles_within(const std::vector<Tri>& triangles, std::size_t n) {
   return std::all_of(triangles.begin(), triangles.end(), [&](const Tri& t) { return ids_within(t, 0, n); });
+}
+
+//! Every coordinate finite: what the geometry reads (a NaN would pass every
+//! comparison, and its cast to an integer is undefined).
+bool finite(const std::vector<Vec3d>& points) {
+  return std::all_of(points.begin(), points.end(),
+                     [](const Vec3d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); });
 }
 
 [[noreturn]] void damaged(const ByteReader& r, const std::string& what) {
@@ -57,6 +65,8 @@ Site read_site(ByteReader& r) {
   s.lateral = r.pod<std::uint8_t>() != 0;
   s.line = r.pod<std::int32_t>();
   s.size = r.pod<double>();
+  if (!finite({s.position, s.frame.ox, s.frame.oy, s.frame.oz}) || !std::isfinite(s.size))
+    damaged(r, "a site that is not finite");
   return s;
 }
 
@@ -122,7 +132,7 @@ PreparedProxy read_proxy(ByteReader& r) {
   p.outline_vertices = r.pods<int>();
   p.face_neighbor = r.pods<std::array<int, 3>>();
   const std::size_t nt = p.triangles.size(), np = p.points.size();
-  const bool ok = triangles_within(p.triangles, np) && (p.face_uv.empty() || p.face_uv.size() == nt) &&
+  const bool ok = finite(p.points) && triangles_within(p.triangles, np) && (p.face_uv.empty() || p.face_uv.size() == nt) &&
                   p.face_safe.size() == nt && p.face_ground.size() == nt && p.point_over.size() == np &&
                   ids_within(p.outline_vertices, 0, np) && (p.face_neighbor.empty() || p.face_neighbor.size() == nt) &&
                   std::all_of(p.face_neighbor.begin(), p.face_neighbor.end(), [&](const auto& n) { return ids_within(n, -1, nt); });
@@ -158,13 +168,15 @@ Regions read_regions(ByteReader& r) {
   MeshArrays arrays;
   arrays.points = r.pods<Vec3d>();
   arrays.triangles = r.pods<std::array<int, 3>>();
+  if (!finite(arrays.points)) damaged(r, "a surface point that is not finite");
   if (!triangles_within(arrays.triangles, arrays.points.size())) damaged(r, "a face of the surface names no vertex");
   if (const int f = fill_trimesh(arrays, regions.surface); f >= 0)
     damaged(r, "face " + std::to_string(f) + " of the surface is not manifold");
   regions.face_region = r.pods<int>();
   regions.surface_uv = r.pods<CornerUvs>();
   regions.surface_has_uv = r.pods<char>();
-  const std::uint64_t n = r.length(8, "the region list");
+  // A region's record is at least 130 bytes: id, site, proxy, two lengths.
+  const std::uint64_t n = r.length(130, "the region list");
   regions.list.resize(n);
   const std::size_t n_vertices = arrays.points.size(), n_faces = arrays.triangles.size();
   for (std::uint64_t i = 0; i < n; ++i) {
@@ -182,6 +194,17 @@ Regions read_regions(ByteReader& r) {
                         (regions.surface_uv.empty() || regions.surface_uv.size() == n_faces) &&
                         regions.surface_has_uv.size() == regions.surface_uv.size();
   if (!per_face) damaged(r, "the surface's face regions or UVs");
+  // Each region's faces are those that face_region gives it, each once: the
+  // assembler numbers a failed region's patch by them.
+  std::vector<std::size_t> owned(n, 0);
+  for (const int region : regions.face_region)
+    if (region >= 0) ++owned[region];
+  for (const Region& region : regions.list) {
+    const bool own = region.faces.size() == owned[region.id] &&
+                     std::all_of(region.faces.begin(), region.faces.end(),
+                                 [&](int f) { return regions.face_region[f] == region.id; });
+    if (!own) damaged(r, "region " + std::to_string(region.id) + "'s faces are not those the surface gives it");
+  }
   return regions;
 }
 
@@ -219,7 +242,7 @@ ScalePatch read_patch(ByteReader& r) {
   const auto embedded = r.pod<std::int8_t>();
   if (embedded < -1 || embedded > 2) damaged(r, "the scale of region " + std::to_string(p.region_id));
   p.certified_embedded = static_cast<Embedding>(embedded);
-  const bool ok = p.global_id.size() == p.points.size() && p.height.size() == p.points.size() &&
+  const bool ok = finite(p.points) && p.global_id.size() == p.points.size() && p.height.size() == p.points.size() &&
                   (p.face_uv.empty() || p.face_uv.size() == p.triangles.size()) &&
                   triangles_within(p.triangles, p.points.size());
   if (!ok) damaged(r, "the scale of region " + std::to_string(p.region_id));
