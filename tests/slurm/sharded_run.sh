@@ -11,21 +11,37 @@ set -uo pipefail
 scales=$(realpath "$1") config=$(realpath "$2") shards=$3
 
 skip() { echo "SKIPPED: $*"; exit 77; }
-for tool in munged slurmctld slurmd sbatch squeue; do
+for tool in munged slurmctld slurmd sbatch squeue sinfo scancel; do
   command -v "$tool" >/dev/null 2>&1 || skip "$tool is not installed (apt-get install slurmctld slurmd slurm-client munge)"
 done
-[ "$(id -u)" = 0 ] || skip "slurmd and munged need root here"
+# slurmd and munged run as root: through passwordless sudo where this is not root.
+if [ "$(id -u)" != 0 ]; then
+  sudo -n true 2>/dev/null && exec sudo -n bash "$0" "$@"
+  skip "slurmd and munged need root (or passwordless sudo)"
+fi
 
 work=$(mktemp -d /tmp/scales-slurm.XXXXXX)
 chmod 755 "$work"
 pids=()
 cleanup() {
-  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null; done
+  # The jobs first (their steps and `scales` processes), then the daemons.
+  if [ -n "${SLURM_CONF:-}" ]; then
+    squeue -h -o %i 2>/dev/null | xargs -r scancel 2>/dev/null
+    sleep 1
+  fi
+  for pid in "${pids[@]}"; do [ -n "$pid" ] && kill "$pid" 2>/dev/null; done
   sleep 1
-  for pid in "${pids[@]}"; do kill -9 "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}"; do [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null; done
   rm -rf "$work"
 }
 trap cleanup EXIT
+# The pid a daemon writes to `file` once it runs (empty after 10 s).
+pid_of() {
+  for _ in $(seq 50); do
+    [ -s "$1" ] && { cat "$1"; return; }
+    sleep 0.2
+  done
+}
 
 # munge with a key of its own, on a socket of its own.
 mkdir -p "$work/munge"
@@ -33,8 +49,8 @@ dd if=/dev/urandom of="$work/munge/key" bs=1024 count=1 status=none
 chmod 400 "$work/munge/key"
 munged --force --key-file="$work/munge/key" --socket="$work/munge/socket" \
        --pid-file="$work/munge/pid" --log-file="$work/munge/log" --seed-file="$work/munge/seed" \
-  || skip "munged did not start: $(cat "$work/munge/log" 2>/dev/null | tail -1)"
-pids+=("$(cat "$work/munge/pid")")
+  || skip "munged did not start: $(tail -1 "$work/munge/log" 2>/dev/null)"
+pids+=("$(pid_of "$work/munge/pid")")
 
 # One node, this host, on ports of our own (not a site's 6817/6818).
 host=$(hostname -s)
@@ -62,8 +78,9 @@ TaskPlugin=task/none
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 SchedulerType=sched/builtin
-# Every second (default 60 s): dependent jobs start as soon as their dependency ends.
-SchedulerParameters=sched_interval=1
+# Every second (default 60 s): dependent jobs start as soon as their
+# dependency ends; a job whose dependency failed is cancelled, not kept.
+SchedulerParameters=sched_interval=1,kill_invalid_depend
 JobCompType=jobcomp/none
 AccountingStorageType=accounting_storage/none
 MpiDefault=none
@@ -73,11 +90,9 @@ PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF=$work/slurm.conf
 slurmctld -f "$SLURM_CONF" || skip "slurmctld did not start: $(tail -2 "$work/slurmctld.log" 2>/dev/null)"
-sleep 1
-pids+=("$(cat "$work/slurmctld.pid" 2>/dev/null)")
+pids+=("$(pid_of "$work/slurmctld.pid")")
 slurmd -f "$SLURM_CONF" || skip "slurmd did not start: $(tail -2 "$work/slurmd.log" 2>/dev/null)"
-sleep 1
-pids+=("$(cat "$work/slurmd.pid" 2>/dev/null)")
+pids+=("$(pid_of "$work/slurmd.pid")")
 for _ in $(seq 60); do
   state=$(sinfo -h -o %t 2>/dev/null | head -1)
   [ "$state" = idle ] && break
