@@ -3,6 +3,7 @@
 //! Keep this small; anything used by one test file belongs in that file.
 
 #include <atomic>
+#include <cstdlib>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+
+#include <sys/wait.h>
 
 #include <unistd.h>
 
@@ -67,6 +70,42 @@ private:
 inline std::string read_bytes(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+//! `p` in single quotes, one word for the shell.
+inline std::string quoted(const std::filesystem::path& p) {
+  std::string text(1, '\'');
+  text += p.string();
+  text += '\'';
+  return text;
+}
+
+//! What a run of the `scales` binary gave: its exit code (-1 when a signal
+//! ended it), its stdout and stderr together, and its wall time.
+struct CliResult {
+  int code = -1;
+  std::string output;
+  double seconds = 0;
+};
+
+//! Runs build/scales (SCALES_BINARY) with `args` (shell-quoted where
+//! needed) through the shell: `env` assignments before it, in `cwd` when given.
+inline CliResult scales_cli(const std::string& args, const std::string& env = "",
+                            const std::filesystem::path& cwd = {}) {
+  TempDir dir;
+  const std::filesystem::path capture = dir / "output.txt";
+  std::string command = cwd.empty() ? "" : "cd " + quoted(cwd) + " && ";
+  command += env;
+  command += " '";
+  command += SCALES_BINARY;
+  command += "' " + args + " >" + quoted(capture) + " 2>&1";
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system(command.c_str());
+  CliResult result;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.output = read_bytes(capture);
+  return result;
 }
 
 }  // namespace scales::test

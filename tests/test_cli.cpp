@@ -16,25 +16,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::TempDir;
-
-struct CliResult {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-//! Runs build/scales with `args` (already shell-quoted where needed).
-CliResult scales_cli(const std::string& args) {
-  TempDir dir;
-  const fs::path capture = dir / "output.txt";
-  const std::string command = std::string("'") + SCALES_BINARY + "' " + args + " >'" + capture.string() + "' 2>&1";
-  const int status = std::system(command.c_str());
-  CliResult result;
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.output = test::read_bytes(capture);
-  return result;
-}
-
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::CliResult;
+using test::quoted;
+using test::scales_cli;
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

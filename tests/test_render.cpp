@@ -28,33 +28,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::TempDir;
+using test::CliResult;
+using test::quoted;
+using test::scales_cli;
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct CliResult {
-  int code = -1;
-  std::string output;
-};
-
-//! Runs build/scales with `args` (already shell-quoted), `env` as a prefix.
-CliResult scales_cli(const std::string& args, const std::string& env = "") {
-  TempDir dir;
-  const fs::path capture = dir / "output.txt";
-  const std::string command =
-      env + " '" + std::string(SCALES_BINARY) + "' " + args + " >'" + capture.string() + "' 2>&1";
-  const int status = std::system(command.c_str());
-  CliResult result;
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.output = test::read_bytes(capture);
-  return result;
-}
-
-std::string quoted(const fs::path& p) {
-  std::string q = "'";
-  q += p.string();
-  q += '\'';
-  return q;
-}
 
 //! A PNG read back with libpng's own reader; `rgb` empty when it is not a valid 8-bit RGB PNG.
 struct Png {

@@ -26,33 +26,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::TempDir;
+using test::CliResult;
+using test::quoted;
+using test::scales_cli;
 
-struct CliResult {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-  double seconds = 0;
-};
-
-//! Runs build/scales with `args` (already shell-quoted where needed).
-CliResult scales_cli(const std::string& args) {
-  TempDir dir;
-  const fs::path capture = dir / "output.txt";
-  const std::string command = std::string("'") + SCALES_BINARY + "' " + args + " >'" + capture.string() + "' 2>&1";
-  const auto start = std::chrono::steady_clock::now();
-  const int status = std::system(command.c_str());
-  CliResult result;
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.output = test::read_bytes(capture);
-  return result;
-}
-
-std::string quoted(const fs::path& p) {
-  std::string text = "'";
-  text += p.string();
-  text += "'";
-  return text;
-}
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 std::string shipped(const std::string& name) { return quoted(test::source_path("configs/" + name + ".yaml")); }
 

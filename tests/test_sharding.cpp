@@ -28,31 +28,13 @@ namespace {
 namespace fs = std::filesystem;
 using test::TempDir;
 
-struct CliResult {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-//! Runs build/scales with `args` (shell-quoted where needed), in `cwd` when
-//! given, quietly unless `progress` (then stderr, not a terminal, has
-//! ALF_PROGRESS lines).
-CliResult scales_cli(const std::string& args, bool progress = false, const fs::path& cwd = {}) {
-  TempDir dir;
-  const fs::path capture = dir / "output.txt";
-  std::string command = cwd.empty() ? "" : "cd '" + cwd.string() + "' && ";
-  command += std::string("'") + SCALES_BINARY + "' " + args + (progress ? "" : " --no-progress") + " >'" +
-             capture.string() + "' 2>&1";
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::read_bytes(capture)};
+//! The scales binary with `args`, in `cwd` when given, quietly unless
+//! `progress` (then stderr, not a terminal, has ALF_PROGRESS lines).
+test::CliResult sharded_cli(const std::string& args, bool progress = false, const fs::path& cwd = {}) {
+  return test::scales_cli(args + (progress ? "" : " --no-progress"), "", cwd);
 }
 
-//! `p` in single quotes, for the shell.
-std::string q(const fs::path& p) {
-  std::string quoted(1, '\'');
-  quoted += p.string();
-  quoted += '\'';
-  return quoted;
-}
+std::string q(const fs::path& p) { return test::quoted(p); }
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
@@ -60,12 +42,12 @@ bool contains(const std::string& text, const std::string& part) { return text.fi
 //! returns the parts in shard order.
 std::vector<fs::path> prepare_and_grow(const fs::path& config, const std::string& sets, const TempDir& dir, int count,
                                        const std::vector<int>& threads = {2}) {
-  const auto prepared = scales_cli("prepare " + q(config) + sets + " -o " + q(dir / "job.ckpt"));
+  const auto prepared = sharded_cli("prepare " + q(config) + sets + " -o " + q(dir / "job.ckpt"));
   EXPECT_EQ(prepared.code, 0) << prepared.output;
   std::vector<fs::path> parts;
   for (int i = 0; i < count; ++i) {
     parts.push_back(dir / ("part_" + std::to_string(i) + ".bin"));
-    const auto grown = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/" +
+    const auto grown = sharded_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/" +
                                   std::to_string(count) + " -o " + q(parts.back()) + " --threads " +
                                   std::to_string(threads[i % threads.size()]));
     EXPECT_EQ(grown.code, 0) << grown.output;
@@ -212,13 +194,13 @@ TEST(ShardedRuns, MergedShardsAreByteIdenticalToRunForAnyShardCount) {
   // The forehead: an input mesh file, a painted growth region, Loop subdivision.
   TempDir dir;
   const fs::path config = test::source_path("configs/forehead.yaml");
-  const auto run = scales_cli("run " + q(config) + " -o " + q(dir / "run.ply") + " --report " + q(dir / "run.json"));
+  const auto run = sharded_cli("run " + q(config) + " -o " + q(dir / "run.ply") + " --report " + q(dir / "run.json"));
   ASSERT_EQ(run.code, 0) << run.output;
   const std::string expected = test::read_bytes(dir / "run.ply");
   ASSERT_FALSE(expected.empty());
   for (const int count : {1, 3}) {
     const std::vector<fs::path> parts = prepare_and_grow(config, "", dir, count, {1, 2});
-    const auto merged = scales_cli(merge_args(dir, parts) + " -o " + q(dir / "run.ply") + " --report " +
+    const auto merged = sharded_cli(merge_args(dir, parts) + " -o " + q(dir / "run.ply") + " --report " +
                                    q(dir / "merged.json"));
     ASSERT_EQ(merged.code, 0) << merged.output;
     EXPECT_TRUE(test::read_bytes(dir / "run.ply") == expected) << count << " shards differ from run";
@@ -241,20 +223,20 @@ TEST(ShardedRuns, ImbricateScalesResolvedAcrossShardBorders) {
   TempDir dir;
   const fs::path config = test::source_path("configs/snake.yaml");
   const std::string sets = " --set scales.gamma=0.25";
-  const auto run = scales_cli("run " + q(config) + sets + " -o " + q(dir / "run.ply") + " --report " +
+  const auto run = sharded_cli("run " + q(config) + sets + " -o " + q(dir / "run.ply") + " --report " +
                               q(dir / "run.json"));
   ASSERT_EQ(run.code, 0) << run.output;
   ASSERT_TRUE(contains(test::read_bytes(dir / "run.json"), "\"lifted\"")) << "the case must resolve overlaps";
   const std::vector<fs::path> parts = prepare_and_grow(config, sets, dir, 4, {2, 1});
   // Any order of the parts on the command line.
-  const auto merged = scales_cli(merge_args(dir, {parts[2], parts[0], parts[3], parts[1]}) + " -o " +
+  const auto merged = sharded_cli(merge_args(dir, {parts[2], parts[0], parts[3], parts[1]}) + " -o " +
                                  q(dir / "merged.ply"));
   ASSERT_EQ(merged.code, 0) << merged.output;
   EXPECT_TRUE(test::read_bytes(dir / "merged.ply") == test::read_bytes(dir / "run.ply"));
 
   // A shard grown again alone (say its node failed) merges to the same bytes.
-  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 2/4 -o " + q(parts[2]) + " --threads 1").code, 0);
-  ASSERT_EQ(scales_cli(merge_args(dir, parts) + " -o " + q(dir / "again.ply")).code, 0);
+  ASSERT_EQ(sharded_cli("grow " + q(dir / "job.ckpt") + " --shard 2/4 -o " + q(parts[2]) + " --threads 1").code, 0);
+  ASSERT_EQ(sharded_cli(merge_args(dir, parts) + " -o " + q(dir / "again.ply")).code, 0);
   EXPECT_TRUE(test::read_bytes(dir / "again.ply") == test::read_bytes(dir / "run.ply"));
 }
 
@@ -270,20 +252,20 @@ TEST(ShardedRuns, GrowAndMergeNeedOnlyTheCheckpoint) {
                            "scales: {gamma: 0.08}\n"
                            "output: {path: result.ply}\n";
   const fs::path config = inputs.write("job.yaml", body);
-  const auto run = scales_cli("run " + q(config) + " -o " + q(dir / "run.ply"));
+  const auto run = sharded_cli("run " + q(config) + " -o " + q(dir / "run.ply"));
   ASSERT_EQ(run.code, 0) << run.output;
-  const auto prepared = scales_cli("prepare job.yaml -o " + q(dir / "job.ckpt"), false, inputs.path());
+  const auto prepared = sharded_cli("prepare job.yaml -o " + q(dir / "job.ckpt"), false, inputs.path());
   ASSERT_EQ(prepared.code, 0) << prepared.output;
   fs::remove(inputs / "head.ply");
   fs::remove(config);
   std::vector<fs::path> parts;
   for (int i = 0; i < 2; ++i) {
     parts.push_back(dir / ("p" + std::to_string(i)));
-    const auto grown = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/2 -o " + q(parts.back()));
+    const auto grown = sharded_cli("grow " + q(dir / "job.ckpt") + " --shard " + std::to_string(i) + "/2 -o " + q(parts.back()));
     ASSERT_EQ(grown.code, 0) << grown.output;
   }
   // To the config's output.path, relative to the config file as in a run.
-  const auto merged = scales_cli(merge_args(dir, parts), false, dir.path());
+  const auto merged = sharded_cli(merge_args(dir, parts), false, dir.path());
   ASSERT_EQ(merged.code, 0) << merged.output;
   EXPECT_TRUE(test::read_bytes(inputs / "result.ply") == test::read_bytes(dir / "run.ply"));
 }
@@ -294,7 +276,7 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   const std::vector<fs::path> parts = prepare_and_grow(config, "", dir, 3);
   const std::vector<fs::path> foreign = prepare_and_grow(config, " --set seed=7", other, 3);
   const fs::path out = dir / "out.ply";
-  auto merge = [&](const std::vector<fs::path>& given) { return scales_cli(merge_args(dir, given) + " -o " + q(out)); };
+  auto merge = [&](const std::vector<fs::path>& given) { return sharded_cli(merge_args(dir, given) + " -o " + q(out)); };
 
   const auto missing = merge({parts[0], parts[2]});
   EXPECT_EQ(missing.code, 65);
@@ -306,7 +288,7 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   EXPECT_TRUE(contains(twice.output, "given twice")) << twice.output;
 
   // Refused with its report, as a failed run's: status, stage, reason, code.
-  const auto alien = scales_cli(merge_args(dir, {parts[0], foreign[1], parts[2]}) + " -o " + q(out) + " --report " +
+  const auto alien = sharded_cli(merge_args(dir, {parts[0], foreign[1], parts[2]}) + " -o " + q(out) + " --report " +
                                 q(dir / "alien.json"));
   EXPECT_EQ(alien.code, 65);
   const std::string alien_report = test::read_bytes(dir / "alien.json");
@@ -334,23 +316,23 @@ TEST(ShardedRuns, MissingDuplicateForeignAndDamagedPartsAreRefused) {
   EXPECT_TRUE(contains(out_of_range.output, odd.string())) << out_of_range.output;
 
   // A part of another shard count, and a shard out of range.
-  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "half.bin")).code, 0);
+  ASSERT_EQ(sharded_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "half.bin")).code, 0);
   const auto mixed = merge({dir / "half.bin", parts[1], parts[2]});
   EXPECT_EQ(mixed.code, 65);
   EXPECT_TRUE(contains(mixed.output, "of 2")) << mixed.output;
   for (const char* shard : {"3/3", "4/3", "3", "a/b", "0/0", "1/-2"}) {
-    const auto bad = scales_cli("grow " + q(dir / "job.ckpt") + " --shard " + shard + " -o " + q(dir / "x.bin"));
+    const auto bad = sharded_cli("grow " + q(dir / "job.ckpt") + " --shard " + shard + " -o " + q(dir / "x.bin"));
     EXPECT_EQ(bad.code, 64) << shard << ": " << bad.output;
   }
   // A checkpoint altered on disk is refused by grow and merge.
   std::string job = test::read_bytes(dir / "job.ckpt");
   job[job.size() / 3] ^= 0x01;
   const fs::path bent = dir.write("bent.ckpt", job);
-  const auto grow_bent = scales_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin"));
+  const auto grow_bent = sharded_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin"));
   EXPECT_EQ(grow_bent.code, 65) << grow_bent.output;
   EXPECT_TRUE(contains(grow_bent.output, bent.string())) << grow_bent.output;
   // Refused before its job could start, it still writes its report.
-  const auto reported = scales_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin") + " --report " +
+  const auto reported = sharded_cli("grow " + q(bent) + " --shard 0/3 -o " + q(dir / "y.bin") + " --report " +
                                    q(dir / "bent.json"));
   EXPECT_EQ(reported.code, 65);
   const std::string bent_report = test::read_bytes(dir / "bent.json");
@@ -370,11 +352,11 @@ std::vector<int> progress_of(const std::string& output) {
 TEST(ShardedRuns, EachCommandShowsItsOwnProgressAndReport) {
   TempDir dir;
   const fs::path config = test::source_path("configs/example_sphere.yaml");
-  const auto prepare = scales_cli("prepare " + q(config) + " -o " + q(dir / "job.ckpt"), true);
-  const auto grow = scales_cli("grow " + q(dir / "job.ckpt") + " --shard 1/2 -o " + q(dir / "p1") + " --report " +
+  const auto prepare = sharded_cli("prepare " + q(config) + " -o " + q(dir / "job.ckpt"), true);
+  const auto grow = sharded_cli("grow " + q(dir / "job.ckpt") + " --shard 1/2 -o " + q(dir / "p1") + " --report " +
                                q(dir / "grow.json"), true);
-  ASSERT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "p0")).code, 0);
-  const auto merge = scales_cli("merge " + q(dir / "job.ckpt") + " " + q(dir / "p0") + " " + q(dir / "p1") + " -o " +
+  ASSERT_EQ(sharded_cli("grow " + q(dir / "job.ckpt") + " --shard 0/2 -o " + q(dir / "p0")).code, 0);
+  const auto merge = sharded_cli("merge " + q(dir / "job.ckpt") + " " + q(dir / "p0") + " " + q(dir / "p1") + " -o " +
                                 q(dir / "out.ply"), true);
   for (const auto* r : {&prepare, &grow, &merge}) {
     ASSERT_EQ(r->code, 0) << r->output;
@@ -397,14 +379,14 @@ TEST(ShardedRuns, TheJobFilesAreNeverAnInputOrEachOther) {
   const std::vector<fs::path> parts = prepare_and_grow(config, "", dir, 1);
   const std::string job_before = test::read_bytes(dir / "job.ckpt");
   // grow onto its own checkpoint, merge onto the checkpoint or a part: 78, nothing written.
-  EXPECT_EQ(scales_cli("grow " + q(dir / "job.ckpt") + " --shard 0/1 -o " + q(dir / "job.ckpt")).code, 78);
-  EXPECT_EQ(scales_cli(merge_args(dir, parts) + " -o " + q(dir / "job.ckpt")).code, 78);
-  EXPECT_EQ(scales_cli(merge_args(dir, parts) + " --report " + q(parts[0]) + " -o " + q(dir / "o.ply")).code, 78);
+  EXPECT_EQ(sharded_cli("grow " + q(dir / "job.ckpt") + " --shard 0/1 -o " + q(dir / "job.ckpt")).code, 78);
+  EXPECT_EQ(sharded_cli(merge_args(dir, parts) + " -o " + q(dir / "job.ckpt")).code, 78);
+  EXPECT_EQ(sharded_cli(merge_args(dir, parts) + " --report " + q(parts[0]) + " -o " + q(dir / "o.ply")).code, 78);
   EXPECT_EQ(test::read_bytes(dir / "job.ckpt"), job_before);
   // prepare onto its config: 78.
   TempDir inputs;
   const fs::path own = inputs.write("job.yaml", test::read_bytes(config));
-  const auto onto_config = scales_cli("prepare " + q(own) + " -o " + q(own));
+  const auto onto_config = sharded_cli("prepare " + q(own) + " -o " + q(own));
   EXPECT_EQ(onto_config.code, 78) << onto_config.output;
 }
 
