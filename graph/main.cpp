@@ -357,6 +357,73 @@ void add_config_options(CLI::App& sub, RunArgs& args) {
       ->type_name("KEY=VALUE");
 }
 
+//! `scales run` and its options.
+CLI::App* add_run_command(CLI::App& app, RunArgs& run_args) {
+  CLI::App* run = app.add_subcommand("run", "run the whole pipeline on a config");
+  add_config_options(*run, run_args);
+  run->add_option("-o,--output", run_args.output, "output mesh (.ply, .obj, .off); overrides output.path");
+  run->add_option("--threads", run_args.threads,
+                  "worker threads, 0 = all cores; more than the cores are clamped to them; overrides threads")
+      ->transform(threads_check());
+  run->add_option("--report", run_args.report, "write a JSON run report here");
+  std::vector<std::string> stages;
+  for (const scales::BarrierStage& stage : scales::kBarrierStages) stages.emplace_back(stage.name);
+  run->add_option("--stop-after", run_args.stop_after, "stop after this stage")->check(CLI::IsMember(stages));
+  run->add_option("--dump-sites", run_args.dump_sites, "write the scale-sites as a PLY point set");
+  run->add_option("--dump-regions", run_args.dump_regions, "write the regions as a PLY mesh with region ids");
+  run->add_option("--instances", run_args.instances,
+                  "write the instancing point set (one PLY point per placed scale: position, normal, orient, "
+                  "pscale, ids); overrides output.instances");
+  run->add_flag("--strict", run_args.strict, "fail on any defect the final validation finds");
+  run->add_flag("--no-progress", run_args.no_progress, "no progress display on stderr");
+  return run;
+}
+
+// A job split across farm nodes (README "Sharding a job"): prepare once,
+// grow each shard anywhere, merge once.
+
+//! `scales prepare` and its options.
+CLI::App* add_prepare_command(CLI::App& app, RunArgs& prepare_args) {
+  CLI::App* prepare = app.add_subcommand("prepare", "run the global stages of a config once and write a checkpoint");
+  add_config_options(*prepare, prepare_args);
+  prepare->add_option("-o,--output", prepare_args.output, "the checkpoint to write (job.ckpt)")->required();
+  prepare->add_option("--threads", prepare_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  prepare->add_option("--report", prepare_args.report, "write a JSON report of the global stages here");
+  prepare->add_flag("--no-progress", prepare_args.no_progress, "no progress display on stderr");
+  return prepare;
+}
+
+//! `scales grow` and its options.
+CLI::App* add_grow_command(CLI::App& app, ShardArgs& grow_args) {
+  CLI::App* grow = app.add_subcommand("grow", "synthesise the scales of one shard of a checkpoint");
+  grow->add_option("checkpoint", grow_args.checkpoint, "the checkpoint (from scales prepare)")->required();
+  grow->add_option("--shard", grow_args.shard, "which shard: I/N, 0 <= I < N (e.g. $SLURM_ARRAY_TASK_ID/16)")
+      ->required()
+      ->type_name("I/N");
+  grow->add_option("-o,--output", grow_args.output, "the part to write (part_I.bin)")->required();
+  grow->add_option("--report", grow_args.report, "write a JSON report of the shard here");
+  grow->add_option("--threads", grow_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  grow->add_flag("--no-progress", grow_args.no_progress, "no progress display on stderr");
+  return grow;
+}
+
+//! `scales merge` and its options.
+CLI::App* add_merge_command(CLI::App& app, ShardArgs& merge_args) {
+  CLI::App* merge = app.add_subcommand("merge", "resolve, assemble, validate and write the parts of every shard");
+  merge->add_option("checkpoint", merge_args.checkpoint, "the checkpoint (from scales prepare)")->required();
+  merge->add_option("parts", merge_args.parts, "one part per shard (from scales grow), in any order")->required();
+  merge->add_option("-o,--output", merge_args.output, "output mesh (.ply, .obj, .off, .glb, .gltf); overrides output.path");
+  merge->add_option("--threads", merge_args.threads, "worker threads, 0 = all cores; overrides threads")
+      ->transform(threads_check());
+  merge->add_option("--report", merge_args.report, "write a JSON run report here");
+  merge->add_option("--instances", merge_args.instances, "write the instancing point set; overrides output.instances");
+  merge->add_flag("--strict", merge_args.strict, "fail on any defect the final validation finds");
+  merge->add_flag("--no-progress", merge_args.no_progress, "no progress display on stderr");
+  return merge;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -374,57 +441,12 @@ int main(int argc, char** argv) {
   ProxyArgs proxy_args;
   RenderArgs render_args;
 
-  auto* run = app.add_subcommand("run", "run the whole pipeline on a config");
-  add_config_options(*run, run_args);
-  run->add_option("-o,--output", run_args.output, "output mesh (.ply, .obj, .off); overrides output.path");
-  run->add_option("--threads", run_args.threads,
-                  "worker threads, 0 = all cores; more than the cores are clamped to them; overrides threads")
-      ->transform(threads_check());
-  run->add_option("--report", run_args.report, "write a JSON run report here");
-  std::vector<std::string> stages;
-  for (const scales::BarrierStage& stage : scales::kBarrierStages) stages.emplace_back(stage.name);
-  run->add_option("--stop-after", run_args.stop_after, "stop after this stage")->check(CLI::IsMember(stages));
-  run->add_option("--dump-sites", run_args.dump_sites, "write the scale-sites as a PLY point set");
-  run->add_option("--dump-regions", run_args.dump_regions, "write the regions as a PLY mesh with region ids");
-  run->add_option("--instances", run_args.instances,
-                  "write the instancing point set (one PLY point per placed scale: position, normal, orient, "
-                  "pscale, ids); overrides output.instances");
-  run->add_flag("--strict", run_args.strict, "fail on any defect the final validation finds");
-  run->add_flag("--no-progress", run_args.no_progress, "no progress display on stderr");
-
-  // A job split across farm nodes (README "Sharding a job"): prepare once,
-  // grow each shard anywhere, merge once.
+  CLI::App* run = add_run_command(app, run_args);
   RunArgs prepare_args;
   ShardArgs grow_args, merge_args;
-  auto* prepare = app.add_subcommand("prepare", "run the global stages of a config once and write a checkpoint");
-  add_config_options(*prepare, prepare_args);
-  prepare->add_option("-o,--output", prepare_args.output, "the checkpoint to write (job.ckpt)")->required();
-  prepare->add_option("--threads", prepare_args.threads, "worker threads, 0 = all cores; overrides threads")
-      ->transform(threads_check());
-  prepare->add_option("--report", prepare_args.report, "write a JSON report of the global stages here");
-  prepare->add_flag("--no-progress", prepare_args.no_progress, "no progress display on stderr");
-
-  auto* grow = app.add_subcommand("grow", "synthesise the scales of one shard of a checkpoint");
-  grow->add_option("checkpoint", grow_args.checkpoint, "the checkpoint (from scales prepare)")->required();
-  grow->add_option("--shard", grow_args.shard, "which shard: I/N, 0 <= I < N (e.g. $SLURM_ARRAY_TASK_ID/16)")
-      ->required()
-      ->type_name("I/N");
-  grow->add_option("-o,--output", grow_args.output, "the part to write (part_I.bin)")->required();
-  grow->add_option("--report", grow_args.report, "write a JSON report of the shard here");
-  grow->add_option("--threads", grow_args.threads, "worker threads, 0 = all cores; overrides threads")
-      ->transform(threads_check());
-  grow->add_flag("--no-progress", grow_args.no_progress, "no progress display on stderr");
-
-  auto* merge = app.add_subcommand("merge", "resolve, assemble, validate and write the parts of every shard");
-  merge->add_option("checkpoint", merge_args.checkpoint, "the checkpoint (from scales prepare)")->required();
-  merge->add_option("parts", merge_args.parts, "one part per shard (from scales grow), in any order")->required();
-  merge->add_option("-o,--output", merge_args.output, "output mesh (.ply, .obj, .off, .glb, .gltf); overrides output.path");
-  merge->add_option("--threads", merge_args.threads, "worker threads, 0 = all cores; overrides threads")
-      ->transform(threads_check());
-  merge->add_option("--report", merge_args.report, "write a JSON run report here");
-  merge->add_option("--instances", merge_args.instances, "write the instancing point set; overrides output.instances");
-  merge->add_flag("--strict", merge_args.strict, "fail on any defect the final validation finds");
-  merge->add_flag("--no-progress", merge_args.no_progress, "no progress display on stderr");
+  CLI::App* prepare = add_prepare_command(app, prepare_args);
+  CLI::App* grow = add_grow_command(app, grow_args);
+  CLI::App* merge = add_merge_command(app, merge_args);
 
   auto* validate = app.add_subcommand("validate", "check a config and its inputs without running");
   add_config_options(*validate, validate_args);
