@@ -1,5 +1,7 @@
 #include "graph/report.h"
 
+#include "engine/io/binary_io.h"
+
 #include "engine/proxies/builtin_shapes.h"
 #include "graph/pipeline.h"
 
@@ -126,10 +128,8 @@ Json sizing_spec_json(const SizingSpec& s) {
 
 //! FNV-1a 64, fed piece by piece.
 struct Fnv1a {
-  std::uint64_t hash = 1469598103934665603ull;
-  void add(std::string_view bytes) {
-    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
-  }
+  std::uint64_t hash = 1469598103934665603ull;  // not FNV's offset basis, but every report's hash so far
+  void add(std::string_view bytes) { hash = fnv1a64(bytes, hash); }
   //! A length first, so that no two sequences of pieces feed the same bytes.
   void add_piece(std::string_view bytes) {
     add(std::to_string(bytes.size()) + ":");
