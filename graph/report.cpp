@@ -204,7 +204,8 @@ Json config_json(const Config& c) {
                          .set("enabled", c.resolve.enabled)
                          .set("max_rounds", c.resolve.max_rounds)
                          .set("height_factor", c.resolve.height_factor)
-                         .set("max_lift", c.resolve.max_lift));
+                         .set("max_lift", c.resolve.max_lift)
+                         .set("shrink_rounds", c.resolve.shrink_rounds));
   const char* const self_intersections[] = {"neighbours", "full", "off"};
   out.set("validation", Json::object().set("self_intersections",
                                            self_intersections[static_cast<int>(c.validation.self_intersections)]));

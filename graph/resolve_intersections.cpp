@@ -75,7 +75,7 @@ std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
   return n;
 }
 
-//! The footprint factor of the round before the fallback: a scale three
+//! The footprint factor of each shrink round on the last: a scale three
 //! quarters the size, in the same cell.
 constexpr double kShrinkFootprint = 0.75;
 
@@ -394,20 +394,28 @@ public:
     return SkirtPinRound{full_height, done.kept, done.outcome};
   }
 
-  //! The last round before the fallback: every scale still in a pair is
-  //! synthesised again with its footprint shrunk by `footprint` (the fit's
-  //! FitParams::footprint_factor: a smaller scale in the same cell, its
-  //! skirt wider) at the height the lowering reached, and kept so where
-  //! that clears it; issue 13 asks for the smaller scale before the bare
-  //! region.
+  //! A round before the fallback (resolve.shrink_rounds of them, each
+  //! footprint kShrinkFootprint times the last): every scale still in a
+  //! pair is synthesised again with its footprint shrunk by `footprint`
+  //! (the fit's FitParams::footprint_factor: a smaller scale in the same
+  //! cell, its skirt wider) at full height, and kept so where that clears
+  //! it. Full height, not the lowered one: the scales left here mostly
+  //! intersect themselves where the surface bends strongly under them, and
+  //! lowering squashes a thin plate onto itself (its thickness scales with
+  //! the height), while a smaller footprint has less of the bend under it.
+  //! Issue 13 asks for the smaller scale before the bare region.
   ShrinkRound shrink_round(double footprint) {
     const RetryOutcome done = retry(
         [&](int r) {
           Resynthesis how = current(r);
+          how.height = 1.0;
           how.footprint = footprint;
           return synthesize(r, how);
         },
-        [&](int r) { shrunk_.insert(r); });
+        [&](int r) {
+          height_[r] = 1.0;
+          shrunk_.insert(r);
+        });
     return ShrinkRound{footprint, done.kept, done.outcome};
   }
 
@@ -627,7 +635,11 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
       if (!full && !laplacian) continue;
       if (!resolver.records().empty()) out.pin_rounds.push_back(resolver.pin_round(full));
     }
-    if (!resolver.records().empty()) out.shrink_rounds.push_back(resolver.shrink_round(kShrinkFootprint));
+    double footprint = 1.0;
+    for (int round = 1; round <= spec.shrink_rounds && !resolver.records().empty(); ++round) {
+      footprint *= kShrinkFootprint;
+      out.shrink_rounds.push_back(resolver.shrink_round(footprint));
+    }
     while (!resolver.records().empty()) {
       resolver.fallback_pass(spec.max_rounds);
       ++out.fallback_passes;

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <memory>
 #include <random>
 
@@ -71,11 +72,14 @@ TEST(IntersectionConfig, ErrorsNameKeyLineAndColumn) {
   EXPECT_EQ(config_error(kMinimal + "validation: {self_intersections: ful}\n"),
             "t.yaml:4:34: validation.self_intersections: unknown mode 'ful' (did you mean 'full'?)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {rounds: 2}\n"),
-            "t.yaml:4:11: resolve.rounds: unknown key (valid: enabled, max_rounds, height_factor, max_lift)");
+            "t.yaml:4:11: resolve.rounds: unknown key (valid: enabled, max_rounds, height_factor, max_lift, shrink_rounds)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {max_lift: 0.5}\n"),
             "t.yaml:4:21: resolve.max_lift: must be in [1, 8] (got 0.5)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {max_lift: 9}\n"),
             "t.yaml:4:21: resolve.max_lift: must be in [1, 8] (got 9)");
+  EXPECT_EQ(config_error(kMinimal + "resolve: {shrink_rounds: 9}\n"),
+            "t.yaml:4:26: resolve.shrink_rounds: must be in 0..8 (got 9)");
+  EXPECT_EQ(parse_config(kMinimal + "resolve: {shrink_rounds: 0}\n", "/nonexistent-base").resolve.shrink_rounds, 0);
 }
 
 // ---------------------------------------------------------------- face pairs
@@ -708,21 +712,30 @@ double reach_of(const ScalePatch& p, const Region& region) {
 
 TEST(IntersectionsOnRuns, ShinglesOnTheBentCylinderShrinkBeforeTheyGoBare) {
   // Thin shingles on the bend: lowering presses them onto their own skirts,
-  // so some pairs are left after it; a smaller scale in the same cell
-  // clears part of them before the fallback.
+  // so some pairs are left after it; smaller scales in the same cell, at
+  // full height, clear them before the fallback.
   const Config config = load_config(test::source_path("configs/bent_cylinder.yaml"),
                                     {"proxies.other=builtin:shingle", "proxies.lateral=builtin:shingle"});
   auto s = squamate(config);
   const ResolveOutcome out = resolve_intersections(*s->state, *s->assembler);
-  ASSERT_EQ(out.shrink_rounds.size(), 1u);
-  EXPECT_EQ(out.shrink_rounds[0].footprint_factor, 0.75);
+  ASSERT_GE(out.shrink_rounds.size(), 1u);
+  ASSERT_LE(out.shrink_rounds.size(), static_cast<std::size_t>(config.resolve.shrink_rounds));
+  // Each round's footprint three quarters of the last's. A scale kept in
+  // one round may be in a pair again once a neighbour's candidate is put
+  // back, and kept again in a later one: the rounds keep at least as many.
+  int shrunk = 0;
+  for (std::size_t k = 0; k < out.shrink_rounds.size(); ++k) {
+    EXPECT_DOUBLE_EQ(out.shrink_rounds[k].footprint_factor, std::pow(0.75, k + 1));
+    shrunk += out.shrink_rounds[k].shrunk;
+  }
   EXPECT_GT(out.footprint_shrunk, 0);
   EXPECT_EQ(out.footprint_shrunk, static_cast<int>(out.shrunk_regions.size()));
-  EXPECT_EQ(out.shrink_rounds[0].shrunk, out.footprint_shrunk);  // none taken back later
+  EXPECT_GE(shrunk, out.footprint_shrunk);
   EXPECT_EQ(out.face_pairs_left, 0);
-  // Each kept smaller scale is its region's scale at three quarters of the
-  // footprint: its raised part reaches less far from the site than the
-  // full-size scale's does.
+  EXPECT_EQ(out.flattened, 0);  // every scale left after the lowering was kept smaller
+  // Each kept smaller scale is its region's scale at full height and a
+  // smaller footprint: its raised part reaches less far from the site than
+  // the full-size scale's does, and its height factor is 1.
   const SynthesisParams params = synthesis_params(s->config);
   for (int r : out.shrunk_regions) {
     const Region& region = s->state->regions[r];
@@ -730,6 +743,17 @@ TEST(IntersectionsOnRuns, ShinglesOnTheBentCylinderShrinkBeforeTheyGoBare) {
     const ScalePatch* kept = s->assembler->patch(r);
     ASSERT_NE(kept, nullptr) << "region " << r;
     EXPECT_LT(reach_of(*kept, region), 0.9 * reach_of(full, region)) << "region " << r;
+    EXPECT_EQ(out.heights[r], 1.0) << "region " << r;
+    // It is the chain's scale at one of the rounds' footprints, bit for bit.
+    bool found = false;
+    for (const ShrinkRound& round : out.shrink_rounds) {
+      SynthesisParams smaller = params;
+      smaller.fit.footprint_factor *= round.footprint_factor;
+      smaller.deform.overhang_lift = out.lifts[r];
+      const ScalePatch again = synthesize_region(s->state->regions.surface, region, s->state->proxies[region.proxy], smaller);
+      found = found || again.points == kept->points;
+    }
+    EXPECT_TRUE(found) << "region " << r;
   }
   // The whole mesh, by CGAL: closed, the input's Euler characteristic, no pairs.
   const AssembledMesh mesh = s->assembler->assemble();

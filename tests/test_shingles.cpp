@@ -399,7 +399,8 @@ const SnakeRun& shipped_snake() {
 TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   // configs/snake.yaml at full size (598 regions, about 3 s): keeled
   // shingles along the bent cylinder, each rear over the next scale's front
-  // (measured: 30 % of the area, 97 % of the scales; 3 bare).
+  // (measured: 30 % of the area, 97 % of the scales; none bare, 3 without
+  // the resolution's smaller scales, resolve.shrink_rounds).
   const SnakeRun& s = shipped_snake();
   const auto& report = s.run.report;
   EXPECT_EQ(report["status"].string(), "ok");
@@ -418,11 +419,10 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   EXPECT_GT(found["lifted"].integer(), 20);
   EXPECT_LE(found["max_overhang_lift"].number(), 3.0);
   EXPECT_EQ(found["face_pairs_left"].integer(), 0);
-  // Each bare region was lifted first, and its cause says what to change.
-  const auto& causes = report["scales"]["bare"]["causes"].array();
-  ASSERT_EQ(causes.size(), 1u);
-  EXPECT_EQ(causes[0]["cause"].string(), "the lifted overhang still meets the scale under it or the skin");
-  EXPECT_EQ(causes[0]["regions"].integer(), report["scales"]["bare"]["bare"].integer());
+  // The scales that the lift and the lowering left in a pair were kept
+  // smaller instead of bare.
+  EXPECT_EQ(report["scales"]["bare"]["bare"].integer(), 0);
+  EXPECT_GT(found["footprint_shrunk"].integer(), 0);
   // The lifts are synthesised in parallel and applied in region order: one
   // thread gives the same bytes.
   TempDir dir;
@@ -433,10 +433,17 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
 TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanLoweringThem) {
   // The same snake with resolve.max_lift = 1 (no lifting; the scales in a
   // pair are lowered, the covering one no more than the lift rounds would
-  // leave it): measured 11 bare against 3.
+  // leave it), both without the smaller scales that would clear what
+  // either leaves (resolve.shrink_rounds = 0): measured 11 bare against 3.
   TempDir dir;
-  const SnakeRun& lifted = shipped_snake();
-  const SnakeRun lowered = run_snake(dir, "lowered", {"resolve.max_lift=1", "max_failed_fraction=1"});
+  const SnakeRun lifted = run_snake(dir, "lifted", {"resolve.shrink_rounds=0", "max_failed_fraction=1"});
+  const SnakeRun lowered =
+      run_snake(dir, "lowered", {"resolve.max_lift=1", "resolve.shrink_rounds=0", "max_failed_fraction=1"});
+  // What the lift leaves bare, its cause says: the lifted overhang.
+  const auto& causes = lifted.run.report["scales"]["bare"]["causes"].array();
+  ASSERT_EQ(causes.size(), 1u);
+  EXPECT_EQ(causes[0]["cause"].string(), "the lifted overhang still meets the scale under it or the skin");
+  EXPECT_EQ(causes[0]["regions"].integer(), lifted.run.report["scales"]["bare"]["bare"].integer());
   EXPECT_EQ(lowered.run.report["intersections"]["lift_rounds"].array().size(), 0u);
   EXPECT_EQ(lowered.run.report["intersections"]["lifted"].integer(), 0);
   EXPECT_EQ(lowered.validation.self_intersections, 0);

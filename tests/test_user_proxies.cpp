@@ -1,10 +1,10 @@
 // Users' own proxies (tests/user_proxies.h): the skirt padding, the ground
 // layer under overhangs, the cut on it, proxies.rotate_deg, and whole runs of
-// each proxy (as the lateral and the other proxy) on the bundled spot and
-// fertility at about 1,500 scales with alpha 0, 0.75 gamma and 1.5 gamma,
+// each proxy (as the lateral and the other proxy) on the bundled spot,
+// fertility and armadillo at about 1,500 scales with alpha 0, 0.75 gamma and 1.5 gamma,
 // each output read back and checked by CGAL (closed, Euler characteristic,
 // whole-mesh self-intersections). perf/bench_user_proxies runs the same
-// corpus with the armadillo too.
+// corpus at other sizes.
 
 #include "engine_fixtures.h"
 #include "user_proxies.h"
@@ -317,6 +317,12 @@ INSTANTIATE_TEST_SUITE_P(SpotAndFertility, UserProxyRuns,
                          ::testing::Values(UserCase{"spot", 0}, UserCase{"spot", 1}, UserCase{"spot", 2},
                                            UserCase{"fertility", 0}, UserCase{"fertility", 1},
                                            UserCase{"fertility", 2}),
+                         [](const auto& info) { return info.param.mesh + "_" + proxies()[info.param.proxy].name; });
+// The armadillo's fingers, ears and claws bend strongly within one region:
+// the thin roof tile there needs the smaller scales of resolve.shrink_rounds.
+INSTANTIATE_TEST_SUITE_P(Armadillo, UserProxyRuns,
+                         ::testing::Values(UserCase{"armadillo", 0}, UserCase{"armadillo", 1},
+                                           UserCase{"armadillo", 2}),
                          [](const auto& info) { return info.param.mesh + "_" + proxies()[info.param.proxy].name; });
 
 }  // namespace

@@ -171,6 +171,10 @@ struct ResolveSpec {
   //! above its proxy's reach_above), raised by 1 / height_factor a round
   //! before any lowering; 1: no lifting.
   double max_lift = 3.0;
+  //! Rounds after the lowering that synthesise the scales still in a pair at
+  //! full height with a footprint 0.75 times the last round's (0.75, 0.56,
+  //! 0.42, 0.32 of the cell's fit), each kept where that clears it; 0: none.
+  int shrink_rounds = 4;
 };
 
 //! What the run's validation checks (the report's validation section).
