@@ -13,6 +13,7 @@
 #include "graph/region_chain.h"
 #include "graph/resource_check.h"
 #include "graph/report.h"
+#include "graph/resolve_intersections.h"
 #include "graph/run_state.h"
 #include "stages/barrier/cvt.h"
 #include "stages/barrier/direction_field.h"
@@ -197,7 +198,9 @@ FieldParams field_params(const Config& config, int iterations) {
 //! footprint check, until the next bound is within the farthest
 //! placed vertex found or the footprint: the result is the largest reach of
 //! all, whatever the order and the thread count. The skirt is padded to it
-//! plus 2 %. The reach
+//! plus 2 %, over the smallest footprint the resolution's shrink rounds may
+//! give a scale (smallest_shrink_footprint), which reaches that much
+//! farther. The reach
 //! is capped at kMaxReach safety-hull radii: a region beyond it fails at the
 //! fit with a message saying so. Returns the figures of each proxy.
 //! With the seeded variation the regions are flattened and fitted as the
@@ -256,7 +259,9 @@ std::vector<ProxyPadding> pad_proxies(RunState& state) {
           [](double x, double y) { return std::max(x, y); });
       measured = end;
     }
-    const double needed = std::min(1.02 * reach, kMaxReach * hull_radius);
+    // Padded for the smallest scale the resolution may make of that region.
+    const double smallest = smallest_shrink_footprint(state.config.resolve);
+    const double needed = std::min(1.02 * reach / smallest, kMaxReach * hull_radius);
     const PadResult pad = pad_proxy(proxy, needed);
     if (pad.padded) {
       spdlog::info("proxy '{}': skirt padded from clearance {:.3g} to radius {:.3g} ({} flat triangles added)",

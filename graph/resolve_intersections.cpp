@@ -75,9 +75,6 @@ std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
   return n;
 }
 
-//! The footprint factor of each shrink round on the last: a scale three
-//! quarters the size, in the same cell.
-constexpr double kShrinkFootprint = 0.75;
 
 //! The scales one pass of the final fallback takes back, with what each
 //! still intersects: a scale that intersects itself or the kept surface; of
@@ -171,7 +168,7 @@ class Resolver {
 public:
   Resolver(const RunState& state, MeshAssembler& assembler)
       : state_(state), regions_(state.regions), assembler_(assembler),
-        n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0), lift_(n_, 1.0),
+        n_(static_cast<int>(state.regions.size())), patches_(n_), height_(n_, 1.0), lift_(n_, 1.0), footprint_(n_, 1.0),
         params_(synthesis_params(state.config)) {
     for (int r = 0; r < n_; ++r) patches_[r] = assembler_.patch(r);
     // ScalePatch::height is proxy z over the scale's highest, the proxy's.
@@ -414,6 +411,7 @@ public:
         },
         [&](int r) {
           height_[r] = 1.0;
+          footprint_[r] = footprint;
           shrunk_.insert(r);
         });
     return ShrinkRound{footprint, done.kept, done.outcome};
@@ -507,6 +505,7 @@ public:
     out.flattened_regions = flattened_;
     out.heights = height_;
     out.lifts = lift_;
+    out.footprints = footprint_;
     for (int r = 0; r < n_; ++r) {
       if (!patches_[r] || lift_[r] == 1.0) continue;
       ++out.lifted;
@@ -530,7 +529,7 @@ private:
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
   //! How scale r is now: its height and overhang lift, its skirt free, its full footprint.
-  Resynthesis current(int r) const { return Resynthesis{height_[r], lift_[r], false, 1.0}; }
+  Resynthesis current(int r) const { return Resynthesis{height_[r], lift_[r], false, footprint_[r]}; }
 
   ScalePatch synthesize(int r, const Resynthesis& how) const { return synthesize_again(state_, params_, r, how); }
 
@@ -587,6 +586,7 @@ private:
   std::vector<const ScalePatch*> patches_;
   std::vector<double> height_;
   std::vector<double> lift_;  //!< per region: DeformParams::overhang_lift its scale is kept at
+  std::vector<double> footprint_;  //!< per region: its footprint factor (1: full)
   std::set<int> lift_refused_;  //!< scales that a lift made intersect themselves
   std::vector<double> overhang_height_;  //!< per proxy: reach_above over its highest z (infinity: none)
   SynthesisParams params_;
@@ -660,6 +660,7 @@ int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
   const int n = static_cast<int>(state.regions.size());
   if (outcome.heights.size() != static_cast<std::size_t>(n)) outcome.heights.assign(n, 1.0);
   if (outcome.lifts.size() != static_cast<std::size_t>(n)) outcome.lifts.assign(n, 1.0);
+  if (outcome.footprints.size() != static_cast<std::size_t>(n)) outcome.footprints.assign(n, 1.0);
   auto back = [&](int r, const std::string& reason) {
     assembler.fall_back(RegionFailure{r, "resolve", reason + " after Loop subdivision"});
     outcome.flattened_regions.push_back(r);
@@ -675,14 +676,13 @@ int resolve_after_subdivision(const RunState& state, MeshAssembler& assembler,
   const std::vector<int> involved = involved_scales(records);
   const SynthesisParams params = synthesis_params(state.config);
   const double factor = state.config.resolve.height_factor;
-  const std::set<int> shrunk(outcome.shrunk_regions.begin(), outcome.shrunk_regions.end());
   std::vector<std::optional<ScalePatch>> lowered;
   std::vector<std::string> errors;
   synthesize_each(involved,
                   [&](int r) {
                     return synthesize_again(state, params, r,
                                             Resynthesis{outcome.heights[r] * factor, outcome.lifts[r], false,
-                                                        shrunk.count(r) ? kShrinkFootprint : 1.0});
+                                                        outcome.footprints[r]});
                   },
                   lowered, errors);
   for (std::size_t i = 0; i < involved.size(); ++i) {

@@ -7,6 +7,7 @@
 #include "graph/run_state.h"
 #include "stages/region/intersections.h"
 
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -56,6 +57,17 @@ struct SkirtPinRound {
 };
 
 //! The round before the fallback: the scales still in a pair with a smaller footprint.
+//! The footprint factor of each shrink round on the last: a scale three
+//! quarters the size, in the same cell.
+inline constexpr double kShrinkFootprint = 0.75;
+
+//! The smallest footprint factor the shrink rounds of `spec` may give a
+//! scale (1 without them). It reaches 1 / that as far out on its proxy's
+//! skirt, so the proxies' skirts are padded for it (graph/barrier_stages.cpp).
+inline double smallest_shrink_footprint(const ResolveSpec& spec) {
+  return spec.enabled ? std::pow(kShrinkFootprint, spec.shrink_rounds) : 1.0;
+}
+
 struct ShrinkRound {
   double footprint_factor = 1;             //!< FitParams::footprint_factor of the new scales
   int shrunk = 0;                          //!< scales kept with the smaller footprint
@@ -87,6 +99,7 @@ struct ResolveOutcome {
   std::vector<int> flattened_regions;
   std::vector<double> heights;      //!< per region: the height factor its scale was kept at (1: not lowered)
   std::vector<double> lifts;        //!< per region: the overhang lift its scale was kept at (1: none)
+  std::vector<double> footprints;   //!< per region: the footprint factor its scale was kept at (1: full)
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
   int scales_certified_embedded = 0;   //!< at the first detection (see scale_embedding)
   int scales_certified_by_sheets = 0;

@@ -1,6 +1,6 @@
 // The whole pipeline in-process on the bundled real meshes: fish (the paper's
 // Fig. 2 config at a larger gamma, a few hundred scales), spot, fertility
-// (genus 4) and alligator (open, boundary kept). Each output is read back and
+// (genus 4), alligator (open, boundary kept) and the armadillo (thin limbs). Each output is read back and
 // checked with CGAL against the input: closed and manifold where the input
 // is, same components, chi = chi_input - 2 * sum of scale genera, one scale id
 // per placed region, the same boundary loops.
@@ -53,6 +53,11 @@ const CorpusCase& corpus_case(const std::string& name) {
                                   16)};
     c["alligator"] = {"alligator",
                       mesh_config("alligator.obj", "[[150, 89, 0], [400.96443, 89.069955, 0], [650, 100, 0]]", 20)};
+    // The armadillo at about 300 scales: fingers, ears and claws a few gamma
+    // thick, where the projection folds in 2 of 5 regions.
+    c["armadillo"] = {"armadillo", mesh_config("armadillo.obj",
+                                               "[[-0.016, -0.323, 0.421], [-0.016, -0.073, 0.421], [-0.016, 0.177, 0.421]]",
+                                               0.0665)};
     return c;
   }();
   return cases.at(name);
@@ -107,8 +112,24 @@ TEST_P(EngineCorpus, FailureBudget) {
   EXPECT_EQ(by_stage, scales["failed"].integer());
 }
 
-INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot", "fertility", "alligator"),
+INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot", "fertility", "alligator", "armadillo"),
                          [](const auto& info) { return info.param; });
+
+TEST(EngineCorpusTopology, TheArmadillosLimbsKeepTheirScales) {
+  // Where the projection folds (the region wraps round a finger or an ear),
+  // flatten's ARAP fallback keeps the scale's strip and shell unfolded:
+  // measured 1 region of 314 bare (14 with LSCM's conformal map), none of
+  // the rest intersecting by CGAL's whole-mesh test.
+  const CorpusRun& r = corpus_run("armadillo");
+  const auto& scales = r.run.report["scales"];
+  EXPECT_GT(scales["fallback_flattenings"].integer(), 100);
+  EXPECT_LE(scales["failed"].number(), 0.01 * scales["regions"].number());
+  const MeshData out = read_mesh(r.run.output);
+  const MeshValidation v = validate_mesh(out.mesh, true);
+  EXPECT_TRUE(v.closed);
+  EXPECT_EQ(v.euler, r.input_topology.euler);
+  EXPECT_EQ(v.self_intersections, 0);
+}
 
 TEST(EngineCorpusTopology, FertilityKeepsGenusFour) {
   const CorpusRun& r = corpus_run("fertility");

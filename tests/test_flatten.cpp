@@ -107,14 +107,27 @@ TEST(Flatten, FoldedCapGoesThroughTheFallback) {
 TEST(Flatten, FallbackOnAPlanarRegionReproducesTheProjection) {
   const RegionCase c = hexagon_case(4);
   const FlatRegion proj = flatten(c.surface, c.region);
-  FlattenParams p;
-  p.force_fallback = true;
-  const FlatRegion f = flatten(c.surface, c.region, p);
-  EXPECT_TRUE(f.used_fallback);
-  ASSERT_EQ(f.uv.size(), proj.uv.size());
-  double err = 0;
-  for (std::size_t i = 0; i < f.uv.size(); ++i) err = std::max(err, (f.uv[i] - proj.uv[i]).norm());
-  EXPECT_LT(err, 1e-6);  // LSCM of a planar disk is a similarity of it
+  // LSCM of a planar disk is a similarity of it, and so is ARAP's optimum,
+  // an isometry; the default few ARAP rounds from LSCM's map are on their
+  // way to it (measured: 0.27 % of the region's radius).
+  auto error_of = [&](int arap_iterations) {
+    FlattenParams p;
+    p.force_fallback = true;
+    p.arap_iterations = arap_iterations;
+    const FlatRegion f = flatten(c.surface, c.region, p);
+    EXPECT_TRUE(f.used_fallback);
+    EXPECT_EQ(f.uv.size(), proj.uv.size());
+    double err = 0, radius = 0;
+    for (std::size_t i = 0; i < f.uv.size() && i < proj.uv.size(); ++i) {
+      err = std::max(err, (f.uv[i] - proj.uv[i]).norm());
+      radius = std::max(radius, proj.uv[i].norm());
+    }
+    return err / radius;
+  };
+  EXPECT_LT(error_of(0), 1e-6);   // LSCM alone
+  EXPECT_LT(error_of(50), 1e-6);  // ARAP converged
+  EXPECT_LT(error_of(FlattenParams{}.arap_iterations), 0.01);
+  EXPECT_GT(error_of(1), error_of(3));  // each round nearer
 }
 
 TEST(Flatten, RejectsWhatIsNotADiskBoundedByTheLoop) {

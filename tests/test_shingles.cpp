@@ -434,16 +434,22 @@ TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanLoweringThem) {
   // The same snake with resolve.max_lift = 1 (no lifting; the scales in a
   // pair are lowered, the covering one no more than the lift rounds would
   // leave it), both without the smaller scales that would clear what
-  // either leaves (resolve.shrink_rounds = 0): measured 11 bare against 3.
+  // either leaves (resolve.shrink_rounds = 0): measured 13 bare against 4.
   TempDir dir;
   const SnakeRun lifted = run_snake(dir, "lifted", {"resolve.shrink_rounds=0", "max_failed_fraction=1"});
   const SnakeRun lowered =
       run_snake(dir, "lowered", {"resolve.max_lift=1", "resolve.shrink_rounds=0", "max_failed_fraction=1"});
-  // What the lift leaves bare, its cause says: the lifted overhang.
-  const auto& causes = lifted.run.report["scales"]["bare"]["causes"].array();
-  ASSERT_EQ(causes.size(), 1u);
-  EXPECT_EQ(causes[0]["cause"].string(), "the lifted overhang still meets the scale under it or the skin");
-  EXPECT_EQ(causes[0]["regions"].integer(), lifted.run.report["scales"]["bare"]["bare"].integer());
+  // What the lift leaves bare, its causes say, most of it the lifted
+  // overhang (measured 3 of 4; the other one against a neighbour after the
+  // lowering).
+  int by_cause = 0, lifted_overhang = 0;
+  for (const auto& cause : lifted.run.report["scales"]["bare"]["causes"].array()) {
+    by_cause += cause["regions"].integer();
+    if (cause["cause"].string() == "the lifted overhang still meets the scale under it or the skin")
+      lifted_overhang = cause["regions"].integer();
+  }
+  EXPECT_EQ(by_cause, lifted.run.report["scales"]["bare"]["bare"].integer());
+  EXPECT_GT(2 * lifted_overhang, by_cause);
   EXPECT_EQ(lowered.run.report["intersections"]["lift_rounds"].array().size(), 0u);
   EXPECT_EQ(lowered.run.report["intersections"]["lifted"].integer(), 0);
   EXPECT_EQ(lowered.validation.self_intersections, 0);

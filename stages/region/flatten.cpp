@@ -1,6 +1,7 @@
 //! Flattening of a region to scale space (paper 4). The projection along o_z
-//! is what the paper uses; a local parameterization (CGAL's LSCM, then a
-//! mean-value map on a circle, which cannot fold) replaces it when it folds.
+//! is what the paper uses; a local parameterization (CGAL's ARAP started
+//! from LSCM, then LSCM alone, then a mean-value map on a circle, which
+//! cannot fold) replaces it when it folds.
 
 #include "stages/region/flatten.h"
 
@@ -12,6 +13,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/Surface_mesh_parameterization/ARAP_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/Circular_border_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/LSCM_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/Mean_value_coordinates_parameterizer_3.h>
@@ -111,9 +113,12 @@ void check_disk(const Region& region, const FlatRegion& flat) {
   if (euler != 1) fail(region, "the faces are not a disk (Euler characteristic " + std::to_string(euler) + ")");
 }
 
-//! Parameterizes the region with CGAL: LSCM when `lscm`, otherwise a
-//! mean-value map with the boundary on a circle. Empty on solver failure.
-std::vector<Vec2d> parameterize(const FlatRegion& flat, bool lscm) {
+enum class Parameterizer { arap, lscm, mean_value };
+
+//! Parameterizes the region with CGAL: ARAP (`arap_iterations` local/global
+//! rounds from LSCM's map), LSCM, or a mean-value map with the boundary on a
+//! circle. Empty on solver failure.
+std::vector<Vec2d> parameterize(const FlatRegion& flat, Parameterizer method, int arap_iterations) {
   SMesh sm;
   std::vector<SMesh::Vertex_index> vs;
   vs.reserve(flat.positions.size());
@@ -131,7 +136,12 @@ std::vector<Vec2d> parameterize(const FlatRegion& flat, bool lscm) {
   if (border == SMesh::null_halfedge()) return {};
   auto uvmap = sm.add_property_map<SMesh::Vertex_index, SK::Point_2>("v:uv").first;
   SMP::Error_code err;
-  if (lscm) {
+  if (method == Parameterizer::arap) {
+    using Arap = SMP::ARAP_parameterizer_3<SMesh>;
+    const Arap arap(Arap::Border_parameterizer(), Arap::Solver_traits(), /*lambda, CGAL's default*/ 1000.,
+                    static_cast<unsigned>(arap_iterations));
+    err = SMP::parameterize(sm, arap, border, uvmap);
+  } else if (method == Parameterizer::lscm) {
     err = SMP::parameterize(sm, SMP::LSCM_parameterizer_3<SMesh>(), border, uvmap);
   } else {
     err = SMP::parameterize(sm, SMP::Mean_value_coordinates_parameterizer_3<SMesh>(), border, uvmap);
@@ -296,14 +306,15 @@ FlatRegion flatten(const TriMesh& surface, const Region& region, const Frame& fr
   // The projection folds: parameterize locally, then put it back in the frame.
   flat.used_fallback = true;
   const std::vector<Vec2d> projected = flat.uv;
-  for (bool lscm : {true, false}) {
-    std::vector<Vec2d> uv = parameterize(flat, lscm);
+  for (Parameterizer method : {Parameterizer::arap, Parameterizer::lscm, Parameterizer::mean_value}) {
+    if (method == Parameterizer::arap && params.arap_iterations <= 0) continue;
+    std::vector<Vec2d> uv = parameterize(flat, method, params.arap_iterations);
     if (uv.empty()) continue;
     align_to_frame(flat, uv, projected);
     flat.uv = std::move(uv);
     if (is_embedding(flat, params.fold_area_epsilon)) return flat;
   }
-  fail(region, "the projection along o_z folds and so do the LSCM and mean-value parameterizations");
+  fail(region, "the projection along o_z folds and so do the ARAP, LSCM and mean-value parameterizations");
 }
 
 }  // namespace scales

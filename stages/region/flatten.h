@@ -1,8 +1,8 @@
 #pragma once
 //! Flattening of one region to scale space (paper 4): the projection
-//! x = (v - p).o_x, y = (v - p).o_y, with a local parameterization (LSCM
-//! [LZX*08]'s conformal relative, then a fixed-border mean-value map) when the
-//! projection folds.
+//! x = (v - p).o_x, y = (v - p).o_y, with a local parameterization (a few
+//! rounds of ARAP [LZX*08] from its conformal start, LSCM; then LSCM alone,
+//! then a fixed-border mean-value map) when the projection folds.
 
 #include "engine/core/mesh.h"
 #include "engine/core/scale_types.h"
@@ -14,6 +14,14 @@ struct FlattenParams {
   //! A triangle folds when its uv signed area is at most this fraction of
   //! the square of the region's uv bounding-box diagonal.
   double fold_area_epsilon = 1e-10;
+  //! Local/global rounds of the fallback's ARAP from LSCM's map; 0: LSCM
+  //! first. Where the projection folds, the region wraps round a limb or
+  //! a fold, and a conformal map's scale there varies by an order of
+  //! magnitude: a strip narrow in scale space is then wide and folded in 3D,
+  //! and the shell bends thin scales through themselves. A few rounds even
+  //! the scale out; many leave more scales intersecting themselves, not
+  //! fewer (measured on the armadillo), and cost more.
+  int arap_iterations = 3;
   //! Testing only: skip the projection and go straight to the fallback.
   bool force_fallback = false;
 };
