@@ -75,7 +75,6 @@ std::int64_t face_pairs_of(const std::vector<IntersectionRecord>& records) {
   return n;
 }
 
-
 //! The scales one pass of the final fallback takes back, with what each
 //! still intersects: a scale that intersects itself or the kept surface; of
 //! two intersecting scales, only the one in more intersecting face pairs
@@ -528,7 +527,7 @@ private:
 
   const PreparedProxy& proxy_of(int r) const { return state_.proxies[regions_[r].proxy]; }
 
-  //! How scale r is now: its height and overhang lift, its skirt free, its full footprint.
+  //! How scale r is now: its height, overhang lift and footprint, its skirt free.
   Resynthesis current(int r) const { return Resynthesis{height_[r], lift_[r], false, footprint_[r]}; }
 
   ScalePatch synthesize(int r, const Resynthesis& how) const { return synthesize_again(state_, params_, r, how); }

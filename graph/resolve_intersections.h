@@ -56,7 +56,6 @@ struct SkirtPinRound {
   RoundOutcome outcome;
 };
 
-//! The round before the fallback: the scales still in a pair with a smaller footprint.
 //! The footprint factor of each shrink round on the last: a scale three
 //! quarters the size, in the same cell.
 inline constexpr double kShrinkFootprint = 0.75;
@@ -68,6 +67,7 @@ inline double smallest_shrink_footprint(const ResolveSpec& spec) {
   return spec.enabled ? std::pow(kShrinkFootprint, spec.shrink_rounds) : 1.0;
 }
 
+//! A round before the fallback: the scales still in a pair with a smaller footprint.
 struct ShrinkRound {
   double footprint_factor = 1;             //!< FitParams::footprint_factor of the new scales
   int shrunk = 0;                          //!< scales kept with the smaller footprint
