@@ -411,7 +411,6 @@ public:
         [&](int r) {
           height_[r] = 1.0;
           footprint_[r] = footprint;
-          shrunk_.insert(r);
         });
     return ShrinkRound{footprint, done.kept, done.outcome};
   }
@@ -498,8 +497,8 @@ public:
       out.height_factors.emplace_back(std::pow(state_.config.resolve.height_factor, k), count);
     out.skirt_pinned = static_cast<int>(
         std::count_if(pinned_.begin(), pinned_.end(), [&](int r) { return patches_[r] != nullptr; }));
-    for (int r : shrunk_)
-      if (patches_[r]) out.shrunk_regions.push_back(r);
+    for (int r = 0; r < n_; ++r)
+      if (patches_[r] && footprint_[r] < 1.0) out.shrunk_regions.push_back(r);
     out.footprint_shrunk = static_cast<int>(out.shrunk_regions.size());
     out.flattened_regions = flattened_;
     out.heights = height_;
@@ -593,7 +592,6 @@ private:
   DetectionCache boxes_;  //!< kept between detections; every changed scale is rechecked (update)
   std::vector<int> flattened_;
   std::set<int> pinned_;  //!< scales synthesised again with the skirt held on the surface
-  std::set<int> shrunk_;  //!< scales synthesised again with a smaller footprint
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   int scales_embedded_by_sheets_ = 0;  //!< and those tested only between their sheets
