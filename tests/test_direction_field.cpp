@@ -415,6 +415,63 @@ TEST(SurfaceFieldTest, SameResultForOneAndManyThreads) {
   for (size_t v = 0; v < one.directions.size(); ++v) ASSERT_EQ(one.directions[v], many.directions[v]) << v;
 }
 
+//! The surface level of a sphere whose sites are the vertices of subdivision
+//! `level` and whose surface is two subdivisions finer (~16 vertices per
+//! region, as a run's refined surface), the equator held along its tangent.
+SurfaceField sphere_surface_field(int level, const FieldParams& params) {
+  const TriMesh coarse = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", double(level)}});
+  std::mt19937 rng(33);
+  std::vector<Site> sites = sphere_sites(coarse, rng);
+  FieldParams site_params;
+  site_params.iterations = 300;
+  smooth_site_directions(sites, graph_of(coarse), site_params);
+  const TriMesh surface = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", double(level + 2)}});
+  const SurfaceQuery query(surface);
+  // Each surface vertex of the finer sphere lies on its coarse vertex's
+  // region: the nearest site, found through the coarse mesh's closest face.
+  const SurfaceQuery coarse_query(coarse);
+  std::vector<int> vertex_site(surface.n_vertices());
+  for (auto v : surface.vertices()) {
+    const SurfacePoint at = coarse_query.closest_point(surface.point(v));
+    int best = -1;
+    double best_d = 1e300;
+    for (auto fv : coarse.fv_range(at.face))
+      for (auto nv : coarse.vv_range(fv))
+        for (auto c : {fv, nv}) {
+          const double d = (coarse.point(c) - surface.point(v)).sqrnorm();
+          if (d < best_d || (d == best_d && c.idx() < best)) best_d = d, best = c.idx();
+        }
+    vertex_site[v.idx()] = best;
+  }
+  const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
+  std::vector<Vec3d> held_dirs;
+  const std::vector<int> held = nearest_vertices(query, line, &held_dirs);
+  return smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+}
+
+TEST(SurfaceFieldTest, TheCoarseCorrectionKeepsTheStepsFromGrowingWithTheMesh) {
+  // Paper 3.2: "similar to a multi-grid method". Jacobi-preconditioned CG
+  // moves a correction a few edges per iteration, so a field that must turn
+  // as a whole takes more steps on a finer mesh; with the sites' regions as
+  // the coarse level the steps stay nearly flat and reach a lower energy
+  // (here 25 and 26 steps, against 26 and 57).
+  FieldParams params;
+  params.energy_tolerance = 1e-5;  // run on, where the methods differ
+  FieldParams jacobi = params;
+  jacobi.coarse_correction = false;
+  const SurfaceField coarse_small = sphere_surface_field(2, params), coarse_large = sphere_surface_field(4, params);
+  const SurfaceField jacobi_small = sphere_surface_field(2, jacobi), jacobi_large = sphere_surface_field(4, jacobi);
+  std::cout << "[ figures  ] surface field steps (energy), 2,562 and 40,962 vertices: two-level "
+            << coarse_small.iterations << " (" << coarse_small.energy_after << "), " << coarse_large.iterations
+            << " (" << coarse_large.energy_after << "); Jacobi " << jacobi_small.iterations << " ("
+            << jacobi_small.energy_after << "), " << jacobi_large.iterations << " (" << jacobi_large.energy_after
+            << ")\n";
+  EXPECT_TRUE(coarse_small.converged && coarse_large.converged);
+  EXPECT_LE(coarse_large.iterations, coarse_small.iterations + 2);
+  EXPECT_LT(coarse_large.iterations, jacobi_large.iterations);
+  EXPECT_LT(coarse_large.energy_after, jacobi_large.energy_after);
+}
+
 TEST(SurfaceFieldTest, FlatPatchWithEqualHeldDirectionsBecomesConstant) {
   const TriMesh surface = make_builtin_shape("flat_patch", {{"size", 2.0}, {"resolution", 16}});
   const SurfaceQuery query(surface);

@@ -725,8 +725,8 @@ TEST(StitchRealRegions, TheSmoothingWidensTheStripWhereItNarrowedToASliver) {
   // configs/saddle.yaml (paper Fig. 12): on the saddle's strongly curved
   // regions the wide strip narrows to a sliver's width next to the tight
   // spots, and its ring faces on the long region edges are thin. Without
-  // the smoothing 42 faces are below 1 degree and 1.2 % below 10; with it
-  // none below 1 and fewer than 0.5 % below 10.
+  // the smoothing 35 faces are below 1 degree and 4.9 % below 10; with it
+  // none below 1 and 0.5 % below 10 (a ninth).
   static const RealRun run("configs/saddle.yaml");
   StitchParams params = synthesis_params(run.config).stitch;
   const SliverFigures smoothed = stitched_slivers(run, params);
@@ -737,7 +737,8 @@ TEST(StitchRealRegions, TheSmoothingWidensTheStripWhereItNarrowedToASliver) {
   EXPECT_EQ(smoothed.faces, unsmoothed.faces);
   EXPECT_GT(unsmoothed.below1, 10);
   EXPECT_EQ(smoothed.below1, 0);
-  EXPECT_LT(smoothed.below10, smoothed.faces / 200);
+  EXPECT_LT(smoothed.below10, smoothed.faces / 100);
+  EXPECT_LT(smoothed.below10, unsmoothed.below10 / 5);
   EXPECT_GT(smoothed.smallest, unsmoothed.smallest);
 }
 

@@ -18,6 +18,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <string>
 
 namespace scales {
@@ -95,8 +97,8 @@ double dirichlet_energy(const Graph& g, const std::vector<Vec3d>& d) {
 }
 
 //! How the step's linear system is solved: a sparse Cholesky (small graphs:
-//! the sites) or Jacobi-preconditioned conjugate gradients (the surface,
-//! where factorising costs ~1 s per step on the fish).
+//! the sites) or preconditioned conjugate gradients (the surface, where
+//! factorising costs ~1 s per step on the fish).
 enum class LinearSolve { direct, iterative };
 
 struct SmoothOutcome {
@@ -131,17 +133,118 @@ double deterministic_sum(int m, const Body& body) {
       std::plus<double>());
 }
 
-//! Jacobi-preconditioned conjugate gradients on the step's matrix, stored as
-//! the graph: y_r = diag_r x_r + sum_k offdiag[k] x[slot_row[k]] over row r's
-//! slots (slot_row -1: a held neighbour, no unknown). Starts from zero; the
-//! dot products are deterministic reductions, so the result does not depend on
-//! the thread count. Each iteration is three parallel passes: the product
-//! with p (and p.q), the updates of x, r and z (and r.z, r.r), and the new p;
-//! no serial vector operation, so it scales with the threads. Returns the
-//! iterations taken.
+//! The coarse half of a two-level preconditioner (aggregation): the unknowns
+//! are grouped by aggregate (on the surface, by Voronoi region: the sites of
+//! level 1), the step's matrix H is summed over the groups into
+//! Hc = R H R^T (R: 1 where a row belongs to a group), and a residual is
+//! corrected by R^T Hc^-1 R r. Jacobi alone only smooths within a few edges
+//! per iteration, so the surface field's low-frequency error (the whole
+//! field turning a little, ~80 % of its vertices still moving each step)
+//! took steps in proportion to the mesh's diameter; the groups' system
+//! carries it across the surface in one solve, so the steps do not grow
+//! with the mesh. Every sum runs in a fixed order: the same figures for any
+//! thread count.
+class CoarseCorrection {
+public:
+  using SpMat = Eigen::SparseMatrix<double>;
+
+  //! \pre group[node] >= 0 for every unknown's node; slot_row as in conjugate_gradients.
+  CoarseCorrection(const Graph& g, const std::vector<int>& node, const std::vector<int>& slot_row,
+                   const std::vector<int>& group)
+      : g_(g), node_(node), group_of_row_(node.size()) {
+    // Groups numbered densely in the order of their ids: only those with unknowns.
+    std::vector<int> dense;
+    for (int i : node) {
+      const int id = group[i];
+      if (id >= static_cast<int>(dense.size())) dense.resize(id + 1, -1);
+      dense[id] = 0;
+    }
+    int n_groups = 0;
+    for (int& d : dense)
+      if (d == 0) d = n_groups++;
+    for (size_t r = 0; r < node.size(); ++r) group_of_row_[r] = dense[group[node[r]]];
+
+    // Hc's lower triangle: per slot the index of the entry it adds to (-1: the
+    // transposed twin, added by the other row), per row its group's diagonal.
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (int c = 0; c < n_groups; ++c) triplets.emplace_back(c, c, 1.0);
+    for (size_t r = 0; r < node.size(); ++r) {
+      const int i = node[r];
+      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
+        if (slot_row[k] >= 0 && group_of_row_[slot_row[k]] < group_of_row_[r])
+          triplets.emplace_back(group_of_row_[r], group_of_row_[slot_row[k]], 1.0);
+    }
+    hc_.resize(n_groups, n_groups);
+    hc_.setFromTriplets(triplets.begin(), triplets.end());
+    auto entry = [&](int row, int col) {
+      const int* begin = hc_.innerIndexPtr() + hc_.outerIndexPtr()[col];
+      const int* end = hc_.innerIndexPtr() + hc_.outerIndexPtr()[col + 1];
+      return static_cast<int>(std::lower_bound(begin, end, row) - hc_.innerIndexPtr());
+    };
+    slot_entry_.assign(g.neighbour.size(), -1);
+    diag_entry_.resize(node.size());
+    for (size_t r = 0; r < node.size(); ++r) {
+      const int a = group_of_row_[r], i = node[r];
+      diag_entry_[r] = entry(a, a);
+      for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) {
+        if (slot_row[k] < 0) continue;
+        const int b = group_of_row_[slot_row[k]];
+        if (b <= a) slot_entry_[k] = entry(a, b);
+      }
+    }
+    solver_.analyzePattern(hc_);
+    coarse_rhs_.resize(n_groups);
+  }
+
+  //! Factorises Hc for H = diag + offdiag (as in conjugate_gradients). False
+  //! when it is not positive definite: the solve then runs on Jacobi alone.
+  bool factorize(const std::vector<double>& offdiag, const Eigen::VectorXd& diag) {
+    std::fill(hc_.valuePtr(), hc_.valuePtr() + hc_.nonZeros(), 0.0);
+    double* value = hc_.valuePtr();
+    for (size_t r = 0; r < node_.size(); ++r) {
+      value[diag_entry_[r]] += diag[r];
+      const int i = node_[r];
+      for (int k = g_.offset[i]; k < g_.offset[i + 1]; ++k)
+        if (slot_entry_[k] >= 0) value[slot_entry_[k]] += offdiag[k];
+    }
+    solver_.factorize(hc_);
+    ready_ = solver_.info() == Eigen::Success && solver_.vectorD().minCoeff() > 0;
+    return ready_;
+  }
+
+  bool ready() const { return ready_; }
+
+  //! y = Hc^-1 R r, per group; add y[group_of_row(r)] to row r's correction.
+  const Eigen::VectorXd& solve(const Eigen::VectorXd& r) {
+    coarse_rhs_.setZero();
+    for (size_t k = 0; k < node_.size(); ++k) coarse_rhs_[group_of_row_[k]] += r[k];
+    correction_ = solver_.solve(coarse_rhs_);
+    return correction_;
+  }
+  int group_of_row(int r) const { return group_of_row_[r]; }
+
+private:
+  const Graph& g_;
+  const std::vector<int>& node_;
+  std::vector<int> group_of_row_, slot_entry_, diag_entry_;
+  SpMat hc_;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower> solver_;
+  Eigen::VectorXd coarse_rhs_, correction_;
+  bool ready_ = false;
+};
+
+//! Preconditioned conjugate gradients on the step's matrix, stored as the
+//! graph: y_r = diag_r x_r + sum_k offdiag[k] x[slot_row[k]] over row r's
+//! slots (slot_row -1: a held neighbour, no unknown). The preconditioner is
+//! Jacobi, plus `coarse`'s correction when it is given and factorised.
+//! Starts from zero; the dot products are deterministic reductions, so the
+//! result does not depend on the thread count. Stops at max_iterations, at
+//! the relative residual `tolerance`, or (x then NaN) where the matrix shows
+//! it is not positive definite. Returns the iterations taken.
 int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std::vector<int>& slot_row,
                         const std::vector<double>& offdiag, const Eigen::VectorXd& diag,
-                        const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, double tolerance) {
+                        const Eigen::VectorXd& b, Eigen::VectorXd& x, int max_iterations, double tolerance,
+                        CoarseCorrection* coarse) {
   const int m = static_cast<int>(b.size());
   //! Row r of the matrix times u.
   auto row_times = [&](const Eigen::VectorXd& u, int r) {
@@ -151,9 +254,19 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
       if (slot_row[k] >= 0) v += offdiag[k] * u[slot_row[k]];
     return v;
   };
+  const bool two_level = coarse && coarse->ready();
+  //! z = M^-1 r: Jacobi, plus the coarse correction when there is one; returns r.z.
+  auto precondition = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
+    const Eigen::VectorXd* y = two_level ? &coarse->solve(r) : nullptr;
+    return deterministic_sum(m, [&](int i) {
+      z[i] = r[i] / diag[i] + (y ? (*y)[coarse->group_of_row(i)] : 0.0);
+      return r[i] * z[i];
+    });
+  };
   x.setZero(m);
-  Eigen::VectorXd r = b, z = r.cwiseQuotient(diag), p = z, q(m);
-  double rz = deterministic_sum(m, [&](int i) { return r[i] * z[i]; });
+  Eigen::VectorXd r = b, z(m), q(m);
+  double rz = precondition(r, z);
+  Eigen::VectorXd p = z;
   double rr = deterministic_sum(m, [&](int i) { return r[i] * r[i]; });
   const double stop = tolerance * tolerance * deterministic_sum(m, [&](int i) { return b[i] * b[i]; });
   int it = 0;
@@ -163,28 +276,20 @@ int conjugate_gradients(const Graph& g, const std::vector<int>& node, const std:
       q[i] = row_times(p, i);
       return p[i] * q[i];
     });
+    if (!(pq > 0)) { x.setConstant(std::numeric_limits<double>::quiet_NaN()); return it; }  // not positive definite
     const double alpha = rz / pq;
-    // r.z and r.r of the updated residual, in one pass (two sums of one split).
-    using Pair = std::array<double, 2>;
-    const Pair sums = tbb::parallel_deterministic_reduce(
-        tbb::blocked_range<int>(0, m, 4096), Pair{0.0, 0.0},
-        [&](const tbb::blocked_range<int>& range, Pair s) {
-          for (int i = range.begin(); i != range.end(); ++i) {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * q[i];
-            z[i] = r[i] / diag[i];
-            s[0] += r[i] * z[i];
-            s[1] += r[i] * r[i];
-          }
-          return s;
-        },
-        [](const Pair& u, const Pair& v) { return Pair{u[0] + v[0], u[1] + v[1]}; });
-    const double beta = sums[0] / rz;
+    // The updates of x and r, and r.r, in one pass; then z and r.z.
+    rr = deterministic_sum(m, [&](int i) {
+      x[i] += alpha * p[i];
+      r[i] -= alpha * q[i];
+      return r[i] * r[i];
+    });
+    const double rz_next = precondition(r, z);
+    const double beta = rz_next / rz;
     tbb::parallel_for(tbb::blocked_range<int>(0, m, 4096), [&](const tbb::blocked_range<int>& range) {
       for (int i = range.begin(); i != range.end(); ++i) p[i] = z[i] + beta * p[i];
     });
-    rz = sums[0];
-    rr = sums[1];
+    rz = rz_next;
     ++it;
   }
   return it;
@@ -210,8 +315,11 @@ public:
   using SpMat = Eigen::SparseMatrix<double>;
 
   //! \pre row and node from number_unknowns, node not empty.
+  //! `group` (iterative only; may be null): per node its aggregate for the
+  //! coarse correction (CoarseCorrection), >= 0 for every unknown.
   NewtonSmoother(const Graph& g, const std::vector<Vec3d>& normals, std::vector<Vec3d>& dir,
-                 const FieldParams& params, LinearSolve how, std::vector<int> row, std::vector<int> node)
+                 const FieldParams& params, LinearSolve how, std::vector<int> row, std::vector<int> node,
+                 const std::vector<int>* group)
       : g_(g), normals_(normals), dir_(dir), params_(params), how_(how),
         n_(static_cast<int>(dir.size())), m_(static_cast<int>(node.size())),
         row_(std::move(row)), node_(std::move(node)),
@@ -225,6 +333,7 @@ public:
     // The iterative solve reads the matrix off the graph: per slot, the row of
     // its neighbour's unknown and the off-diagonal entry.
     for (size_t k = 0; k < g_.neighbour.size(); ++k) slot_row_[k] = row_[g_.neighbour[k]];
+    if (how_ == LinearSolve::iterative && group) coarse_.emplace(g_, node_, slot_row_, *group);
   }
 
   //! Steps until the largest rotation is below params.tolerance (or, for the
@@ -314,15 +423,16 @@ private:
     });
   }
 
-  //! delta_ = H^-1 rhs_ with Newton's diagonal (clamped to half the weight
-  //! sum) or Gauss-Newton's, plus lambda times the weight sum. False when H
-  //! is not positive definite or delta_ is not finite.
+  //! delta_ = H^-1 rhs_ with Newton's diagonal or Gauss-Newton's, plus
+  //! lambda times the weight sum. False when H is not positive definite or
+  //! delta_ is not finite.
   bool solve(bool newton, double lambda) {
     for (int r = 0; r < m_; ++r)
-      diag_[r] = (newton ? std::max(weight_dot_[r], 0.5 * weight_sum_[r]) : weight_sum_[r]) + lambda * weight_sum_[r];
+      diag_[r] = (newton ? weight_dot_[r] : weight_sum_[r]) + lambda * weight_sum_[r];
     if (how_ == LinearSolve::iterative) {
+      if (coarse_) coarse_->factorize(offdiag_, diag_);
       conjugate_gradients(g_, node_, slot_row_, offdiag_, diag_, rhs_, delta_, params_.cg_iterations,
-                          params_.cg_tolerance);
+                          params_.cg_tolerance, coarse_ ? &*coarse_ : nullptr);
       return delta_.allFinite();
     }
     for (int r = 0; r < m_; ++r) h_.valuePtr()[diag_value_[r]] = diag_[r];
@@ -359,20 +469,31 @@ private:
   //! One step from the assembled system: Newton first (quadratic convergence
   //! near the solution; direct solve only, CG needs a positive definite
   //! matrix), then Gauss-Newton (always positive definite) where Newton's
-  //! solve fails or its step does not lower the energy; each halved up to 30
+  //! solve fails or its step does not lower the energy. Far from the solution
+  //! Newton's matrix is indefinite step after step, so after a failure it
+  //! waits 1, 2, 4 then 8 steps before it is tried again: each try is a
+  //! factorisation. Each step is halved up to 30
   //! times until the energy does not rise beyond the rounding noise of its
   //! sum. True when a step was accepted: trial_ holds it, energy_trial its
   //! energy, max_angle its largest rotation.
   bool descend(double lambda, double energy, double& energy_trial, double& max_angle) {
     constexpr double noise = 1e-12;
     bool accepted = false;
-    for (int attempt = how_ == LinearSolve::direct ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
-      if (!solve(attempt == 0, lambda)) continue;
-      double s = 1.0;
-      for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
-        energy_trial = try_step(s, max_angle);
-        accepted = energy_trial <= energy * (1 + noise);
+    const bool newton = how_ == LinearSolve::direct && newton_wait_ == 0;
+    newton_wait_ = std::max(newton_wait_ - 1, 0);
+    for (int attempt = newton ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
+      if (solve(attempt == 0, lambda)) {
+        double s = 1.0;
+        for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
+          energy_trial = try_step(s, max_angle);
+          accepted = energy_trial <= energy * (1 + noise);
+        }
       }
+      if (attempt == 0) {
+        newton_backoff_ = accepted ? 0 : std::min(std::max(2 * newton_backoff_, 1), kMaxNewtonWait);
+        newton_wait_ = newton_backoff_;
+      }
+
     }
     return accepted;
   }
@@ -389,6 +510,11 @@ private:
   Eigen::SimplicialLDLT<SpMat, Eigen::Lower> solver_;
   std::vector<int> slot_row_;            // per graph slot: its neighbour's unknown
   std::vector<double> offdiag_;          // iterative: per graph slot, H's entry
+  std::optional<CoarseCorrection> coarse_;  // iterative with groups: the two-level preconditioner
+  //! Direct solve: steps to go before Newton's matrix is tried again, and
+  //! the wait after its last failure (doubling up to kMaxNewtonWait).
+  static constexpr int kMaxNewtonWait = 8;
+  int newton_wait_ = 0, newton_backoff_ = 0;
   std::vector<Vec3d> t_, trial_;         // per node: n x d; the trial field
   Eigen::VectorXd rhs_, delta_, weight_sum_, weight_dot_, diag_;
 };
@@ -409,15 +535,17 @@ private:
 //! where Newton's is indefinite (near singularities) or its step fails; the
 //! step halves until E does not rise beyond rounding noise. Held nodes never
 //! change. `direct`: sparse Cholesky (ordering and symbolic factorisation
-//! once); `iterative`: Jacobi-preconditioned CG, Gauss-Newton only. Every
+//! once); `iterative`: preconditioned CG, Gauss-Newton only, with a coarse
+//! correction over `group` (per node, its aggregate) when given. Every
 //! reduction is deterministic, so the result does not depend on the thread
 //! count.
 SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<char>& held,
-                     std::vector<Vec3d>& dir, const FieldParams& params, LinearSolve how) {
+                     std::vector<Vec3d>& dir, const FieldParams& params, LinearSolve how,
+                     const std::vector<int>* group = nullptr) {
   std::vector<int> row, node;
   number_unknowns(g, held, static_cast<int>(dir.size()), row, node);
   if (node.empty()) return SmoothOutcome{0, true};
-  return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node)).run();
+  return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node), group).run();
 }
 
 //! Angle-weighted unit vertex normals. Each face's three corner terms are
@@ -620,7 +748,9 @@ SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>
 
   SurfaceField field;
   field.energy_before = dirichlet_energy(g, dir);
-  const SmoothOutcome o = smooth(g, normals, held, dir, params, LinearSolve::iterative);
+  // The coarse level of the solve: the Voronoi regions of the sites.
+  const SmoothOutcome o = smooth(g, normals, held, dir, params, LinearSolve::iterative,
+                                 params.coarse_correction ? &vertex_site : nullptr);
   field.iterations = o.iterations;
   field.converged = o.converged;
   field.energy_after = dirichlet_energy(g, dir);

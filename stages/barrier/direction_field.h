@@ -27,8 +27,12 @@ struct FieldParams {
   double initial_damping = 0.1;
   //! Second level only: conjugate-gradient iterations per step at most, and
   //! the relative residual at which a step's linear solve stops (an inexact
-  //! Newton step: still a descent direction, checked by the energy).
-  int cg_iterations = 10;
+  //! Newton step: still a descent direction, checked by the energy). With the
+  //! two-level preconditioner, 5 iterations take the fish as few steps as 40.
+  int cg_iterations = 5;
+  //! Second level only: the coarse correction of the preconditioner (false:
+  //! Jacobi alone, whose steps grow with the mesh; for comparison).
+  bool coarse_correction = true;
   double cg_tolerance = 1e-3;
   //! Second level only: also converged when a step lowers the energy by less
   //! than this fraction of it. The surface problem has ~50x the unknowns of
@@ -55,7 +59,7 @@ struct FieldResult {
 //! renormalised; lateral sites held fixed). That limit is a critical point of
 //! the Dirichlet energy over unit tangent fields; it is reached by Newton steps
 //! on the sites' rotation angles (sparse Cholesky, Gauss-Newton where the
-//! Hessian is indefinite, energy-decreasing line search) instead of Jacobi
+//! Hessian is not positive definite, energy-decreasing line search) instead of Jacobi
 //! steps, which need thousands of steps on the fish's ~3,300 sites. Stops when
 //! the largest rotation of a step is below the tolerance or at the step
 //! limit, then sets o_y = o_z x o_x. A site with no neighbours keeps its
@@ -72,9 +76,11 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
 //! plane (angle-weighted vertex normal); vertices with -1 (outside the growth
 //! region) take no part and get the zero vector. The same constrained cotan
 //! smoothing as level 1 on the surface edges between taking-part vertices,
-//! by damped Newton steps whose linear systems are solved by Jacobi-
-//! preconditioned conjugate gradients (parallel, deterministic reductions: the
-//! same result for any thread count). Converged by the rotation tolerance or
+//! by damped Newton steps whose linear systems are solved by conjugate
+//! gradients, preconditioned by Jacobi plus a coarse correction on the
+//! sites' Voronoi regions (the paper's "similar to a multi-grid method": the
+//! steps do not grow with the mesh); parallel, deterministic reductions: the
+//! same result for any thread count. Converged by the rotation tolerance or
 //! by `energy_tolerance`. `held_vertices` are fixed: at held_directions[i]
 //! projected into their tangent plane when given (one per held vertex), else
 //! at their initial direction.
