@@ -311,6 +311,8 @@ Json field_json(const SiteGraph& graph, const FieldResult& site_level, const Sur
       .set("site_graph_triangles", graph.triangles.size())
       .set("site_iterations", site_level.iterations)
       .set("site_converged", site_level.converged)
+      .set("site_coarse_levels", site_level.coarse_levels)
+      .set("site_coarse_iterations", site_level.coarse_iterations)
       .set("site_energy_before", site_level.energy_before)
       .set("site_energy_after", site_level.energy_after)
       .set("surface_iterations", surface_level.iterations)

@@ -268,9 +268,10 @@ TEST(ShippedConfigFigures, SubdividedSphereHasNoIntersectingPairs) {
 }
 
 TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
-  // configs/bent_cylinder.yaml with one Loop level: Loop pulls one scale's
-  // narrow strip, next to where its raised part reaches the region
-  // boundary, into the scale itself (11 face pairs, none before Loop).
+  // configs/bent_cylinder.yaml at gamma 0.21 with one Loop level: Loop
+  // pulls scales' narrow strips, next to where their raised parts reach the
+  // region boundary, into the scales themselves (38 face pairs, none before
+  // Loop; the shipped gamma happens to leave none).
   // Without the resolution, the report's count is CGAL's whole-mesh test on
   // the file, and the per-scale detection on the file read back (split by
   // its scale ids) finds the same pairs. With it (the default), lowering
@@ -280,7 +281,8 @@ TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
   TempDir dir;
   const std::string path = test::source_path("configs/bent_cylinder.yaml");
   const test::EngineRun unresolved = test::run_engine(
-      load_config(path, {"output.subdivision_levels=1", "resolve.enabled=false", "validation.self_intersections=full"}),
+      load_config(path, {"scales.gamma=0.21", "output.subdivision_levels=1", "resolve.enabled=false",
+                         "validation.self_intersections=full"}),
       dir, "unresolved");
   const MeshData out = read_mesh(unresolved.output);
   const MeshValidation v = validate_mesh(out.mesh, true);
@@ -291,7 +293,7 @@ TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
   const int regions = unresolved.report["scales"]["regions"].integer();
   EXPECT_EQ(detect_subdivided_intersections(out.mesh, scale_id, regions).face_pairs(), v.self_intersections);
 
-  const Config config = load_config(path, {"output.subdivision_levels=1"});
+  const Config config = load_config(path, {"scales.gamma=0.21", "output.subdivision_levels=1"});
   const test::EngineRun resolved = test::run_engine(config, dir, "resolved");
   const test::JsonValue& sub = resolved.report["subdivision"];
   EXPECT_EQ(sub["face_pairs_before_resolution"].integer(), v.self_intersections);

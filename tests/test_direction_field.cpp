@@ -118,18 +118,10 @@ TEST(SiteField, ConvergesTangentUnitAndHoldsLateralSites) {
   }
 }
 
-TEST(SiteField, LimitIsAFixedPointOfThePapersSmoothingStep) {
-  // The solver takes Newton steps, but what it computes is the limit of paper
-  // 3.2's step: every free site's direction equals the cotan-weighted mean of
-  // its neighbours', projected into its tangent plane and renormalised.
-  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
-  std::mt19937 rng(17);
-  std::vector<Site> sites = sphere_sites(mesh, rng);
-  const SiteGraph graph = graph_of(mesh);
-  FieldParams params;
-  params.tolerance = 1e-11;
-  const FieldResult r = smooth_site_directions(sites, graph, params);
-  ASSERT_TRUE(r.converged);
+//! Each free site's direction is the cotan-weighted mean of its neighbours',
+//! projected into its tangent plane and renormalised (paper 3.2's step), to
+//! `tolerance`; returns the free sites. \pre acute triangles (no weight clamped).
+int expect_fixed_point(const std::vector<Site>& sites, const SiteGraph& graph, double tolerance) {
   // Cotan weights, as [PP93]: each triangle adds cot(angle)/2 to the opposite side.
   std::map<std::pair<int, int>, double> w;
   for (const auto& t : graph.triangles)
@@ -137,7 +129,7 @@ TEST(SiteField, LimitIsAFixedPointOfThePapersSmoothingStep) {
       const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
       const Vec3d u = sites[a].position - sites[c].position, v = sites[b].position - sites[c].position;
       const double cot = OpenMesh::dot(u, v) / OpenMesh::cross(u, v).norm();
-      ASSERT_GT(cot, 0.0);  // acute triangles: no weight is clamped
+      EXPECT_GT(cot, 0.0);  // acute triangles: no weight is clamped
       w[{std::min(a, b), std::max(a, b)}] += 0.5 * cot;
     }
   std::vector<Vec3d> mean(sites.size(), Vec3d(0, 0, 0));
@@ -150,9 +142,59 @@ TEST(SiteField, LimitIsAFixedPointOfThePapersSmoothingStep) {
     if (sites[i].lateral) continue;
     ++free_sites;
     const Vec3d step = tangent(mean[i], sites[i].frame.oz);
-    EXPECT_LT((step - sites[i].frame.ox).norm(), 1e-8) << i;
+    EXPECT_LT((step - sites[i].frame.ox).norm(), tolerance) << i;
   }
-  EXPECT_GT(free_sites, 100);
+  return free_sites;
+}
+
+TEST(SiteField, LimitIsAFixedPointOfThePapersSmoothingStep) {
+  // The solver takes Newton steps, but what it computes is the limit of paper
+  // 3.2's step: every free site's direction equals the cotan-weighted mean of
+  // its neighbours', projected into its tangent plane and renormalised.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 2.0}});
+  std::mt19937 rng(17);
+  std::vector<Site> sites = sphere_sites(mesh, rng);
+  const SiteGraph graph = graph_of(mesh);
+  FieldParams params;
+  params.tolerance = 1e-11;
+  const FieldResult r = smooth_site_directions(sites, graph, params);
+  ASSERT_TRUE(r.converged);
+  EXPECT_GT(expect_fixed_point(sites, graph, 1e-8), 100);
+}
+
+TEST(SiteField, CoarseLevelsFirstOnALargeGraph) {
+  // 2,562 sites of a sphere with random directions: singularities
+  // everywhere, which Newton steps on the sites alone take many steps to
+  // bring together. Solved coarse to fine (aggregates of ~7 sites, down to
+  // 100), the sites' own steps are fewer, and the result is still the
+  // limit of the paper's step, the same for any thread count.
+  const TriMesh mesh = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", 4.0}});
+  std::mt19937 rng(41);
+  const std::vector<Site> start = sphere_sites(mesh, rng);
+  const SiteGraph graph = graph_of(mesh);
+  FieldParams params;
+  params.tolerance = 1e-10;
+  params.coarsest_sites = 100;
+  FieldParams one_level = params;
+  one_level.coarsest_sites = 0;
+  std::vector<Site> cascade = start, single = start, serial = start;
+  const FieldResult r = smooth_site_directions(cascade, graph, params);
+  const FieldResult r1 = smooth_site_directions(single, graph, one_level);
+  std::cout << "[ figures  ] " << start.size() << " sites: coarse to fine " << r.coarse_levels << " levels, "
+            << r.coarse_iterations << " coarse steps, " << r.iterations << " steps, energy " << r.energy_after
+            << "; one level " << r1.iterations << " steps, energy " << r1.energy_after << "\n";
+  ASSERT_TRUE(r.converged && r1.converged);
+  EXPECT_GE(r.coarse_levels, 2);
+  EXPECT_EQ(r1.coarse_levels, 0);
+  EXPECT_LT(r.iterations, r1.iterations);
+  EXPECT_GT(expect_fixed_point(cascade, graph, 1e-7), 2000);
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    const FieldResult rs = smooth_site_directions(serial, graph, params);
+    EXPECT_EQ(rs.iterations, r.iterations);
+    EXPECT_EQ(rs.energy_after, r.energy_after);
+  }
+  for (size_t i = 0; i < cascade.size(); ++i) ASSERT_EQ(cascade[i].frame.ox, serial[i].frame.ox) << i;
 }
 
 TEST(SiteField, SmoothStartConvergesInFewSteps) {
@@ -424,6 +466,7 @@ SurfaceField sphere_surface_field(int level, const FieldParams& params) {
   std::vector<Site> sites = sphere_sites(coarse, rng);
   FieldParams site_params;
   site_params.iterations = 300;
+  site_params.coarsest_sites = 0;  // the sites' singularities as one level leaves them: much to do below
   smooth_site_directions(sites, graph_of(coarse), site_params);
   const TriMesh surface = make_builtin_shape("sphere", {{"radius", 1.0}, {"subdivisions", double(level + 2)}});
   const SurfaceQuery query(surface);

@@ -466,35 +466,39 @@ private:
     return dirichlet_energy_parallel(g_, trial_);
   }
 
-  //! One step from the assembled system: Newton first (quadratic convergence
-  //! near the solution; direct solve only, CG needs a positive definite
-  //! matrix), then Gauss-Newton (always positive definite) where Newton's
-  //! solve fails or its step does not lower the energy. Far from the solution
-  //! Newton's matrix is indefinite step after step, so after a failure it
-  //! waits 1, 2, 4 then 8 steps before it is tried again: each try is a
-  //! factorisation. Each step is halved up to 30
-  //! times until the energy does not rise beyond the rounding noise of its
-  //! sum. True when a step was accepted: trial_ holds it, energy_trial its
-  //! energy, max_angle its largest rotation.
+  //! One step from the assembled system. Direct solve: Newton's matrix
+  //! (quadratic convergence near the solution) with Levenberg-Marquardt
+  //! damping mu W where it is not positive definite or its step does not
+  //! lower the energy: mu starts where the last step's ended (a quarter of
+  //! it) and grows x8 from 1e-3 up to 2, where the matrix is diagonally
+  //! dominant. Far from the solution the field sits near saddles (singularities
+  //! about to meet), where Gauss-Newton's diagonal, W in every row, crawls
+  //! (~0.005 rad a step for hundreds of steps on 18k sites). Gauss-Newton
+  //! (always positive definite) is the last resort, and the iterative solve's
+  //! only matrix (CG needs a positive definite one). Each step is halved up
+  //! to 30 times until the energy does not rise beyond the rounding noise of
+  //! its sum. True when a step was accepted: trial_ holds it, energy_trial
+  //! its energy, max_angle its largest rotation.
   bool descend(double lambda, double energy, double& energy_trial, double& max_angle) {
-    constexpr double noise = 1e-12;
+    constexpr double noise = 1e-12, first_mu = 1e-3, last_mu = 2.0;
     bool accepted = false;
-    const bool newton = how_ == LinearSolve::direct && newton_wait_ == 0;
-    newton_wait_ = std::max(newton_wait_ - 1, 0);
-    for (int attempt = newton ? 0 : 1; attempt < 2 && !accepted; ++attempt) {
-      if (solve(attempt == 0, lambda)) {
-        double s = 1.0;
-        for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
-          energy_trial = try_step(s, max_angle);
-          accepted = energy_trial <= energy * (1 + noise);
-        }
+    auto line_search = [&] {
+      double s = 1.0;
+      for (int halving = 0; halving < 30 && !accepted; ++halving, s *= 0.5) {
+        energy_trial = try_step(s, max_angle);
+        accepted = energy_trial <= energy * (1 + noise);
       }
-      if (attempt == 0) {
-        newton_backoff_ = accepted ? 0 : std::min(std::max(2 * newton_backoff_, 1), kMaxNewtonWait);
-        newton_wait_ = newton_backoff_;
+    };
+    if (how_ == LinearSolve::direct) {
+      double mu = mu_;
+      while (!accepted && mu <= last_mu) {
+        if (solve(true, lambda + mu)) line_search();
+        if (!accepted) mu = mu > 0 ? 8 * mu : first_mu;
       }
-
+      mu_ = accepted && mu >= 4 * first_mu ? mu / 4 : 0.0;
+      if (!accepted) mu_ = last_mu;
     }
+    if (!accepted && solve(false, lambda)) line_search();
     return accepted;
   }
 
@@ -511,10 +515,7 @@ private:
   std::vector<int> slot_row_;            // per graph slot: its neighbour's unknown
   std::vector<double> offdiag_;          // iterative: per graph slot, H's entry
   std::optional<CoarseCorrection> coarse_;  // iterative with groups: the two-level preconditioner
-  //! Direct solve: steps to go before Newton's matrix is tried again, and
-  //! the wait after its last failure (doubling up to kMaxNewtonWait).
-  static constexpr int kMaxNewtonWait = 8;
-  int newton_wait_ = 0, newton_backoff_ = 0;
+  double mu_ = 0;                        // direct: the Levenberg-Marquardt damping to start from
   std::vector<Vec3d> t_, trial_;         // per node: n x d; the trial field
   Eigen::VectorXd rhs_, delta_, weight_sum_, weight_dot_, diag_;
 };
@@ -546,6 +547,124 @@ SmoothOutcome smooth(const Graph& g, const std::vector<Vec3d>& normals, const st
   number_unknowns(g, held, static_cast<int>(dir.size()), row, node);
   if (node.empty()) return SmoothOutcome{0, true};
   return NewtonSmoother(g, normals, dir, params, how, std::move(row), std::move(node), group).run();
+}
+
+//! A coarser graph of the first level: its nodes the aggregates of the fine
+//! nodes, its normals and directions their members' (normalised sums), held
+//! where a member is held (then the held members' direction).
+struct CoarseGraph {
+  Graph graph;
+  std::vector<int> aggregate;  //!< per fine node
+  std::vector<Vec3d> normals, dir;
+  std::vector<char> held;
+};
+
+//! Aggregates the nodes of g: in node order, a node whose neighbours are all
+//! free of any aggregate starts one with them; then every node left joins
+//! the aggregate of its heaviest neighbour (the first of equal ones), a node
+//! with no neighbour its own. Serial and in a fixed order: deterministic.
+CoarseGraph coarsen(const Graph& g, const std::vector<Vec3d>& normals, const std::vector<Vec3d>& dir,
+                    const std::vector<char>& held) {
+  const int n = static_cast<int>(dir.size());
+  CoarseGraph c;
+  c.aggregate.assign(n, -1);
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (c.aggregate[i] >= 0) continue;
+    bool free = true;
+    for (int k = g.offset[i]; k < g.offset[i + 1] && free; ++k) free = c.aggregate[g.neighbour[k]] < 0;
+    if (!free) continue;
+    c.aggregate[i] = count;
+    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k) c.aggregate[g.neighbour[k]] = count;
+    ++count;
+  }
+  const std::vector<int> first_pass = c.aggregate;
+  for (int i = 0; i < n; ++i) {
+    if (c.aggregate[i] >= 0) continue;
+    int best = -1;
+    double best_weight = -1;
+    for (int k = g.offset[i]; k < g.offset[i + 1]; ++k)
+      if (first_pass[g.neighbour[k]] >= 0 && g.weight[k] > best_weight) {
+        best_weight = g.weight[k];
+        best = first_pass[g.neighbour[k]];
+      }
+    c.aggregate[i] = best >= 0 ? best : count++;
+  }
+
+  // Members' sums: normals, directions, and the held members' directions.
+  c.normals.assign(count, Vec3d(0, 0, 0));
+  std::vector<Vec3d> free_sum(count, Vec3d(0, 0, 0)), held_sum(count, Vec3d(0, 0, 0));
+  std::vector<int> first(count, -1), first_held(count, -1);
+  c.held.assign(count, 0);
+  for (int i = 0; i < n; ++i) {
+    const int a = c.aggregate[i];
+    c.normals[a] += normals[i];
+    if (first[a] < 0) first[a] = i;
+    if (held[i]) {
+      held_sum[a] += dir[i];
+      if (first_held[a] < 0) first_held[a] = i;
+      c.held[a] = 1;
+    } else {
+      free_sum[a] += dir[i];
+    }
+  }
+  c.dir.resize(count);
+  for (int a = 0; a < count; ++a) {
+    const double len = c.normals[a].norm();
+    c.normals[a] = len > 0 ? c.normals[a] / len : normals[first[a]];
+    const Vec3d& sum = c.held[a] ? held_sum[a] : free_sum[a];
+    Vec3d d = tangent_unit(sum, c.normals[a]);
+    if (d.sqrnorm() == 0) d = tangent_unit(dir[c.held[a] ? first_held[a] : first[a]], c.normals[a]);
+    if (d.sqrnorm() == 0) d = any_tangent(c.normals[a]);
+    c.dir[a] = d;
+  }
+
+  // Edges between aggregates, their weights summed in edge order.
+  std::vector<std::pair<std::array<int, 2>, double>> between;
+  between.reserve(g.edges.size());
+  for (size_t e = 0; e < g.edges.size(); ++e) {
+    const int a = c.aggregate[g.edges[e][0]], b = c.aggregate[g.edges[e][1]];
+    if (a != b) between.push_back({{std::min(a, b), std::max(a, b)}, g.edge_weight[e]});
+  }
+  std::stable_sort(between.begin(), between.end(),
+                   [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::vector<std::array<int, 2>> edges;
+  std::vector<double> weights;
+  for (const auto& [key, w] : between) {
+    if (!edges.empty() && edges.back() == key) {
+      weights.back() += w;
+    } else {
+      edges.push_back(key);
+      weights.push_back(w);
+    }
+  }
+  c.graph = make_graph(count, std::move(edges), std::move(weights));
+  return c;
+}
+
+//! The first level's smoothing, coarse to fine (see smooth_site_directions):
+//! a graph of more than params.coarsest_sites unknowns starts each free node
+//! from its aggregate's solution, projected into its tangent plane.
+SmoothOutcome smooth_coarse_to_fine(const Graph& g, const std::vector<Vec3d>& normals,
+                                    const std::vector<char>& held, std::vector<Vec3d>& dir,
+                                    const FieldParams& params, FieldResult& result) {
+  const int n = static_cast<int>(dir.size());
+  const int free_nodes = static_cast<int>(std::count(held.begin(), held.end(), 0));
+  if (params.coarsest_sites > 0 && free_nodes > params.coarsest_sites) {
+    CoarseGraph c = coarsen(g, normals, dir, held);
+    // A graph that hardly shrinks (few edges) gains nothing from a level.
+    if (4 * static_cast<int>(c.dir.size()) < 3 * n) {
+      const SmoothOutcome coarse = smooth_coarse_to_fine(c.graph, c.normals, c.held, c.dir, params, result);
+      ++result.coarse_levels;
+      result.coarse_iterations += coarse.iterations;
+      for (int i = 0; i < n; ++i) {
+        if (held[i]) continue;
+        const Vec3d d = tangent_unit(c.dir[c.aggregate[i]], normals[i]);
+        if (d.sqrnorm() > 0) dir[i] = d;
+      }
+    }
+  }
+  return smooth(g, normals, held, dir, params, LinearSolve::direct);
 }
 
 //! Angle-weighted unit vertex normals. Each face's three corner terms are
@@ -657,7 +776,7 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
     held[i] = sites[i].lateral ? 1 : 0;
   }
   result.energy_before = dirichlet_energy(g, dir);
-  const SmoothOutcome o = smooth(g, normals, held, dir, params, LinearSolve::direct);
+  const SmoothOutcome o = smooth_coarse_to_fine(g, normals, held, dir, params, result);
   result.iterations = o.iterations;
   result.converged = o.converged;
   result.energy_after = dirichlet_energy(g, dir);

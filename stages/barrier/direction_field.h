@@ -43,11 +43,18 @@ struct FieldParams {
   //! to it: negative weights (obtuse triangles) make the averaging step
   //! non-convex, so it can overshoot and oscillate instead of smoothing.
   double min_weight = 1e-2;
+  //! First level only: a site graph with more unknowns than this is first
+  //! solved on a coarser graph (its sites aggregated, each with its
+  //! neighbours), recursively, and starts from that solution (see
+  //! smooth_site_directions). 0: never.
+  int coarsest_sites = 250;
 };
 
 struct FieldResult {
-  int iterations = 0;
+  int iterations = 0;        //!< steps on the graph itself (the finest level)
   bool converged = false;
+  int coarse_levels = 0;     //!< first level: the coarser graphs solved first
+  int coarse_iterations = 0; //!< their steps, all levels together
   double energy_before = 0;  //!< sum over edges w_ij |o_i - o_j|^2, initial directions
   double energy_after = 0;   //!< the same after smoothing
   int fallback_edges = 0;    //!< graph edges with no triangle (uniform weight: the mean weight)
@@ -64,6 +71,14 @@ struct FieldResult {
 //! the largest rotation of a step is below the tolerance or at the step
 //! limit, then sets o_y = o_z x o_x. A site with no neighbours keeps its
 //! direction. The result does not depend on the thread count.
+//! A graph of more than params.coarsest_sites unknowns is solved coarse to
+//! fine: its sites are aggregated (each aggregate a site and its neighbours,
+//! ~7 sites), the aggregates' graph sums the weights between them (the
+//! Dirichlet energy of a field constant on each aggregate), and its solution,
+//! projected into each site's tangent plane, is where the Newton steps start.
+//! The paper's two levels for the same reason one level down: Newton steps
+//! from the spawned directions spend most of their steps (178 on 104k sites)
+//! letting distant singularities meet, which the coarse graph does cheaply.
 //! Cotan weights [PP93] come from the site positions of the triangles; edges
 //! of no triangle get the mean weight.
 //! \pre site ids in graph are in [0, sites.size()); o_z are unit normals.
