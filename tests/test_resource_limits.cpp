@@ -226,10 +226,12 @@ TEST(ResourceLimitsCli, ThreadsMessagesAndClamp) {
 }
 
 //! Every estimate within a factor of 2 of the actual, peak memory included
-//! (each run its own process), on the shipped configs that run in seconds.
+//! (each run its own process), on the shipped configs that run in seconds
+//! and on the fish, whose peak is the output's (the estimate was 2.2x its
+//! actual peak, and so refused jobs of 100k scales that fit the machine).
 TEST(ResourceLimitsCli, TheEstimateIsWithinAFactorOfTwoOnTheSmallConfigs) {
   TempDir dir;
-  for (const char* name : {"example_sphere", "sphere_ring", "saddle", "bent_cylinder", "two_strokes"}) {
+  for (const char* name : {"example_sphere", "sphere_ring", "saddle", "bent_cylinder", "two_strokes", "fish"}) {
     const fs::path report = dir / (std::string(name) + ".json");
     const auto r = scales_cli("run " + shipped(name) + " -o " + quoted(dir / (std::string(name) + ".ply")) +
                               " --report " + quoted(report) + " --no-progress -q");

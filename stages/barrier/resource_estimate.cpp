@@ -35,7 +35,7 @@ constexpr double kOutputPerProxyFace = 1.0;
 constexpr double kBaseBytes = 24.0 * (1 << 20);
 constexpr double kBytesPerRefinedFace = 600.0;
 constexpr double kBytesPerSite = 8192.0;
-constexpr double kBytesPerOutputFace = 250.0;
+constexpr double kBytesPerOutputFace = 160.0;
 
 }  // namespace
 
