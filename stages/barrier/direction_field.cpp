@@ -532,9 +532,10 @@ private:
 //! step on the rotation angles theta_i (d_i -> d_i cos + t_i sin):
 //!   H_ii = sum_j w_ij d_i.d_j (+ lambda W_i),  H_ij = -w_ij t_i.t_j,
 //!   r_i = sum_j w_ij d_j.t_i  (= -dE/dtheta_i / 2),  H delta = r,
-//! with the Gauss-Newton diagonal W_i = sum_j w_ij (always positive definite)
-//! where Newton's is indefinite (near singularities) or its step fails; the
-//! step halves until E does not rise beyond rounding noise. Held nodes never
+//! damped by mu W_i (W_i = sum_j w_ij, Levenberg-Marquardt) where Newton's
+//! matrix is indefinite (near singularities) or its step fails, with the
+//! Gauss-Newton diagonal W_i (always positive definite) as the last resort;
+//! the step halves until E does not rise beyond rounding noise. Held nodes never
 //! change. `direct`: sparse Cholesky (ordering and symbolic factorisation
 //! once); `iterative`: preconditioned CG, Gauss-Newton only, with a coarse
 //! correction over `group` (per node, its aggregate) when given. Every
