@@ -65,8 +65,8 @@ struct FieldResult {
 //! neighbours' directions, reprojected into the tangent plane of o_z and
 //! renormalised; lateral sites held fixed). That limit is a critical point of
 //! the Dirichlet energy over unit tangent fields; it is reached by Newton steps
-//! on the sites' rotation angles (sparse Cholesky, Gauss-Newton where the
-//! Hessian is not positive definite, energy-decreasing line search) instead of Jacobi
+//! on the sites' rotation angles (sparse Cholesky, Levenberg-Marquardt damping
+//! where the Hessian is not positive definite, energy-decreasing line search) instead of Jacobi
 //! steps, which need thousands of steps on the fish's ~3,300 sites. Stops when
 //! the largest rotation of a step is below the tolerance or at the step
 //! limit, then sets o_y = o_z x o_x. A site with no neighbours keeps its
