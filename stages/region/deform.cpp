@@ -7,6 +7,7 @@
 #include "engine/core/geometry2d.h"
 
 #include "engine/core/region_error.h"
+#include "engine/mesh/flat_locator.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/SparseCholesky>
@@ -18,169 +19,6 @@
 
 namespace scales {
 namespace {
-
-
-//! Barycentric coordinates of p in (a, b, c); false for a degenerate triangle.
-bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
-  const double d = cross2(b - a, c - a);
-  if (d == 0 || !std::isfinite(d)) return false;
-  const double l1 = cross2(p - a, c - a) / d;
-  const double l2 = cross2(b - a, p - a) / d;
-  l = Vec3d(1 - l1 - l2, l1, l2);
-  return true;
-}
-
-//! Barycentric coordinates of the point of triangle (a, b, c) closest to p,
-//! and its squared distance.
-double closest_barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
-  if (barycentric(p, a, b, c, l) && l[0] >= 0 && l[1] >= 0 && l[2] >= 0) return 0;
-  const Vec2d v[3] = {a, b, c};
-  double best = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 3; ++k) {
-    const Vec2d& s = v[k];
-    const Vec2d e = v[(k + 1) % 3] - s;
-    const double l2 = e.sqrnorm();
-    const double t = l2 > 0 ? std::clamp(((p - s) | e) / l2, 0.0, 1.0) : 0.0;
-    const double d = (p - (s + t * e)).sqrnorm();
-    if (d < best) {
-      best = d;
-      l = Vec3d(0, 0, 0);
-      l[k] = 1 - t;
-      l[(k + 1) % 3] = t;
-    }
-  }
-  return best;
-}
-
-Vec3d interpolate(const FlatRegion& region, const Tri& t, const Vec3d& l) {
-  return l[0] * region.positions[t[0]] + l[1] * region.positions[t[1]] + l[2] * region.positions[t[2]];
-}
-
-//! Where a scale-space point lies in the flattened region: a triangle and
-//! barycentric coordinates in it. tri is -1 only for a region without triangles.
-struct Location {
-  int tri = -1;
-  Vec3d l{0, 0, 0};
-  bool inside = false;  //!< p lies in the triangle (else l is its closest point's)
-};
-
-//! The flattened triangle containing p (the most interior one where several
-//! do, up to rounding), or else the nearest one and the coordinates of its
-//! point closest to p. Linear in the triangle count.
-Location locate_linear(const FlatRegion& region, const Vec2d& p) {
-  Location best;
-  double best_min = -1e-12;
-  Vec3d l;
-  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
-    const Tri& t = region.triangles[f];
-    if (!barycentric(p, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l)) continue;
-    const double m = std::min({l[0], l[1], l[2]});
-    if (m > best_min) {
-      best_min = m;
-      best = {static_cast<int>(f), l, true};
-    }
-  }
-  if (best.tri >= 0) return best;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (std::size_t f = 0; f < region.triangles.size(); ++f) {
-    const Tri& t = region.triangles[f];
-    const double d = closest_barycentric(p, region.uv[t[0]], region.uv[t[1]], region.uv[t[2]], l);
-    if (d < best_d) {
-      best_d = d;
-      best = {static_cast<int>(f), l, false};
-    }
-  }
-  return best;
-}
-
-//! Point location in the flattened triangles: a uniform grid of triangle
-//! bounding boxes (CSR), falling back to the nearest triangle.
-class Locator {
-public:
-  explicit Locator(const FlatRegion& region) : region_(region) {
-    const auto& uv = region.uv;
-    lo_ = hi_ = uv.empty() ? Vec2d(0, 0) : uv[0];
-    for (const Vec2d& p : uv) {
-      lo_.minimize(p);
-      hi_.maximize(p);
-    }
-    const std::size_t nt = region.triangles.size();
-    g_ = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(nt)) * 0.75));
-    const Vec2d ext = hi_ - lo_;
-    inv_cell_ = Vec2d(ext[0] > 0 ? g_ / ext[0] : 0, ext[1] > 0 ? g_ / ext[1] : 0);
-    start_.assign(static_cast<std::size_t>(g_) * g_ + 1, 0);
-    for (int pass = 0; pass < 2; ++pass) {
-      std::vector<int> fill;
-      if (pass == 1) {
-        for (std::size_t i = 1; i < start_.size(); ++i) start_[i] += start_[i - 1];
-        items_.resize(start_.back());
-        fill.assign(start_.begin(), start_.end() - 1);
-      }
-      for (std::size_t f = 0; f < nt; ++f) {
-        const Tri& t = region.triangles[f];
-        Vec2d a = uv[t[0]], b = uv[t[0]];
-        for (int k = 1; k < 3; ++k) {
-          a.minimize(uv[t[k]]);
-          b.maximize(uv[t[k]]);
-        }
-        const int x0 = cell(a[0], 0), x1 = cell(b[0], 0), y0 = cell(a[1], 1), y1 = cell(b[1], 1);
-        for (int y = y0; y <= y1; ++y) {
-          for (int x = x0; x <= x1; ++x) {
-            const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
-            if (pass == 0) {
-              ++start_[c + 1];
-            } else {
-              items_[fill[c]++] = static_cast<int>(f);
-            }
-          }
-        }
-      }
-    }
-  }
-
-  //! The flattened triangle containing p, as locate_linear finds it, in the
-  //! triangles of p's grid cell first.
-  Location locate(const Vec2d& p) const {
-    const Location in = containing(p);
-    return in.tri >= 0 ? in : locate_linear(region_, p);
-  }
-
-  //! The flattened triangle containing p (tri -1 when none does): every
-  //! triangle whose box holds p is in p's cell, so the cell alone decides.
-  Location containing(const Vec2d& p) const {
-    const int x = cell(p[0], 0), y = cell(p[1], 1);
-    const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
-    Location best;
-    double best_min = -1e-12;
-    Vec3d l;
-    for (int i = start_[c]; i < start_[c + 1]; ++i) {
-      const Tri& t = region_.triangles[items_[i]];
-      if (!barycentric(p, region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) continue;
-      const double m = std::min({l[0], l[1], l[2]});
-      if (m > best_min) {
-        best_min = m;
-        best = {items_[i], l, true};
-      }
-    }
-    return best;
-  }
-
-  Vec3d map(const Vec2d& p) const {
-    const Location at = locate(p);
-    return at.tri < 0 ? Vec3d(0, 0, 0) : interpolate(region_, region_.triangles[at.tri], at.l);
-  }
-
-private:
-  int cell(double v, int axis) const {
-    const int c = static_cast<int>((v - lo_[axis]) * inv_cell_[axis]);
-    return std::clamp(c, 0, g_ - 1);
-  }
-
-  const FlatRegion& region_;
-  Vec2d lo_, hi_, inv_cell_;
-  int g_ = 1;
-  std::vector<int> start_, items_;
-};
 
 //! The scale's similarity scale: 3D length per scale-space length, from
 //! the best similarity (Umeyama, with scaling) of the flattened region
@@ -224,7 +62,7 @@ double similarity_of(const FlatRegion& region, Fail fail, Eigen::Matrix4d* rotat
 class Shell {
 public:
   //! \pre polygon_uv (at least 3, a simple loop) and polygon_points pair up.
-  Shell(const FlatRegion& region, const Locator& locator, std::vector<Vec2d> polygon_uv,
+  Shell(const FlatRegion& region, const FlatLocator& locator, std::vector<Vec2d> polygon_uv,
         const std::vector<Eigen::Vector3d>& polygon_points)
       : region_(region), locator_(locator), polygon_(std::move(polygon_uv)) {
     fit_quadratic();
@@ -456,7 +294,7 @@ private:
 
   static constexpr double kFar = 1e30;
   const FlatRegion& region_;
-  const Locator& locator_;
+  const FlatLocator& locator_;
   bool smooth_ = true;  // the smooth base; else the surface itself
   const std::vector<Vec2d> polygon_;                   // uv of the surface points B passes through
   std::vector<Eigen::Vector3d> residuals_;             // per polygon point: p_k - Q(uv_k)
@@ -594,7 +432,7 @@ public:
       return make_patch();
     }
     map_by_similarity();
-    const Locator locator(region_);
+    const FlatLocator locator(region_);
     place_rings(locator);
     hold_skirt_and_overhangs(locator);
     collect_edges();
@@ -683,7 +521,7 @@ private:
   //! cannot cross; the rest of the skirt lies on the shell's smooth base.
   void shell_map() {
     const double scale = similarity_of(region_, [this](const std::string& r) { fail(r); });
-    const Locator locator(region_);
+    const FlatLocator locator(region_);
     // B passes through ring 2's surface images (or, without a ring 2, the
     // region's boundary), so the skirt meets the stitch band on the surface.
     std::vector<Vec2d> polygon_uv;
@@ -719,14 +557,14 @@ private:
   }
 
   //! The surface point of proxy point `i` through the flattened region.
-  Eigen::Vector3d surface_image(const Locator& locator, int i) const {
+  Eigen::Vector3d surface_image(const FlatLocator& locator, int i) const {
     const Vec3d p = locator.map(fit_.invert(Vec2d(stitched_.points[i][0], stitched_.points[i][1])));
     return Eigen::Vector3d(p[0], p[1], p[2]);
   }
 
   //! The hard constraints of paper 4.2: ring 1 at the region's boundary
   //! vertices, ring 2 at its barycentric images in the flattened triangles.
-  void place_rings(const Locator& locator) {
+  void place_rings(const FlatLocator& locator) {
     for (int i = 0; i < nb_; ++i) {
       const Vec3d& p = region_.positions[region_.boundary[i]];
       x_[i] = Eigen::Vector3d(p[0], p[1], p[2]);
@@ -739,7 +577,7 @@ private:
   //! overhangs (layered_): ring_fixed_ keeps the held set so far, and every
   //! overhang point is held at x0_, out of the Laplacian, which then runs on
   //! the layer below alone; follow_ground places the overhangs after it.
-  void hold_skirt_and_overhangs(const Locator& locator) {
+  void hold_skirt_and_overhangs(const FlatLocator& locator) {
     const auto& over = stitched_.point_over;
     layered_ = !over.empty() && std::count(over.begin(), over.end(), 1) > 0;
     if (params_.pin_skirt) {
