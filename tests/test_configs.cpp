@@ -7,6 +7,7 @@
 // per-scale check), the scale count against the growth region's area, and
 // what each figure of the paper must show. Full sizes: perf/bench_configs.
 
+#include "engine/mesh/quality.h"
 #include "engine/proxies/builtin_shapes.h"
 #include "engine_fixtures.h"
 #include "graph/run_state.h"
@@ -135,6 +136,20 @@ TEST_P(ShippedConfig, NoIntersectingFacesAfterResolution) {
   EXPECT_EQ(r.run.report["validation"]["self_intersections"].integer(), 0);
   EXPECT_EQ(r.run.report["intersections"]["face_pairs_left"].integer(), 0);
   EXPECT_EQ(validate_mesh(r.output.mesh, true).self_intersections, 0);
+}
+
+TEST_P(ShippedConfig, NoSliverTriangles) {
+  // Issue 13's bounds on the output read back (the file's triangles, after
+  // subdivision where the config asks for it): smallest angle >= 1 degree,
+  // 1st percentile of the triangles' smallest angles >= 10. Before the stitch
+  // measured its strip on the surface and the flattening gave way where the
+  // projection squashes, the bent cylinder, fish and snake here had triangles
+  // of 0.2-0.8 degrees.
+  const ConfigRun& r = config_run(GetParam().name);
+  const AngleFigures angles = angle_figures(r.output.mesh);
+  EXPECT_GE(angles.min_degrees, 1.0);
+  EXPECT_GE(angles.p1_min_degrees, 10.0);
+  EXPECT_EQ(angles.below_1_degree, 0);
 }
 
 TEST_P(ShippedConfig, TheResourceEstimateIsWithinAFactorOfTwo) {
@@ -268,20 +283,22 @@ TEST(ShippedConfigFigures, SubdividedSphereHasNoIntersectingPairs) {
 }
 
 TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
-  // configs/bent_cylinder.yaml at gamma 0.21 with one Loop level: Loop
-  // pulls scales' narrow strips, next to where their raised parts reach the
-  // region boundary, into the scales themselves (38 face pairs, none before
-  // Loop; the shipped gamma happens to leave none).
+  // configs/lizard.yaml at gamma 14 with one Loop level: Loop pulls
+  // scales' narrow strips, next to where their raised parts reach the region
+  // boundary, into the scales themselves: 38 face pairs, none before Loop,
+  // in 3 of its 207 scales. (Since the stitch measures its strip on the
+  // surface, Loop leaves the bent cylinder, fish and spheres free of pairs at
+  // every gamma tried; the lizard's spines are the thinnest proxy shipped.)
   // Without the resolution, the report's count is CGAL's whole-mesh test on
   // the file, and the per-scale detection on the file read back (split by
   // its scale ids) finds the same pairs. With it (the default), lowering
-  // does not clear them, the scale keeps its surface patch, and the output
-  // is closed, has the input's Euler characteristic and no pair, the same
-  // bytes for one and two threads.
+  // does not clear them, each such scale keeps its surface patch, and the
+  // output is closed where the input is, has the input's Euler
+  // characteristic and no pair, the same bytes for one and two threads.
   TempDir dir;
-  const std::string path = test::source_path("configs/bent_cylinder.yaml");
+  const std::string path = test::source_path("configs/lizard.yaml");
   const test::EngineRun unresolved = test::run_engine(
-      load_config(path, {"scales.gamma=0.21", "output.subdivision_levels=1", "resolve.enabled=false",
+      load_config(path, {"scales.gamma=14", "output.subdivision_levels=1", "resolve.enabled=false",
                          "validation.self_intersections=full"}),
       dir, "unresolved");
   const MeshData out = read_mesh(unresolved.output);
@@ -293,7 +310,7 @@ TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
   const int regions = unresolved.report["scales"]["regions"].integer();
   EXPECT_EQ(detect_subdivided_intersections(out.mesh, scale_id, regions).face_pairs(), v.self_intersections);
 
-  const Config config = load_config(path, {"scales.gamma=0.21", "output.subdivision_levels=1"});
+  const Config config = load_config(path, {"scales.gamma=14", "output.subdivision_levels=1"});
   const test::EngineRun resolved = test::run_engine(config, dir, "resolved");
   const test::JsonValue& sub = resolved.report["subdivision"];
   EXPECT_EQ(sub["face_pairs_before_resolution"].integer(), v.self_intersections);
@@ -302,10 +319,11 @@ TEST(ShippedConfigFigures, PairsThatLoopMakesAreFoundAndResolved) {
   int taken_back = 0;
   for (const test::JsonValue& round : sub["rounds"].array()) taken_back += round["taken_back"].integer();
   EXPECT_GE(taken_back, 1);
-  EXPECT_LE(resolved.report["scales"]["bare"]["bare"].integer(), 0.01 * regions);
+  EXPECT_EQ(resolved.report["scales"]["bare"]["bare"].integer(), taken_back);
+  EXPECT_LE(taken_back, 0.02 * regions);
   const MeshData final_out = read_mesh(resolved.output);
   const MeshValidation w = validate_mesh(final_out.mesh, true);
-  EXPECT_TRUE(w.closed);
+  EXPECT_EQ(w.closed, resolved.report["input"]["closed"].boolean());
   EXPECT_TRUE(w.manifold);
   EXPECT_EQ(w.euler, resolved.report["input"]["euler"].integer());
   EXPECT_EQ(w.self_intersections, 0);

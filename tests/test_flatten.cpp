@@ -104,6 +104,35 @@ TEST(Flatten, FoldedCapGoesThroughTheFallback) {
   EXPECT_LT(std::abs(f.uv[px][1]), 0.05 * f.uv[px][0]);
 }
 
+TEST(Flatten, SquashedCapGoesThroughTheFallback) {
+  // Polar angle up to 1.55 rad: the projection does not fold (the rings'
+  // radii sin(theta) still grow), but it squashes the outer ring to about
+  // cos(1.525) = 0.05 of its area, under squash_area_fraction = 0.1.
+  const RegionCase cap = cap_case(31, 0.05);
+  auto smallest_area_ratio = [](const FlatRegion& f) {
+    double worst = 1e300;
+    for (const Tri& t : f.triangles) {
+      const Vec2d e1 = f.uv[t[1]] - f.uv[t[0]], e2 = f.uv[t[2]] - f.uv[t[0]];
+      const double a3 = ((f.positions[t[1]] - f.positions[t[0]]) % (f.positions[t[2]] - f.positions[t[0]])).norm();
+      worst = std::min(worst, (e1[0] * e2[1] - e1[1] * e2[0]) / a3);
+    }
+    return worst;
+  };
+  FlattenParams folds_only;
+  folds_only.squash_area_fraction = 0;
+  const FlatRegion projected = flatten(cap.surface, cap.region, folds_only);
+  EXPECT_FALSE(projected.used_fallback);
+  EXPECT_TRUE(is_embedding(projected));
+  EXPECT_LT(smallest_area_ratio(projected), 0.06);
+
+  const FlatRegion f = flatten(cap.surface, cap.region);
+  EXPECT_TRUE(f.used_fallback);
+  EXPECT_TRUE(is_embedding(f));
+  // The parameterization scales the cap to its 3D area: no triangle is
+  // squashed by an order of magnitude.
+  EXPECT_GT(smallest_area_ratio(f), 0.3);
+}
+
 TEST(Flatten, FallbackOnAPlanarRegionReproducesTheProjection) {
   const RegionCase c = hexagon_case(4);
   const FlatRegion proj = flatten(c.surface, c.region);

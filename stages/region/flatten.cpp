@@ -226,6 +226,19 @@ private:
   std::uint32_t epoch_ = 0;
 };
 
+//! Whether the projection leaves some triangle less than `fraction` of its
+//! surface area (FlattenParams::squash_area_fraction).
+bool squashes(const FlatRegion& flat, double fraction) {
+  if (!(fraction > 0)) return false;
+  for (const Tri& t : flat.triangles) {
+    const Vec3d& a = flat.positions[t[0]];
+    const Vec3d& b = flat.positions[t[1]];
+    const Vec3d& c = flat.positions[t[2]];
+    if (tri_area2(flat.uv, t) < fraction * ((b - a) % (c - a)).norm()) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 bool is_embedding(const FlatRegion& flat, double fold_area_epsilon) {
@@ -301,9 +314,12 @@ FlatRegion flatten(const TriMesh& surface, const Region& region, const Frame& fr
     const Vec3d d = p - flat.origin;
     flat.uv.emplace_back(d | fr.ox, d | fr.oy);
   }
-  if (!params.force_fallback && is_embedding(flat, params.fold_area_epsilon)) return flat;
+  if (!params.force_fallback && !squashes(flat, params.squash_area_fraction) &&
+      is_embedding(flat, params.fold_area_epsilon)) {
+    return flat;
+  }
 
-  // The projection folds: parameterize locally, then put it back in the frame.
+  // The projection folds or squashes: parameterize locally, then put it back in the frame.
   flat.used_fallback = true;
   const std::vector<Vec2d> projected = flat.uv;
   for (Parameterizer method : {Parameterizer::arap, Parameterizer::lscm, Parameterizer::mean_value}) {

@@ -14,6 +14,13 @@ struct FlattenParams {
   //! A triangle folds when its uv signed area is at most this fraction of
   //! the square of the region's uv bounding-box diagonal.
   double fold_area_epsilon = 1e-10;
+  //! In [0, 1): the projection also gives way to the parameterization when
+  //! it squashes a triangle to less than this fraction of its area (its
+  //! normal more than acos(fraction) from o_z, where the surface turns away
+  //! from the site's tangent plane). The stitch measures its strip on the
+  //! surface, but a strip that thin in scale space leaves it no room: the
+  //! projection's slivers become the output's. 0: only folds count.
+  double squash_area_fraction = 0.1;
   //! Local/global rounds of the fallback's ARAP from LSCM's map; 0: LSCM
   //! first. Where the projection folds, the region wraps round a limb or
   //! a fold, and a conformal map's scale there varies by an order of
@@ -29,7 +36,8 @@ struct FlattenParams {
 //! Maps `region` of `surface` to scale space. Local vertex ids follow the
 //! sorted global ids; triangles keep the surface's orientation (made CCW in
 //! uv). When the projection folds (a triangle with signed area <= epsilon, or
-//! a self-crossing boundary) the region is parameterized instead and the
+//! a self-crossing boundary) or squashes a triangle (squash_area_fraction)
+//! the region is parameterized instead and the
 //! result rotated, scaled and translated onto the projection in the least
 //! squares sense, so that x still points along o_x (used_fallback is set).
 //! \pre region.faces are valid faces of surface; region.boundary is the

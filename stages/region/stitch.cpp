@@ -20,6 +20,7 @@
 #include "engine/core/geometry2d.h"
 
 #include "engine/core/region_error.h"
+#include "engine/mesh/flat_locator.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -127,6 +128,12 @@ struct Workspace {
   // the last sweep it was listed for; the sweep's work list and the next's.
   std::vector<int> out_vf_start, out_vf, queued, work, work_next;
   std::vector<char> movable;
+  // Per output point: its surface image (see surface_point) once computed,
+  // and the flattened triangle it was last found in (a hint, kept when the
+  // images are forgotten, since the points move little).
+  std::vector<Vec3d> image;
+  std::vector<char> has_image;
+  std::vector<int> image_tri;
 };
 
 //! One stitch of `cut` to `region`'s boundary: run() builds ring 1, moves ring
@@ -136,13 +143,14 @@ class Stitcher {
 public:
   Stitcher(const ScaleMesh& cut, const FlatRegion& region, const Similarity2& fit, const StitchParams& params,
            Workspace& ws)
-      : cut_(cut), region_(region), fit_(fit), params_(params), w_(ws), corner_(ws.corners),
+      : cut_(cut), region_(region), fit_(fit), params_(params), w_(ws), locator_(region), corner_(ws.corners),
         n_(static_cast<int>(region.boundary.size())), m_(static_cast<int>(cut.boundary.size())),
         np_(static_cast<int>(cut.points.size())), uv_(!cut.face_uv.empty()) {}
 
   //! The stitched scale (see stitch() in stitch.h); throws RegionError.
   ScaleMesh run() {
     check_input();
+    w_.image_tri.assign(n_ + np_, -1);  // hints from another region would make the result depend on the order
     match_boundary();
     ring1_corners();
     copy_cut();
@@ -606,8 +614,7 @@ private:
   //! bounds over the fans.
   int strip_split(int i) {
     const int j0 = first(i), j1 = last(i), k = j1 - j0;
-    const Vec3d& bi = out_.points[i];
-    const Vec3d& bi1 = out_.points[(i + 1) % n_];
+    const int bi = i, bi1 = (i + 1) % n_;
     // to_start[s]: worst cosine (2: a fold) of the fans j0 .. j0 + s - 1 to b_i;
     // to_end[s]: of the fans j0 + s .. j1 - 1 to b_{i+1}.
     std::vector<double>& to_start = w_.split_start;
@@ -616,26 +623,30 @@ private:
     to_end.assign(k + 1, -1);
     for (int s = 1; s <= k; ++s) {
       const int j = j0 + s - 1;
-      to_start[s] = std::max(to_start[s - 1], face_cost(out_.points[inner(j + 1)], out_.points[inner(j)], bi));
+      to_start[s] = std::max(to_start[s - 1], face_cost(inner(j + 1), inner(j), bi));
     }
     for (int s = k - 1; s >= 0; --s) {
       const int j = j0 + s;
-      to_end[s] = std::max(to_end[s + 1], face_cost(out_.points[inner(j + 1)], out_.points[inner(j)], bi1));
+      to_end[s] = std::max(to_end[s + 1], face_cost(inner(j + 1), inner(j), bi1));
     }
     int best = -1;
     double best_cost = 2;
     for (int s = 0; s <= k; ++s) {
-      const double c = std::max({to_start[s], to_end[s], face_cost(bi, bi1, out_.points[inner(j0 + s)])});
+      const double c = std::max({to_start[s], to_end[s], face_cost(bi, bi1, inner(j0 + s))});
       if (c < best_cost) best_cost = c, best = j0 + s;
     }
     return best;
   }
 
-  //! The cosine of the smallest angle of the triangle (a, b, c) in xy, or 2
-  //! when it is not CCW (exact).
-  static double face_cost(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-    if (!ccw(a, b, c)) return 2;
-    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
+  //! The cosine of the smallest angle of the triangle of output points
+  //! (a, b, c) on the surface (surface_point), or 2 when it is not CCW in xy
+  //! (exact).
+  double face_cost(int a, int b, int c) {
+    if (!ccw(out_.points[a], out_.points[b], out_.points[c])) return 2;
+    const Vec3d& pa = surface_point(a);
+    const Vec3d& pb = surface_point(b);
+    const Vec3d& pc = surface_point(c);
+    const double la = (pb - pc).sqrnorm(), lb = (pc - pa).sqrnorm(), lc = (pa - pb).sqrnorm();
     const double s = std::min({la, lb, lc});
     if (!(s > 0)) return 2;
     return (la + lb + lc - 2 * s) / (2 * std::sqrt(la * lb * lc / s));
@@ -654,6 +665,7 @@ private:
   //! ring-2 vertex. Returns -1, or the first region edge whose strip folds
   //! (its faces and those after it not appended; drop_ring() clears the rest).
   int triangulate_strips() {
+    forget_images();
     for (int i = 0; i < n_; ++i) {
       const int split = strip_split(i);
       if (split < 0) return i;
@@ -747,11 +759,10 @@ private:
   }
 
   //! The smallest angle_quality of output point v's faces.
-  double star_quality(int v) const {
+  double star_quality(int v) {
     double worst = 1;
     for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k) {
-      const Tri& t = out_.triangles[w_.out_vf[k]];
-      worst = std::min(worst, angle_quality(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]]));
+      worst = std::min(worst, angle_quality(out_.triangles[w_.out_vf[k]]));
       if (worst < 0) break;
     }
     return worst;
@@ -794,7 +805,7 @@ private:
       const Vec2d ideal = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
       mean += a + b;
       apex += ideal;
-      const double q = angle_quality(out_.points[v], pa, pb);
+      const double q = angle_quality(t);
       if (q < 0) return false;  // a face of its star folds already: not ours to fix
       if (q < before) before = q, worst_apex = ideal;
     }
@@ -802,17 +813,29 @@ private:
     apex /= static_cast<double>(faces);
     Vec3d& p = out_.points[v];
     const Vec2d start = xy(p);
+    const Vec3d start_image = surface_point(v);
+    const int tri = w_.image_tri[v];  // where v's image lies: the trials use its affine map
     for (const Vec2d& target : {mean, apex, worst_apex}) {
       for (const double step : {1.0, 0.5, 0.25}) {
         const Vec2d q = start + step * (target - start);
         if (!within_strip_width(v, q)) continue;
         p[0] = q[0];
         p[1] = q[1];
+        bool exact = tri < 0;
+        if (exact) {
+          w_.image[v] = locate_on_surface(v);
+        } else {
+          exact = affine_image(tri, q, w_.image[v]);
+        }
+        if (star_quality(v) <= before) continue;
+        if (exact) return true;
+        w_.image[v] = locate_on_surface(v);  // q left v's triangle: confirm on the surface itself
         if (star_quality(v) > before) return true;
       }
     }
     p[0] = start[0];
     p[1] = start[1];
+    w_.image[v] = start_image;
     return false;
   }
 
@@ -838,9 +861,10 @@ private:
     std::vector<int>& next = w_.work_next;
     std::vector<int>& queued = w_.queued;
     queued.assign(np, -1);
+    forget_images();
     work.clear();
     auto list_face = [&](const Tri& t, int sweep, std::vector<int>& list) {
-      if (!below_bound(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]], sin2_bound)) return;
+      if (!below_bound(t, sin2_bound)) return;
       for (const int v : t) {
         if (movable[v] && queued[v] != sweep) queued[v] = sweep, list.push_back(v);
       }
@@ -863,32 +887,71 @@ private:
     }
   }
 
-  //! Twice the signed area of the triangle (a, b, c) in xy, and the product
-  //! of the squares of its two longer edges: the squared sine of its
-  //! smallest angle is area2^2 / product (law of sines).
+  //! Where the deform puts output point v on the surface, ignoring its
+  //! height: ring 1 at its region vertex, any other point at the image of its
+  //! xy through the flattened triangles (ring 2 exactly; the band's shell
+  //! base passes within the strip's width of it). The projection squashes
+  //! triangles where the surface turns away from the site's tangent plane,
+  //! so a strip that is well shaped in xy can be a sliver there.
+  Vec3d locate_on_surface(int v) {
+    if (v < n_) return region_.positions[region_.boundary[v]];
+    return locator_.map_nearby(fit_.invert(xy(out_.points[v])), w_.image_tri[v]);
+  }
+  //! The image of proxy point q through the affine map of flattened
+  //! triangle `tri` (extended beyond it); true when q lies in it, where that
+  //! is locate_on_surface's image bit for bit.
+  bool affine_image(int tri, const Vec2d& q, Vec3d& image) const {
+    const Tri& t = region_.triangles[tri];
+    Vec3d l;
+    if (!barycentric(fit_.invert(q), region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) {
+      image = locator_.map(fit_.invert(q));
+      return false;
+    }
+    image = interpolate(region_, t, l);
+    return std::min({l[0], l[1], l[2]}) >= 0;
+  }
+  const Vec3d& surface_point(int v) {
+    if (!w_.has_image[v]) w_.image[v] = locate_on_surface(v), w_.has_image[v] = 1;
+    return w_.image[v];
+  }
+  //! Invalidates the images (the points moved); sized for every output point.
+  void forget_images() {
+    w_.image.resize(out_.points.size());
+    w_.has_image.assign(out_.points.size(), 0);
+  }
+
+  //! Twice the area of the triangle of output points t on the surface, and
+  //! the product of the squares of its two longer edges: the squared sine
+  //! of its smallest angle is area2^2 / product (law of sines).
   struct SineTerms {
-    double area2, product;
+    double area2_squared, product;
   };
-  static SineTerms sine_terms(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-    const double area2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-    const double la = dist2_xy(b, c), lb = dist2_xy(c, a), lc = dist2_xy(a, b);
-    return {area2, std::max({la * lb, lb * lc, lc * la})};
+  SineTerms sine_terms(const Tri& t) {
+    const Vec3d& a = surface_point(t[0]);
+    const Vec3d& b = surface_point(t[1]);
+    const Vec3d& c = surface_point(t[2]);
+    const double la = (b - c).sqrnorm(), lb = (c - a).sqrnorm(), lc = (a - b).sqrnorm();
+    return {((b - a) % (c - a)).sqrnorm(), std::max({la * lb, lb * lc, lc * la})};
   }
 
-  //! The squared sine of the smallest angle of the triangle (a, b, c) in xy,
-  //! or -1 when it is not CCW (exact).
-  static double angle_quality(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
-    if (!ccw(a, b, c)) return -1;
-    const SineTerms s = sine_terms(a, b, c);
-    return s.product > 0 ? s.area2 * s.area2 / s.product : -1;
+  //! The squared sine of the smallest angle of the triangle of output points
+  //! t on the surface, or -1 when it is not CCW in xy (exact).
+  double angle_quality(const Tri& t) {
+    if (!ccw(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]])) return -1;
+    const SineTerms s = sine_terms(t);
+    return s.product > 0 ? s.area2_squared / s.product : -1;
   }
 
-  //! Whether the triangle (a, b, c) has an angle in xy whose sine squared is
-  //! below sin2_bound, or is not CCW (in double: it only picks the faces to
-  //! work on).
-  static bool below_bound(const Vec3d& a, const Vec3d& b, const Vec3d& c, double sin2_bound) {
-    const SineTerms s = sine_terms(a, b, c);
-    return !(s.area2 > 0) || s.area2 * s.area2 < sin2_bound * s.product;
+  //! Whether the triangle of output points t has an angle on the surface
+  //! whose sine squared is below sin2_bound, or is not CCW in xy (in double:
+  //! it only picks the faces to work on).
+  bool below_bound(const Tri& t, double sin2_bound) {
+    const Vec3d& a = out_.points[t[0]];
+    const Vec3d& b = out_.points[t[1]];
+    const Vec3d& c = out_.points[t[2]];
+    if (!((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0)) return true;
+    const SineTerms s = sine_terms(t);
+    return s.area2_squared < sin2_bound * s.product;
   }
 
   //! Sets ring 1 as the boundary (region index i at vertex i) and ring 2, and
@@ -907,6 +970,7 @@ private:
   const Similarity2& fit_;
   const StitchParams& params_;
   Workspace& w_;
+  const FlatLocator locator_;    // the deform's map of ring 2 onto the surface
   std::vector<Corner>& corner_;  // w_.corners: ring 1
   const int n_;                  // region boundary vertices (ring 1)
   const int m_;                  // cut-boundary entries (ring 2)

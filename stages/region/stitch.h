@@ -31,7 +31,7 @@ struct StitchParams {
   //! >= 0: Gauss-Seidel sweeps of that relaxation.
   int band_sweeps = 5;
   //! In [0, 60): after the strip is triangulated, the vertices of every
-  //! strip or moved face whose smallest angle (in xy) is below this bound
+  //! strip or moved face whose smallest angle (on the surface) is below this bound
   //! move, where they may, when that raises the smallest angle around them
   //! (see stitch()); 0 leaves the strip as triangulated.
   double smooth_below_degrees = 15;
@@ -67,6 +67,13 @@ struct StitchParams {
 //! face CCW, the one whose smallest angle is the largest (the paper fans
 //! each to the closer of the two, which leaves slivers where ring 2 is dense
 //! or the region edge long).
+//!
+//! The angles are measured on the surface, where the deform puts the faces:
+//! ring 1 at its region vertices, every other point at the image of its xy
+//! through the flattened triangles (ring 2's exact place; the band's shell
+//! base passes close by). The projection squashes the triangles where the
+//! surface turns away from the site's tangent plane, and a face well shaped
+//! in xy is a sliver there. Folds are still decided in xy.
 //!
 //! Last, the strip's faces and the moved cut faces whose smallest angle is
 //! below smooth_below_degrees are smoothed: each of their vertices that may
