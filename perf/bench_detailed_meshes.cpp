@@ -1,5 +1,5 @@
 // Detailed meshes with the built-in proxies (issue 13's corpus): the bundled
-// armadillo at about 300, 600 and 4,000 scales, fertility and woody at about
+// armadillo at about 300, 600, 1,500 and 4,000 scales, fertility and woody at about
 // 300 and 1,500. One row per run: regions, bare regions (all stages, and
 // those the resolution of intersections took back), the output's smallest
 // triangle angles (1st percentile and minimum, degrees), the output checked by
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   const fs::path scratch = fs::temp_directory_path() / ("scales-bench-detailed-" + std::to_string(getpid()));
   fs::create_directories(scratch);
   const std::vector<std::pair<std::string, std::vector<int>>> corpus = {
-      {"armadillo", {300, 600, 4000}}, {"fertility", {300, 1500}}, {"woody", {300, 1500}}};
+      {"armadillo", {300, 600, 1500, 4000}}, {"fertility", {300, 1500}}, {"woody", {300, 1500}}};
 
   std::printf("%-10s %6s %7s %5s %6s %7s %6s %6s %6s %6s %7s %7s\n", "mesh", "target", "regions", "bare", "bare%",
               "resolve", "p1_deg", "mindeg", "closed", "pairs", "region_s", "seconds");

@@ -528,7 +528,7 @@ private:
       for (const int v : t) {
         for (int k = w_.vf_start[v - n_]; k < w_.vf_start[v - n_ + 1]; ++k) {
           for (const int u : cut_.triangles[w_.vf[k]]) {
-            if (w_.source[u] >= 0) hit_edge(w_.edge_of[w_.pos[w_.source[u]]]);
+            if (w_.source[u] >= 0) hit_entry(w_.pos[w_.source[u]]);
           }
         }
       }
@@ -555,6 +555,18 @@ private:
 
   //! Marks both region vertices of region edge i for narrowing.
   void hit_edge(int i) { w_.hit[i] = w_.hit[(i + 1) % n_] = 1; }
+
+  //! Marks for narrowing the region vertex nearer to cut-boundary entry j
+  //! along its region edge, or both when j lies in the edge's middle fifth:
+  //! a fold next to one end of a long edge then leaves the other end's strip
+  //! its width, where narrowing both left the whole edge a sliver's width.
+  void hit_entry(int j) {
+    const int e = w_.edge_of[j];
+    const Corner& k = corner_[e];
+    const double u = ((xy(cut_.points[cut_.boundary[j]]) - k.b) | k.dir) / k.length;
+    if (u < 0.6) w_.hit[e] = 1;
+    if (u > 0.4) w_.hit[(e + 1) % n_] = 1;
+  }
 
   //! Puts the band back at its cut positions (xy).
   void restore_band() {
@@ -787,6 +799,22 @@ private:
     return true;
   }
 
+  //! Where ring 2's cut-boundary entry j lies in the strip of the full
+  //! width (the wide offsets, see place_ring2).
+  Vec2d wide_place(int j) const {
+    auto copy = [&](int i) {
+      const Corner& k = corner_[i];
+      return k.b + w_.wide[i] * (k.cot_half * k.dir + perp(k.dir));
+    };
+    const int r = cut_.boundary_region_index[j];
+    if (r >= 0) return copy(r);
+    const int e = w_.edge_of[j];
+    const Corner& k = corner_[e];
+    const double u = ((xy(cut_.points[cut_.boundary[j]]) - k.b) | k.dir) / k.length;
+    const Vec2d w0 = copy(e);
+    return w0 + u * (copy((e + 1) % n_) - w0);
+  }
+
   //! Moves output point v towards the mean of its neighbours, towards the
   //! mean of the apices of the equilateral triangles on its faces' opposite
   //! edges, or towards the apex of its worst face alone (the means miss
@@ -813,9 +841,13 @@ private:
     apex /= static_cast<double>(faces);
     Vec3d& p = out_.points[v];
     const Vec2d start = xy(p);
+    // A ring-2 vertex also tries its place in the strip of the full width,
+    // where a fold elsewhere along its region edge narrowed the strip.
+    const int entry = w_.pos[v - n_];
+    const Vec2d wide = entry >= 0 ? wide_place(entry) : start;
     const Vec3d start_image = surface_point(v);
     const int tri = w_.image_tri[v];  // where v's image lies: the trials use its affine map
-    for (const Vec2d& target : {mean, apex, worst_apex}) {
+    for (const Vec2d& target : {mean, apex, worst_apex, wide}) {
       for (const double step : {1.0, 0.5, 0.25}) {
         const Vec2d q = start + step * (target - start);
         if (!within_strip_width(v, q)) continue;

@@ -52,9 +52,11 @@ struct StitchParams {
 //! its fraction of the region edge. delta_i is (1 - shrink) R, capped by half
 //! the length of each edge at b_i over cot(theta / 2) summed over its two
 //! ends where that sum is positive, and halved locally where a moved face or
-//! the strip folds (a band vertex of a folding face is first held at its cut
-//! position, up to 4 times, since a fold next to a vertex the band does not
-//! move is the band's doing, not the strip's). Should that not settle, the band stays in place, delta_i
+//! the strip folds: at the end of the region edge nearer the fold, or both
+//! ends when the fold lies in the edge's middle fifth. (A band vertex of a
+//! folding face is first held at its cut position, up to 4 times, since a
+//! fold next to a vertex the band does not move is the band's doing, not
+//! the strip's.) Should that not settle, the band stays in place, delta_i
 //! is also capped by f h sin(theta_i / 2) for the copy's feature size h and
 //! by f h over the cut vertices of the two edges at b_i (f =
 //! feature_fraction), the cut vertices keep their abscissa along the edge,
