@@ -10,15 +10,6 @@
 
 namespace scales {
 
-bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
-  const double d = cross2(b - a, c - a);
-  if (d == 0 || !std::isfinite(d)) return false;
-  const double l1 = cross2(p - a, c - a) / d;
-  const double l2 = cross2(b - a, p - a) / d;
-  l = Vec3d(1 - l1 - l2, l1, l2);
-  return true;
-}
-
 double closest_barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
   if (barycentric(p, a, b, c, l) && l[0] >= 0 && l[1] >= 0 && l[2] >= 0) return 0;
   const Vec2d v[3] = {a, b, c};
@@ -111,24 +102,6 @@ Location FlatLocator::locate(const Vec2d& p) const {
   return in.tri >= 0 ? in : locate_linear(region_, p);
 }
 
-Location FlatLocator::containing(const Vec2d& p) const {
-  const int x = cell(p[0], 0), y = cell(p[1], 1);
-  const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
-  Location best;
-  double best_min = -1e-12;
-  Vec3d l;
-  for (int i = start_[c]; i < start_[c + 1]; ++i) {
-    const Tri& t = region_.triangles[items_[i]];
-    if (!barycentric(p, region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) continue;
-    const double m = std::min({l[0], l[1], l[2]});
-    if (m > best_min) {
-      best_min = m;
-      best = {items_[i], l, true};
-    }
-  }
-  return best;
-}
-
 Vec3d FlatLocator::map_nearby(const Vec2d& p, int& hint) const {
   Location at;
   if (hint >= 0 && hint < static_cast<int>(region_.triangles.size())) {
@@ -158,11 +131,6 @@ Vec3d FlatLocator::map_nearby(const Vec2d& p, int& hint) const {
 Vec3d FlatLocator::map(const Vec2d& p) const {
   const Location at = locate(p);
   return at.tri < 0 ? Vec3d(0, 0, 0) : interpolate(region_, region_.triangles[at.tri], at.l);
-}
-
-int FlatLocator::cell(double v, int axis) const {
-  const int c = static_cast<int>((v - lo_[axis]) * inv_cell_[axis]);
-  return std::clamp(c, 0, g_ - 1);
 }
 
 }  // namespace scales

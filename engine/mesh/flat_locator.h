@@ -5,14 +5,24 @@
 //! there; the stitch measures its strip's triangles there, on the surface,
 //! rather than in scale space, where the projection may squash them.
 
+#include "engine/core/geometry2d.h"
 #include "engine/core/scale_types.h"
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace scales {
 
 //! Barycentric coordinates of p in (a, b, c); false for a degenerate triangle.
-bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l);
+inline bool barycentric(const Vec2d& p, const Vec2d& a, const Vec2d& b, const Vec2d& c, Vec3d& l) {
+  const double d = cross2(b - a, c - a);
+  if (d == 0 || !std::isfinite(d)) return false;
+  const double l1 = cross2(p - a, c - a) / d;
+  const double l2 = cross2(b - a, p - a) / d;
+  l = Vec3d(1 - l1 - l2, l1, l2);
+  return true;
+}
 
 //! Barycentric coordinates of the point of triangle (a, b, c) closest to p,
 //! and its squared distance.
@@ -71,5 +81,29 @@ private:
   int g_ = 1;
   std::vector<int> start_, items_;
 };
+
+// Inline: the deform's shell map and the stitch's smoothing call these per point.
+inline Location FlatLocator::containing(const Vec2d& p) const {
+  const int x = cell(p[0], 0), y = cell(p[1], 1);
+  const std::size_t c = static_cast<std::size_t>(y) * g_ + x;
+  Location best;
+  double best_min = -1e-12;
+  Vec3d l;
+  for (int i = start_[c]; i < start_[c + 1]; ++i) {
+    const Tri& t = region_.triangles[items_[i]];
+    if (!barycentric(p, region_.uv[t[0]], region_.uv[t[1]], region_.uv[t[2]], l)) continue;
+    const double m = std::min({l[0], l[1], l[2]});
+    if (m > best_min) {
+      best_min = m;
+      best = {items_[i], l, true};
+    }
+  }
+  return best;
+}
+
+inline int FlatLocator::cell(double v, int axis) const {
+  const int c = static_cast<int>((v - lo_[axis]) * inv_cell_[axis]);
+  return std::clamp(c, 0, g_ - 1);
+}
 
 }  // namespace scales

@@ -770,14 +770,13 @@ private:
     }
   }
 
-  //! The smallest angle_quality of output point v's faces.
-  double star_quality(int v) {
-    double worst = 1;
+  //! Whether every face of output point v has an angle_quality above
+  //! `bound` (the images of their points known); stops at the first that has not.
+  bool star_above(int v, double bound) const {
     for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k) {
-      worst = std::min(worst, angle_quality(out_.triangles[w_.out_vf[k]]));
-      if (worst < 0) break;
+      if (!(known_quality(out_.triangles[w_.out_vf[k]]) > bound)) return false;
     }
-    return worst;
+    return true;
   }
 
   //! Whether q keeps output point v, when it is a ring-2 vertex of a proxy
@@ -799,6 +798,16 @@ private:
     return true;
   }
 
+  //! Whether the strip at cut-boundary entry j is narrower than its full
+  //! width: an end of j's region edge (j's own region vertex, for a copy)
+  //! has an offset below its wide one.
+  bool strip_narrowed(int j) const {
+    const int r = cut_.boundary_region_index[j];
+    if (r >= 0) return corner_[r].offset < w_.wide[r];
+    const int e = w_.edge_of[j], e1 = (e + 1) % n_;
+    return corner_[e].offset < w_.wide[e] || corner_[e1].offset < w_.wide[e1];
+  }
+
   //! Where ring 2's cut-boundary entry j lies in the strip of the full
   //! width (the wide offsets, see place_ring2).
   Vec2d wide_place(int j) const {
@@ -817,9 +826,10 @@ private:
 
   //! Moves output point v towards the mean of its neighbours, towards the
   //! mean of the apices of the equilateral triangles on its faces' opposite
-  //! edges, or towards the apex of its worst face alone (the means miss
-  //! where v sits on a neighbour's edge), all the way, halfway or a quarter
-  //! of the way, when that raises its star_quality; true when it moved.
+  //! edges, towards the apex of its worst face alone (the means miss where v
+  //! sits on a neighbour's edge), or, on ring 2, towards its place in the
+  //! strip of the full width; all the way, halfway or a quarter of the way,
+  //! when that raises the smallest angle_quality of its faces. True when it moved.
   bool smooth_vertex(int v) {
     double before = 1;
     Vec2d mean(0, 0), apex(0, 0), worst_apex(0, 0);
@@ -844,10 +854,14 @@ private:
     // A ring-2 vertex also tries its place in the strip of the full width,
     // where a fold elsewhere along its region edge narrowed the strip.
     const int entry = w_.pos[v - n_];
-    const Vec2d wide = entry >= 0 ? wide_place(entry) : start;
+    const bool narrowed = entry >= 0 && strip_narrowed(entry);
+    const Vec2d wide = narrowed ? wide_place(entry) : start;
     const Vec3d start_image = surface_point(v);
     const int tri = w_.image_tri[v];  // where v's image lies: the trials use its affine map
-    for (const Vec2d& target : {mean, apex, worst_apex, wide}) {
+    const int targets = narrowed ? 4 : 3;
+    const Vec2d target_list[4] = {mean, apex, worst_apex, wide};
+    for (int ti = 0; ti < targets; ++ti) {
+      const Vec2d& target = target_list[ti];
       for (const double step : {1.0, 0.5, 0.25}) {
         const Vec2d q = start + step * (target - start);
         if (!within_strip_width(v, q)) continue;
@@ -859,10 +873,10 @@ private:
         } else {
           exact = affine_image(tri, q, w_.image[v]);
         }
-        if (star_quality(v) <= before) continue;
+        if (!star_above(v, before)) continue;
         if (exact) return true;
         w_.image[v] = locate_on_surface(v);  // q left v's triangle: confirm on the surface itself
-        if (star_quality(v) > before) return true;
+        if (star_above(v, before)) return true;
       }
     }
     p[0] = start[0];
@@ -958,19 +972,29 @@ private:
   struct SineTerms {
     double area2_squared, product;
   };
-  SineTerms sine_terms(const Tri& t) {
-    const Vec3d& a = surface_point(t[0]);
-    const Vec3d& b = surface_point(t[1]);
-    const Vec3d& c = surface_point(t[2]);
+  static SineTerms sine_terms(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
     const double la = (b - c).sqrnorm(), lb = (c - a).sqrnorm(), lc = (a - b).sqrnorm();
     return {((b - a) % (c - a)).sqrnorm(), std::max({la * lb, lb * lc, lc * la})};
+  }
+  SineTerms sine_terms(const Tri& t) {
+    surface_point(t[0]);
+    surface_point(t[1]);
+    surface_point(t[2]);
+    return sine_terms(w_.image[t[0]], w_.image[t[1]], w_.image[t[2]]);
   }
 
   //! The squared sine of the smallest angle of the triangle of output points
   //! t on the surface, or -1 when it is not CCW in xy (exact).
   double angle_quality(const Tri& t) {
+    surface_point(t[0]);
+    surface_point(t[1]);
+    surface_point(t[2]);
+    return known_quality(t);
+  }
+  //! angle_quality where the images of t's points are known.
+  double known_quality(const Tri& t) const {
     if (!ccw(out_.points[t[0]], out_.points[t[1]], out_.points[t[2]])) return -1;
-    const SineTerms s = sine_terms(t);
+    const SineTerms s = sine_terms(w_.image[t[0]], w_.image[t[1]], w_.image[t[2]]);
     return s.product > 0 ? s.area2_squared / s.product : -1;
   }
 
