@@ -38,6 +38,16 @@ double similarity_of(const FlatRegion& region, Fail fail, Eigen::Matrix4d* rotat
   return sim.topLeftCorner<3, 3>().col(0).norm();
 }
 
+//! Area-weighted vertex normals (not normalised) of a triangle mesh.
+void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri>& tris,
+                    std::vector<Eigen::Vector3d>& n) {
+  n.assign(x.size(), Eigen::Vector3d::Zero());
+  for (const Tri& t : tris) {
+    const Eigen::Vector3d fn = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+    for (int k = 0; k < 3; ++k) n[t[k]] += fn;
+  }
+}
+
 //! The shell over a flattened region (DeformParams::Method::shell): a point
 //! (uv, h) of scale space with a height goes to B(uv) + f(h) N(uv).
 //! - B, the base, is Q(uv) + R(uv): Q the quadratic fitted to the region's
@@ -54,7 +64,8 @@ double similarity_of(const FlatRegion& region, Fail fail, Eigen::Matrix4d* rotat
 //!   itself, continued past the boundary by Q from the boundary point on
 //!   the ray from the site (on the armadillo at 600 scales this keeps 4
 //!   more of them; a thin roof tile needs the smooth base everywhere else).
-//! - N is the unit normal of Q.
+//! - N is the unit normal of Q over the smooth base, the surface's
+//!   interpolated vertex normal over the surface itself.
 //! - f limits the height smoothly below half the focal distance of Q (the
 //!   radius of its strongest concave curvature over the region), the same
 //!   increasing function at every uv: a point over another stays over it and
@@ -79,13 +90,24 @@ public:
     }
     scratch_.resize(4 * (n + 1));
     smooth_ = !region.used_fallback || !base_folds();
+    if (!smooth_) {
+      std::vector<Eigen::Vector3d> x(region.positions.size());
+      for (std::size_t v = 0; v < x.size(); ++v) x[v] = position(static_cast<int>(v));
+      vertex_normals(x, region.triangles, surface_normals_);
+      for (Eigen::Vector3d& n : surface_normals_) n.normalize();
+    }
   }
 
   //! The point of scale-space point uv at height h (scale-space units times
   //! the similarity's scale: a length) over the base. \pre the region's
   //! boundary is a polygon of at least 3 vertices.
   Eigen::Vector3d map(const Vec2d& uv, double h) const {
-    const Eigen::Vector3d base = smooth_ ? Eigen::Vector3d(quadratic(uv) + boundary_residual(uv)) : surface(uv);
+    if (!smooth_) {
+      Eigen::Vector3d normal;
+      const Eigen::Vector3d base = surface(uv, normal);
+      return h == 0 ? base : Eigen::Vector3d(base + limited(h, h > 0 ? focal_above_ : focal_below_) * normal);
+    }
+    const Eigen::Vector3d base = quadratic(uv) + boundary_residual(uv);
     if (h == 0) return base;
     return base + limited(h, h > 0 ? focal_above_ : focal_below_) * quadratic_normal(uv);
   }
@@ -110,11 +132,16 @@ private:
   }
 
   //! The piecewise-linear surface at uv, continued past the region's
-  //! boundary by Q from the boundary point on the ray from the site.
-  Eigen::Vector3d surface(const Vec2d& uv) const {
+  //! boundary by Q from the boundary point on the ray from the site, and its
+  //! normal: the region's vertex normals interpolated there (where the
+  //! projection folded, Q's normal can lie in the surface and would lay a
+  //! side wall flat).
+  Eigen::Vector3d surface(const Vec2d& uv, Eigen::Vector3d& normal) const {
     const Location at = locator_.containing(uv);
     if (at.tri >= 0) {
       const Tri& t = region_.triangles[at.tri];
+      normal = (at.l[0] * surface_normals_[t[0]] + at.l[1] * surface_normals_[t[1]] +
+                at.l[2] * surface_normals_[t[2]]).normalized();
       return at.l[0] * position(t[0]) + at.l[1] * position(t[1]) + at.l[2] * position(t[2]);
     }
     const std::vector<int>& loop = region_.boundary;
@@ -133,6 +160,7 @@ private:
     if (edge < 0) edge = 0;
     const int a = loop[edge], b = loop[(edge + 1) % n];
     const Vec2d c = (1 - edge_s) * region_.uv[a] + edge_s * region_.uv[b];
+    normal = ((1 - edge_s) * surface_normals_[a] + edge_s * surface_normals_[b]).normalized();
     return (1 - edge_s) * position(a) + edge_s * position(b) + quadratic(uv) - quadratic(c);
   }
 
@@ -296,6 +324,7 @@ private:
   const FlatRegion& region_;
   const FlatLocator& locator_;
   bool smooth_ = true;  // the smooth base; else the surface itself
+  std::vector<Eigen::Vector3d> surface_normals_;       // unit, per region vertex, where !smooth_
   const std::vector<Vec2d> polygon_;                   // uv of the surface points B passes through
   std::vector<Eigen::Vector3d> residuals_;             // per polygon point: p_k - Q(uv_k)
   std::vector<double> px_, py_, rx_, ry_, rz_;         // the polygon and its residuals, by coordinate
@@ -306,16 +335,6 @@ private:
   int terms_ = 6;
   Eigen::Matrix<double, 6, 3> coefficients_ = Eigen::Matrix<double, 6, 3>::Zero();
 };
-
-//! Area-weighted vertex normals (not normalised) of a triangle mesh.
-void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri>& tris,
-                    std::vector<Eigen::Vector3d>& n) {
-  n.assign(x.size(), Eigen::Vector3d::Zero());
-  for (const Tri& t : tris) {
-    const Eigen::Vector3d fn = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
-    for (int k = 0; k < 3; ++k) n[t[k]] += fn;
-  }
-}
 
 //! The rotation taking unit vector a to unit vector b about a x b.
 Eigen::Matrix3d minimal_rotation(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
