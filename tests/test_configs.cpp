@@ -174,7 +174,7 @@ TEST(ShippedConfigFigures, SaddleIntersectionsAreFoundAndResolved) {
   // (the whole-mesh CGAL test on the output, above, agrees: none left).
   const ConfigRun& r = config_run("saddle");
   const test::JsonValue& found = r.run.report["intersections"]["found"];
-  EXPECT_GT(found["face_pairs"].integer(), 100);
+  EXPECT_GT(found["face_pairs"].integer(), 50);
   EXPECT_GT(r.run.report["intersections"]["adjusted"].integer(), 0);
   EXPECT_EQ(r.run.report["intersections"]["face_pairs_left"].integer(), 0);
 }

@@ -576,7 +576,7 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   // Before resolution: the per-scale count is CGAL's on the whole mesh.
   const IntersectionResult found = detect_intersections(regions, patches);
   EXPECT_EQ(found.scales_checked, static_cast<int>(regions.size()));
-  EXPECT_GT(found.face_pairs(), 100);
+  EXPECT_GT(found.face_pairs(), 50);
   // The saddle's spikes: most are certified; those that meet themselves are not.
   expect_certificates_sound(regions, patches, found, static_cast<int>(regions.size()) / 2);
   // Without the stored certificates the detection makes them itself: the same records.
@@ -630,7 +630,7 @@ TEST(IntersectionsOnRuns, SaddleRunReportsAndIsThreadIndependent) {
   const Topology input = compute_topology(make_builtin_shape("saddle", config.mesh.params));
   test::expect_sound_output(two, input);
   const test::JsonValue& x = two.report["intersections"];
-  EXPECT_GT(x["found"]["face_pairs"].integer(), 100);
+  EXPECT_GT(x["found"]["face_pairs"].integer(), 50);
   EXPECT_EQ(x["face_pairs_left"].integer(), 0);
   EXPECT_GT(x["adjusted"].integer(), 0);
   EXPECT_FALSE(x["rounds"].array().empty());
@@ -648,7 +648,7 @@ TEST(IntersectionsOnRuns, ResolutionOffKeepsThePairsAndFullValidationCountsThem)
   test::TempDir dir;
   const test::EngineRun run = test::run_engine(config, dir, "off", 2);
   const std::int64_t whole = run.report["validation"]["self_intersections"].integer();
-  EXPECT_GT(whole, 100);
+  EXPECT_GT(whole, 50);
   EXPECT_EQ(run.report["validation"]["self_intersections_check"].string(), "full");
   EXPECT_FALSE(run.report["intersections"].has("found"));  // nothing asked for the per-scale count
   // neighbours without resolution: the same count, from the per-scale detection.

@@ -66,10 +66,12 @@ void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri
 //!   more of them; a thin roof tile needs the smooth base everywhere else).
 //! - N is the unit normal of Q over the smooth base, the surface's
 //!   interpolated vertex normal over the surface itself.
-//! - f limits the height smoothly below half the focal distance of Q (the
-//!   radius of its strongest concave curvature over the region), the same
-//!   increasing function at every uv: a point over another stays over it and
-//!   a plate keeps its thickness.
+//! - f scales the heights on each side of the base by one factor, chosen so
+//!   that the scale's highest point on that side stays smoothly below half
+//!   the focal distance of Q (the radius of its strongest concave curvature
+//!   over the region). The same linear function at every uv: a point over
+//!   another stays over it, and a side wall keeps its shape (a limit applied
+//!   point by point flattened the top of a tall scale into slivers).
 class Shell {
 public:
   //! \pre polygon_uv (at least 3, a simple loop) and polygon_points pair up.
@@ -105,11 +107,18 @@ public:
     if (!smooth_) {
       Eigen::Vector3d normal;
       const Eigen::Vector3d base = surface(uv, normal);
-      return h == 0 ? base : Eigen::Vector3d(base + limited(h, h > 0 ? focal_above_ : focal_below_) * normal);
+      return h == 0 ? base : Eigen::Vector3d(base + h * (h > 0 ? factor_above_ : factor_below_) * normal);
     }
     const Eigen::Vector3d base = quadratic(uv) + boundary_residual(uv);
     if (h == 0) return base;
-    return base + limited(h, h > 0 ? focal_above_ : focal_below_) * quadratic_normal(uv);
+    return base + h * (h > 0 ? factor_above_ : factor_below_) * quadratic_normal(uv);
+  }
+
+  //! Sets f from the heights of the points to be mapped: `highest` above
+  //! the base and `lowest` below it (both >= 0, as lengths).
+  void limit_heights(double highest, double lowest) {
+    factor_above_ = highest > 0 ? limited(highest, focal_above_) / highest : 1.0;
+    factor_below_ = lowest > 0 ? limited(lowest, focal_below_) / lowest : 1.0;
   }
 
 private:
@@ -330,6 +339,7 @@ private:
   std::vector<double> px_, py_, rx_, ry_, rz_;         // the polygon and its residuals, by coordinate
   mutable std::vector<double> scratch_;                // of boundary_residual: s_x, s_y, r, tan
   double focal_above_ = kFar, focal_below_ = kFar;
+  double factor_above_ = 1, factor_below_ = 1;  // f's slope on each side
   Vec2d centre_{0, 0};
   double inv_extent_ = 1;
   int terms_ = 6;
@@ -556,8 +566,15 @@ private:
         polygon_points.emplace_back(region_.positions[b][0], region_.positions[b][1], region_.positions[b][2]);
       }
     }
-    const Shell shell(region_, locator, polygon_uv, polygon_points);
+    Shell shell(region_, locator, polygon_uv, polygon_points);
     const double shear = params_.tilt_rad != 0 ? std::tan(params_.tilt_rad) : 0.0;
+    const double height_unit = scale / fit_.scale;
+    double highest = 0, lowest = 0;
+    for (int i = nb_; i < n_; ++i) {
+      const double h = placed_height(stitched_.points[i][2]) * height_unit;
+      highest = std::max(highest, h), lowest = std::max(lowest, -h);
+    }
+    shell.limit_heights(highest, lowest);
     x_.resize(n_);
     // Ring 1 is the region's boundary (make_patch), ring 2 the polygon.
     const bool ring2_placed = stitched_.ring2.size() >= 3;
@@ -569,7 +586,7 @@ private:
       const Vec3d& q = stitched_.points[i];
       const double z = placed_height(q[2]);
       const Vec2d uv = fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1]));
-      x_[i] = shell.map(uv, z / fit_.scale * scale);
+      x_[i] = shell.map(uv, z * height_unit);
       if (!x_[i].allFinite()) fail("the shell map of point " + std::to_string(i) + " is not finite");
     }
     shell_ = true;
