@@ -133,6 +133,34 @@ TEST_P(EngineCorpus, NoSliverTriangles) {
 INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot", "fertility", "alligator", "armadillo"),
                          [](const auto& info) { return info.param; });
 
+//! Issue 13's size for the angle bounds: a shipped config at about 1,500
+//! scales (its own growth region, proxy and stroke).
+class ShippedConfigAt1500 : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
+
+TEST_P(ShippedConfigAt1500, NoSliverTriangles) {
+  // Measured before the shell raised fallback regions along the surface's
+  // normal and the smoothing let a ring-2 vertex of a tooth of the region
+  // polygon move: the fish at 0.53 degrees (a side wall laid flat along a
+  // fold), the alligator at 0.92 (the strip along a 23-degree tooth).
+  const auto [config, gamma] = GetParam();
+  TempDir dir;
+  const EngineRun run = test::run_engine(
+      load_config(test::source_path(std::string("configs/") + config + ".yaml"), {std::string("scales.gamma=") + gamma}),
+      dir, config);
+  const int regions = run.report["scales"]["regions"].integer();
+  EXPECT_GE(regions, 1300);
+  EXPECT_LE(regions, 1700);
+  EXPECT_LE(run.report["scales"]["failed"].number(), 0.01 * regions);
+  EXPECT_EQ(run.report["intersections"]["face_pairs_left"].integer(), 0);
+  const AngleFigures a = angle_figures(read_mesh(run.output).mesh);
+  EXPECT_GE(a.p1_min_degrees, 10.0);
+  EXPECT_GE(a.min_degrees, 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigAt1500,
+                         ::testing::Values(std::make_pair("fish", "1.75"), std::make_pair("lizard", "5.3")),
+                         [](const auto& info) { return std::string(info.param.first); });
+
 TEST(EngineCorpusTopology, TheArmadillosLimbsKeepTheirScales) {
   // Where the projection folds (the region wraps round a finger or an ear),
   // flatten's ARAP fallback keeps the scale's strip and shell unfolded:

@@ -779,11 +779,14 @@ private:
     return true;
   }
 
+  //! The paper's width of the strip, (1 - shrink) R.
+  double full_width() const { return (1 - params_.shrink) * radius_; }
+
   //! Whether q keeps output point v, when it is a ring-2 vertex of a proxy
   //! with an overhang, no farther from the line of its region edge (both
-  //! edges, for the copy of a region vertex) than the strip's full width at
-  //! that edge's ends. Under an overhang a wider strip would lift its faces,
-  //! chords of the skin, into the overhang above them where the skin is concave.
+  //! edges, for the copy of a region vertex) than the strip's full width.
+  //! Under an overhang a wider strip would lift its faces, chords of the
+  //! skin, into the overhang above them where the skin is concave.
   bool within_strip_width(int v, const Vec2d& q) const {
     if (out_.point_over.empty()) return true;
     const int j = w_.pos[v - n_];
@@ -791,9 +794,7 @@ private:
     const int r = cut_.boundary_region_index[j];
     const int edges[2] = {r >= 0 ? (r + n_ - 1) % n_ : w_.edge_of[j], r >= 0 ? r : -1};
     for (const int e : edges) {
-      if (e < 0) continue;
-      const double limit = std::max(w_.wide[e], w_.wide[(e + 1) % n_]);
-      if (cross2(corner_[e].dir, q - corner_[e].b) > limit) return false;
+      if (e >= 0 && cross2(corner_[e].dir, q - corner_[e].b) > full_width()) return false;
     }
     return true;
   }
