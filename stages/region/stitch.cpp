@@ -66,6 +66,12 @@ constexpr int kWideRounds = 10;
 //! Rounds of pinning the band vertices of folded faces before a fold
 //! narrows the strip.
 constexpr int kPinRounds = 4;
+//! A smoothing move must raise the sine of the smallest angle of the
+//! vertex's faces by this factor (the squared sine by its square). Smaller
+//! gains were half of the accepted moves on the spike and ring proxies and
+//! kept every sweep busy without changing the figures that matter.
+constexpr double kSmoothGain = 1.05;
+constexpr double kSmoothGainSquared = kSmoothGain * kSmoothGain;
 
 //! The faces of each of the np points of `triangles`, as CSR: point v's are
 //! faces[start[v] .. start[v + 1]), ascending. `cursor` is scratch.
@@ -830,7 +836,8 @@ private:
   //! edges, towards the apex of its worst face alone (the means miss where v
   //! sits on a neighbour's edge), or, on ring 2, towards its place in the
   //! strip of the full width; all the way, halfway or a quarter of the way,
-  //! when that raises the smallest angle_quality of its faces. True when it moved.
+  //! when that raises the smallest angle_quality of its faces by
+  //! kSmoothGainSquared. True when it moved.
   bool smooth_vertex(int v) {
     double before = 1;
     Vec2d mean(0, 0), apex(0, 0), worst_apex(0, 0);
@@ -858,6 +865,7 @@ private:
     const bool narrowed = entry >= 0 && strip_narrowed(entry);
     const Vec2d wide = narrowed ? wide_place(entry) : start;
     const Vec3d start_image = surface_point(v);
+    const double bound = kSmoothGainSquared * before;
     const int tri = w_.image_tri[v];  // where v's image lies: the trials use its affine map
     const int targets = narrowed ? 4 : 3;
     const Vec2d target_list[4] = {mean, apex, worst_apex, wide};
@@ -874,10 +882,10 @@ private:
         } else {
           exact = affine_image(tri, q, w_.image[v]);
         }
-        if (!star_above(v, before)) continue;
+        if (!star_above(v, bound)) continue;
         if (exact) return true;
         w_.image[v] = locate_on_surface(v);  // q left v's triangle: confirm on the surface itself
-        if (star_above(v, before)) return true;
+        if (star_above(v, bound)) return true;
       }
     }
     p[0] = start[0];
