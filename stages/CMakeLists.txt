@@ -10,3 +10,7 @@ scales_warnings(scales_barrier)
 add_library(scales_region STATIC ${SCALES_REGION_SOURCES} ${PROJECT_SOURCE_DIR}/engine/core/mesh.h)
 target_link_libraries(scales_region PUBLIC scales_engine PRIVATE CGAL::CGAL)
 scales_warnings(scales_region)
+# The shell map's mean value coordinates run for every point of every scale:
+# deform.cpp uses no CGAL number type, so it can do without CGAL's
+# -frounding-math, and with -fno-math-errno its square roots vectorize.
+set_source_files_properties(region/deform.cpp PROPERTIES COMPILE_OPTIONS "-fno-rounding-math;-fno-math-errno")
