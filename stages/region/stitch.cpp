@@ -832,15 +832,14 @@ private:
   }
 
   //! Moves output point v towards the mean of its neighbours, towards the
-  //! mean of the apices of the equilateral triangles on its faces' opposite
-  //! edges, towards the apex of its worst face alone (the means miss where v
-  //! sits on a neighbour's edge), or, on ring 2, towards its place in the
-  //! strip of the full width; all the way, halfway or a quarter of the way,
-  //! when that raises the smallest angle_quality of its faces by
-  //! kSmoothGainSquared. True when it moved.
+  //! apex of the equilateral triangle on its worst face's opposite edge (the
+  //! mean misses where v sits on a neighbour's edge), or, on ring 2, towards
+  //! its place in the strip of the full width; all the way, halfway or a
+  //! quarter of the way, when that raises the smallest angle_quality of its
+  //! faces by kSmoothGainSquared. True when it moved.
   bool smooth_vertex(int v) {
     double before = 1;
-    Vec2d mean(0, 0), apex(0, 0), worst_apex(0, 0);
+    Vec2d mean(0, 0), worst_apex(0, 0);
     int faces = 0;
     for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k, ++faces) {
       const Tri& t = out_.triangles[w_.out_vf[k]];
@@ -848,15 +847,14 @@ private:
       const Vec3d& pa = out_.points[t[(c + 1) % 3]];
       const Vec3d& pb = out_.points[t[(c + 2) % 3]];
       const Vec2d a = xy(pa), b = xy(pb);
-      const Vec2d ideal = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
       mean += a + b;
-      apex += ideal;
       const double q = angle_quality(t);
       if (q < 0) return false;  // a face of its star folds already: not ours to fix
-      if (q < before) before = q, worst_apex = ideal;
+      if (q < before) before = q, worst_apex = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
     }
+    // (The mean of all the faces' apices is the mean of the neighbours: v's
+    // fan is closed, and the perpendiculars of its rim's edges sum to zero.)
     mean /= 2.0 * faces;
-    apex /= static_cast<double>(faces);
     Vec3d& p = out_.points[v];
     const Vec2d start = xy(p);
     // A ring-2 vertex also tries its place in the strip of the full width,
@@ -867,8 +865,8 @@ private:
     const Vec3d start_image = surface_point(v);
     const double bound = kSmoothGainSquared * before;
     const int tri = w_.image_tri[v];  // where v's image lies: the trials use its affine map
-    const int targets = narrowed ? 4 : 3;
-    const Vec2d target_list[4] = {mean, apex, worst_apex, wide};
+    const int targets = narrowed ? 3 : 2;
+    const Vec2d target_list[3] = {mean, worst_apex, wide};
     for (int ti = 0; ti < targets; ++ti) {
       const Vec2d& target = target_list[ti];
       for (const double step : {1.0, 0.5, 0.25}) {
