@@ -81,9 +81,9 @@ struct StitchParams {
 //! below smooth_below_degrees are smoothed: each of their vertices that may
 //! move (ring 2 and the band; never ring 1, the raised part beyond the band
 //! or a point under an overhang) moves in xy, z kept, towards the mean of its
-//! neighbours, the mean of the apices of the equilateral triangles on its
-//! faces' opposite edges, or the apex on its worst face's, when that keeps
-//! its faces CCW (exact) and raises their smallest angle. A strip narrowed to
+//! neighbours or the apex of the equilateral triangle on its worst face's
+//! opposite edge, when that keeps its faces CCW (exact) and raises the sine
+//! of their smallest angle by 5 %. A strip narrowed to
 //! a sliver's width next to a tight spot gets its width back, a ring face on
 //! a long region edge gets a little more of it, and a band vertex that the
 //! relaxation pressed against its neighbour's edge moves off it.
