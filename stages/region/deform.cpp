@@ -107,11 +107,11 @@ public:
     if (!smooth_) {
       Eigen::Vector3d normal;
       const Eigen::Vector3d base = surface(uv, normal);
-      return h == 0 ? base : Eigen::Vector3d(base + h * (h > 0 ? factor_above_ : factor_below_) * normal);
+      return h == 0 ? base : Eigen::Vector3d(base + f(h) * normal);
     }
     const Eigen::Vector3d base = quadratic(uv) + boundary_residual(uv);
     if (h == 0) return base;
-    return base + h * (h > 0 ? factor_above_ : factor_below_) * quadratic_normal(uv);
+    return base + f(h) * quadratic_normal(uv);
   }
 
   //! Sets f from the heights of the points to be mapped: `highest` above
@@ -122,6 +122,9 @@ public:
   }
 
 private:
+  //! f(h): the height times the factor of its side (limit_heights).
+  double f(double h) const { return h * (h > 0 ? factor_above_ : factor_below_); }
+
   Eigen::Vector3d position(int v) const {
     const Vec3d& p = region_.positions[v];
     return Eigen::Vector3d(p[0], p[1], p[2]);
