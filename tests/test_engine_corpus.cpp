@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <ostream>
 #include <set>
 #include <string>
 #include <tuple>
@@ -135,7 +136,13 @@ INSTANTIATE_TEST_SUITE_P(Meshes, EngineCorpus, ::testing::Values("fish", "spot",
 
 //! Issue 13's size for the angle bounds: a shipped config at about 1,500
 //! scales (its own growth region, proxy and stroke).
-class ShippedConfigAt1500 : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
+struct At1500Case {
+  const char* config;
+  const char* gamma;
+};
+std::ostream& operator<<(std::ostream& out, const At1500Case& c) { return out << c.config << " at gamma " << c.gamma; }
+
+class ShippedConfigAt1500 : public ::testing::TestWithParam<At1500Case> {};
 
 TEST_P(ShippedConfigAt1500, NoSliverTriangles) {
   // Measured before the shell raised fallback regions along the surface's
@@ -158,8 +165,8 @@ TEST_P(ShippedConfigAt1500, NoSliverTriangles) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Configs, ShippedConfigAt1500,
-                         ::testing::Values(std::make_pair("fish", "1.75"), std::make_pair("lizard", "5.3")),
-                         [](const auto& info) { return std::string(info.param.first); });
+                         ::testing::Values(At1500Case{"fish", "1.75"}, At1500Case{"lizard", "5.3"}),
+                         [](const auto& info) { return std::string(info.param.config); });
 
 TEST(EngineCorpusTopology, TheArmadillosLimbsKeepTheirScales) {
   // Where the projection folds (the region wraps round a finger or an ear),
