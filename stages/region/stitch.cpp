@@ -587,16 +587,16 @@ private:
   //! the cut's positions, in BFS order, ring 2 and the vertices beyond the
   //! band fixed. A vertex relaxes its displacement (keeps the cut's shape and
   //! follows ring 2) or its position (re-spaces it, so that a vertex a
-  //! sliver's height from the boundary moves ahead of ring 2): mode 0 by
-  //! position when closer to its source than twice the larger offset of its
-  //! region edge, mode 1 all by displacement, mode 2 all by position.
-  void relax_band(int mode) {
+  //! sliver's height from the boundary moves ahead of ring 2): by position
+  //! when closer to its source than twice the larger offset of its region
+  //! edge, else by displacement.
+  void relax_band() {
     const std::vector<int>& band = w_.band;
     for (const int v : band) {
       const Vec2d d = xy(cut_.points[v]) - xy(cut_.points[w_.source[v]]);
       const int i = w_.edge_of[w_.pos[w_.source[v]]];
       const double reach_v = 2 * std::max(corner_[i].offset, corner_[(i + 1) % n_].offset);
-      w_.by_position[v] = mode == 2 || (mode == 0 && d.sqrnorm() < reach_v * reach_v);
+      w_.by_position[v] = d.sqrnorm() < reach_v * reach_v;
     }
     restore_band();
     for (int sweep = 0; sweep < params_.band_sweeps; ++sweep) {
@@ -706,28 +706,25 @@ private:
   }
 
   //! One round of the wide strip at the current offsets, ring 2 placed: the
-  //! band relaxed in modes 0, 1, 2 in turn until the moved faces and the strip
-  //! are all CCW, each mode retried with the band vertices of its folded faces
-  //! pinned (up to kPinRounds times). Mode 0's remaining folds mark region
-  //! vertices for narrowing. True (ring faces appended) when one mode succeeds.
+  //! band relaxed until the moved faces and the strip are all CCW, retried
+  //! with the band vertices of its folded faces pinned (up to kPinRounds
+  //! times). Its remaining folds mark region vertices for narrowing. True
+  //! (ring faces appended) when it succeeds.
   bool wide_round() {
-    for (const int mode : {0, 1, 2}) {
-      bool ok = false;
-      for (int attempt = 0;; ++attempt) {
-        relax_band(mode);
-        ok = moved_faces_ok(false);
-        if (ok || attempt == kPinRounds || !pin_folded()) break;
-      }
-      if (!ok) {
-        if (mode == 0) moved_faces_ok(true);  // blame the region vertices around the folds
-        continue;
-      }
-      const int folded_edge = triangulate_strips();
-      if (folded_edge < 0) return true;
-      drop_ring();
-      if (mode != 0) continue;
-      hit_edge(folded_edge);
+    bool ok = false;
+    for (int attempt = 0;; ++attempt) {
+      relax_band();
+      ok = moved_faces_ok(false);
+      if (ok || attempt == kPinRounds || !pin_folded()) break;
     }
+    if (!ok) {
+      moved_faces_ok(true);  // blame the region vertices around the folds
+      return false;
+    }
+    const int folded_edge = triangulate_strips();
+    if (folded_edge < 0) return true;
+    drop_ring();
+    hit_edge(folded_edge);
     return false;
   }
 
@@ -777,10 +774,13 @@ private:
   }
 
   //! Whether every face of output point v has an angle_quality above
-  //! `bound` (the images of their points known); stops at the first that has not.
-  bool star_above(int v, double bound) const {
+  //! `bound` (the images of their points known); stops at the first that has
+  //! not. Face `first` of its star goes first: the one that was worst, which
+  //! is the one that fails most moves.
+  bool star_above(int v, int first, double bound) const {
+    if (!(known_quality(out_.triangles[w_.out_vf[first]]) > bound)) return false;
     for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k) {
-      if (!(known_quality(out_.triangles[w_.out_vf[k]]) > bound)) return false;
+      if (k != first && !(known_quality(out_.triangles[w_.out_vf[k]]) > bound)) return false;
     }
     return true;
   }
@@ -840,7 +840,7 @@ private:
   bool smooth_vertex(int v) {
     double before = 1;
     Vec2d mean(0, 0), worst_apex(0, 0);
-    int faces = 0;
+    int faces = 0, worst = w_.out_vf_start[v];
     for (int k = w_.out_vf_start[v]; k < w_.out_vf_start[v + 1]; ++k, ++faces) {
       const Tri& t = out_.triangles[w_.out_vf[k]];
       const int c = t[0] == v ? 0 : t[1] == v ? 1 : 2;
@@ -850,7 +850,7 @@ private:
       mean += a + b;
       const double q = angle_quality(t);
       if (q < 0) return false;  // a face of its star folds already: not ours to fix
-      if (q < before) before = q, worst_apex = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
+      if (q < before) before = q, worst = k, worst_apex = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
     }
     // (The mean of all the faces' apices is the mean of the neighbours: v's
     // fan is closed, and the perpendiculars of its rim's edges sum to zero.)
@@ -880,10 +880,10 @@ private:
         } else {
           exact = affine_image(tri, q, w_.image[v]);
         }
-        if (!star_above(v, bound)) continue;
+        if (!star_above(v, worst, bound)) continue;
         if (exact) return true;
         w_.image[v] = locate_on_surface(v);  // q left v's triangle: confirm on the surface itself
-        if (star_above(v, bound)) return true;
+        if (star_above(v, worst, bound)) return true;
       }
     }
     p[0] = start[0];
