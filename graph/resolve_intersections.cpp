@@ -187,6 +187,7 @@ public:
     face_tests_ += result.face_tests;
     scales_embedded_ = result.scales_embedded;
     scales_embedded_by_sheets_ = result.scales_embedded_by_sheets;
+    pairs_embedded_ = result.pairs_embedded;
     records_ = result.records;
   }
 
@@ -512,6 +513,7 @@ public:
     out.face_tests = face_tests_;
     out.scales_certified_embedded = scales_embedded_;
     out.scales_certified_by_sheets = scales_embedded_by_sheets_;
+    out.pairs_certified_embedded = pairs_embedded_;
     out.first_detect_seconds = first_detect_seconds_;
     out.detect_seconds = detect_seconds_;
     out.synthesize_seconds = synthesize_seconds_;
@@ -595,6 +597,7 @@ private:
   std::int64_t face_tests_ = 0;
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   int scales_embedded_by_sheets_ = 0;  //!< and those tested only between their sheets
+  int pairs_embedded_ = 0;             //!< and the pairs of scales spared together
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
 };
 

@@ -103,6 +103,7 @@ struct ResolveOutcome {
   std::int64_t face_tests = 0;      //!< narrow-phase face tests, all detections together
   int scales_certified_embedded = 0;   //!< at the first detection (see scale_embedding)
   int scales_certified_by_sheets = 0;
+  int pairs_certified_embedded = 0;    //!< overlapping pairs of scales certified embedded together
   double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
 };
 

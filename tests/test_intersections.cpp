@@ -179,12 +179,14 @@ TEST(FacesIntersect, FilterAgreesWithTheExactPredicates) {
 //! A 2 x 1 strip of unit squares in z = 0 (vertices 0 1 2 / 3 4 5), two
 //! triangles per square; `left` and `right` say which squares are regions
 //! (region 0 the left square, then the right one), the others stay surface.
-Regions strip(bool left, bool right) {
+//! `fold` (radians) turns the right square up about the edge x = 1.
+Regions strip(bool left, bool right, double fold = 0) {
   Regions regions;
   TriMesh& m = regions.surface;
   std::vector<VertexHandle> v;
   for (int y = 0; y < 2; ++y)
-    for (int x = 0; x < 3; ++x) v.push_back(m.add_vertex(Vec3d(x, y, 0)));
+    for (int x = 0; x < 3; ++x)
+      v.push_back(m.add_vertex(x < 2 ? Vec3d(x, y, 0) : Vec3d(1 + std::cos(fold), y, std::sin(fold))));
   m.add_face(v[0], v[1], v[4]);
   m.add_face(v[0], v[4], v[3]);
   m.add_face(v[1], v[2], v[5]);
@@ -291,6 +293,51 @@ TEST(DetectIntersections, ScaleAgainstScaleCountedOnce) {
   // Once region 1 keeps its surface, the left scale meets the kept surface only.
   const IntersectionResult kept = detect_intersections(regions, {&patches[0], nullptr});
   for (const auto& r : kept.records) EXPECT_EQ(r.other, kKeptSurface);
+}
+
+TEST(DetectIntersections, EmbeddedNeighboursAreCertifiedAsAPair) {
+  const Regions regions = strip(true, true);
+  std::vector<ScalePatch> patches{pyramid(regions, 0, Vec3d(0.5, 0.5, 0.4)),
+                                  pyramid(regions, 1, Vec3d(1.5, 0.5, 0.6))};
+  for (ScalePatch& p : patches) p.certified_embedded = scale_embedding(p);
+  ASSERT_EQ(patches[0].certified_embedded, Embedding::whole);
+  ASSERT_EQ(patches[1].certified_embedded, Embedding::whole);
+  const IntersectionResult found = detect_intersections(regions, {&patches[0], &patches[1]});
+  EXPECT_EQ(found.pairs_embedded, 1);
+  EXPECT_TRUE(found.records.empty());
+  EXPECT_EQ(whole_mesh_count(regions, patches), 0);
+
+  // Apexes close to the shared edge, each still over its own square: the
+  // faces next to it stand nearly upright, yet both project along z.
+  std::vector<ScalePatch> steep{pyramid(regions, 0, Vec3d(0.999, 0.5, 3)), pyramid(regions, 1, Vec3d(1.001, 0.5, 3))};
+  for (ScalePatch& p : steep) p.certified_embedded = scale_embedding(p);
+  const IntersectionResult close = detect_intersections(regions, {&steep[0], &steep[1]});
+  EXPECT_EQ(close.pairs_embedded, 1);
+  EXPECT_TRUE(close.records.empty());
+  EXPECT_EQ(whole_mesh_count(regions, steep), 0);
+
+  // The right square folded up by 120 degrees: the normals leave no common
+  // direction, and the pair gets the test; its pyramid, standing on the
+  // folded square, reaches into the left one.
+  const double fold = 2 * M_PI / 3;
+  const Regions folded = strip(true, true, fold);
+  const Vec3d centre(1 + 0.5 * std::cos(fold), 0.5, 0.5 * std::sin(fold)), normal(-std::sin(fold), 0, std::cos(fold));
+  std::vector<ScalePatch> bent{pyramid(folded, 0, Vec3d(0.5, 0.5, 0.6)), pyramid(folded, 1, centre + 0.9 * normal)};
+  for (ScalePatch& p : bent) p.certified_embedded = scale_embedding(p);
+  ASSERT_EQ(bent[1].certified_embedded, Embedding::whole);
+  const IntersectionResult tested = detect_intersections(folded, {&bent[0], &bent[1]});
+  EXPECT_EQ(tested.pairs_embedded, 0);
+  EXPECT_GT(tested.face_pairs(), 0);
+  EXPECT_EQ(tested.face_pairs(), whole_mesh_count(folded, bent));
+
+  // Unknown certificates: the detection certifies the scales itself.
+  for (ScalePatch& p : patches) p.certified_embedded = Embedding::unknown;
+  const IntersectionResult unknown = detect_intersections(regions, {&patches[0], &patches[1]});
+  EXPECT_EQ(unknown.pairs_embedded, 1);
+  EXPECT_TRUE(unknown.records.empty());
+  const IntersectionResult off = detect_intersections(regions, {&patches[0], &patches[1]}, {}, nullptr, false);
+  EXPECT_EQ(off.pairs_embedded, 0);
+  EXPECT_GT(off.face_tests, unknown.face_tests);
 }
 
 TEST(DetectIntersections, KeptBoxesGiveTheSameRecordsAsFreshOnes) {
@@ -665,6 +712,12 @@ TEST(IntersectionsOnRuns, PlatesOnTheSphereAreCertifiedAndMatchTheWholeMeshCheck
   // Plates on a smooth sphere: nearly all of them.
   const int n = static_cast<int>(s->state->regions.size());
   expect_certificates_sound(s->state->regions, patches_of(*s), found, n * 9 / 10);
+  // And most pairs of neighbours together: the same records as testing every pair.
+  EXPECT_GE(found.pairs_embedded, 2 * n);
+  const IntersectionResult all_pairs = detect_intersections(s->state->regions, patches_of(*s), {}, nullptr, false);
+  EXPECT_EQ(all_pairs.pairs_embedded, 0);
+  EXPECT_EQ(all_pairs.records, found.records);
+  EXPECT_GT(all_pairs.face_tests, found.face_tests);
 }
 
 TEST(IntersectionsOnRuns, ExampleSphereHasNoPairsAfterResolution) {

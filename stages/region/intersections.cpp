@@ -234,6 +234,8 @@ struct EmbeddingScratch {
   std::vector<int> sheet;                             // per face: its sheet (scale_sheets)
 };
 
+bool loops_certainly_simple(const std::vector<Vec3d>& p, const Vec3d& d, EmbeddingScratch& s);
+
 //! The certificate above for faces `faces` of (p, tris).
 bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri>& tris, const std::vector<int>& faces,
                               Vec3d d, EmbeddingScratch& s) {
@@ -281,7 +283,15 @@ bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri
       ++boundary_edges;
     }
   if (boundary_edges < 3) return false;
+  return loops_certainly_simple(p, d, s);
+}
 
+//! Steps 3 and 4 of the certificate: the loops of s.boundary_next (per
+//! vertex of p, the next along its boundary loop, -1 off the boundary), seen
+//! along d (L1 norm 1), are disjoint simple polygons, exactly one of them
+//! counter-clockwise.
+bool loops_certainly_simple(const std::vector<Vec3d>& p, const Vec3d& d, EmbeddingScratch& s) {
+  const int nv = static_cast<int>(p.size());
   // 3. The loops, in an orthonormal frame of the plane normal to d: edge k
   //    starts at edge_from[k], edge_next[k] follows it in its loop. Exactly
   //    one loop may turn counter-clockwise (a certain signed area).
@@ -490,12 +500,166 @@ std::vector<const Box*> pointers(const std::vector<Box>& boxes) {
 }
 
 //! Per-thread buffers of ScaleCheck::run.
+// ---- two embedded neighbours need no test against each other -------------
+//
+// Two scales each certified embedded as a whole, welded along their common
+// boundary, are embedded together when every face of both projects
+// positively along one direction d and the boundary of their union projects
+// to simple disjoint loops, one counter-clockwise (the certificate above on
+// the union). The faces' part of it holds when d lies within the normal
+// cones of both; the boundary's part needs the two outlines only. So each
+// scale's cone and outline are taken once, and a pair costs its outlines.
+
+//! A boundary edge of a scale, by the global ids of its ends, and where it starts.
+struct OutlineEdge {
+  int from = -1, to = -1;
+  Vec3d at;
+};
+
+//! The edges by their ends, either way.
+std::pair<int, int> outline_key(const OutlineEdge& e) { return {std::min(e.from, e.to), std::max(e.from, e.to)}; }
+bool outline_order(const OutlineEdge& x, const OutlineEdge& y) { return outline_key(x) < outline_key(y); }
+
+//! What the pair certificate needs of a scale certified embedded as a whole.
+struct Outline {
+  bool ok = false;             //!< usable: a disk whose boundary runs through welded vertices only
+  Vec3d normal{0, 0, 0};       //!< unit area-weighted normal
+  double cone = 0;             //!< every face's normal lies within this angle of it (radians, rounded up)
+  std::vector<OutlineEdge> edges;  //!< by outline_order
+};
+
+//! The margin below a right angle that the cones leave (radians): far above
+//! the rounding of the angles, so every face is certainly positive along d.
+constexpr double kConeMargin = 1e-6;
+
+//! The outline of a scale certified embedded as a whole (Embedding::whole:
+//! each directed edge once, one counter-clockwise loop, genus 0). Its
+//! boundary is that of the region, whose vertices are welded: the directed
+//! edges between welded vertices without their reverse. It is all of the
+//! boundary when it numbers 2 V - F - 2 edges (Euler: a disk; a hole would
+//! add at least one edge more than it takes) through as many welded vertices.
+//! Not ok on a chord (an inner edge between two welded vertices, which could
+//! lie on a neighbour's boundary), a face too thin for a certain normal, or
+//! a cone of a right angle or more.
+Outline make_outline(const ScalePatch& patch) {
+  Outline out;
+  const std::vector<Vec3d>& p = patch.points;
+  const std::vector<int>& id = patch.global_id;
+  if (patch.triangles.empty() || id.size() != p.size()) return out;
+  Vec3d n(0, 0, 0);
+  for (const Tri& t : patch.triangles) n += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+  if (!(n.norm() > 0)) return out;
+  n /= n.norm();
+  double min_cos = 1;
+  std::vector<char> used(p.size(), 0);
+  std::vector<std::pair<int, int>> welded_edges;
+  for (const Tri& t : patch.triangles) {
+    const Vec3d u = p[t[1]] - p[t[0]], v = p[t[2]] - p[t[0]], c = u % v;
+    const double length = c.norm();
+    // A face whose sine is below 1e-6 has no certain direction in doubles.
+    if (!(length > 1e-6 * u.norm() * v.norm())) return out;
+    min_cos = std::min(min_cos, (c | n) / length - 1e-9);
+    for (int k = 0; k < 3; ++k) {
+      used[t[k]] = 1;
+      const int a = id[t[k]], b = id[t[(k + 1) % 3]];
+      if (a >= 0 && b >= 0) welded_edges.emplace_back(a, b);
+    }
+  }
+  if (!(min_cos > 0)) return out;
+  std::sort(welded_edges.begin(), welded_edges.end());
+  int welded_vertices = 0, vertices = 0;
+  for (std::size_t v = 0; v < p.size(); ++v) vertices += used[v], welded_vertices += used[v] && id[v] >= 0;
+  for (const auto& [a, b] : welded_edges) {
+    if (std::binary_search(welded_edges.begin(), welded_edges.end(), std::make_pair(b, a))) return out;  // a chord
+    out.edges.push_back({a, b, Vec3d(0, 0, 0)});
+  }
+  const int faces = static_cast<int>(patch.triangles.size());
+  const int boundary = static_cast<int>(out.edges.size());
+  if (boundary < 3 || boundary != 2 * vertices - faces - 2 || boundary != welded_vertices) return out;
+  // Each edge's start point: the welded points by id.
+  std::vector<std::pair<int, int>> point_of;
+  for (std::size_t v = 0; v < p.size(); ++v)
+    if (used[v] && id[v] >= 0) point_of.emplace_back(id[v], static_cast<int>(v));
+  std::sort(point_of.begin(), point_of.end());
+  for (OutlineEdge& e : out.edges) {
+    const auto it = std::lower_bound(point_of.begin(), point_of.end(), std::make_pair(e.from, -1));
+    if (it == point_of.end() || it->first != e.from) return out;
+    e.at = p[it->second];
+  }
+  std::sort(out.edges.begin(), out.edges.end(), outline_order);
+  out.normal = n;
+  out.cone = std::acos(std::min(1.0, min_cos));
+  out.ok = out.cone < 0.5 * M_PI - kConeMargin;
+  return out;
+}
+
 struct Scratch {
   EmbeddingScratch embedding;
   std::vector<Face> own, other;
   std::vector<Box> own_boxes, other_boxes;
   std::vector<const Box*> own_ptr, other_ptr;
+  // The union outline of two scales (pair_certainly_embedded).
+  std::vector<OutlineEdge> pair_edges;
+  std::vector<int> pair_ids;
+  std::vector<Vec3d> pair_points;
 };
+
+//! Whether two scales with usable outlines are certainly embedded together
+//! (see above), along the direction between their normals that leaves both
+//! cones the same room: phi_a + cone_a = phi_b + cone_b, phi the angles to
+//! the normals, which sum to the angle between them.
+bool pair_certainly_embedded(const Outline& a, const Outline& b, Scratch& s) {
+  const double between = std::acos(std::clamp(a.normal | b.normal, -1.0, 1.0));
+  if (!(0.5 * (between + a.cone + b.cone) < 0.5 * M_PI - kConeMargin)) return false;
+  Vec3d d = a.normal;
+  const Vec3d across = b.normal - (a.normal | b.normal) * a.normal;
+  if (across.norm() > 1e-12) {
+    const double phi_a = std::clamp(0.5 * (between + b.cone - a.cone), 0.0, between);
+    d = std::cos(phi_a) * a.normal + std::sin(phi_a) * (across / across.norm());
+  }
+  d /= d.norm();
+  for (const Outline* o : {&a, &b}) {
+    const double tilt = std::acos(std::clamp(o->normal | d, -1.0, 1.0));
+    if (!(o->cone + tilt < 0.5 * M_PI - kConeMargin)) return false;
+  }
+  // The union's boundary: both outlines less the edges they share, each
+  // once one way and once the other (the same way twice: they overlap).
+  std::vector<OutlineEdge>& edges = s.pair_edges;
+  edges.clear();
+  bool shared = false;
+  for (std::size_t i = 0, j = 0; i < a.edges.size() || j < b.edges.size();) {
+    if (j == b.edges.size() || (i < a.edges.size() && outline_order(a.edges[i], b.edges[j]))) {
+      edges.push_back(a.edges[i++]);
+    } else if (i == a.edges.size() || outline_order(b.edges[j], a.edges[i])) {
+      edges.push_back(b.edges[j++]);
+    } else {  // the same edge in both
+      if (a.edges[i].from == b.edges[j].from) return false;
+      shared = true;
+      ++i, ++j;
+    }
+  }
+  if (!shared) return false;
+  // Compact vertex numbers, then the certificate's loops.
+  std::vector<int>& ids = s.pair_ids;
+  ids.clear();
+  for (const OutlineEdge& e : edges) ids.push_back(e.from);
+  std::sort(ids.begin(), ids.end());
+  if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) return false;  // two edges leave a vertex
+  auto index = [&](int id) {
+    const auto it = std::lower_bound(ids.begin(), ids.end(), id);
+    return it != ids.end() && *it == id ? static_cast<int>(it - ids.begin()) : -1;
+  };
+  std::vector<Vec3d>& points = s.pair_points;
+  points.resize(ids.size());
+  s.embedding.boundary_next.assign(ids.size(), -1);
+  for (const OutlineEdge& e : edges) {
+    const int from = index(e.from), to = index(e.to);
+    if (to < 0) return false;  // the boundary does not close
+    points[from] = e.at;
+    s.embedding.boundary_next[from] = to;
+  }
+  return loops_certainly_simple(points, d / l1(d), s.embedding);
+}
 
 //! Small point sets are compared pairwise below this size (CGAL's cutoff).
 constexpr std::ptrdiff_t kCutoff = 64;
@@ -593,23 +757,26 @@ std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& sc
 class ScaleCheck {
 public:
   ScaleCheck(const SurfaceFaces& surface, const std::vector<const ScalePatch*>& patches, const std::vector<char>& check,
-             const std::vector<CGAL::Bbox_3>& scale_box, const Csr& scale_neighbours, const Csr& near_kept)
+             const std::vector<CGAL::Bbox_3>& scale_box, const Csr& scale_neighbours, const Csr& near_kept,
+             const std::vector<Outline>& outlines, const std::vector<Embedding>& certified)
       : surface_(surface), patches_(patches), check_(check), scale_box_(scale_box),
-        scale_neighbours_(scale_neighbours), near_kept_(near_kept) {}
+        scale_neighbours_(scale_neighbours), near_kept_(near_kept), outlines_(outlines), certified_(certified) {}
 
   //! Returns what the certificate proved of the scale (what it was spared).
-  Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests) const {
+  //! `pairs_certified` counts its neighbours spared by pair_certainly_embedded.
+  Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, int& pairs_certified) const {
     const ScalePatch& patch = *patches_[s];
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    const Embedding embedding =
-        patch.certified_embedded != Embedding::unknown ? patch.certified_embedded : certify(patch, scratch.embedding);
+    const Embedding embedding = certified_[s] != Embedding::unknown          ? certified_[s]
+                                : patch.certified_embedded != Embedding::unknown ? patch.certified_embedded
+                                                                                 : certify(patch, scratch.embedding);
     if (embedding == Embedding::none) self_test(s, records, tests, scratch);
     if (embedding == Embedding::sheets) sheets_test(s, records, tests, scratch);
     // A certified scale has no degenerate face.
     const bool clean = embedding != Embedding::none;
-    neighbour_tests(s, clean, records, tests, scratch);
+    neighbour_tests(s, embedding, records, tests, pairs_certified, scratch);
     surface_test(s, clean, records, tests, scratch);
     return embedding;
   }
@@ -664,11 +831,16 @@ private:
   //! meet within the common part of the two scale boxes: only the faces of
   //! either that overlap it go to the broad phase (half the boxes of testing
   //! all of s against the faces of its neighbours within its box).
-  void neighbour_tests(int s, bool embedded, std::vector<IntersectionRecord>& records, std::int64_t& tests,
-                       Scratch& scratch) const {
+  void neighbour_tests(int s, Embedding embedding, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                       int& pairs_certified, Scratch& scratch) const {
+    const bool embedded = embedding != Embedding::none;
     const ScalePatch& patch = *patches_[s];
     scale_neighbours_.for_each(s, [&](int t) {
       if (t == s || (check_[t] && t < s)) return;
+      if (outlines_[s].ok && outlines_[t].ok && pair_certainly_embedded(outlines_[s], outlines_[t], scratch)) {
+        ++pairs_certified;
+        return;
+      }
       const CGAL::Bbox_3 common = common_box(scale_box_[s], scale_box_[t]);
       faces_in(patch, s, common, !embedded, scratch.own);
       if (scratch.own.empty()) return;
@@ -703,6 +875,8 @@ private:
   const std::vector<CGAL::Bbox_3>& scale_box_;
   const Csr& scale_neighbours_;
   const Csr& near_kept_;
+  const std::vector<Outline>& outlines_;  //!< per region; ok only for scales embedded as a whole
+  const std::vector<Embedding>& certified_;  //!< per region: what the outlines' pass certified, else unknown
 };
 
 }  // namespace
@@ -834,7 +1008,7 @@ std::vector<Box> kept_boxes(const SurfaceFaces& surface, const std::vector<const
 
 //! detect_intersections over `n` regions whose kept surface is `surface`.
 IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<const ScalePatch*>& patches,
-                          const std::vector<char>& check_in, DetectionCache* cache) {
+                          const std::vector<char>& check_in, DetectionCache* cache, bool pair_certificates = true) {
   if (static_cast<int>(patches.size()) != n)
     throw InternalError("detect_intersections: " + std::to_string(patches.size()) + " patches for " +
                         std::to_string(n) + " regions");
@@ -866,10 +1040,30 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
   std::vector<std::vector<IntersectionRecord>> slots(order.size());
   std::vector<std::int64_t> tests(order.size(), 0);
   std::vector<Embedding> embedded(order.size(), Embedding::none);
-  const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept);
+  std::vector<int> pairs_embedded(order.size(), 0);
+  // The outlines of the scales embedded as a whole among the checked ones
+  // and their neighbours, for the pair certificate.
+  std::vector<char> outlined(n, 0);
+  for (int r = 0; r < n && pair_certificates; ++r) {
+    if (!check[r]) continue;
+    outlined[r] = 1;
+    scale_neighbours.for_each(r, [&](int t) { outlined[t] = 1; });
+  }
+  std::vector<Outline> outlines(n);
+  std::vector<Embedding> certified(n, Embedding::unknown);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
+    static thread_local EmbeddingScratch scratch;
+    for (int r = range.begin(); r != range.end(); ++r) {
+      if (!outlined[r] || !patches[r]) continue;
+      const ScalePatch& patch = *patches[r];
+      certified[r] = patch.certified_embedded != Embedding::unknown ? patch.certified_embedded : certify(patch, scratch);
+      if (certified[r] == Embedding::whole) outlines[r] = make_outline(patch);
+    }
+  });
+  const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept, outlines, certified);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t i = range.begin(); i != range.end(); ++i)
-      embedded[i] = scale_check.run(order[i], slots[i], tests[i]);
+      embedded[i] = scale_check.run(order[i], slots[i], tests[i], pairs_embedded[i]);
   });
 
   IntersectionResult result;
@@ -881,6 +1075,7 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
     result.face_tests += tests[i];
     result.scales_embedded += embedded[i] == Embedding::whole;
     result.scales_embedded_by_sheets += embedded[i] == Embedding::sheets;
+    result.pairs_embedded += pairs_embedded[i];
   }
   return result;
 }
@@ -888,9 +1083,10 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
 }  // namespace
 
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check, DetectionCache* cache) {
+                                        const std::vector<char>& check, DetectionCache* cache,
+                                        bool pair_certificates) {
   return detect(SurfaceFaces{regions.surface, regions.face_region}, static_cast<int>(regions.size()), patches, check,
-                cache);
+                cache, pair_certificates);
 }
 
 IntersectionResult detect_subdivided_intersections(const TriMesh& mesh, const std::vector<int>& scale_id,

@@ -44,6 +44,7 @@ struct IntersectionResult {
   std::int64_t face_tests = 0;   //!< narrow-phase tests run (box pairs)
   int scales_embedded = 0;            //!< checked scales certified embedded as a whole (see scale_embedding)
   int scales_embedded_by_sheets = 0;  //!< checked scales certified sheet by sheet
+  int pairs_embedded = 0;             //!< overlapping pairs of two such scales certified embedded together
   std::int64_t face_pairs() const;
 };
 
@@ -104,7 +105,10 @@ Embedding scale_embedding(const ScalePatch& patch);
 //!  - every scale t whose bounding box overlaps its own, except a checked t < s
 //!    (that pair is found from t): this includes every region adjacent to s,
 //!    which shares boundary vertices with it, and whatever a tall scale reaches
-//!    beyond its neighbours,
+//!    beyond its neighbours; unless both are certified embedded as a whole
+//!    (scale_embedding) and are certainly embedded together
+//!    (all their faces positive along one direction within both normal
+//!    cones, the boundary of their union a simple loop along it),
 //!  - every kept surface face whose box overlaps its bounding box.
 //! So the records hold every intersecting pair that involves a checked scale,
 //! exactly once; pairs of two unchecked scales are not looked at.
@@ -128,8 +132,12 @@ struct DetectionCache {
   std::vector<int> kept_faces;     //!< the kept surface faces
   ScaleBoxes kept_boxes;           //!< their boxes
 };
+//!
+//! `pair_certificates` false tests every overlapping pair of scales (the
+//! same records, for the tests that check this).
 IntersectionResult detect_intersections(const Regions& regions, const std::vector<const ScalePatch*>& patches,
-                                        const std::vector<char>& check = {}, DetectionCache* cache = nullptr);
+                                        const std::vector<char>& check = {}, DetectionCache* cache = nullptr,
+                                        bool pair_certificates = true);
 
 //! detect_intersections on an assembled (e.g. Loop-subdivided) output
 //! rather than on the scales the assembler holds: `mesh` is split back into
