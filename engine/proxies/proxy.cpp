@@ -39,6 +39,7 @@
 #include <limits>
 #include <list>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 
@@ -811,9 +812,9 @@ const std::vector<ShapeParam>& builtin_proxy_params(const std::string& name) {
   return none;
 }
 
-Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, double>& params) {
-  const auto values =
-      resolve_shape_params(builtin_proxy_params(name), params, "params.", "built-in proxy '" + name + "'");
+namespace {
+
+Proxy build_builtin_proxy(const std::string& name, const std::map<std::string, double>& values) {
   if (name == "plate") return build(plate);
   if (name == "spike") return build(spike);
   if (name == "four_prong") return build(four_prong);
@@ -827,6 +828,22 @@ Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, do
   std::string valid;
   for (const auto& n : builtin_proxy_names()) valid += (valid.empty() ? "" : ", ") + n;
   throw ConfigError("unknown built-in proxy '" + name + "'; valid: " + valid);
+}
+
+}  // namespace
+
+Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, double>& params) {
+  const auto values =
+      resolve_shape_params(builtin_proxy_params(name), params, "params.", "built-in proxy '" + name + "'");
+  // Built once per (name, resolved parameters); the lock is held while one
+  // builds, which the other threads would only repeat.
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, std::map<std::string, double>>, Proxy> built;
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto key = std::make_pair(name, values);
+  auto it = built.find(key);
+  if (it == built.end()) it = built.emplace(std::move(key), build_builtin_proxy(name, values)).first;
+  return it->second;
 }
 
 void check_proxy(const Proxy& proxy, double safety_height, const std::string& where) {

@@ -35,6 +35,9 @@ const std::vector<std::string>& builtin_proxy_names();
 const std::vector<ShapeParam>& builtin_proxy_params(const std::string& name);
 
 //! Builds a built-in proxy; parameters not in `params` take their defaults.
+//! A process builds each (name, parameters) once and hands out copies: a
+//! run asks for its proxies in the resource estimate, the checks and the
+//! load, often the same one for both roles (thread-safe).
 //! \throw ConfigError on an unknown name, an unknown parameter or a value out of range.
 Proxy make_builtin_proxy(const std::string& name, const std::map<std::string, double>& params = {});
 
