@@ -550,21 +550,22 @@ Outline make_outline(const ScalePatch& patch) {
   for (const Tri& t : patch.triangles) n += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
   if (!(n.norm() > 0)) return out;
   n /= n.norm();
-  double min_cos = 1;
+  double min_cos2 = 1;  // the smallest squared cosine of a face's normal to n (no root per face)
   std::vector<char> used(p.size(), 0);
   std::vector<std::pair<int, int>> welded_edges;
   for (const Tri& t : patch.triangles) {
     const Vec3d u = p[t[1]] - p[t[0]], v = p[t[2]] - p[t[0]], c = u % v;
-    const double length = c.norm();
+    const double length2 = c.sqrnorm(), along = c | n;
     // A face whose sine is below 1e-6 has no certain direction in doubles.
-    if (!(length > 1e-6 * u.norm() * v.norm())) return out;
-    min_cos = std::min(min_cos, (c | n) / length - 1e-9);
+    if (!(length2 > 1e-12 * u.sqrnorm() * v.sqrnorm()) || !(along > 0)) return out;
+    min_cos2 = std::min(min_cos2, along * along / length2);
     for (int k = 0; k < 3; ++k) {
       used[t[k]] = 1;
       const int a = id[t[k]], b = id[t[(k + 1) % 3]];
       if (a >= 0 && b >= 0) welded_edges.emplace_back(a, b);
     }
   }
+  const double min_cos = std::sqrt(min_cos2) - 1e-9;
   if (!(min_cos > 0)) return out;
   std::sort(welded_edges.begin(), welded_edges.end());
   int welded_vertices = 0, vertices = 0;
@@ -581,6 +582,8 @@ Outline make_outline(const ScalePatch& patch) {
   for (std::size_t v = 0; v < p.size(); ++v)
     if (used[v] && id[v] >= 0) point_of.emplace_back(id[v], static_cast<int>(v));
   std::sort(point_of.begin(), point_of.end());
+  const auto same_id = [](const auto& x, const auto& y) { return x.first == y.first; };
+  if (std::adjacent_find(point_of.begin(), point_of.end(), same_id) != point_of.end()) return out;  // welded twice
   for (OutlineEdge& e : out.edges) {
     const auto it = std::lower_bound(point_of.begin(), point_of.end(), std::make_pair(e.from, -1));
     if (it == point_of.end() || it->first != e.from) return out;
