@@ -626,8 +626,18 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
       if (lifted.lifted == 0 && lifted.failed == 0) break;  // no lift grew (see lift_round)
       out.lift_rounds.push_back(lifted);
     }
-    for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round)
+    // Lowering stops after a round that leaves as many scales in pairs and
+    // as many face pairs as it found: it made nothing better, and every
+    // further round would only lower more (an imbricate scale's front,
+    // lowered, meets the overhang above it all the same, and so on along
+    // the row: the snake's pairs grew every round).
+    for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round) {
+      const int scales_before = static_cast<int>(involved_scales(resolver.records()).size());
+      const std::int64_t pairs_before = face_pairs_of(resolver.records());
       out.rounds.push_back(resolver.lower_round(round, spec.height_factor));
+      const RoundOutcome& after = out.rounds.back().outcome;
+      if (after.scales_left >= scales_before && after.face_pairs_left >= pairs_before) break;
+    }
     // Under the shell the lowered-height round would synthesise each scale
     // as it already is (pin_skirt acts on the Laplacian alone): skipped.
     const bool laplacian = synthesis_params(state.config).deform.method == DeformParams::Method::laplacian;

@@ -126,8 +126,13 @@ struct ResolveOutcome {
 //!     flatten, fit, cut and stitch do not depend on it, so the topology and
 //!     the welds stay and the assembler's slot is replaced), in parallel;
 //!  2. only the changed scales are detected again (against everything near
-//!     them): the pairs of two unchanged scales cannot have changed;
-//!  3. after resolve.max_rounds rounds, scales still in a pair keep their
+//!     them): the pairs of two unchanged scales cannot have changed; the
+//!     lowering stops early after a round that leaves as many scales in
+//!     pairs and as many face pairs as it found (it made nothing better);
+//!  3. then the scales still in a pair are synthesised again at full height
+//!     with the skirt held (pin_round), and in up to resolve.shrink_rounds
+//!     rounds with a smaller footprint, each kept where it clears them;
+//!  4. the scales still in a pair keep their
 //!     surface patch (MeshAssembler::fall_back, stage "resolve"): one that
 //!     intersects itself or the kept surface, and of two intersecting scales
 //!     the one in more face pairs; the scales near the newly kept surface
