@@ -499,7 +499,6 @@ std::vector<const Box*> pointers(const std::vector<Box>& boxes) {
   return out;
 }
 
-//! Per-thread buffers of ScaleCheck::run.
 // ---- two embedded neighbours need no test against each other -------------
 //
 // Two scales each certified embedded as a whole, welded along their common
@@ -551,8 +550,11 @@ Outline make_outline(const ScalePatch& patch) {
   if (!(n.norm() > 0)) return out;
   n /= n.norm();
   double min_cos2 = 1;  // the smallest squared cosine of a face's normal to n (no root per face)
-  std::vector<char> used(p.size(), 0);
-  std::vector<std::pair<int, int>> welded_edges;
+  // Per-thread buffers: no allocation per scale.
+  static thread_local std::vector<char> used;
+  static thread_local std::vector<std::pair<int, int>> welded_edges, point_of;
+  used.assign(p.size(), 0);
+  welded_edges.clear();
   for (const Tri& t : patch.triangles) {
     const Vec3d u = p[t[1]] - p[t[0]], v = p[t[2]] - p[t[0]], c = u % v;
     const double length2 = c.sqrnorm(), along = c | n;
@@ -578,7 +580,7 @@ Outline make_outline(const ScalePatch& patch) {
   const int boundary = static_cast<int>(out.edges.size());
   if (boundary < 3 || boundary != 2 * vertices - faces - 2 || boundary != welded_vertices) return out;
   // Each edge's start point: the welded points by id.
-  std::vector<std::pair<int, int>> point_of;
+  point_of.clear();
   for (std::size_t v = 0; v < p.size(); ++v)
     if (used[v] && id[v] >= 0) point_of.emplace_back(id[v], static_cast<int>(v));
   std::sort(point_of.begin(), point_of.end());
@@ -596,6 +598,7 @@ Outline make_outline(const ScalePatch& patch) {
   return out;
 }
 
+//! Per-thread buffers of ScaleCheck::run.
 struct Scratch {
   EmbeddingScratch embedding;
   std::vector<Face> own, other;
