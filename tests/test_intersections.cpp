@@ -614,6 +614,30 @@ void expect_certificates_sound(const Regions& regions, const std::vector<const S
   EXPECT_LE(whole + by_sheets, static_cast<int>(regions.size()));
 }
 
+//! The lowering's rounds: every round but the last cleared scales or face
+//! pairs (against what the one before it, or the lifting, left); the last
+//! is round max_rounds, or left no pair, or cleared nothing.
+void expect_lowering_stops_when_it_stalls(const ResolveOutcome& out, int max_rounds) {
+  std::int64_t pairs = out.found.face_pairs;
+  int scales = out.found.scales;
+  if (!out.lift_rounds.empty()) {
+    pairs = out.lift_rounds.back().outcome.face_pairs_left;
+    scales = out.lift_rounds.back().outcome.scales_left;
+  }
+  ASSERT_LE(out.rounds.size(), static_cast<std::size_t>(max_rounds));
+  for (std::size_t k = 0; k < out.rounds.size(); ++k) {
+    const RoundOutcome& after = out.rounds[k].outcome;
+    const bool better = after.scales_left < scales || after.face_pairs_left < pairs;
+    if (k + 1 < out.rounds.size()) {
+      EXPECT_TRUE(better) << "lowering round " << k + 1 << " cleared nothing, yet another followed";
+    } else if (static_cast<int>(k + 1) < max_rounds && after.face_pairs_left > 0) {
+      EXPECT_FALSE(better) << "the lowering stopped after round " << k + 1 << ", which cleared pairs";
+    }
+    pairs = after.face_pairs_left;
+    scales = after.scales_left;
+  }
+}
+
 TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   auto s = squamate(test::config_from_yaml(saddle_yaml()));
   const Regions& regions = s->state->regions;
@@ -658,6 +682,8 @@ TEST(IntersectionsOnRuns, SaddleCountEqualsTheWholeMeshCheckAndResolvesToZero) {
   EXPECT_EQ(resolved.face_pairs_left, 0);
   EXPECT_GT(resolved.lowered, 0);
   EXPECT_EQ(resolved.flattened, 0);
+  ASSERT_GE(resolved.rounds.size(), 1u);  // the saddle's spikes are lowered, each round clearing pairs
+  expect_lowering_stops_when_it_stalls(resolved, s->config.resolve.max_rounds);
   EXPECT_TRUE(detect_intersections(regions, patches_of(*s)).records.empty());
   const AssembledMesh after = s->assembler->assemble();
   const MeshValidation v = validate_mesh(after.mesh);
@@ -771,6 +797,7 @@ TEST(IntersectionsOnRuns, ShinglesOnTheBentCylinderShrinkBeforeTheyGoBare) {
                                     {"proxies.other=builtin:shingle", "proxies.lateral=builtin:shingle"});
   auto s = squamate(config);
   const ResolveOutcome out = resolve_intersections(*s->state, *s->assembler);
+  expect_lowering_stops_when_it_stalls(out, config.resolve.max_rounds);
   ASSERT_GE(out.shrink_rounds.size(), 1u);
   ASSERT_LE(out.shrink_rounds.size(), static_cast<std::size_t>(config.resolve.shrink_rounds));
   // Each round's footprint three quarters of the last's. A scale kept in
