@@ -771,13 +771,10 @@ public:
   //! Returns what the certificate proved of the scale (what it was spared).
   //! `pairs_certified` counts its neighbours spared by pair_certainly_embedded.
   Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, int& pairs_certified) const {
-    const ScalePatch& patch = *patches_[s];
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
-    const Embedding embedding = certified_[s] != Embedding::unknown          ? certified_[s]
-                                : patch.certified_embedded != Embedding::unknown ? patch.certified_embedded
-                                                                                 : certify(patch, scratch.embedding);
+    const Embedding embedding = certified_[s];
     if (embedding == Embedding::none) self_test(s, records, tests, scratch);
     if (embedding == Embedding::sheets) sheets_test(s, records, tests, scratch);
     // A certified scale has no degenerate face.
@@ -882,7 +879,7 @@ private:
   const Csr& scale_neighbours_;
   const Csr& near_kept_;
   const std::vector<Outline>& outlines_;  //!< per region; ok only for scales embedded as a whole
-  const std::vector<Embedding>& certified_;  //!< per region: what the outlines' pass certified, else unknown
+  const std::vector<Embedding>& certified_;  //!< per region: the certificate's answer (every checked scale)
 };
 
 }  // namespace
@@ -1047,23 +1044,24 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
   std::vector<std::int64_t> tests(order.size(), 0);
   std::vector<Embedding> embedded(order.size(), Embedding::none);
   std::vector<int> pairs_embedded(order.size(), 0);
-  // The outlines of the scales embedded as a whole among the checked ones
-  // and their neighbours, for the pair certificate.
-  std::vector<char> outlined(n, 0);
-  for (int r = 0; r < n && pair_certificates; ++r) {
+  // What the certificate says of the checked scales and, for the pair
+  // certificate, of their neighbours (the stored answer, else its own), and
+  // the outlines of those embedded as a whole.
+  std::vector<char> certify_of(n, 0);
+  for (int r = 0; r < n; ++r) {
     if (!check[r]) continue;
-    outlined[r] = 1;
-    scale_neighbours.for_each(r, [&](int t) { outlined[t] = 1; });
+    certify_of[r] = 1;
+    if (pair_certificates) scale_neighbours.for_each(r, [&](int t) { certify_of[t] = 1; });
   }
   std::vector<Outline> outlines(n);
   std::vector<Embedding> certified(n, Embedding::unknown);
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 16), [&](const tbb::blocked_range<int>& range) {
     static thread_local EmbeddingScratch scratch;
     for (int r = range.begin(); r != range.end(); ++r) {
-      if (!outlined[r] || !patches[r]) continue;
+      if (!certify_of[r] || !patches[r]) continue;
       const ScalePatch& patch = *patches[r];
       certified[r] = patch.certified_embedded != Embedding::unknown ? patch.certified_embedded : certify(patch, scratch);
-      if (certified[r] == Embedding::whole) outlines[r] = make_outline(patch);
+      if (pair_certificates && certified[r] == Embedding::whole) outlines[r] = make_outline(patch);
     }
   });
   const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept, outlines, certified);
