@@ -16,10 +16,11 @@
 #include "engine/mesh/mesh_builder.h"
 #include "engine/mesh/subdivision.h"
 #include "engine/mesh/validation.h"
+#include "engine/system/interrupt.h"
 #include "engine/system/memory.h"
+#include "engine/system/side_by_side.h"
 #include "graph/failure_summary.h"
 #include "graph/flow_graph.h"
-#include "engine/system/interrupt.h"
 #include "graph/report.h"
 #include "graph/resource_check.h"
 #include "graph/resolve_intersections.h"
@@ -28,7 +29,6 @@
 #include <spdlog/spdlog.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
-#include <tbb/parallel_invoke.h>
 
 #include <sys/resource.h>
 
@@ -175,7 +175,7 @@ private:
       state_.timings.set("validate", seconds_since(start));
     };
     if (config_.output.subdivision_levels > 0) validate();
-    else tbb::parallel_invoke(validate, [&] { stage_output(out); });
+    else run_side_by_side(validate, [&] { stage_output(out); });  // a failed write leaves the validation whole
     const std::vector<std::string> defects = validation_defects(validation, state_.input_topology, out.genus_added);
     Json defect_list = Json::array();
     for (const auto& d : defects) {

@@ -8,17 +8,21 @@
 #include "engine/config/expression.h"
 #include "engine/core/errors.h"
 #include "engine/io/output_files.h"
+#include "engine/system/side_by_side.h"
 #include "engine_fixtures.h"
 #include "graph/pipeline.h"
 #include "stages/barrier/input_mesh.h"
 
 #include <gtest/gtest.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -396,6 +400,33 @@ TEST(Signals, TheWatchdogEndsAStepThatCannotPollAndWritesTheReport) {
   EXPECT_EQ(r["status"].string(), "interrupted");
   EXPECT_EQ(r["error"]["stage"].string(), "validation");
   EXPECT_EQ(r["error"]["exit_code"].integer(), 75);
+}
+
+TEST(SideBySide, AJobThatThrowsLeavesTheOthersLoopsWhole) {
+  // The validation beside a write that fails (a full disk, a signal): its
+  // nested parallel loops must still cover their whole range, or it goes on
+  // with half-made results (a half-built mesh crashed CGAL's test).
+  constexpr long n = 1 << 20;
+  std::atomic<bool> thrown{false};
+  std::atomic<long> covered{0};
+  auto write = [&] {
+    thrown = true;
+    throw CannotWrite("out.ply: cannot write the file: No space left on device");
+  };
+  auto validate = [&] {
+    // After the other job's throw; bounded, since one thread runs them in turn.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (!thrown && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    tbb::parallel_for(tbb::blocked_range<long>(0, n, 256), [&](const tbb::blocked_range<long>& range) {
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+      covered += static_cast<long>(range.size());
+    });
+  };
+  EXPECT_THROW(run_side_by_side(validate, write), CannotWrite);
+  EXPECT_EQ(covered.load(), n);
+  // Both throw: the first job's exception is the one rethrown.
+  EXPECT_THROW(run_side_by_side([] { throw InvalidInput("first"); }, write), InvalidInput);
 }
 
 TEST(Signals, AFifoInputIsRefusedNotWaitedFor) {

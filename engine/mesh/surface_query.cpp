@@ -5,13 +5,13 @@
 
 #include "engine/core/errors.h"
 #include "engine/mesh/cgal_point_map.h"
+#include "engine/system/side_by_side.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h>
-#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
@@ -39,7 +39,7 @@ SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(&mesh), tree_(std::make_
   if (mesh.n_faces() == 0) throw InvalidInput("surface query: the mesh has no faces");
   // The tree (CGAL builds it serially) and the vertex normals need only the
   // mesh: they are made side by side.
-  tbb::parallel_invoke([&] { build_tree(); }, [&] { compute_vertex_normals(); });
+  run_side_by_side([&] { build_tree(); }, [&] { compute_vertex_normals(); });
 }
 
 void SurfaceQuery::build_tree() {
