@@ -52,6 +52,23 @@ TEST(Quality, PercentileCountsTheThinnestHundredth) {
   EXPECT_EQ(f.below_10_degrees, 1);
 }
 
+TEST(Quality, ObtuseTrianglesAndTheThresholds) {
+  // Angles 12, 20 and 148 degrees: the smallest is 12, at (0,0,0) opposite
+  // the shortest edge; and isosceles ones of base angle just under and just
+  // over 1 and 10 degrees count on the right side of each bound.
+  const double a = 12 * M_PI / 180, b = 20 * M_PI / 180;
+  const double r = std::sin(b) / std::sin(M_PI - a - b);  // law of sines, unit base
+  auto isosceles = [](double degrees) { return Vec3d(0.5, 0.5 * std::tan(degrees * M_PI / 180), 0); };
+  const AngleFigures f = angle_figures(triangles({Vec3d(r * std::cos(a), r * std::sin(a), 0), isosceles(0.999),
+                                                  isosceles(1.001), isosceles(9.999), isosceles(10.001)}));
+  EXPECT_NEAR(f.min_degrees, 0.999, 1e-9);
+  EXPECT_NEAR(f.median_min_degrees, 9.999, 1e-9);
+  EXPECT_EQ(f.below_1_degree, 1);
+  EXPECT_EQ(f.below_10_degrees, 3);
+  const AngleFigures obtuse = angle_figures(triangles({Vec3d(r * std::cos(a), r * std::sin(a), 0)}));
+  EXPECT_NEAR(obtuse.min_degrees, 12, 1e-9);
+}
+
 TEST(Quality, DegenerateAndEmptyMeshes) {
   EXPECT_EQ(angle_figures(TriMesh()).min_degrees, 0);
   // A zero-length edge counts as 0 degrees.
