@@ -1,17 +1,14 @@
-// Surface queries over a CGAL AABB tree built directly on the OpenMesh
-// TriMesh (through CGAL's BGL adaptor), with no copy of the mesh.
+// Surface queries over a CGAL AABB tree of the TriMesh's triangles, read
+// from flat copies of its points and corners.
 
 #include "engine/mesh/surface_query.h"
 
 #include "engine/core/errors.h"
-#include "engine/mesh/cgal_point_map.h"
 #include "engine/system/side_by_side.h"
 
-#include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,8 +20,41 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point3 = Kernel::Point_3;
 
-using Primitive = CGAL::AABB_face_graph_triangle_primitive<TriMesh, CgalPointMap>;
-using Traits = CGAL::AABB_traits<Kernel, Primitive>;
+//! The mesh's points and, per face index, its corners (the order CGAL's
+//! face-graph primitive reads them in: the targets of the face's half-edge
+//! and of the next, then the source), so that a primitive's triangle is
+//! three loads, where CGAL's BGL adaptor walked OpenMesh's half-edges for
+//! it at every box, split and distance of the build and of each query.
+struct FlatTriangles {
+  std::vector<Point3> points;
+  std::vector<std::array<int, 3>> corners;
+};
+
+//! A face of FlatTriangles, by index: CGAL's AABBPrimitiveWithSharedData.
+class FlatTrianglePrimitive {
+public:
+  using Id = int;
+  using Point = Point3;
+  using Datum = Kernel::Triangle_3;
+  using Shared_data = const FlatTriangles*;
+
+  FlatTrianglePrimitive() = default;
+  template <class Iterator>
+  FlatTrianglePrimitive(Iterator face, const FlatTriangles&) : id_(*face) {}
+
+  static Shared_data construct_shared_data(const FlatTriangles& triangles) { return &triangles; }
+  Id id() const { return id_; }
+  Datum datum(Shared_data t) const {
+    const std::array<int, 3>& c = t->corners[id_];
+    return Datum(t->points[c[0]], t->points[c[1]], t->points[c[2]]);
+  }
+  Point reference_point(Shared_data t) const { return t->points[t->corners[id_][0]]; }
+
+private:
+  int id_ = -1;
+};
+
+using Traits = CGAL::AABB_traits<Kernel, FlatTrianglePrimitive>;
 using Tree = CGAL::AABB_tree<Traits>;
 
 Vec3d to_vec(const Point3& p) { return {p.x(), p.y(), p.z()}; }
@@ -32,6 +62,7 @@ Vec3d to_vec(const Point3& p) { return {p.x(), p.y(), p.z()}; }
 }  // namespace
 
 struct SurfaceQuery::Tree {
+  FlatTriangles triangles;  // before the tree, which points into it
   ::scales::Tree tree;
 };
 
@@ -44,8 +75,23 @@ SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(&mesh), tree_(std::make_
 
 void SurfaceQuery::build_tree() {
   const TriMesh& mesh = *mesh_;
-  CgalPointMap map{&mesh};
-  tree_->tree.insert(faces(mesh).first, faces(mesh).second, mesh, map);
+  FlatTriangles& triangles = tree_->triangles;
+  triangles.points.reserve(mesh.n_vertices());
+  for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
+    const Vec3d& p = mesh.point(VertexHandle(static_cast<int>(v)));
+    triangles.points.emplace_back(p[0], p[1], p[2]);
+  }
+  triangles.corners.resize(mesh.n_faces());
+  std::vector<int> live;  // the faces, in the mesh's order
+  live.reserve(mesh.n_faces());
+  for (auto f : mesh.faces()) {
+    const auto h = mesh.halfedge_handle(f);
+    triangles.corners[f.idx()] = {mesh.to_vertex_handle(h).idx(),
+                                  mesh.to_vertex_handle(mesh.next_halfedge_handle(h)).idx(),
+                                  mesh.from_vertex_handle(h).idx()};
+    live.push_back(f.idx());
+  }
+  tree_->tree.insert(live.begin(), live.end(), triangles);
   tree_->tree.build();
   // Build the search structure now: queries are then const and thread-safe.
   tree_->tree.accelerate_distance_queries();
@@ -114,7 +160,7 @@ SurfacePoint SurfaceQuery::closest_point(const Vec3d& q) const {
   const Point3 query(q[0], q[1], q[2]);
   const auto [point, face] = tree_->tree.closest_point_and_primitive(query);
   const Vec3d p = to_vec(point);
-  return make_point(p, face, (p - q).norm());
+  return make_point(p, FaceHandle(face), (p - q).norm());
 }
 
 std::optional<SurfacePoint> SurfaceQuery::ray_hit(const Vec3d& origin, const Vec3d& direction) const {
@@ -134,7 +180,7 @@ std::optional<SurfacePoint> SurfaceQuery::ray_hit(const Vec3d& origin, const Vec
     const Vec3d s = to_vec(segment->source()), t = to_vec(segment->target());
     p = (s - origin).norm() <= (t - origin).norm() ? s : t;
   }
-  return make_point(p, hit->second, (p - origin).norm());
+  return make_point(p, FaceHandle(hit->second), (p - origin).norm());
 }
 
 std::optional<SurfacePoint> SurfaceQuery::line_hit(const Vec3d& origin, const Vec3d& direction) const {
