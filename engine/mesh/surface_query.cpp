@@ -8,6 +8,7 @@
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_tree/internal/AABB_search_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
@@ -56,20 +57,25 @@ private:
 
 using Traits = CGAL::AABB_traits<Kernel, FlatTrianglePrimitive>;
 using Tree = CGAL::AABB_tree<Traits>;
+//! The KD-tree of one point per face that AABB_tree::accelerate_distance_queries
+//! builds for the closest-point queries' first guess; held here so that
+//! it is built beside the tree instead of after it.
+using HintTree = CGAL::AABB_search_tree<Traits>;
 
 Vec3d to_vec(const Point3& p) { return {p.x(), p.y(), p.z()}; }
 
 }  // namespace
 
 struct SurfaceQuery::Tree {
-  FlatTriangles triangles;  // before the tree, which points into it
+  FlatTriangles triangles;  // before the trees, which point into it
   ::scales::Tree tree;
+  std::unique_ptr<const HintTree> hints;
 };
 
 SurfaceQuery::SurfaceQuery(const TriMesh& mesh) : mesh_(&mesh), tree_(std::make_unique<Tree>()) {
   if (mesh.n_faces() == 0) throw InvalidInput("surface query: the mesh has no faces");
-  // The tree (CGAL builds it serially) and the vertex normals need only the
-  // mesh: they are made side by side.
+  // The trees (CGAL builds each serially) and the vertex normals need only
+  // the mesh: they are made side by side.
   run_side_by_side([&] { build_tree(); }, [&] { compute_vertex_normals(); });
 }
 
@@ -91,10 +97,20 @@ void SurfaceQuery::build_tree() {
                                   mesh.from_vertex_handle(h).idx()};
     live.push_back(f.idx());
   }
-  tree_->tree.insert(live.begin(), live.end(), triangles);
-  tree_->tree.build();
-  // Build the search structure now: queries are then const and thread-safe.
-  tree_->tree.accelerate_distance_queries();
+  // The first guesses come from `hints`, never from a KD-tree of CGAL's own:
+  // built now, the queries are const and thread-safe.
+  tree_->tree.do_not_accelerate_distance_queries();
+  run_side_by_side(
+      [&] {
+        tree_->tree.insert(live.begin(), live.end(), triangles);
+        tree_->tree.build();
+      },
+      [&] {
+        std::vector<Traits::Point_and_primitive_id> samples;  // each face's reference point
+        samples.reserve(live.size());
+        for (const int f : live) samples.emplace_back(triangles.points[triangles.corners[f][0]], f);
+        tree_->hints = std::make_unique<const HintTree>(samples.begin(), samples.end());
+      });
 }
 
 void SurfaceQuery::compute_vertex_normals() {
@@ -158,7 +174,7 @@ SurfacePoint SurfaceQuery::make_point(const Vec3d& p, FaceHandle f, double dista
 
 SurfacePoint SurfaceQuery::closest_point(const Vec3d& q) const {
   const Point3 query(q[0], q[1], q[2]);
-  const auto [point, face] = tree_->tree.closest_point_and_primitive(query);
+  const auto [point, face] = tree_->tree.closest_point_and_primitive(query, tree_->hints->closest_point(query));
   const Vec3d p = to_vec(point);
   return make_point(p, FaceHandle(face), (p - q).norm());
 }
