@@ -26,6 +26,7 @@
 #include <charconv>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -132,10 +133,25 @@ std::string ply_header(std::size_t n_vertices, std::size_t n_faces, const FaceAt
   return header + "end_header\n";
 }
 
+//! The bytes of one chunk, reused by the next: grown without zeroing,
+//! since every byte of a chunk is stored before it is handed on (a
+//! vector's resize zeroed and copied tens of MB for nothing).
+class ChunkBuffer {
+public:
+  char* reserve(std::size_t bytes) {
+    if (bytes > capacity_) data_.reset(new char[bytes]), capacity_ = bytes;
+    return data_.get();
+  }
+
+private:
+  std::unique_ptr<char[]> data_;
+  std::size_t capacity_ = 0;
+};
+
 //! Formats the records [0, count) into chunks of kPlyChunkRecords, each in
 //! parallel: `size(i)` is record i's byte size, `store(i, at)` writes it.
 template <class Size, class Store>
-void write_records(std::size_t count, const Size& size, const Store& store, std::vector<char>& buffer,
+void write_records(std::size_t count, const Size& size, const Store& store, ChunkBuffer& buffer,
                    const ByteSink& sink) {
   constexpr std::size_t kGrain = 8192;
   std::vector<std::size_t> offset;  // of each record of the chunk in `buffer`
@@ -143,11 +159,11 @@ void write_records(std::size_t count, const Size& size, const Store& store, std:
     const std::size_t n = std::min(kPlyChunkRecords, count - first);
     offset.assign(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i) offset[i + 1] = offset[i] + size(first + i);
-    buffer.resize(offset.back());
+    char* bytes = buffer.reserve(offset.back());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) store(first + i, buffer.data() + offset[i]);
+      for (std::size_t i = range.begin(); i != range.end(); ++i) store(first + i, bytes + offset[i]);
     });
-    sink(buffer.data(), buffer.size());
+    sink(bytes, offset.back());
   }
 }
 
@@ -156,7 +172,7 @@ void write_ply(const Source& mesh, const FaceAttributes& attributes, bool single
   const std::string header = ply_header(mesh.vertex_count(), mesh.face_count(), attributes, single_precision);
   sink(header.data(), header.size());
 
-  std::vector<char> buffer;
+  ChunkBuffer buffer;
   const bool heights = !attributes.vertex_height.empty();
   const std::size_t vertex_record =
       3 * (single_precision ? sizeof(float) : sizeof(double)) + (heights ? sizeof(float) : 0);
