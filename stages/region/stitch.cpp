@@ -72,6 +72,8 @@ constexpr int kPinRounds = 4;
 //! kept every sweep busy without changing the figures that matter.
 constexpr double kSmoothGain = 1.05;
 constexpr double kSmoothGainSquared = kSmoothGain * kSmoothGain;
+//! A face_quality not measured yet (angle_quality is -1 or in [0, 1]).
+constexpr double kQualityUnknown = -2;
 
 //! The faces of each of the np points of `triangles`, as CSR: point v's are
 //! faces[start[v] .. start[v + 1]), ascending. `cursor` is scratch.
@@ -134,6 +136,10 @@ struct Workspace {
   // the last sweep it was listed for; the sweep's work list and the next's.
   std::vector<int> out_vf_start, out_vf, queued, work, work_next;
   std::vector<char> movable;
+  // Per output face, its angle_quality while none of its points has moved
+  // since, else kQualityUnknown: a vertex's star is measured at each of its
+  // vertices' turns, and most of those find it as it was.
+  std::vector<double> face_quality;
   // Per output point: its surface image (see surface_point) once computed,
   // and the flattened triangle it was last found in (a hint, kept when the
   // images are forgotten, since the points move little).
@@ -848,7 +854,7 @@ private:
       const Vec3d& pb = out_.points[t[(c + 2) % 3]];
       const Vec2d a = xy(pa), b = xy(pb);
       mean += a + b;
-      const double q = angle_quality(t);
+      const double q = face_quality(w_.out_vf[k]);
       if (q < 0) return false;  // a face of its star folds already: not ours to fix
       if (q < before) before = q, worst = k, worst_apex = 0.5 * (a + b) + (0.5 * std::sqrt(3.0)) * perp(b - a);
     }
@@ -930,11 +936,15 @@ private:
     std::vector<int>& start = w_.out_vf_start;
     std::vector<int>& vf = w_.out_vf;
     vertex_faces(out_.triangles, np, start, vf, w_.next);
+    w_.face_quality.assign(out_.triangles.size(), kQualityUnknown);
     for (int sweep = 1; sweep <= params_.smooth_sweeps && !work.empty(); ++sweep) {
       next.clear();
       for (const int v : work) {
         if (!smooth_vertex(v)) continue;
-        for (int k = start[v]; k < start[v + 1]; ++k) list_face(out_.triangles[vf[k]], sweep, next);
+        for (int k = start[v]; k < start[v + 1]; ++k) {
+          w_.face_quality[vf[k]] = kQualityUnknown;
+          list_face(out_.triangles[vf[k]], sweep, next);
+        }
       }
       work.swap(next);
     }
@@ -988,6 +998,13 @@ private:
     surface_point(t[1]);
     surface_point(t[2]);
     return sine_terms(w_.image[t[0]], w_.image[t[1]], w_.image[t[2]]);
+  }
+
+  //! angle_quality of output face f, measured once while its points stay.
+  double face_quality(int f) {
+    double& q = w_.face_quality[f];
+    if (q == kQualityUnknown) q = angle_quality(out_.triangles[f]);
+    return q;
   }
 
   //! The squared sine of the smallest angle of the triangle of output points
