@@ -4,7 +4,7 @@
 #   io/       mesh readers and writers, inspection dumps
 #   config/   the YAML run configuration and the sizing expressions
 #   proxies/  proxy models: loading, checks, the built-in proxies and shapes
-#   system/   process-level memory tuning (the allocator re-exec)
+#   system/   the process: the allocator re-exec, signals, jobs side by side
 #   render/   off-screen pictures of meshes (its own library)
 file(GLOB SCALES_ENGINE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cpp
