@@ -2,9 +2,10 @@
 // itself, the scales whose boxes overlap it, the kept surface near it) against
 // CGAL's self_intersections on the whole assembled mesh (validate_mesh), on
 // the same scales, with 1 and 2 threads. Cases: configs/example_sphere.yaml
-// (332 plates, 276 k faces) and configs/fish.yaml (3,251 plates, 2.76 M faces;
-// its squamation takes a few seconds to set up). Counters: face pairs found,
-// narrow-phase tests.
+// (332 plates, 276 k faces), configs/fish.yaml (3,251 plates, 2.76 M faces;
+// its squamation takes a few seconds to set up) and configs/snake.yaml
+// (imbricate keeled shingles, whose overhangs lie over their own skirts and
+// their neighbours). Counters: face pairs found, narrow-phase tests.
 //   build/perf/bench_intersections --benchmark_filter=sphere
 
 #include "engine/config/config.h"
@@ -80,7 +81,8 @@ void whole_mesh(benchmark::State& s, const std::string& file) {
 int register_all() {
   for (const auto& [name, file] : {std::pair<std::string, std::string>{"sphere", "configs/example_sphere.yaml"},
                                    {"saddle", "configs/saddle.yaml"},
-                                   {"fish", "configs/fish.yaml"}}) {
+                                   {"fish", "configs/fish.yaml"},
+                                   {"snake", "configs/snake.yaml"}}) {
     const std::string f = file;
     benchmark::RegisterBenchmark(("intersections/per_scale/" + name).c_str(),
                                  [f](benchmark::State& s) { per_scale(s, f); })

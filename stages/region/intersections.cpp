@@ -598,9 +598,24 @@ Outline make_outline(const ScalePatch& patch) {
   return out;
 }
 
+//! A box in a BoxFrame's coordinates (frame_box); empty when nothing was added.
+struct FrameBox {
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::array<double, 3> lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
+  void add(const FrameBox& b) {
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], b.lo[a]), hi[a] = std::max(hi[a], b.hi[a]);
+  }
+  bool overlaps(const FrameBox& b) const {
+    for (int a = 0; a < 3; ++a)
+      if (hi[a] < b.lo[a] || b.hi[a] < lo[a]) return false;
+    return true;
+  }
+};
+
 //! Per-thread buffers of ScaleCheck::run.
 struct Scratch {
   EmbeddingScratch embedding;
+  std::vector<FrameBox> frame_boxes;  //!< per face of the scale in sheets_test
   std::vector<Face> own, other;
   std::vector<Box> own_boxes, other_boxes;
   std::vector<const Box*> own_ptr, other_ptr;
@@ -713,25 +728,29 @@ struct BoxFrame {
   }
 };
 
-//! face_boxes in `frame`: boxes of the faces' corners in its coordinates.
-//! Two faces that meet have overlapping boxes in any orthonormal frame; the
-//! boxes are widened by far more than the rounding of the coordinates.
+//! The box of corners a, b, c in `frame`'s coordinates. Two faces that
+//! meet have overlapping boxes in any orthonormal frame; the boxes are
+//! widened by far more than the rounding of the coordinates.
+FrameBox frame_box(const Vec3d& a, const Vec3d& b, const Vec3d& c, const BoxFrame& frame) {
+  FrameBox box;
+  double extent = 0;
+  for (const Vec3d* p : {&a, &b, &c}) {
+    const std::array<double, 3> x = {*p | frame.x, *p | frame.y, *p | frame.z};
+    for (int k = 0; k < 3; ++k) box.lo[k] = std::min(box.lo[k], x[k]), box.hi[k] = std::max(box.hi[k], x[k]);
+    extent = std::max(extent, l1(*p));
+  }
+  const double pad = 1e-12 * extent;
+  for (int k = 0; k < 3; ++k) box.lo[k] -= pad, box.hi[k] += pad;
+  return box;
+}
+
+//! face_boxes in `frame` (frame_box of each face).
 void frame_boxes(const std::vector<Face>& faces, const BoxFrame& frame, std::vector<Box>& boxes,
                  std::vector<const Box*>& ptr) {
   boxes.clear();
   for (std::size_t i = 0; i < faces.size(); ++i) {
-    std::array<double, 3> lo, hi;
-    lo.fill(std::numeric_limits<double>::infinity());
-    hi.fill(-std::numeric_limits<double>::infinity());
-    double extent = 0;
-    for (const Vec3d& p : faces[i].p) {
-      const std::array<double, 3> c = {p | frame.x, p | frame.y, p | frame.z};
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
-      extent = std::max(extent, l1(p));
-    }
-    const double pad = 1e-12 * extent;
-    boxes.emplace_back(CGAL::Bbox_3(lo[0] - pad, lo[1] - pad, lo[2] - pad, hi[0] + pad, hi[1] + pad, hi[2] + pad),
-                       static_cast<int>(i));
+    const FrameBox b = frame_box(faces[i].p[0], faces[i].p[1], faces[i].p[2], frame);
+    boxes.emplace_back(CGAL::Bbox_3(b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]), static_cast<int>(i));
   }
   pointers(boxes, ptr);
 }
@@ -813,17 +832,33 @@ private:
   //! different sheets, sheet k against every later one. The boxes are taken
   //! in a frame along the scale's normal, where a thin plate's top and
   //! underside, which are apart along it, overlap far less than in x, y, z.
+  //! Only the faces of either side whose frame boxes overlap the other
+  //! side's box go to the broad phase: an imbricate scale's overhang rises
+  //! off its skin, so most of its raised faces lie above every skin face.
   void sheets_test(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, Scratch& scratch) const {
     const ScalePatch& patch = *patches_[s];
     const BoxFrame frame = BoxFrame::along(scale_sheets(patch, scratch.embedding));
+    const std::vector<int>& sheet = scratch.embedding.sheet;
+    const std::size_t nf = patch.triangles.size();
+    std::vector<FrameBox>& boxes = scratch.frame_boxes;
+    boxes.resize(nf);
+    std::array<FrameBox, kSheets> sheet_box;
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Tri& t = patch.triangles[f];
+      boxes[f] = frame_box(patch.points[t[0]], patch.points[t[1]], patch.points[t[2]], frame);
+      sheet_box[sheet[f]].add(boxes[f]);
+    }
     std::int64_t self = 0;
     for (int k = 0; k + 1 < kSheets; ++k) {
+      FrameBox later;
+      for (int l = k + 1; l < kSheets; ++l) later.add(sheet_box[l]);
       scratch.own.clear();
       scratch.other.clear();
-      for (std::size_t f = 0; f < patch.triangles.size(); ++f) {
-        const int sheet = scratch.embedding.sheet[f];
-        if (sheet < k) continue;
-        (sheet == k ? scratch.own : scratch.other).push_back(scale_face(patch, s, patch.triangles[f]));
+      for (std::size_t f = 0; f < nf; ++f) {
+        if (sheet[f] < k) continue;
+        const bool own = sheet[f] == k;
+        if (boxes[f].overlaps(own ? later : sheet_box[k]))
+          (own ? scratch.own : scratch.other).push_back(scale_face(patch, s, patch.triangles[f]));
       }
       self += count_pairs(scratch.own, scratch.other, scratch, tests, &frame);
     }
