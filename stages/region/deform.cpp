@@ -48,6 +48,46 @@ void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri
   }
 }
 
+//! The sums of Shell::boundary_residual at (u, v) over a polygon of n
+//! points (px, py) with residuals (rx, ry, rz): sum w_i r_i and sum w_i,
+//! w_i = (t_i-1 + t_i) / r_i, t_i = 2 tan(alpha_i / 2) from
+//! (r_i r_i+1 - D_i) / A_i. `scratch` holds 4 (n + 1) doubles. The loops
+//! over the polygon vectorise, and on x86-64 a copy for AVX2 is chosen at
+//! load time where the processor has it: the same operations in the same
+//! order lane by lane (no FMA), so the same bits. This runs for every point
+//! of every scale.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void mean_value_sums(std::size_t n, const double* px, const double* py, const double* rx, const double* ry,
+                     const double* rz, double u, double v, double* scratch, double* sums) {
+  double* sx = scratch;
+  double* sy = sx + (n + 1);
+  double* r = sy + (n + 1);
+  double* t = r + (n + 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    sx[i] = px[i] - u;
+    sy[i] = py[i] - v;
+    r[i] = std::sqrt(sx[i] * sx[i] + sy[i] * sy[i]);
+  }
+  sx[n] = sx[0], sy[n] = sy[0], r[n] = r[0];
+  for (std::size_t i = 0; i < n; ++i) {
+    const double area = sx[i] * sy[i + 1] - sy[i] * sx[i + 1], dot = sx[i] * sx[i + 1] + sy[i] * sy[i + 1];
+    t[i + 1] = (r[i] * r[i + 1] - dot) / area;  // 2 tan(alpha_i / 2), stored one along
+  }
+  t[0] = t[n];
+  double* w = sx;  // the weights in a loop of their own, which vectorises; s_x is read no more
+  for (std::size_t i = 0; i < n; ++i) w[i] = (t[i] + t[i + 1]) / r[i];
+  double x = 0, y = 0, z = 0, weights = 0;  // in order: these sums do not vectorise without reordering
+  for (std::size_t i = 0; i < n; ++i) {
+    x += w[i] * rx[i];
+    y += w[i] * ry[i];
+    z += w[i] * rz[i];
+    weights += w[i];
+  }
+  sums[0] = x, sums[1] = y, sums[2] = z, sums[3] = weights;
+}
+
 //! The shell over a flattened region (DeformParams::Method::shell): a point
 //! (uv, h) of scale space with a height goes to B(uv) + f(h) N(uv).
 //! - B, the base, is Q(uv) + R(uv): Q the quadratic fitted to the region's
@@ -178,34 +218,13 @@ private:
 
   //! R(uv): the polygon's residuals at mean value coordinates of uv, with
   //! tan(alpha_i / 2) = (r_i r_i+1 - D_i) / (2 A_i), signed, so that they are
-  //! defined on both sides of the polygon. Branch-free loops over the
-  //! polygon's coordinates (this runs for every point of every scale); a
-  //! point on a vertex or an edge of it takes boundary_residual_exactly.
+  //! defined on both sides of the polygon (mean_value_sums); a point on a
+  //! vertex or an edge of it takes boundary_residual_exactly.
   Eigen::Vector3d boundary_residual(const Vec2d& uv) const {
-    const std::size_t n = polygon_.size();
-    double* sx = scratch_.data();
-    double* sy = sx + (n + 1);
-    double* r = sy + (n + 1);
-    double* t = r + (n + 1);
-    for (std::size_t i = 0; i < n; ++i) {
-      sx[i] = px_[i] - uv[0];
-      sy[i] = py_[i] - uv[1];
-      r[i] = std::sqrt(sx[i] * sx[i] + sy[i] * sy[i]);
-    }
-    sx[n] = sx[0], sy[n] = sy[0], r[n] = r[0];
-    for (std::size_t i = 0; i < n; ++i) {
-      const double area = sx[i] * sy[i + 1] - sy[i] * sx[i + 1], dot = sx[i] * sx[i + 1] + sy[i] * sy[i + 1];
-      t[i + 1] = (r[i] * r[i + 1] - dot) / area;  // 2 tan(alpha_i / 2), stored one along
-    }
-    t[0] = t[n];
-    double x = 0, y = 0, z = 0, weights = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const double w = (t[i] + t[i + 1]) / r[i];
-      x += w * rx_[i];
-      y += w * ry_[i];
-      z += w * rz_[i];
-      weights += w;
-    }
+    std::array<double, 4> sums;  // x, y, z, weights
+    mean_value_sums(polygon_.size(), px_.data(), py_.data(), rx_.data(), ry_.data(), rz_.data(), uv[0], uv[1],
+                    scratch_.data(), sums.data());
+    const double x = sums[0], y = sums[1], z = sums[2], weights = sums[3];
     const Eigen::Vector3d result(x / weights, y / weights, z / weights);
     return result.allFinite() ? result : boundary_residual_exactly(uv);
   }
