@@ -830,8 +830,9 @@ private:
 
   //! A scale whose sheets are each certified: the pairs of faces of two
   //! different sheets, sheet k against every later one. The boxes are taken
-  //! in a frame along the scale's normal, where a thin plate's top and
-  //! underside, which are apart along it, overlap far less than in x, y, z.
+  //! in a frame along the scale's normal (the skin against the rest) or the
+  //! raised sheet's (the rest), where a thin plate's top and underside,
+  //! which are apart along it, overlap far less than in x, y, z.
   //! Only the faces of either side whose frame boxes overlap the other
   //! side's box go to the broad phase: an imbricate scale's overhang rises
   //! off its skin, so most of its raised faces lie above every skin face.
@@ -860,7 +861,16 @@ private:
         if (boxes[f].overlaps(own ? later : sheet_box[k]))
           (own ? scratch.own : scratch.other).push_back(scale_face(patch, s, patch.triangles[f]));
       }
-      self += count_pairs(scratch.own, scratch.other, scratch, tests, &frame);
+      // Between the raised sheets (a plate's top and its underside) the boxes
+      // are taken along the top's own normal: a lifted plate leans off N, and
+      // along it the two lie a thickness apart.
+      BoxFrame pair_frame = frame;
+      if (k > 0) {
+        Vec3d d(0, 0, 0);
+        for (const Face& f : scratch.own) d += (f.p[1] - f.p[0]) % (f.p[2] - f.p[0]);
+        pair_frame = BoxFrame::along(d);
+      }
+      self += count_pairs(scratch.own, scratch.other, scratch, tests, &pair_frame);
     }
     if (self > 0) records.push_back({s, s, self});
   }
