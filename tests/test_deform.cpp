@@ -15,6 +15,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
 
 using namespace scales;
 using namespace scales::test;
@@ -508,4 +511,45 @@ TEST(Deform, ShellBendsTheScaleWithAStronglyCurvedRegion) {
   // Measured: the Laplacian's top 0.07 against h = 0.66, its lowest point 0.13 inside.
   EXPECT_LT(paper.top, 0.5 * h);
   EXPECT_LT(paper.low, -5 * chord_sag);
+}
+
+TEST(Deform, MeanValueSumsGiveThePlainLoopsBitsInEveryCopy) {
+  // The AVX2 copy on this machine (the plain one elsewhere) against the
+  // loop written out point by point: equal to the last bit, polygons of 3
+  // to 200 points, at points inside, outside and next to them. An FMA or a
+  // reordered sum would change the low bits and fail this.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int n : {3, 4, 7, 16, 33, 64, 101, 200}) {
+    std::vector<double> px(n), py(n), rx(n), ry(n), rz(n);
+    for (int i = 0; i < n; ++i) {
+      const double angle = 2 * M_PI * (i + 0.3 * unit(rng)) / n, radius = 0.6 + 0.4 * unit(rng);
+      px[i] = radius * std::cos(angle), py[i] = radius * std::sin(angle);
+      rx[i] = unit(rng) - 0.5, ry[i] = unit(rng) - 0.5, rz[i] = 0.1 * unit(rng);
+    }
+    std::vector<double> scratch(4 * (n + 1));
+    for (int trial = 0; trial < 50; ++trial) {
+      const double u = 2.4 * unit(rng) - 1.2, v = 2.4 * unit(rng) - 1.2;
+      double sums[4];
+      mean_value_sums(n, px.data(), py.data(), rx.data(), ry.data(), rz.data(), u, v, scratch.data(), sums);
+      double expected[4] = {0, 0, 0, 0};
+      auto tangent = [&](int i) {  // 2 tan(alpha_i / 2) of edge (i, i + 1)
+        const int j = (i + 1) % n;
+        const double ax = px[i] - u, ay = py[i] - v, bx = px[j] - u, by = py[j] - v;
+        const double ra = std::sqrt(ax * ax + ay * ay), rb = std::sqrt(bx * bx + by * by);
+        return (ra * rb - (ax * bx + ay * by)) / (ax * by - ay * bx);
+      };
+      for (int i = 0; i < n; ++i) {
+        const double sx = px[i] - u, sy = py[i] - v, r = std::sqrt(sx * sx + sy * sy);
+        const double w = (tangent((i + n - 1) % n) + tangent(i)) / r;
+        expected[0] += w * rx[i];
+        expected[1] += w * ry[i];
+        expected[2] += w * rz[i];
+        expected[3] += w;
+      }
+      for (int k = 0; k < 4; ++k)
+        ASSERT_EQ(std::memcmp(&sums[k], &expected[k], sizeof(double)), 0)
+            << "n " << n << " at (" << u << ", " << v << "), sum " << k << ": " << sums[k] << " against " << expected[k];
+    }
+  }
 }

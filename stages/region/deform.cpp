@@ -49,14 +49,10 @@ void vertex_normals(const std::vector<Eigen::Vector3d>& x, const std::vector<Tri
   }
 }
 
-//! The sums of Shell::boundary_residual at (u, v) over a polygon of n
-//! points (px, py) with residuals (rx, ry, rz): sum w_i r_i and sum w_i,
-//! w_i = (t_i-1 + t_i) / r_i, t_i = 2 tan(alpha_i / 2) from
-//! (r_i r_i+1 - D_i) / A_i. `scratch` holds 4 (n + 1) doubles. The loops
-//! over the polygon vectorise, and on x86-64 a copy for AVX2 is chosen at
-//! load time where the processor has it: the same operations in the same
-//! order lane by lane (no FMA), so the same bits. This runs for every point
-//! of every scale.
+}  // namespace
+
+// The loops over the polygon vectorise, and on x86-64 a copy for AVX2 is
+// chosen at load time where the processor has it (see deform.h).
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -88,6 +84,8 @@ void mean_value_sums(std::size_t n, const double* px, const double* py, const do
   }
   sums[0] = x, sums[1] = y, sums[2] = z, sums[3] = weights;
 }
+
+namespace {
 
 //! The shell over a flattened region (DeformParams::Method::shell): a point
 //! (uv, h) of scale space with a height goes to B(uv) + f(h) N(uv).

@@ -6,6 +6,8 @@
 
 #include "engine/core/scale_types.h"
 
+#include <cstddef>
+
 namespace scales {
 
 struct DeformParams {
@@ -102,6 +104,19 @@ struct DeformParams {
 //!        degenerate region, a failed factorisation or non-finite results.
 ScalePatch deform(const ScaleMesh& stitched, const FlatRegion& region, const Similarity2& fit,
                   const PreparedProxy& proxy, const DeformParams& params = {});
+
+//! The sums of the shell's mean value interpolation (Method::shell's R(uv))
+//! at (u, v) over a polygon of n points (px, py) with residuals (rx, ry,
+//! rz): sums = (sum w_i rx_i, sum w_i ry_i, sum w_i rz_i, sum w_i), with
+//! w_i = (t_i-1 + t_i) / r_i, r_i = |p_i - (u, v)| and t_i = 2 tan(alpha_i /
+//! 2) = (r_i r_i+1 - D_i) / A_i (D_i, A_i the dot and cross product of
+//! p_i - (u, v) and p_i+1 - (u, v)). `scratch` holds 4 (n + 1) doubles.
+//! It runs for every point of every scale: its loops vectorise, and on
+//! x86-64 GCC builds an AVX2 copy chosen at load time. Every copy gives the
+//! bits of the plain loop (the same operations in the same order in every
+//! lane, no FMA), so farm nodes with and without AVX2 write the same bytes.
+void mean_value_sums(std::size_t n, const double* px, const double* py, const double* rx, const double* ry,
+                     const double* rz, double u, double v, double* scratch, double* sums);
 
 //! The surface point of scale-space point `uv`: barycentric interpolation of
 //! region.positions in the flattened triangle containing it (the nearest
