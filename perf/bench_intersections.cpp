@@ -2,10 +2,11 @@
 // itself, the scales whose boxes overlap it, the kept surface near it) against
 // CGAL's self_intersections on the whole assembled mesh (validate_mesh), on
 // the same scales, with 1 and 2 threads. Cases: configs/example_sphere.yaml
-// (332 plates, 276 k faces), configs/fish.yaml (3,251 plates, 2.76 M faces;
-// its squamation takes a few seconds to set up) and configs/snake.yaml
-// (imbricate keeled shingles, whose overhangs lie over their own skirts and
-// their neighbours). Counters: face pairs found, narrow-phase tests.
+// (332 plates, 252 k faces), configs/saddle.yaml (124 spikes, 101 k faces,
+// the paper's Fig. 12 protrusions), configs/fish.yaml (3,379 plates, 2.57 M faces;
+// its squamation takes a few seconds to set up) and configs/snake.yaml (598
+// imbricate keeled shingles, 0.89 M faces, whose overhangs lie over their own
+// skirts and their neighbours). Counters: face pairs found, narrow-phase tests.
 //   build/perf/bench_intersections --benchmark_filter=sphere
 
 #include "engine/config/config.h"
