@@ -12,7 +12,6 @@
 #include <tbb/parallel_invoke.h>
 
 #include <exception>
-#include <utility>
 
 namespace scales {
 
