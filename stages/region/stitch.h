@@ -36,7 +36,7 @@ struct StitchParams {
   //! (see stitch()); 0 leaves the strip as triangulated.
   double smooth_below_degrees = 15;
   //! >= 0: passes of that smoothing over the faces below the bound.
-  int smooth_sweeps = 6;
+  int smooth_sweeps = 4;
 };
 
 //! Returns a mesh whose first n = region.boundary.size() points are ring 1,
