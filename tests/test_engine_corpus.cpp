@@ -1,6 +1,7 @@
 // The whole pipeline in-process on the bundled real meshes: fish (the paper's
 // Fig. 2 config at a larger gamma, a few hundred scales), spot, fertility
-// (genus 4), alligator (open, boundary kept) and the armadillo (thin limbs). Each output is read back and
+// (genus 4), alligator (open, boundary kept), the armadillo (thin limbs) and
+// the fandisk (CAD creases, under tall spines). Each output is read back and
 // checked with CGAL against the input: closed and manifold where the input
 // is, same components, chi = chi_input - 2 * sum of scale genera, one scale id
 // per placed region, the same boundary loops.
@@ -203,6 +204,40 @@ TEST(EngineCorpusTopology, FishScalesOnlyOnThePaintedBody) {
   int bare = 0;
   for (const double id : out.face_properties.at("scale_id")) bare += id < 0;
   EXPECT_GE(bare, r.input_topology.faces - body_faces);
+}
+
+TEST(EngineCorpusTopology, TallSpinesOnACadMeshKeepTheirShape) {
+  // The fandisk's creases bend the surface by 90 degrees within a region.
+  // The shell keeps a lifted point below half the focal distance of the
+  // surface under it; measured against the region's strongest curvature
+  // instead, a spine beside a crease was squashed to a fraction of its
+  // height and its side walls into slivers: at about 300 scales the 1st
+  // percentile of the smallest angles was 9.49 (spine_long) and 8.28
+  // degrees (spine_serrated), the smallest 0.89 and 0.25; now 11.94 and
+  // 10.66, the smallest 1.30 and 1.31.
+  for (const std::string proxy : {"spine_long", "spine_serrated"}) {
+    SCOPED_TRACE(proxy);
+    TempDir dir;
+    const Config config = test::config_from_yaml(
+        "mesh: configs/meshes/fandisk.obj\nlateral_line:\n  polyline: [[2.41395, 13.9166, 0.134013], "
+        "[2.41395, 14.9, 0.134013], [2.41395, 15.8833, 0.134013], [2.41395, 16.5389, 0.134013]]\n"
+        "scales: {gamma: 0.42}\nproxies: {lateral: builtin:" + proxy + ", other: builtin:" + proxy + "}\n");
+    const EngineRun run = test::run_engine(config, dir, "fandisk_" + proxy);
+    const auto& scales = run.report["scales"];
+    const int regions = scales["regions"].integer();
+    EXPECT_GE(regions, 250);
+    EXPECT_LE(regions, 360);
+    EXPECT_LE(scales["failed"].number(), 0.01 * regions);
+    const MeshData out = read_mesh(run.output);
+    const MeshValidation v = validate_mesh(out.mesh, true);
+    EXPECT_TRUE(v.closed);
+    EXPECT_TRUE(v.manifold);
+    EXPECT_EQ(v.euler, 2);
+    EXPECT_EQ(v.self_intersections, 0);
+    const AngleFigures a = angle_figures(out.mesh);
+    EXPECT_GE(a.p1_min_degrees, 10.0);
+    EXPECT_GE(a.min_degrees, 1.0);
+  }
 }
 
 //! Positions of the boundary vertices of a mesh.

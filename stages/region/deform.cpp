@@ -106,11 +106,14 @@ namespace {
 //! - N is the unit normal of Q over the smooth base, the surface's
 //!   interpolated vertex normal over the surface itself.
 //! - f scales the heights on each side of the base by one factor, chosen so
-//!   that the scale's highest point on that side stays smoothly below half
-//!   the focal distance of Q (the radius of its strongest concave curvature
-//!   over the region). The same linear function at every uv: a point over
-//!   another stays over it, and a side wall keeps its shape (a limit applied
-//!   point by point flattened the top of a tall scale into slivers).
+//!   that every point on that side stays smoothly below half the focal
+//!   distance of Q (the radius of its concave curvature) at the point's own
+//!   uv: the offsets along N cross only above uv where Q curves that much,
+//!   so a crease out at the region's edge does not squash a spine standing
+//!   clear of it into slivers. The same linear function at every uv: a
+//!   point over another stays over it, and a side wall keeps its shape (a
+//!   limit applied point by point flattened the top of a tall scale into
+//!   slivers).
 class Shell {
 public:
   //! \pre polygon_uv (at least 3, a simple loop) and polygon_points pair up.
@@ -118,7 +121,6 @@ public:
         const std::vector<Eigen::Vector3d>& polygon_points)
       : region_(region), locator_(locator), polygon_(std::move(polygon_uv)) {
     fit_quadratic();
-    focal_distances();
     const std::size_t n = polygon_.size();
     residuals_.reserve(n);
     for (std::size_t k = 0; k < n; ++k) {
@@ -153,14 +155,53 @@ public:
     return base + f(h) * quadratic_normal(uv);
   }
 
-  //! Sets f from the heights of the points to be mapped: `highest` above
-  //! the base and `lowest` below it (both >= 0, as lengths).
-  void limit_heights(double highest, double lowest) {
-    factor_above_ = highest > 0 ? limited(highest, focal_above_) / highest : 1.0;
-    factor_below_ = lowest > 0 ? limited(lowest, focal_below_) / lowest : 1.0;
+  //! A point to be mapped off the base: its uv and its height (a length,
+  //! positive above the base).
+  struct Lifted {
+    Vec2d uv;
+    double h;
+  };
+
+  //! Sets f from the points to be mapped off the base, `top` and `bottom`
+  //! the indices of the highest and the lowest (-1: none on that side).
+  //! Each side's factor keeps the point whose height times Q's concave
+  //! curvature at its own uv is the largest smoothly below half its focal
+  //! distance, the curvature capped by its largest at the region's
+  //! vertices: never more than that cap allows, and the cap bounds every
+  //! point's term, so a point that cannot beat the largest so far is not
+  //! measured (the highest goes first).
+  void limit_heights(const std::vector<Lifted>& lifted, int top, int bottom) {
+    factor_above_ = factor_below_ = 1.0;
+    if (top < 0 && bottom < 0) return;
+    focal_distances();
+    const double cap_above = focal_above_ < kFar ? 1 / focal_above_ : 0.0;
+    const double cap_below = focal_below_ < kFar ? 1 / focal_below_ : 0.0;
+    double reach_above = 0, reach_below = 0;  // largest height times curvature on each side
+    auto measure = [&](const Lifted& p) {
+      const bool above = p.h > 0;
+      const double cap = above ? cap_above : cap_below, height = std::abs(p.h);
+      double& reach = above ? reach_above : reach_below;
+      if (!(height * cap > reach)) return;
+      const Eigen::Vector2d k = principal_curvatures(p.uv);
+      const double bend = above ? k.maxCoeff() : -k.minCoeff();
+      reach = std::max(reach, height * std::clamp(bend, 0.0, cap));
+    };
+    if (top >= 0) measure(lifted[top]);
+    if (bottom >= 0) measure(lifted[bottom]);
+    for (const Lifted& p : lifted) measure(p);
+    factor_above_ = slope(reach_above);
+    factor_below_ = slope(reach_below);
   }
 
 private:
+  //! f's slope for a point at height h where the normals meet at the focal
+  //! distance c, reach = h / c: the point goes to h (1 + (2 h / c)^4)^(-1/4),
+  //! about h well below c, smoothly below c / 2 above it.
+  static double slope(double reach) {
+    const double r = 2 * reach;
+    return 1 / std::sqrt(std::sqrt(1 + r * r * r * r));
+  }
+
   //! f(h): the height times the factor of its side (limit_heights).
   double f(double h) const { return h * (h > 0 ? factor_above_ : factor_below_); }
 
@@ -255,14 +296,6 @@ private:
     }
     const Eigen::Vector3d r = sum / weights;
     return r.allFinite() ? r : Eigen::Vector3d::Zero();
-  }
-
-  //! h limited smoothly to half of `focal` (the distance, on h's side, at
-  //! which the normals meet): h (1 + (h / c)^4)^(-1/4), increasing, about h
-  //! well below c, never past c.
-  static double limited(double h, double focal) {
-    const double r = h / (0.5 * focal);
-    return h / std::sqrt(std::sqrt(1 + r * r * r * r));
   }
 
   //! focal_above_ / focal_below_: 1 / the largest curvature of Q that turns
@@ -590,12 +623,21 @@ private:
     Shell shell(region_, locator, polygon_uv, polygon_points);
     const double shear = params_.tilt_rad != 0 ? std::tan(params_.tilt_rad) : 0.0;
     const double height_unit = scale / fit_.scale;
-    double highest = 0, lowest = 0;
+    // The points off the base, the highest and the lowest.
+    static thread_local std::vector<Shell::Lifted> lifted;
+    lifted.clear();
+    int top = -1, bottom = -1;
     for (int i = nb_; i < n_; ++i) {
-      const double h = placed_height(stitched_.points[i][2]) * height_unit;
-      highest = std::max(highest, h), lowest = std::max(lowest, -h);
+      const Vec3d& q = stitched_.points[i];
+      const double z = placed_height(q[2]);
+      if (z == 0) continue;
+      const double h = z * height_unit;
+      const int k = static_cast<int>(lifted.size());
+      if (h > 0 && (top < 0 || h > lifted[top].h)) top = k;
+      if (h < 0 && (bottom < 0 || h < lifted[bottom].h)) bottom = k;
+      lifted.push_back({fit_.invert(Vec2d(shear != 0 ? q[0] + z * shear : q[0], q[1])), h});
     }
-    shell.limit_heights(highest, lowest);
+    shell.limit_heights(lifted, top, bottom);
     x_.resize(n_);
     // Ring 1 is the region's boundary (make_patch), ring 2 the polygon.
     const bool ring2_placed = stitched_.ring2.size() >= 3;
