@@ -414,8 +414,9 @@ void field_stage(RunState& state) {
 
   // Level 2: propagated to the surface vertices by region, lateral-line vertices held.
   const HeldVertices held = lateral_held_vertices(state);
-  state.field = smooth_surface_field(state.surface, coloring.site, state.sites, held.vertices,
-                                     field_params(config, config.field.surface_iterations), held.directions);
+  state.field = smooth_surface_field(state.surface, state.query->vertex_normals(), coloring.site, state.sites,
+                                     held.vertices, field_params(config, config.field.surface_iterations),
+                                     held.directions);
 
   // Every site's o_x now comes from the field (lateral sites keep theirs);
   // each site reads only the surface and the field: in parallel.

@@ -138,7 +138,8 @@ void BM_FieldParts(benchmark::State& bench) {
     t = Clock::now();
     FieldParams surface_params = site_params;
     surface_params.iterations = config.field.surface_iterations;
-    level2 = smooth_surface_field(state.surface, coloring.site, sites, held.vertices, surface_params, held.directions);
+    level2 = smooth_surface_field(state.surface, state.query->vertex_normals(), coloring.site, sites, held.vertices,
+                                  surface_params, held.directions);
     level2_s += seconds_since(t);
     bench.SetIterationTime(seconds_since(start));
   }

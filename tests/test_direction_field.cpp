@@ -374,7 +374,8 @@ TEST(SurfaceFieldTest, SmoothsOnTheSurfaceWithHeldLateralVertices) {
   FieldParams params;
   params.iterations = 3000;
   params.tolerance = 1e-7;
-  const SurfaceField field = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  const SurfaceField field =
+      smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, held, params, held_dirs);
   EXPECT_TRUE(field.converged);
   EXPECT_LT(field.energy_after, field.energy_before);
   std::cout << "[ figures  ] surface field, " << surface.n_vertices() << " vertices: "
@@ -447,9 +448,10 @@ TEST(SurfaceFieldTest, SameResultForOneAndManyThreads) {
   SurfaceField one;
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
-    one = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+    one = smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, held, params, held_dirs);
   }
-  const SurfaceField many = smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  const SurfaceField many =
+      smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, held, params, held_dirs);
   EXPECT_TRUE(many.converged);
   EXPECT_EQ(one.iterations, many.iterations);
   EXPECT_EQ(one.energy_after, many.energy_after);
@@ -489,7 +491,7 @@ SurfaceField sphere_surface_field(int level, const FieldParams& params) {
   const LateralLine line = trace_lateral_line(query, {{1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}}, 0.02);
   std::vector<Vec3d> held_dirs;
   const std::vector<int> held = nearest_vertices(query, line, &held_dirs);
-  return smooth_surface_field(surface, vertex_site, sites, held, params, held_dirs);
+  return smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, held, params, held_dirs);
 }
 
 TEST(SurfaceFieldTest, TheCoarseCorrectionKeepsTheStepsFromGrowingWithTheMesh) {
@@ -536,7 +538,8 @@ TEST(SurfaceFieldTest, FlatPatchWithEqualHeldDirectionsBecomesConstant) {
   FieldParams params;
   params.iterations = 20000;
   params.tolerance = 1e-12;
-  const SurfaceField field = smooth_surface_field(surface, vertex_site, sites, held, params, dirs);
+  const SurfaceField field =
+      smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, held, params, dirs);
   EXPECT_TRUE(field.converged);
   EXPECT_LT(field.energy_after, 1e-12);
   for (const auto& d : field.directions) EXPECT_LT((d - Vec3d(1, 0, 0)).norm(), 1e-6);
@@ -545,6 +548,27 @@ TEST(SurfaceFieldTest, FlatPatchWithEqualHeldDirectionsBecomesConstant) {
   at.face = *surface.faces().begin();
   at.barycentric = Vec3d(0.2, 0.3, 0.5);
   EXPECT_LT((sample_field(surface, field, at, Vec3d(0, 0, 1)) - Vec3d(1, 0, 0)).norm(), 1e-6);
+}
+
+TEST(SurfaceFieldTest, NormalsOfAnotherMeshAreRefusedAndMissingOnesAreUp) {
+  const TriMesh surface = make_builtin_shape("flat_patch", {{"size", 2.0}, {"resolution", 4}});
+  const SurfaceQuery query(surface);
+  std::vector<Site> sites(1);
+  const std::vector<int> vertex_site(surface.n_vertices(), 0);
+  std::vector<Vec3d> normals = query.vertex_normals();
+  normals.pop_back();
+  try {
+    smooth_surface_field(surface, normals, vertex_site, sites, {}, FieldParams{});
+    FAIL() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("24 vertex normals for 25 vertices"), std::string::npos) << e.what();
+  }
+  // Zero normals (a vertex without a face of any area) read as +z: on this
+  // flat patch, the same field as with the surface's own normals.
+  const std::vector<Vec3d> zeros(surface.n_vertices(), Vec3d(0, 0, 0));
+  const SurfaceField up = smooth_surface_field(surface, zeros, vertex_site, sites, {}, FieldParams{});
+  const SurfaceField own = smooth_surface_field(surface, query.vertex_normals(), vertex_site, sites, {}, FieldParams{});
+  EXPECT_EQ(up.directions, own.directions);
 }
 
 TEST(SampleField, FallsBackToTheHeaviestCornerWhenCornersCancel) {

@@ -47,6 +47,10 @@ public:
   //! The unit normal of a face.
   Vec3d face_normal(FaceHandle f) const;
 
+  //! Per vertex, the unit angle-weighted normal of its faces (summed in
+  //! face order); zero for a vertex without a face of any area.
+  const std::vector<Vec3d>& vertex_normals() const { return vertex_normals_; }
+
 private:
   void build_tree();
   void compute_vertex_normals();

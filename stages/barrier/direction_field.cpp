@@ -668,55 +668,6 @@ SmoothOutcome smooth_coarse_to_fine(const Graph& g, const std::vector<Vec3d>& no
   return smooth(g, normals, held, dir, params, LinearSolve::direct);
 }
 
-//! Angle-weighted unit vertex normals. Each face's three corner terms are
-//! computed in parallel, then each vertex adds its faces' terms in ascending
-//! face order: the sum a serial pass over the faces makes, bit for bit.
-std::vector<Vec3d> vertex_normals(const TriMesh& mesh) {
-  const int nf = static_cast<int>(mesh.n_faces()), nv = static_cast<int>(mesh.n_vertices());
-  std::vector<std::array<Vec3d, 3>> corner(nf);  // per face, per corner: n_f times the angle, or 0
-  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 4096), [&](const auto& range) {
-    for (int f = range.begin(); f != range.end(); ++f) {
-      std::array<VertexHandle, 3> v;
-      int i = 0;
-      for (auto fv : mesh.fv_range(FaceHandle(f))) v[i++] = fv;
-      corner[f].fill(Vec3d(0, 0, 0));
-      Vec3d fn = OpenMesh::cross(mesh.point(v[1]) - mesh.point(v[0]), mesh.point(v[2]) - mesh.point(v[0]));
-      const double len = fn.norm();
-      if (!(len > 0)) continue;
-      fn /= len;
-      for (int k = 0; k < 3; ++k) {
-        const Vec3d a = mesh.point(v[(k + 1) % 3]) - mesh.point(v[k]);
-        const Vec3d b = mesh.point(v[(k + 2) % 3]) - mesh.point(v[k]);
-        const double la = a.norm(), lb = b.norm();
-        if (la == 0 || lb == 0) continue;
-        corner[f][k] = fn * std::acos(std::clamp(OpenMesh::dot(a, b) / (la * lb), -1.0, 1.0));
-      }
-    }
-  });
-  std::vector<Vec3d> normals(nv);
-  tbb::parallel_for(tbb::blocked_range<int>(0, nv, 2048), [&](const auto& range) {
-    std::vector<std::pair<int, int>> fan;  // (face, corner of v in it)
-    for (int v = range.begin(); v != range.end(); ++v) {
-      fan.clear();
-      for (auto h : mesh.voh_range(VertexHandle(v))) {
-        const auto f = mesh.face_handle(h);
-        if (!f.is_valid()) continue;
-        int k = 0;  // v's corner: its position in the face's circulation
-        for (auto fv : mesh.fv_range(f)) {
-          if (fv.idx() == v) break;
-          ++k;
-        }
-        fan.emplace_back(f.idx(), k);
-      }
-      std::sort(fan.begin(), fan.end());
-      Vec3d n(0, 0, 0);  // zero terms add nothing: the running sum is never -0
-      for (const auto& [f, k] : fan) n += corner[f][k];
-      const double len = n.norm();
-      normals[v] = len > 0 ? n / len : Vec3d(0, 0, 1);
-    }
-  });
-  return normals;
-}
 
 }  // namespace
 
@@ -792,14 +743,17 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
   return result;
 }
 
-SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>& vertex_site,
-                                  const std::vector<Site>& sites,
+SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<Vec3d>& vertex_normals,
+                                  const std::vector<int>& vertex_site, const std::vector<Site>& sites,
                                   const std::vector<int>& held_vertices, const FieldParams& params,
                                   const std::vector<Vec3d>& held_directions) {
   const int nv = static_cast<int>(surface.n_vertices());
   if (static_cast<int>(vertex_site.size()) != nv)
     throw InvalidInput("surface field: " + std::to_string(vertex_site.size()) +
                        " vertex sites for " + std::to_string(nv) + " vertices");
+  if (static_cast<int>(vertex_normals.size()) != nv)
+    throw InvalidInput("surface field: " + std::to_string(vertex_normals.size()) +
+                       " vertex normals for " + std::to_string(nv) + " vertices");
   if (!held_directions.empty() && held_directions.size() != held_vertices.size())
     throw InvalidInput("surface field: " + std::to_string(held_directions.size()) +
                        " held directions for " + std::to_string(held_vertices.size()) +
@@ -809,7 +763,16 @@ SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>
       throw InvalidInput("surface field: vertex " + std::to_string(v) + " names site " +
                          std::to_string(vertex_site[v]) + " of " + std::to_string(sites.size()));
 
-  const std::vector<Vec3d> normals = vertex_normals(surface);
+  // A vertex without a face of any area has no normal: +z, as good as any
+  // (the normals are copied only when one is missing).
+  std::vector<Vec3d> patched;
+  const auto missing = [](const Vec3d& n) { return !(n.sqrnorm() > 0); };
+  if (std::any_of(vertex_normals.begin(), vertex_normals.end(), missing)) {
+    patched = vertex_normals;
+    for (Vec3d& n : patched)
+      if (missing(n)) n = Vec3d(0, 0, 1);
+  }
+  const std::vector<Vec3d>& normals = patched.empty() ? vertex_normals : patched;
   auto active = [&](int v) { return vertex_site[v] >= 0; };
 
   // Edges between taking-part vertices, with cotan weights from all their faces.

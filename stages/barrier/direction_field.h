@@ -88,7 +88,9 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
 
 //! Level 2: the field on the surface vertices. Each vertex v with
 //! vertex_site[v] >= 0 starts from its site's o_x projected into its tangent
-//! plane (angle-weighted vertex normal); vertices with -1 (outside the growth
+//! plane (vertex_normals[v]: the surface's unit angle-weighted normals, as
+//! SurfaceQuery::vertex_normals gives them; +z where one is zero, a vertex
+//! without a face of any area); vertices with -1 (outside the growth
 //! region) take no part and get the zero vector. The same constrained cotan
 //! smoothing as level 1 on the surface edges between taking-part vertices,
 //! by damped Newton steps whose linear systems are solved by conjugate
@@ -99,10 +101,11 @@ FieldResult smooth_site_directions(std::vector<Site>& sites, const SiteGraph& gr
 //! by `energy_tolerance`. `held_vertices` are fixed: at held_directions[i]
 //! projected into their tangent plane when given (one per held vertex), else
 //! at their initial direction.
-//! \pre vertex_site has one entry per vertex of `surface`, values < sites.size().
+//! \pre vertex_site and vertex_normals have one entry per vertex of
+//! `surface`, vertex_site's values < sites.size().
 //! \throw InvalidInput when the sizes disagree or a held vertex is out of range.
-SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<int>& vertex_site,
-                                  const std::vector<Site>& sites,
+SurfaceField smooth_surface_field(const TriMesh& surface, const std::vector<Vec3d>& vertex_normals,
+                                  const std::vector<int>& vertex_site, const std::vector<Site>& sites,
                                   const std::vector<int>& held_vertices, const FieldParams& params,
                                   const std::vector<Vec3d>& held_directions = {});
 
