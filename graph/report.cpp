@@ -515,6 +515,7 @@ Json intersections_json(const ResolveOutcome& out) {
       .set("scales_certified_embedded", out.scales_certified_embedded)
       .set("scales_certified_by_sheets", out.scales_certified_by_sheets)
       .set("pairs_certified_embedded", out.pairs_certified_embedded)
+      .set("pairs_certified_by_skins", out.pairs_certified_by_skins)
       .set("first_detect_seconds", out.first_detect_seconds)
       .set("detect_seconds", out.detect_seconds)
       .set("synthesize_seconds", out.synthesize_seconds)

@@ -188,6 +188,7 @@ public:
     scales_embedded_ = result.scales_embedded;
     scales_embedded_by_sheets_ = result.scales_embedded_by_sheets;
     pairs_embedded_ = result.pairs_embedded;
+    pairs_embedded_by_parts_ = result.pairs_embedded_by_parts;
     records_ = result.records;
   }
 
@@ -514,6 +515,7 @@ public:
     out.scales_certified_embedded = scales_embedded_;
     out.scales_certified_by_sheets = scales_embedded_by_sheets_;
     out.pairs_certified_embedded = pairs_embedded_;
+    out.pairs_certified_by_skins = pairs_embedded_by_parts_;
     out.first_detect_seconds = first_detect_seconds_;
     out.detect_seconds = detect_seconds_;
     out.synthesize_seconds = synthesize_seconds_;
@@ -598,6 +600,7 @@ private:
   int scales_embedded_ = 0;  //!< at the first detection: scales that needed no test against themselves
   int scales_embedded_by_sheets_ = 0;  //!< and those tested only between their sheets
   int pairs_embedded_ = 0;             //!< and the pairs of scales spared together
+  int pairs_embedded_by_parts_ = 0;    //!< and those tested outside their certified parts only
   double detect_seconds_ = 0, first_detect_seconds_ = 0, synthesize_seconds_ = 0;
 };
 

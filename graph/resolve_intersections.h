@@ -104,6 +104,7 @@ struct ResolveOutcome {
   int scales_certified_embedded = 0;   //!< at the first detection (see scale_embedding)
   int scales_certified_by_sheets = 0;
   int pairs_certified_embedded = 0;    //!< overlapping pairs of scales certified embedded together
+  int pairs_certified_by_skins = 0;    //!< pairs tested only outside their parts embedded together (a skin sheet at least)
   double first_detect_seconds = 0, detect_seconds = 0, synthesize_seconds = 0;
 };
 

@@ -340,6 +340,94 @@ TEST(DetectIntersections, EmbeddedNeighboursAreCertifiedAsAPair) {
   EXPECT_GT(off.face_tests, unknown.face_tests);
 }
 
+//! A scale over square region `id` of the strip: its skin, the square less
+//! a slot a fifth of its size about its centre, and a pyramid on the slot
+//! whose apex is `apex` (past the slot: an overhang over its own skin, so
+//! that the scale is certified sheet by sheet, not whole).
+ScalePatch slotted_pyramid(const Regions& regions, int id, const Vec3d& apex) {
+  ScalePatch p;
+  p.region_id = id;
+  const std::vector<int>& loop = regions[id].boundary;
+  Vec3d centre(0, 0, 0);
+  for (int g : loop) {
+    p.points.push_back(regions.surface.point(VertexHandle(g)));
+    p.global_id.push_back(g);
+    centre += p.points.back() / 4.0;
+  }
+  for (int k = 0; k < 4; ++k) p.points.push_back(centre + 0.2 * (p.points[k] - centre));
+  p.points.push_back(apex);
+  p.global_id.resize(p.points.size(), -1);
+  p.height.assign(p.points.size(), 0.0f);
+  p.height.back() = 1.0f;
+  for (int k = 0; k < 4; ++k) {
+    const int c = k, c1 = (k + 1) % 4, h = 4 + k, h1 = 4 + (k + 1) % 4;
+    p.triangles.push_back({c, c1, h1});
+    p.triangles.push_back({c, h1, h});
+    p.triangles.push_back({h, h1, 8});
+  }
+  return p;
+}
+
+TEST(DetectIntersections, NeighboursWithOverhangsAreTestedOutsideTheirSkinsOnly) {
+  const Regions regions = strip(true, true);
+  // Each overhang leans to +x; the left one reaches over the right skin,
+  // high above it and short of the right pyramid.
+  std::vector<ScalePatch> clear{slotted_pyramid(regions, 0, Vec3d(1.2, 0.5, 0.8)),
+                                slotted_pyramid(regions, 1, Vec3d(2.2, 0.5, 0.8))};
+  for (ScalePatch& p : clear) {
+    p.certified_embedded = scale_embedding(p);
+    ASSERT_EQ(p.certified_embedded, Embedding::sheets);
+  }
+  const IntersectionResult spared = detect_intersections(regions, {&clear[0], &clear[1]});
+  // The two skins, each with its slot a hole, are embedded together: only
+  // the pyramids are tested against the other scale.
+  EXPECT_EQ(spared.pairs_embedded, 0);
+  EXPECT_EQ(spared.pairs_embedded_by_parts, 1);
+  EXPECT_TRUE(spared.records.empty());
+  EXPECT_EQ(whole_mesh_count(regions, clear), 0);
+  const IntersectionResult all = detect_intersections(regions, {&clear[0], &clear[1]}, {}, nullptr, false);
+  EXPECT_EQ(all.pairs_embedded_by_parts, 0);
+  EXPECT_TRUE(all.records.empty());
+  EXPECT_LT(spared.face_tests, all.face_tests);
+
+  // The left apex low over the right slot: it pierces the right pyramid,
+  // which the tests outside the skins find, as many pairs as CGAL does.
+  std::vector<ScalePatch> piercing{slotted_pyramid(regions, 0, Vec3d(1.5, 0.5, 0.05)),
+                                   slotted_pyramid(regions, 1, Vec3d(2.2, 0.5, 0.8))};
+  for (ScalePatch& p : piercing) p.certified_embedded = scale_embedding(p);
+  ASSERT_EQ(piercing[0].certified_embedded, Embedding::sheets);
+  const IntersectionResult found = detect_intersections(regions, {&piercing[0], &piercing[1]});
+  EXPECT_EQ(found.pairs_embedded_by_parts, 1);
+  ASSERT_EQ(found.records.size(), 1u);
+  EXPECT_EQ(found.records[0].scale, 0);
+  EXPECT_EQ(found.records[0].other, 1);
+  EXPECT_GT(found.face_pairs(), 0);
+  EXPECT_EQ(found.face_pairs(), whole_mesh_count(regions, piercing));
+  const IntersectionResult tested = detect_intersections(regions, {&piercing[0], &piercing[1]}, {}, nullptr, false);
+  EXPECT_EQ(tested.records, found.records);
+
+  // A welded vertex inside a skin, which a neighbour's boundary could run
+  // through: the pair is tested in full.
+  std::vector<ScalePatch> inner = clear;
+  {
+    ScalePatch& p = inner[0];
+    const int extra = static_cast<int>(p.points.size());
+    p.points.push_back(Vec3d(0.2, 0.5, 0));
+    p.global_id.push_back(99);
+    p.height.push_back(0.0f);
+    // The skin face (c3, c0, h0) split at it.
+    for (Tri& t : p.triangles)
+      if (t == Tri{3, 0, 4}) t = {3, 0, extra};
+    p.triangles.push_back({0, 4, extra});
+    p.triangles.push_back({4, 3, extra});
+    p.certified_embedded = scale_embedding(p);
+    ASSERT_EQ(p.certified_embedded, Embedding::sheets);
+  }
+  const IntersectionResult declined = detect_intersections(regions, {&inner[0], &inner[1]});
+  EXPECT_EQ(declined.pairs_embedded_by_parts, 0);
+  EXPECT_TRUE(declined.records.empty());
+}
+
 TEST(DetectIntersections, KeptBoxesGiveTheSameRecordsAsFreshOnes) {
   const Regions regions = strip(true, true);
   std::vector<ScalePatch> patches{pyramid(regions, 0, Vec3d(1.6, 0.5, 0.3)),
@@ -779,6 +867,13 @@ TEST(IntersectionsOnRuns, ShinglesAreCertifiedSheetBySheetAndMatchTheWholeMeshCh
   const int n = static_cast<int>(s->state->regions.size());
   EXPECT_EQ(found.scales_embedded, 0);
   expect_certificates_sound(s->state->regions, patches_of(*s), found, n * 9 / 10, n * 9 / 10);
+  // Most pairs of neighbours have their skins certified embedded together
+  // (about 3 per scale: each pair counted once), which spares their skins'
+  // tests (measured: 53 % of the tests left) and finds the same records.
+  EXPECT_GT(found.pairs_embedded_by_parts, 2 * n);
+  const IntersectionResult tested = detect_intersections(s->state->regions, patches_of(*s), {}, nullptr, false);
+  EXPECT_EQ(tested.records, found.records);
+  EXPECT_LT(5 * found.face_tests, 3 * tested.face_tests);
 }
 
 //! How far the upper half of a scale (normalised height > 0.5) reaches from its site.

@@ -419,6 +419,9 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   EXPECT_GT(found["lifted"].integer(), 20);
   EXPECT_LE(found["max_overhang_lift"].number(), 3.0);
   EXPECT_EQ(found["face_pairs_left"].integer(), 0);
+  // Most neighbours' skins were certified embedded together, and their
+  // tests spared (each pair of the 598 scales counted once).
+  EXPECT_GT(found["pairs_certified_by_skins"].integer(), 2 * report["scales"]["regions"].integer());
   // The scales that the lift and the lowering left in a pair were kept
   // smaller instead of bare.
   EXPECT_EQ(report["scales"]["bare"]["bare"].integer(), 0);

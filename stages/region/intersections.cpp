@@ -501,28 +501,36 @@ std::vector<const Box*> pointers(const std::vector<Box>& boxes) {
 
 // ---- two embedded neighbours need no test against each other -------------
 //
-// Two scales each certified embedded as a whole, welded along their common
-// boundary, are embedded together when every face of both projects
+// Two scales welded along their common boundary, each with a part certified
+// embedded (the whole scale, or the skin sheet of one certified sheet by
+// sheet), have parts embedded together when every face of both projects
 // positively along one direction d and the boundary of their union projects
 // to simple disjoint loops, one counter-clockwise (the certificate above on
-// the union). The faces' part of it holds when d lies within the normal
-// cones of both; the boundary's part needs the two outlines only. So each
-// scale's cone and outline are taken once, and a pair costs its outlines.
+// the union; a skin's slots under its raised part are holes). The faces'
+// part of it holds when d lies within the normal cones of both; the
+// boundary's part needs the two outlines only. So each scale's cone and
+// outline are taken once, and a pair costs its outlines; only the faces
+// outside the parts (an imbricate scale's raised sheets) are then tested
+// against the other scale.
 
-//! A boundary edge of a scale, by the global ids of its ends, and where it starts.
+//! A boundary edge of a scale's certified part, by the weld keys of its
+//! ends (weld_key: global ids where welded), and where it starts.
 struct OutlineEdge {
-  int from = -1, to = -1;
+  std::int64_t from = -1, to = -1;
   Vec3d at;
 };
 
 //! The edges by their ends, either way.
-std::pair<int, int> outline_key(const OutlineEdge& e) { return {std::min(e.from, e.to), std::max(e.from, e.to)}; }
+std::pair<std::int64_t, std::int64_t> outline_key(const OutlineEdge& e) {
+  return {std::min(e.from, e.to), std::max(e.from, e.to)};
+}
 bool outline_order(const OutlineEdge& x, const OutlineEdge& y) { return outline_key(x) < outline_key(y); }
 
-//! What the pair certificate needs of a scale certified embedded as a whole.
+//! What the pair certificate needs of a scale's certified part.
 struct Outline {
-  bool ok = false;             //!< usable: a disk whose boundary runs through welded vertices only
-  Vec3d normal{0, 0, 0};       //!< unit area-weighted normal
+  bool ok = false;             //!< usable: see make_outline
+  bool whole = false;          //!< the part is the whole scale, else its skin sheet
+  Vec3d normal{0, 0, 0};       //!< unit area-weighted normal of the part
   double cone = 0;             //!< every face's normal lies within this angle of it (radians, rounded up)
   std::vector<OutlineEdge> edges;  //!< by outline_order
 };
@@ -531,67 +539,144 @@ struct Outline {
 //! the rounding of the angles, so every face is certainly positive along d.
 constexpr double kConeMargin = 1e-6;
 
-//! The outline of a scale certified embedded as a whole (Embedding::whole:
-//! each directed edge once, one counter-clockwise loop, genus 0). Its
-//! boundary is that of the region, whose vertices are welded: the directed
-//! edges between welded vertices without their reverse. It is all of the
-//! boundary when it numbers 2 V - F - 2 edges (Euler: a disk; a hole would
-//! add at least one edge more than it takes) through as many welded vertices.
-//! Not ok on a chord (an inner edge between two welded vertices, which could
-//! lie on a neighbour's boundary), a face too thin for a certain normal, or
-//! a cone of a right angle or more.
-Outline make_outline(const ScalePatch& patch) {
-  Outline out;
+//! Whether triangle t of the patch lies on the skin (every corner at height
+//! 0): the skin sheet of scale_sheets.
+inline bool on_skin(const ScalePatch& patch, const Tri& t) {
+  return patch.height[t[0]] == 0 && patch.height[t[1]] == 0 && patch.height[t[2]] == 0;
+}
+
+//! The boundary of a scale certified whole (each directed edge once): its
+//! directed edges between welded vertices without their reverse, which are
+//! all of it when they number 2 V - F - 2 through as many welded vertices
+//! (Euler: a disk; a hole would add at least one edge more than it takes).
+//! False on a chord (an inner edge between two welded vertices).
+bool whole_boundary(const ScalePatch& patch, const std::vector<int>& faces, std::vector<OutlineEdge>& edges) {
   const std::vector<Vec3d>& p = patch.points;
   const std::vector<int>& id = patch.global_id;
-  if (patch.triangles.empty() || id.size() != p.size()) return out;
-  Vec3d n(0, 0, 0);
-  for (const Tri& t : patch.triangles) n += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
-  if (!(n.norm() > 0)) return out;
-  n /= n.norm();
-  double min_cos2 = 1;  // the smallest squared cosine of a face's normal to n (no root per face)
   // Per-thread buffers: no allocation per scale.
   static thread_local std::vector<char> used;
   static thread_local std::vector<std::pair<int, int>> welded_edges, point_of;
   used.assign(p.size(), 0);
   welded_edges.clear();
-  for (const Tri& t : patch.triangles) {
-    const Vec3d u = p[t[1]] - p[t[0]], v = p[t[2]] - p[t[0]], c = u % v;
-    const double length2 = c.sqrnorm(), along = c | n;
-    // A face whose sine is below 1e-6 has no certain direction in doubles.
-    if (!(length2 > 1e-12 * u.sqrnorm() * v.sqrnorm()) || !(along > 0)) return out;
-    min_cos2 = std::min(min_cos2, along * along / length2);
+  for (const int f : faces) {
+    const Tri& t = patch.triangles[f];
     for (int k = 0; k < 3; ++k) {
       used[t[k]] = 1;
       const int a = id[t[k]], b = id[t[(k + 1) % 3]];
       if (a >= 0 && b >= 0) welded_edges.emplace_back(a, b);
     }
   }
-  const double min_cos = std::sqrt(min_cos2) - 1e-9;
-  if (!(min_cos > 0)) return out;
   std::sort(welded_edges.begin(), welded_edges.end());
   int welded_vertices = 0, vertices = 0;
   for (std::size_t v = 0; v < p.size(); ++v) vertices += used[v], welded_vertices += used[v] && id[v] >= 0;
   for (const auto& [a, b] : welded_edges) {
-    if (std::binary_search(welded_edges.begin(), welded_edges.end(), std::make_pair(b, a))) return out;  // a chord
-    out.edges.push_back({a, b, Vec3d(0, 0, 0)});
+    if (std::binary_search(welded_edges.begin(), welded_edges.end(), std::make_pair(b, a))) return false;  // a chord
+    edges.push_back({a, b, Vec3d(0, 0, 0)});
   }
-  const int faces = static_cast<int>(patch.triangles.size());
-  const int boundary = static_cast<int>(out.edges.size());
-  if (boundary < 3 || boundary != 2 * vertices - faces - 2 || boundary != welded_vertices) return out;
+  const int boundary = static_cast<int>(edges.size());
+  if (boundary < 3 || boundary != 2 * vertices - static_cast<int>(faces.size()) - 2 || boundary != welded_vertices)
+    return false;
   // Each edge's start point: the welded points by id.
   point_of.clear();
   for (std::size_t v = 0; v < p.size(); ++v)
     if (used[v] && id[v] >= 0) point_of.emplace_back(id[v], static_cast<int>(v));
   std::sort(point_of.begin(), point_of.end());
   const auto same_id = [](const auto& x, const auto& y) { return x.first == y.first; };
-  if (std::adjacent_find(point_of.begin(), point_of.end(), same_id) != point_of.end()) return out;  // welded twice
-  for (OutlineEdge& e : out.edges) {
-    const auto it = std::lower_bound(point_of.begin(), point_of.end(), std::make_pair(e.from, -1));
-    if (it == point_of.end() || it->first != e.from) return out;
+  if (std::adjacent_find(point_of.begin(), point_of.end(), same_id) != point_of.end()) return false;  // welded twice
+  for (OutlineEdge& e : edges) {
+    const auto it = std::lower_bound(point_of.begin(), point_of.end(), std::make_pair(static_cast<int>(e.from), -1));
+    if (it == point_of.end() || it->first != e.from) return false;
     e.at = p[it->second];
   }
+  return true;
+}
+
+//! The boundary of a skin sheet certified on its own (each directed edge
+//! once): every directed edge of it without its reverse, by a counting
+//! sort of its edges; the region's outline and the slots under its raised
+//! part (unwelded). False on a chord, or a used welded vertex that no
+//! boundary edge leaves (inside the skin, where a neighbour's boundary
+//! could run through).
+bool skin_boundary(const ScalePatch& patch, int r, const std::vector<int>& faces, EmbeddingScratch& s,
+                   std::vector<OutlineEdge>& edges) {
+  const std::vector<Vec3d>& p = patch.points;
+  const std::vector<int>& id = patch.global_id;
+  const int nv = static_cast<int>(p.size());
+  s.out_start.assign(nv + 1, 0);
+  for (const int f : faces)
+    for (int k = 0; k < 3; ++k) ++s.out_start[patch.triangles[f][k] + 1];
+  for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
+  s.out_to.resize(3 * faces.size());
+  s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
+  for (const int f : faces) {
+    const Tri& t = patch.triangles[f];
+    for (int k = 0; k < 3; ++k) s.out_to[s.fill[t[k]]++] = t[(k + 1) % 3];
+  }
+  auto has_edge = [&](int a, int b) {
+    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
+      if (s.out_to[i] == b) return true;
+    return false;
+  };
+  for (int a = 0; a < nv; ++a) {
+    bool on_boundary = false;
+    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i) {
+      const int b = s.out_to[i];
+      if (has_edge(b, a)) {
+        if (id[a] >= 0 && id[b] >= 0) return false;  // a chord
+        continue;
+      }
+      on_boundary = true;
+      edges.push_back({weld_key(r, a, id[a]), weld_key(r, b, id[b]), p[a]});
+    }
+    if (id[a] >= 0 && s.out_start[a + 1] > s.out_start[a] && !on_boundary) return false;
+  }
+  return true;
+}
+
+//! The outline of the part of region r's scale that `embedding` certified
+//! (Embedding::whole: all of it; Embedding::sheets: its skin sheet, each
+//! certified on its own): its boundary edges (whole_boundary,
+//! skin_boundary), normal and cone. Not ok where the boundary declines, on
+//! a face too thin for a certain normal, or a cone of a right angle or more.
+Outline make_outline(const ScalePatch& patch, int r, Embedding embedding, EmbeddingScratch& s) {
+  Outline out;
+  const std::vector<Vec3d>& p = patch.points;
+  const std::vector<int>& id = patch.global_id;
+  const bool skin_only = embedding == Embedding::sheets;
+  if (embedding != Embedding::whole && !skin_only) return out;
+  if (patch.triangles.empty() || id.size() != p.size()) return out;
+  if (skin_only && patch.height.size() != p.size()) return out;
+  std::vector<int>& faces = s.faces;
+  faces.clear();
+  for (std::size_t f = 0; f < patch.triangles.size(); ++f)
+    if (!skin_only || on_skin(patch, patch.triangles[f])) faces.push_back(static_cast<int>(f));
+  if (faces.empty()) return out;
+  Vec3d n(0, 0, 0);
+  for (const int f : faces) {
+    const Tri& t = patch.triangles[f];
+    n += (p[t[1]] - p[t[0]]) % (p[t[2]] - p[t[0]]);
+  }
+  if (!(n.norm() > 0)) return out;
+  n /= n.norm();
+  double min_cos2 = 1;  // the smallest squared cosine of a face's normal to n (no root per face)
+  for (const int f : faces) {
+    const Tri& t = patch.triangles[f];
+    const Vec3d u = p[t[1]] - p[t[0]], v = p[t[2]] - p[t[0]], c = u % v;
+    const double length2 = c.sqrnorm(), along = c | n;
+    // A face whose sine is below 1e-6 has no certain direction in doubles.
+    if (!(length2 > 1e-12 * u.sqrnorm() * v.sqrnorm()) || !(along > 0)) return out;
+    min_cos2 = std::min(min_cos2, along * along / length2);
+  }
+  const double min_cos = std::sqrt(min_cos2) - 1e-9;
+  if (!(min_cos > 0)) return out;
+  if (skin_only) {
+    if (!skin_boundary(patch, r, faces, s, out.edges)) return out;
+  } else if (!whole_boundary(patch, faces, out.edges)) {
+    return out;
+  }
+  if (out.edges.size() < 3) return out;
   std::sort(out.edges.begin(), out.edges.end(), outline_order);
+  out.whole = !skin_only;
   out.normal = n;
   out.cone = std::acos(std::min(1.0, min_cos));
   out.ok = out.cone < 0.5 * M_PI - kConeMargin;
@@ -612,6 +697,13 @@ struct FrameBox {
   }
 };
 
+//! The overlapping pairs of a scale that the pair certificate spared: all
+//! of both (two scales certified whole), or the pairs of faces within
+//! their certified parts (a skin sheet at least).
+struct PairsCertified {
+  int whole = 0, parts = 0;
+};
+
 //! Per-thread buffers of ScaleCheck::run.
 struct Scratch {
   EmbeddingScratch embedding;
@@ -621,7 +713,7 @@ struct Scratch {
   std::vector<const Box*> own_ptr, other_ptr;
   // The union outline of two scales (pair_certainly_embedded).
   std::vector<OutlineEdge> pair_edges;
-  std::vector<int> pair_ids;
+  std::vector<std::int64_t> pair_ids;
   std::vector<Vec3d> pair_points;
 };
 
@@ -661,12 +753,12 @@ bool pair_certainly_embedded(const Outline& a, const Outline& b, Scratch& s) {
   }
   if (!shared) return false;
   // Compact vertex numbers, then the certificate's loops.
-  std::vector<int>& ids = s.pair_ids;
+  std::vector<std::int64_t>& ids = s.pair_ids;
   ids.clear();
   for (const OutlineEdge& e : edges) ids.push_back(e.from);
   std::sort(ids.begin(), ids.end());
   if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) return false;  // two edges leave a vertex
-  auto index = [&](int id) {
+  auto index = [&](std::int64_t id) {
     const auto it = std::lower_bound(ids.begin(), ids.end(), id);
     return it != ids.end() && *it == id ? static_cast<int>(it - ids.begin()) : -1;
   };
@@ -691,13 +783,30 @@ CGAL::Bbox_3 common_box(const CGAL::Bbox_3& a, const CGAL::Bbox_3& b) {
                       std::min(a.xmax(), b.xmax()), std::min(a.ymax(), b.ymax()), std::min(a.zmax(), b.zmax()));
 }
 
+//! The box of `faces`.
+CGAL::Bbox_3 box_of(const std::vector<Face>& faces) {
+  CGAL::Bbox_3 box;
+  for (const Face& f : faces) box += bbox(f.p);
+  return box;
+}
+
+//! Which faces of a scale faces_in takes: all, or those outside or inside
+//! the part its outline certified (Outline::whole: all of it, else its skin).
+enum class Part { all, outside, inside };
+
 //! Replaces `out` by the faces of region r's scale whose boxes overlap
-//! `box`, without the degenerate ones when `skip_degenerate` (a certified
-//! scale has none). Most faces are rejected from their points alone, before
-//! a Face is made.
-void faces_in(const ScalePatch& patch, int r, const CGAL::Bbox_3& box, bool skip_degenerate, std::vector<Face>& out) {
+//! `box`, of `part` (by `outline`), without the degenerate ones when
+//! `skip_degenerate` (a certified scale has none). Most faces are rejected
+//! from their points alone, before a Face is made.
+void faces_in(const ScalePatch& patch, int r, const CGAL::Bbox_3& box, bool skip_degenerate, std::vector<Face>& out,
+              Part part = Part::all, const Outline* outline = nullptr) {
   out.clear();
+  if (part != Part::all && outline->whole) {
+    if (part == Part::outside) return;
+    part = Part::all;
+  }
   for (const Tri& t : patch.triangles) {
+    if (part != Part::all && on_skin(patch, t) != (part == Part::inside)) continue;
     if (!overlaps(box, patch.points[t[0]], patch.points[t[1]], patch.points[t[2]])) continue;
     Face f = scale_face(patch, r, t);
     if (skip_degenerate && collinear(f.p)) continue;
@@ -789,7 +898,8 @@ public:
 
   //! Returns what the certificate proved of the scale (what it was spared).
   //! `pairs_certified` counts its neighbours spared by pair_certainly_embedded.
-  Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests, int& pairs_certified) const {
+  Embedding run(int s, std::vector<IntersectionRecord>& records, std::int64_t& tests,
+                PairsCertified& pairs_certified) const {
     // Buffers reused by the scales that run on this thread (no allocation,
     // no fresh pages per scale); their contents do not outlive the call.
     static thread_local Scratch scratch;
@@ -878,22 +988,45 @@ private:
   //! The overlapping scales, each pair once. A face pair of s and t can only
   //! meet within the common part of the two scale boxes: only the faces of
   //! either that overlap it go to the broad phase (half the boxes of testing
-  //! all of s against the faces of its neighbours within its box).
+  //! all of s against the faces of its neighbours within its box). Where
+  //! the certified parts of both are embedded together, only the pairs with
+  //! a face outside them are tested: s's rest against all of t, s's part
+  //! against t's rest.
   void neighbour_tests(int s, Embedding embedding, std::vector<IntersectionRecord>& records, std::int64_t& tests,
-                       int& pairs_certified, Scratch& scratch) const {
+                       PairsCertified& pairs_certified, Scratch& scratch) const {
     const bool embedded = embedding != Embedding::none;
     const ScalePatch& patch = *patches_[s];
+    const Outline& own = outlines_[s];
     scale_neighbours_.for_each(s, [&](int t) {
       if (t == s || (check_[t] && t < s)) return;
-      if (outlines_[s].ok && outlines_[t].ok && pair_certainly_embedded(outlines_[s], outlines_[t], scratch)) {
-        ++pairs_certified;
+      const Outline& other = outlines_[t];
+      const bool parts = own.ok && other.ok && pair_certainly_embedded(own, other, scratch);
+      if (parts && own.whole && other.whole) {
+        ++pairs_certified.whole;
         return;
       }
       const CGAL::Bbox_3 common = common_box(scale_box_[s], scale_box_[t]);
-      faces_in(patch, s, common, !embedded, scratch.own);
-      if (scratch.own.empty()) return;
-      faces_in(*patches_[t], t, common, true, scratch.other);
-      const std::int64_t n = count_pairs(scratch.own, scratch.other, scratch, tests);
+      std::int64_t n = 0;
+      if (!parts) {
+        faces_in(patch, s, common, !embedded, scratch.own);
+        if (scratch.own.empty()) return;
+        faces_in(*patches_[t], t, common, true, scratch.other);
+        n = count_pairs(scratch.own, scratch.other, scratch, tests);
+      } else {
+        // The faces outside the parts are few (a raised part): the other
+        // side's faces are taken within their box only.
+        ++pairs_certified.parts;
+        faces_in(patch, s, common, false, scratch.own, Part::outside, &own);
+        if (!scratch.own.empty()) {
+          faces_in(*patches_[t], t, common_box(common, box_of(scratch.own)), true, scratch.other);
+          n += count_pairs(scratch.own, scratch.other, scratch, tests);
+        }
+        faces_in(*patches_[t], t, common, true, scratch.other, Part::outside, &other);
+        if (!scratch.other.empty()) {
+          faces_in(patch, s, common_box(common, box_of(scratch.other)), false, scratch.own, Part::inside, &own);
+          n += count_pairs(scratch.own, scratch.other, scratch, tests);
+        }
+      }
       if (n > 0) records.push_back({s, t, n});
     });
   }
@@ -923,7 +1056,7 @@ private:
   const std::vector<CGAL::Bbox_3>& scale_box_;
   const Csr& scale_neighbours_;
   const Csr& near_kept_;
-  const std::vector<Outline>& outlines_;  //!< per region; ok only for scales embedded as a whole
+  const std::vector<Outline>& outlines_;  //!< per region; ok only for certified scales (see make_outline)
   const std::vector<Embedding>& certified_;  //!< per region: the certificate's answer (every checked scale)
 };
 
@@ -1088,7 +1221,7 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
   std::vector<std::vector<IntersectionRecord>> slots(order.size());
   std::vector<std::int64_t> tests(order.size(), 0);
   std::vector<Embedding> embedded(order.size(), Embedding::none);
-  std::vector<int> pairs_embedded(order.size(), 0);
+  std::vector<PairsCertified> pairs_embedded(order.size());
   // What the certificate says of the checked scales and, for the pair
   // certificate, of their neighbours (the stored answer, else its own), and
   // the outlines of those embedded as a whole.
@@ -1106,7 +1239,7 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
       if (!certify_of[r] || !patches[r]) continue;
       const ScalePatch& patch = *patches[r];
       certified[r] = patch.certified_embedded != Embedding::unknown ? patch.certified_embedded : certify(patch, scratch);
-      if (pair_certificates && certified[r] == Embedding::whole) outlines[r] = make_outline(patch);
+      if (pair_certificates) outlines[r] = make_outline(patch, r, certified[r], scratch);
     }
   });
   const ScaleCheck scale_check(surface, patches, check, scale_box, scale_neighbours, near_kept, outlines, certified);
@@ -1124,7 +1257,8 @@ IntersectionResult detect(const SurfaceFaces& surface, int n, const std::vector<
     result.face_tests += tests[i];
     result.scales_embedded += embedded[i] == Embedding::whole;
     result.scales_embedded_by_sheets += embedded[i] == Embedding::sheets;
-    result.pairs_embedded += pairs_embedded[i];
+    result.pairs_embedded += pairs_embedded[i].whole;
+    result.pairs_embedded_by_parts += pairs_embedded[i].parts;
   }
   return result;
 }

@@ -45,6 +45,9 @@ struct IntersectionResult {
   int scales_embedded = 0;            //!< checked scales certified embedded as a whole (see scale_embedding)
   int scales_embedded_by_sheets = 0;  //!< checked scales certified sheet by sheet
   int pairs_embedded = 0;             //!< overlapping pairs of two such scales certified embedded together
+  //! overlapping pairs whose certified parts (a scale whole or its skin
+  //! sheet) are embedded together, tested only outside them
+  int pairs_embedded_by_parts = 0;
   std::int64_t face_pairs() const;
 };
 
@@ -108,7 +111,10 @@ Embedding scale_embedding(const ScalePatch& patch);
 //!    beyond its neighbours; unless both are certified embedded as a whole
 //!    (scale_embedding) and are certainly embedded together
 //!    (all their faces positive along one direction within both normal
-//!    cones, the boundary of their union a simple loop along it),
+//!    cones, the boundary of their union simple loops along it, one
+//!    counter-clockwise); where only their certified parts are (the whole
+//!    scale, or the skin sheet of one certified sheet by sheet), only the
+//!    pairs with a face outside the parts,
 //!  - every kept surface face whose box overlaps its bounding box.
 //! So the records hold every intersecting pair that involves a checked scale,
 //! exactly once; pairs of two unchecked scales are not looked at.
