@@ -71,7 +71,7 @@ FailureCause classify_failure(const RegionFailure& f) {
               "subdivide less (output.subdivision_levels), or use a thicker proxy"};
     }
     if (has(r, "itself")) {
-      return {f.stage, "the deformed scale still intersects itself after lowering",
+      return {f.stage, "the deformed scale still intersects itself at every height and footprint tried",
               "lower scales.gamma where the surface bends strongly (the cells are too large for its curvature), "
               "or use a thicker proxy"};
     }
@@ -79,8 +79,8 @@ FailureCause classify_failure(const RegionFailure& f) {
       return {f.stage, "the lifted overhang still meets the scale under it or the skin",
               "give the imbricate proxy a steeper lift (lift_deg) or a shorter overhang, or raise resolve.max_lift"};
     }
-    return {f.stage, "the scale still intersects its neighbours or the skin after lowering",
-            "lower scales.gamma, or raise resolve.max_rounds / lower resolve.height_factor"};
+    return {f.stage, "the scale still intersects its neighbours or the skin at every height and footprint tried",
+            "lower scales.gamma, or raise resolve.shrink_rounds (smaller scales) or resolve.max_rounds"};
   }
   return {f.stage, "failed", "see the reason"};
 }

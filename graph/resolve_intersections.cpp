@@ -230,20 +230,25 @@ public:
     return out;
   }
 
-  //! The scales a lowering round lowers: every scale in a pair, except, in a
-  //! pair of two imbricate scales, the one that lies over the other, whose
-  //! lowering would press its free rear into the other (it was lifted
-  //! instead): the one under it is lowered away from it.
+  //! The scales a lowering round lowers: every scale in a pair, except the
+  //! imbricate ones (their proxy has a reach_above), unless the pair is with
+  //! the kept surface. Lowering an imbricate scale that lies over another
+  //! would press its free rear into it (it was lifted instead); lowering the
+  //! one under it presses its front up under the same overhang all the same
+  //! (each round on the shingle fish cleared a scale or two of a hundred), and
+  //! lowering one that intersects itself squashes its thin plate onto itself
+  //! (its thickness scales with the height): the shrink rounds clear both,
+  //! at full height.
   std::vector<int> to_lower() const {
     std::vector<int> out;
+    const auto imbricate = [&](int r) { return std::isfinite(proxy_of(r).reach_above); };
     for (const IntersectionRecord& rec : records_) {
-      if (rec.other < 0 || rec.other == rec.scale) {
+      if (rec.other < 0) {
         out.push_back(rec.scale);
         continue;
       }
-      const int over = covering(rec.scale, rec.other), under = over == rec.scale ? rec.other : rec.scale;
-      out.push_back(under);
-      if (!std::isfinite(proxy_of(over).reach_above)) out.push_back(over);
+      for (const int r : {rec.scale, rec.other})
+        if (!imbricate(r)) out.push_back(r);
     }
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());
@@ -360,6 +365,13 @@ public:
     return out;
   }
 
+  //! Whether a scale still in a pair was lowered.
+  bool any_lowered_in_pair() const {
+    for (const int r : involved_scales(records_))
+      if (height_[r] < 1.0) return true;
+    return false;
+  }
+
   //! Per scale: it is in a record with itself.
   std::vector<char> self_intersecting() const {
     std::vector<char> self(n_, 0);
@@ -377,8 +389,11 @@ public:
   //! fallback passes. With the shell deformation (whose skirt lies on the
   //! surface's base already) the full-height round retries each scale at
   //! its own height once its neighbours have been lowered.
-  SkirtPinRound pin_round(bool full_height) {
+  //! `lowered_only`: only the scales the lowering lowered (under the shell,
+  //! the full-height round would synthesise the others as they are).
+  SkirtPinRound pin_round(bool full_height, bool lowered_only) {
     const RetryOutcome done = retry(
+        [&](int r) { return !lowered_only || height_[r] < 1.0; },
         [&](int r) {
           Resynthesis how = current(r);
           if (full_height) how.height = 1.0;
@@ -404,6 +419,7 @@ public:
   //! Issue 13 asks for the smaller scale before the bare region.
   ShrinkRound shrink_round(double footprint) {
     const RetryOutcome done = retry(
+        [](int) { return true; },
         [&](int r) {
           Resynthesis how = current(r);
           how.height = 1.0;
@@ -423,14 +439,15 @@ public:
     RoundOutcome outcome;
   };
 
-  //! Every scale still in a pair synthesised again by `again` (in parallel;
-  //! one whose synthesis fails keeps its last scale), detected, and kept
-  //! only where it is then in no pair (`on_kept` notes it); the others are
-  //! put back as they were.
-  template <class Again, class OnKept>
-  RetryOutcome retry(Again again, OnKept on_kept) {
+  //! Every scale still in a pair that `which` takes synthesised again by
+  //! `again` (in parallel; one whose synthesis fails keeps its last scale),
+  //! detected, and kept only where it is then in no pair (`on_kept` notes
+  //! it); the others are put back as they were.
+  template <class Which, class Again, class OnKept>
+  RetryOutcome retry(Which which, Again again, OnKept on_kept) {
     throw_if_interrupted("intersections");
-    const std::vector<int> involved = involved_scales(records_);
+    std::vector<int> involved = involved_scales(records_);
+    involved.erase(std::remove_if(involved.begin(), involved.end(), [&](int r) { return !which(r); }), involved.end());
     const double detect_before = detect_seconds_;
     const auto start = Clock::now();
     std::vector<std::optional<ScalePatch>> candidate;
@@ -469,14 +486,18 @@ public:
   }
 
   //! One pass of the final fallback (fallback_choice): returns how many
-  //! were taken back. The reason says how far the scale's overhang was
-  //! lifted, where it was.
-  int fallback_pass(int rounds) {
+  //! were taken back. The reason says what was tried on the scale: how far
+  //! its overhang was lifted, how far it was lowered, and the footprint
+  //! rounds (`shrink_rounds` of them).
+  int fallback_pass(int shrink_rounds) {
     std::vector<int> gone;
     for (const auto& [r, reason] : fallback_choice(records_)) {
-      const std::string lifted =
-          lift_[r] > 1.0 ? fmt::format("its overhang was lifted {:.3g}x above reach_above and ", lift_[r]) : "";
-      take_back(r, "still intersects " + reason + " after " + lifted + std::to_string(rounds) + " lowering rounds");
+      std::string tried;
+      if (lift_[r] > 1.0) tried += fmt::format("its overhang was lifted {:.3g}x above reach_above, ", lift_[r]);
+      tried += height_[r] < 1.0 ? fmt::format("lowered to {:.3g} of its height", height_[r])
+                                : std::string("at full height");
+      take_back(r, fmt::format("still intersects {} after {} and {} smaller-footprint rounds", reason, tried,
+                               shrink_rounds));
       gone.push_back(r);
     }
     update(std::vector<char>(n_, 0), gone);
@@ -629,24 +650,25 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
       if (lifted.lifted == 0 && lifted.failed == 0) break;  // no lift grew (see lift_round)
       out.lift_rounds.push_back(lifted);
     }
-    // Lowering stops after a round that leaves as many scales in pairs and
-    // as many face pairs as it found: it made nothing better, and every
-    // further round would only lower more (an imbricate scale's front,
-    // lowered, meets the overhang above it all the same, and so on along
-    // the row: the snake's pairs grew every round).
-    for (int round = 1; round <= spec.max_rounds && !resolver.records().empty(); ++round) {
+    // Lowering (of the scales that are not imbricate: to_lower) stops after
+    // a round that leaves as many scales in pairs and as many face pairs as
+    // it found: it made nothing better, and every further round would only
+    // lower more.
+    for (int round = 1; round <= spec.max_rounds && !resolver.to_lower().empty(); ++round) {
       const int scales_before = static_cast<int>(involved_scales(resolver.records()).size());
       const std::int64_t pairs_before = face_pairs_of(resolver.records());
       out.rounds.push_back(resolver.lower_round(round, spec.height_factor));
       const RoundOutcome& after = out.rounds.back().outcome;
       if (after.scales_left >= scales_before && after.face_pairs_left >= pairs_before) break;
     }
-    // Under the shell the lowered-height round would synthesise each scale
-    // as it already is (pin_skirt acts on the Laplacian alone): skipped.
+    // Under the shell the lowered-height round, and the full-height one for
+    // a scale at full height, would synthesise each scale as it already is
+    // (pin_skirt acts on the Laplacian alone): skipped.
     const bool laplacian = synthesis_params(state.config).deform.method == DeformParams::Method::laplacian;
     for (const bool full : {true, false}) {
       if (!full && !laplacian) continue;
-      if (!resolver.records().empty()) out.pin_rounds.push_back(resolver.pin_round(full));
+      if (!resolver.records().empty() && (laplacian || resolver.any_lowered_in_pair()))
+        out.pin_rounds.push_back(resolver.pin_round(full, !laplacian));
     }
     double footprint = 1.0;
     for (int round = 1; round <= spec.shrink_rounds && !resolver.records().empty(); ++round) {
@@ -654,7 +676,7 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
       out.shrink_rounds.push_back(resolver.shrink_round(footprint));
     }
     while (!resolver.records().empty()) {
-      resolver.fallback_pass(spec.max_rounds);
+      resolver.fallback_pass(static_cast<int>(out.shrink_rounds.size()));
       ++out.fallback_passes;
     }
   }

@@ -119,10 +119,11 @@ struct ResolveOutcome {
 //!     1 / resolve.height_factor a round, up to resolve.max_lift), until no
 //!     lift grows or after resolve.max_rounds rounds; a lift that makes the scale intersect itself is undone
 //!     and not tried again;
-//!  1. every scale in an intersecting pair (scale-scale: both, but of two
-//!     imbricate scales only the covered one, since lowering the covering
-//!     one presses its rear into the other; scale-surface
-//!     or within one scale: that scale) is synthesised again with its height
+//!  1. every scale in an intersecting pair that is not imbricate (an
+//!     imbricate one only against the kept surface: lowering presses the
+//!     covering one's rear into the other, the covered one's front up under
+//!     the same overhang, and a thin plate onto itself; the shrink rounds
+//!     take them at full height) is synthesised again with its height
 //!     multiplied by resolve.height_factor (DeformParams::height_scale;
 //!     flatten, fit, cut and stitch do not depend on it, so the topology and
 //!     the welds stay and the assembler's slot is replaced), in parallel;
@@ -131,7 +132,8 @@ struct ResolveOutcome {
 //!     lowering stops early after a round that leaves as many scales in
 //!     pairs and as many face pairs as it found (it made nothing better);
 //!  3. then the scales still in a pair are synthesised again at full height
-//!     with the skirt held (pin_round), and in up to resolve.shrink_rounds
+//!     with the skirt held (pin_round; under the shell only the lowered
+//!     ones, which alone would change), and in up to resolve.shrink_rounds
 //!     rounds with a smaller footprint, each kept where it clears them;
 //!  4. the scales still in a pair keep their
 //!     surface patch (MeshAssembler::fall_back, stage "resolve"): one that

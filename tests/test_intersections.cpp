@@ -885,14 +885,17 @@ double reach_of(const ScalePatch& p, const Region& region) {
 }
 
 TEST(IntersectionsOnRuns, ShinglesOnTheBentCylinderShrinkBeforeTheyGoBare) {
-  // Thin shingles on the bend: lowering presses them onto their own skirts,
-  // so some pairs are left after it; smaller scales in the same cell, at
-  // full height, clear them before the fallback.
+  // Thin shingles on the bend: lowering would press them onto their own
+  // skirts, so imbricate scales are not lowered, and some pairs are left
+  // after the lift; smaller scales in the same cell, at full height, clear
+  // them before the fallback.
   const Config config = load_config(test::source_path("configs/bent_cylinder.yaml"),
                                     {"proxies.other=builtin:shingle", "proxies.lateral=builtin:shingle"});
   auto s = squamate(config);
   const ResolveOutcome out = resolve_intersections(*s->state, *s->assembler);
-  expect_lowering_stops_when_it_stalls(out, config.resolve.max_rounds);
+  EXPECT_TRUE(out.rounds.empty());
+  EXPECT_TRUE(out.pin_rounds.empty());  // nothing lowered: under the shell the round would change nothing
+  for (double h : out.heights) EXPECT_EQ(h, 1.0);
   ASSERT_GE(out.shrink_rounds.size(), 1u);
   ASSERT_LE(out.shrink_rounds.size(), static_cast<std::size_t>(config.resolve.shrink_rounds));
   // Each round's footprint three quarters of the last's. A scale kept in

@@ -422,7 +422,7 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   // Most neighbours' skins were certified embedded together, and their
   // tests spared (each pair of the 598 scales counted once).
   EXPECT_GT(found["pairs_certified_by_skins"].integer(), 2 * report["scales"]["regions"].integer());
-  // The scales that the lift and the lowering left in a pair were kept
+  // The scales that the lift left in a pair were kept
   // smaller instead of bare.
   EXPECT_EQ(report["scales"]["bare"]["bare"].integer(), 0);
   EXPECT_GT(found["footprint_shrunk"].integer(), 0);
@@ -433,18 +433,17 @@ TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   EXPECT_EQ(test::read_bytes(one.output), test::read_bytes(s.run.output));
 }
 
-TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanLoweringThem) {
-  // The same snake with resolve.max_lift = 1 (no lifting; the scales in a
-  // pair are lowered, the covering one no more than the lift rounds would
-  // leave it), both without the smaller scales that would clear what
-  // either leaves (resolve.shrink_rounds = 0): measured 22 bare against 9.
+TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanNoLift) {
+  // The same snake with resolve.max_lift = 1 (no lifting; imbricate scales
+  // are not lowered either, see resolve_intersections), both without the
+  // smaller scales that would clear what either leaves
+  // (resolve.shrink_rounds = 0): measured 19 bare against 10.
   TempDir dir;
   const SnakeRun lifted = run_snake(dir, "lifted", {"resolve.shrink_rounds=0", "max_failed_fraction=1"});
   const SnakeRun lowered =
       run_snake(dir, "lowered", {"resolve.max_lift=1", "resolve.shrink_rounds=0", "max_failed_fraction=1"});
   // What the lift leaves bare, its causes say, the lifted overhang among
-  // them (measured 4 of 9; the others against a neighbour after the
-  // lowering).
+  // them (measured 7 of 10; the other 3 intersect themselves).
   int by_cause = 0, lifted_overhang = 0;
   for (const auto& cause : lifted.run.report["scales"]["bare"]["causes"].array()) {
     by_cause += cause["regions"].integer();
