@@ -58,7 +58,7 @@ TEST(Shingles, DefaultsAreTheParametersLeftOut) {
   for (const std::string name : {"shingle", "keeled_shingle"}) {
     SCOPED_TRACE(name);
     const auto& decl = builtin_proxy_params(name);
-    ASSERT_EQ(decl.size(), 8u);
+    ASSERT_EQ(decl.size(), 9u);
     std::map<std::string, double> defaults;
     for (const ShapeParam& p : decl) defaults[p.name] = p.default_value;
     const Proxy plain = make_builtin_proxy(name), given = make_builtin_proxy(name, defaults);
@@ -399,7 +399,7 @@ const SnakeRun& shipped_snake() {
 TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   // configs/snake.yaml at full size (598 regions, about 3 s): keeled
   // shingles along the bent cylinder, each rear over the next scale's front
-  // (measured: 30 % of the area, 97 % of the scales; none bare, 3 without
+  // (measured: 28 % of the area, 98 % of the scales; none bare, 15 without
   // the resolution's smaller scales, resolve.shrink_rounds).
   const SnakeRun& s = shipped_snake();
   const auto& report = s.run.report;
@@ -437,13 +437,13 @@ TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanNoLift) {
   // The same snake with resolve.max_lift = 1 (no lifting; imbricate scales
   // are not lowered either, see resolve_intersections), both without the
   // smaller scales that would clear what either leaves
-  // (resolve.shrink_rounds = 0): measured 19 bare against 10.
+  // (resolve.shrink_rounds = 0): measured 23 bare against 15.
   TempDir dir;
   const SnakeRun lifted = run_snake(dir, "lifted", {"resolve.shrink_rounds=0", "max_failed_fraction=1"});
   const SnakeRun lowered =
       run_snake(dir, "lowered", {"resolve.max_lift=1", "resolve.shrink_rounds=0", "max_failed_fraction=1"});
   // What the lift leaves bare, its causes say, the lifted overhang among
-  // them (measured 7 of 10; the other 3 intersect themselves).
+  // them (measured 6 of 15; the other 9 intersect themselves).
   int by_cause = 0, lifted_overhang = 0;
   for (const auto& cause : lifted.run.report["scales"]["bare"]["causes"].array()) {
     by_cause += cause["regions"].integer();

@@ -64,9 +64,12 @@ constexpr int kMinRing = 8;             // loft rings keep this many vertices un
 // target apart, which takes a third of its triangles (and of the scales'
 // cost downstream) off at a smallest angle of 28 degrees. Over the first and
 // last kShingleEnds of t, where the cross-section turns upright and where it
-// closes, the spacing falls smoothly back to one edge.
+// closes (its perimeter falls linearly over the last quarter of t), the
+// spacing falls smoothly back to one edge (over the last fifth alone, the
+// perimeter halved between two rings and left 11-degree triangles at the
+// plate's edge target 0.13).
 constexpr double kShingleRingSpacing = 2.0;
-constexpr double kShingleEnds = 0.2;
+constexpr double kShingleEnds = 0.3;
 // A 3:1 rhombus that encloses a disk of radius r about its centre reaches
 // sqrt(10) r = 3.16 r from it; the footprint reaches kReach r, the rest being
 // room for jagged cells, the fit's moves and its margin.
@@ -81,8 +84,10 @@ using Surface = std::function<Vec3d(double t, double angle)>;
 //! A closed curve c(angle) in the xy-plane.
 using Curve2 = std::function<Vec2d(double angle)>;
 
-//! The local edge target of a ring of perimeter `perimeter`.
-double ring_edge(double perimeter) { return std::clamp(perimeter / kMinRing, kMinEdge, kRaisedEdge); }
+//! The local edge target of a ring of perimeter `perimeter`, at most `edge`.
+double ring_edge(double perimeter, double edge = kRaisedEdge) {
+  return std::clamp(perimeter / kMinRing, kMinEdge, edge);
+}
 
 //! Angles of `n` points at equal arc length along c over [a0, a1) (sampled
 //! at `samples` angles), the first at `offset` (in [0, 1)) of a step.
@@ -128,7 +133,7 @@ enum class RingSampling { staggered, on_rims };
 //! -> the apex P(1, .) when `end` is null. Rings are spaced so that the step
 //! between them, measured along P at the angle where it is longest, matches
 //! spacing(t) times the local edge target (1 when not given); each ring gets
-//! vertices at that target spacing.
+//! vertices at that target spacing. The target is at most `edge`.
 //! Rings are staggered (every other starts half a step on), or, for thin
 //! plates whose rims lie at the angles 0 and pi, `on_rims`: every ring has a
 //! multiple of 4 vertices, half of them on each side of the plate, and a
@@ -136,10 +141,11 @@ enum class RingSampling { staggered, on_rims };
 //! are edges, not zigzags.
 //! \pre P(0, .) runs along `start` with its angles; P(1, .) along `end`.
 void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularRing* end,
-          RingSampling sampling = RingSampling::staggered, const std::function<double(double)>& spacing = {}) {
+          RingSampling sampling = RingSampling::staggered, const std::function<double(double)>& spacing = {},
+          double edge = kRaisedEdge) {
   constexpr int kSteps = 400, kAngles = 96;
   std::vector<double> length(kSteps + 1, 0.0);  // cumulative steps in units of the local edge target
-  auto edge_at = [&](double t) { return ring_edge(perimeter([&](double a) { return P(t, a); })); };
+  auto edge_at = [&](double t) { return ring_edge(perimeter([&](double a) { return P(t, a); }), edge); };
   double prev_edge = edge_at(0.0);
   for (int i = 0; i < kSteps; ++i) {
     const double t0 = static_cast<double>(i) / kSteps, t1 = static_cast<double>(i + 1) / kSteps;
@@ -164,7 +170,7 @@ void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularR
     const double t = (i + w) / kSteps;
     auto ring_point = [&](double a) { return P(t, a); };
     const double per = perimeter(ring_point);
-    const int n = std::max(3, static_cast<int>(std::lround(per / ring_edge(per))));
+    const int n = std::max(3, static_cast<int>(std::lround(per / ring_edge(per, edge))));
     AngularRing ring;
     if (sampling == RingSampling::staggered) {
       ring.angles = equal_arc_angles(ring_point, n, 0.5 * (k % 2));
@@ -196,6 +202,7 @@ void loft(Soup& soup, const Surface& P, const AngularRing& start, const AngularR
 struct Hole {
   Curve2 rim;
   Vec2d inside;
+  double edge = kRaisedEdge;  //!< the rim's sampling: the raised part's edge target
 };
 
 struct VertexInfo {
@@ -298,7 +305,7 @@ std::vector<AngularRing> skirt(Soup& soup, const std::vector<Hole>& holes,
   for (std::size_t h = 0; h < holes.size(); ++h) {
     const Curve2& rim = holes[h].rim;
     const double per = perimeter(rim);
-    const int n = std::max(8, static_cast<int>(std::lround(per / kRaisedEdge)));
+    const int n = std::max(8, static_cast<int>(std::lround(per / holes[h].edge)));
     const std::vector<double> angles = equal_arc_angles(rim, n, 0.0);
     std::vector<Vec2d> pts;
     for (double a : angles) pts.push_back(rim(a));
@@ -539,6 +546,7 @@ struct ShingleShape {
   double rim = 0.5;        //!< the free rim's cross-section: 0.5 elliptic, smaller blunter
   double keel = 0;         //!< height of a ridge along the top's centre line (0: none)
   double point = 0.7;      //!< outline exponent: 0.5 round (cycloid), 1 pointed (ctenoid/snake)
+  double edge = 0.13;      //!< the plate's edge target: nearly flat across, it needs less than the bumps' kRaisedEdge
 };
 
 //! The plate's geometry as the loft's surface P(t, q): t runs from the
@@ -618,13 +626,13 @@ Proxy shingle(const SkirtLayout& layout, const std::string& name, const ShingleS
                                     const Vec3d p = plate(0.0, q);
                                     return Vec2d(p[0], p[1]);
                                   },
-                                  plate.anchor()}},
+                                  plate.anchor(), shape.edge}},
                           flat, layout);
   const auto spacing = [](double t) {
     const double x = std::clamp(std::min(t, 1 - t) / kShingleEnds, 0.0, 1.0);
     return 1 + (kShingleRingSpacing - 1) * x * x * (3 - 2 * x);
   };
-  loft(soup, plate, rims[0], nullptr, RingSampling::on_rims, spacing);
+  loft(soup, plate, rims[0], nullptr, RingSampling::on_rims, spacing, shape.edge);
   Proxy proxy = finish(name, soup, 0);
   proxy.reach_above = plate.reach_above();
   return proxy;
@@ -704,7 +712,9 @@ std::vector<ShapeParam> shingle_params(const ShingleShape& d) {
           real_param("thickness", d.thickness, 0.01, 0.3, false, "of the plate at its anchor; it thins towards the tip"),
           real_param("rim", d.rim, 0.1, 1.0, false, "roundness of the free rim: 0.5 elliptic, smaller blunter"),
           real_param("keel", d.keel, 0.0, 0.3, false, "height of a ridge along the top's centre line (0: none)"),
-          real_param("point", d.point, 0.3, 1.5, false, "outline exponent: 0.5 round (a cycloid fish scale), 1 pointed")};
+          real_param("point", d.point, 0.3, 1.5, false, "outline exponent: 0.5 round (a cycloid fish scale), 1 pointed"),
+          real_param("edge", d.edge, 0.04, 0.3, false,
+                     "edge length the plate is meshed at (proxy units); smaller for close-ups without subdivision")};
 }
 
 ShingleShape keeled_defaults() {
@@ -727,6 +737,7 @@ ShingleShape shingle_shape(const std::map<std::string, double>& v) {
   s.rim = v.at("rim");
   s.keel = v.at("keel");
   s.point = v.at("point");
+  s.edge = v.at("edge");
   return s;
 }
 
