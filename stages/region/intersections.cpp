@@ -236,6 +236,27 @@ struct EmbeddingScratch {
 
 bool loops_certainly_simple(const std::vector<Vec3d>& p, const Vec3d& d, EmbeddingScratch& s);
 
+//! The directed edges of faces `faces` of `tris` (over nv vertices) by
+//! their start vertex, a counting sort: those from a are
+//! s.out_to[s.out_start[a] .. s.out_start[a + 1]).
+void index_directed_edges(int nv, const std::vector<Tri>& tris, const std::vector<int>& faces, EmbeddingScratch& s) {
+  s.out_start.assign(nv + 1, 0);
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) ++s.out_start[tris[f][k] + 1];
+  for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
+  s.out_to.resize(3 * faces.size());
+  s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) s.out_to[s.fill[tris[f][k]]++] = tris[f][(k + 1) % 3];
+}
+
+//! Whether index_directed_edges found the edge a -> b.
+inline bool has_directed_edge(const EmbeddingScratch& s, int a, int b) {
+  for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
+    if (s.out_to[i] == b) return true;
+  return false;
+}
+
 //! The certificate above for faces `faces` of (p, tris).
 bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri>& tris, const std::vector<int>& faces,
                               Vec3d d, EmbeddingScratch& s) {
@@ -257,19 +278,7 @@ bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri
   // 2. Consistently oriented edges: each directed edge once; the boundary
   //    edges (those without their opposite) leave every vertex at most once,
   //    so that they form loops through distinct vertices.
-  s.out_start.assign(nv + 1, 0);
-  for (int f : faces)
-    for (int k = 0; k < 3; ++k) ++s.out_start[tris[f][k] + 1];
-  for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
-  s.out_to.resize(3 * faces.size());
-  s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
-  for (int f : faces)
-    for (int k = 0; k < 3; ++k) s.out_to[s.fill[tris[f][k]]++] = tris[f][(k + 1) % 3];
-  auto has_edge = [&](int a, int b) {
-    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
-      if (s.out_to[i] == b) return true;
-    return false;
-  };
+  index_directed_edges(nv, tris, faces, s);
   s.boundary_next.assign(nv, -1);
   int boundary_edges = 0;
   for (int a = 0; a < nv; ++a)
@@ -277,7 +286,7 @@ bool faces_certainly_embedded(const std::vector<Vec3d>& p, const std::vector<Tri
       const int b = s.out_to[i];
       for (int j = i + 1; j < s.out_start[a + 1]; ++j)
         if (s.out_to[j] == b) return false;  // a directed edge twice
-      if (has_edge(b, a)) continue;
+      if (has_directed_edge(s, b, a)) continue;
       if (s.boundary_next[a] >= 0) return false;  // two boundary edges leave a
       s.boundary_next[a] = b;
       ++boundary_edges;
@@ -602,26 +611,12 @@ bool skin_boundary(const ScalePatch& patch, int r, const std::vector<int>& faces
   const std::vector<Vec3d>& p = patch.points;
   const std::vector<int>& id = patch.global_id;
   const int nv = static_cast<int>(p.size());
-  s.out_start.assign(nv + 1, 0);
-  for (const int f : faces)
-    for (int k = 0; k < 3; ++k) ++s.out_start[patch.triangles[f][k] + 1];
-  for (int v = 0; v < nv; ++v) s.out_start[v + 1] += s.out_start[v];
-  s.out_to.resize(3 * faces.size());
-  s.fill.assign(s.out_start.begin(), s.out_start.end() - 1);
-  for (const int f : faces) {
-    const Tri& t = patch.triangles[f];
-    for (int k = 0; k < 3; ++k) s.out_to[s.fill[t[k]]++] = t[(k + 1) % 3];
-  }
-  auto has_edge = [&](int a, int b) {
-    for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i)
-      if (s.out_to[i] == b) return true;
-    return false;
-  };
+  index_directed_edges(nv, patch.triangles, faces, s);
   for (int a = 0; a < nv; ++a) {
     bool on_boundary = false;
     for (int i = s.out_start[a]; i < s.out_start[a + 1]; ++i) {
       const int b = s.out_to[i];
-      if (has_edge(b, a)) {
+      if (has_directed_edge(s, b, a)) {
         if (id[a] >= 0 && id[b] >= 0) return false;  // a chord
         continue;
       }
