@@ -492,12 +492,12 @@ public:
   int fallback_pass(int shrink_rounds) {
     std::vector<int> gone;
     for (const auto& [r, reason] : fallback_choice(records_)) {
-      std::string tried;
-      if (lift_[r] > 1.0) tried += fmt::format("its overhang was lifted {:.3g}x above reach_above, ", lift_[r]);
-      tried += height_[r] < 1.0 ? fmt::format("lowered to {:.3g} of its height", height_[r])
-                                : std::string("at full height");
-      take_back(r, fmt::format("still intersects {} after {} and {} smaller-footprint rounds", reason, tried,
-                               shrink_rounds));
+      std::string tried = height_[r] < 1.0 ? fmt::format(" lowered to {:.3g} of its height", height_[r])
+                                           : std::string(" at full height");
+      if (lift_[r] > 1.0) tried += fmt::format(" after its overhang was lifted {:.3g}x above reach_above", lift_[r]);
+      if (shrink_rounds > 0)
+        tried += fmt::format(" {} {} smaller-footprint rounds", lift_[r] > 1.0 ? "and" : "after", shrink_rounds);
+      take_back(r, "still intersects " + reason + tried);
       gone.push_back(r);
     }
     update(std::vector<char>(n_, 0), gone);

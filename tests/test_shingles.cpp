@@ -452,6 +452,16 @@ TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanNoLift) {
   }
   EXPECT_EQ(by_cause, lifted.run.report["scales"]["bare"]["bare"].integer());
   EXPECT_GT(lifted_overhang, 0);
+  // Each reason says what was tried: no imbricate scale was lowered, and no
+  // smaller footprint was tried (resolve.shrink_rounds = 0).
+  int lifted_reasons = 0;
+  for (const auto& failure : lifted.run.report["scales"]["failures"].array()) {
+    const std::string reason = failure["reason"].string();
+    EXPECT_NE(reason.find(" at full height"), std::string::npos) << reason;
+    EXPECT_EQ(reason.find("smaller-footprint"), std::string::npos) << reason;
+    lifted_reasons += reason.find("after its overhang was lifted") != std::string::npos;
+  }
+  EXPECT_GE(lifted_reasons, lifted_overhang);
   EXPECT_EQ(lowered.run.report["intersections"]["lift_rounds"].array().size(), 0u);
   EXPECT_EQ(lowered.run.report["intersections"]["lifted"].integer(), 0);
   EXPECT_EQ(lowered.validation.self_intersections, 0);
