@@ -771,6 +771,13 @@ bool pair_certainly_embedded(const Outline& a, const Outline& b, Scratch& s) {
 
 //! Small point sets are compared pairwise below this size (CGAL's cutoff).
 constexpr std::ptrdiff_t kCutoff = 64;
+//! Up to this many pairs of faces, count_pairs compares every box of one
+//! side with every box of the other (CGAL's all-pairs scan) instead of
+//! sorting both for the segment tree: a shingle's sheets (a few hundred
+//! faces each) and a raised part against a neighbour's faces near it are
+//! this small, and the scan took 15 % off the first detection's broad and
+//! narrow phases on the shingle fish.
+constexpr std::size_t kAllFacePairsUpTo = std::size_t{1} << 16;
 
 //! The common part of two overlapping boxes.
 CGAL::Bbox_3 common_box(const CGAL::Bbox_3& a, const CGAL::Bbox_3& b) {
@@ -873,12 +880,15 @@ std::int64_t count_pairs(std::vector<Face>& a, std::vector<Face>& b, Scratch& sc
     face_boxes(b, scratch.other_boxes, scratch.other_ptr);
   }
   std::int64_t found = 0;
-  CGAL::box_intersection_d(
-      scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(), scratch.other_ptr.end(),
-      [&](const Box* x, const Box* y) {
-        if (tested_intersect(a[x->info()], b[y->info()], tests)) ++found;
-      },
-      kCutoff);
+  const auto test = [&](const Box* x, const Box* y) {
+    if (tested_intersect(a[x->info()], b[y->info()], tests)) ++found;
+  };
+  if (a.size() * b.size() <= kAllFacePairsUpTo)
+    CGAL::box_intersection_all_pairs_d(scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(),
+                                       scratch.other_ptr.end(), test);
+  else
+    CGAL::box_intersection_d(scratch.own_ptr.begin(), scratch.own_ptr.end(), scratch.other_ptr.begin(),
+                             scratch.other_ptr.end(), test, kCutoff);
   return found;
 }
 
