@@ -284,11 +284,12 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
               << half << "]^2, skirt min angle " << skirt_angle << ", raised min angle " << raised_angle
               << ", height " << zmax << "\n";
 
-    // A graded skirt: fine next to the raised part (edges at most 0.15 + 0.8 d
-    // at distance d from it, see grading_distance; d is measured here up to
-    // one fine edge, 0.15, as the generator sizes the skirt by a first,
-    // unit-square pass's raised part), several times coarser at the rim of
-    // the footprint.
+    // A graded skirt: fine next to the raised part (edges at most h + 0.8 d
+    // at distance d from it, see grading_distance, h = 0.15, or 0.3 under
+    // an overhanging proxy's hidden skin; d is measured here up to one fine
+    // edge, as the generator sizes the skirt by a first, unit-square pass's
+    // raised part), several times coarser at the rim of the footprint.
+    const double fine = std::isfinite(proxy.reach_above) ? 0.3 : 0.15;
     const auto distance_of = grading_distance(proxy, raised);
     double outer_sum = 0, near_sum = 0;
     int outer = 0, near = 0;
@@ -298,7 +299,7 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
       const double longest = std::max({(p[1] - p[0]).norm(), (p[2] - p[1]).norm(), (p[0] - p[2]).norm()});
       const Vec3d m = (p[0] + p[1] + p[2]) / 3.0;
       const double d = distance_of(Vec2d(m[0], m[1]));
-      EXPECT_LE(longest, 0.15 + 0.8 * (d + 0.15) + 1e-9) << "skirt face " << f.idx() << " at distance " << d;
+      EXPECT_LE(longest, fine + 0.8 * (d + fine) + 1e-9) << "skirt face " << f.idx() << " at distance " << d;
       if (d < 0.1) near_sum += longest, ++near;
       bool on_rim = false;
       for (auto v : mesh.fv_range(f)) on_rim = on_rim || mesh.is_boundary(v);
@@ -306,7 +307,8 @@ TEST(Proxies, EveryBuiltinIsAUsableProxy) {
     }
     ASSERT_GT(near, 0);
     ASSERT_GT(outer, 0);
-    EXPECT_GT(outer_sum / outer, 3.0 * near_sum / near);
+    // (the hidden skin starts twice as coarse, up to the same bound at the rim)
+    EXPECT_GT(outer_sum / outer, (std::isfinite(proxy.reach_above) ? 2.5 : 3.0) * near_sum / near);
 
     // UVs: planar, the footprint onto [0, 1]^2, one per corner.
     ASSERT_TRUE(proxy.has_uv);

@@ -56,6 +56,11 @@ constexpr double kTwoPi = 2.0 * M_PI;
 constexpr double kSkirtEdge = 0.15;     // next to the raised part (about 1/8 of a plate's width)
 constexpr double kSkirtGrowth = 0.8;    // per unit of distance; below 1 keeps the grading smooth
 constexpr double kSkirtEdgeMax = 1.0;   // far out, where only the tips of elongated regions reach
+// An overhanging proxy's skin lies under its own overhang or its covering
+// neighbour's: it only carries the deformation (a smooth shell). Twice the
+// bound takes 9 % of the shingle fish's faces off; its smallest angle goes
+// from 1.88 to 1.49 degrees, its 1st percentile from 12.8 to 12.6.
+constexpr double kHiddenSkirtEdge = 2 * kSkirtEdge;
 constexpr double kRaisedEdge = 0.09;    // loft edge target on the raised parts
 constexpr double kMinEdge = 0.02;       // finest loft edge, near apexes
 constexpr int kMinRing = 8;             // loft rings keep this many vertices until kMinEdge
@@ -228,6 +233,9 @@ struct SkirtLayout {
   //! and the raised hull's boundary (where the cut runs), is hidden and only
   //! carries the deformation: it coarsens away from both.
   std::vector<Vec2d> base_hull;
+  //! The bound next to the raised part: kSkirtEdge, or kHiddenSkirtEdge for
+  //! an overhanging proxy.
+  double near_edge = kSkirtEdge;
 
   //! xy distance from p to the boundary of the convex polygon `hull`, and
   //! whether p is inside it.
@@ -258,7 +266,7 @@ struct SkirtLayout {
   }
   //! The skirt's edge bound at p: fine by the raised part, coarser outward.
   double edge_bound(const Vec2d& p) const {
-    return std::min(kSkirtEdgeMax, kSkirtEdge + kSkirtGrowth * distance(p));
+    return std::min(kSkirtEdgeMax, near_edge + kSkirtGrowth * distance(p));
   }
 };
 
@@ -687,6 +695,7 @@ SkirtLayout footprint_for(const Proxy& proxy) {
   };
   layout.raised_hull = hull_of(kept);
   layout.base_hull = hull_of(base);
+  if (overhangs) layout.near_edge = kHiddenSkirtEdge;
   return layout;
 }
 
