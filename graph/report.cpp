@@ -205,6 +205,7 @@ Json config_json(const Config& c) {
                          .set("max_rounds", c.resolve.max_rounds)
                          .set("height_factor", c.resolve.height_factor)
                          .set("max_lift", c.resolve.max_lift)
+                         .set("lift_factor", c.resolve.lift_factor)
                          .set("shrink_rounds", c.resolve.shrink_rounds));
   const char* const self_intersections[] = {"neighbours", "full", "off"};
   out.set("validation", Json::object().set("self_intersections",

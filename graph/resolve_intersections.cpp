@@ -644,9 +644,9 @@ ResolveOutcome resolve_intersections(const RunState& state, MeshAssembler& assem
 
   if (spec.enabled) {
     // Overhangs first: a lift of the free rear, up to resolve.max_lift, in
-    // at most max_rounds rounds (a height_factor near 1 takes many steps).
+    // at most max_rounds rounds (a lift_factor near 1 takes many steps).
     for (int round = 1; round <= spec.max_rounds && spec.max_lift > 1.0 && !resolver.records().empty(); ++round) {
-      const LiftRound lifted = resolver.lift_round(round, 1.0 / spec.height_factor, spec.max_lift);
+      const LiftRound lifted = resolver.lift_round(round, spec.lift_factor, spec.max_lift);
       if (lifted.lifted == 0 && lifted.failed == 0) break;  // no lift grew (see lift_round)
       out.lift_rounds.push_back(lifted);
     }

@@ -116,7 +116,7 @@ struct ResolveOutcome {
 //!  0. imbricate scales first (a proxy with reach_above): of every pair of
 //!     two scales, the one that lies over the other is synthesised again
 //!     with its overhang lifted (DeformParams::overhang_lift, times
-//!     1 / resolve.height_factor a round, up to resolve.max_lift), until no
+//!     resolve.lift_factor a round, up to resolve.max_lift), until no
 //!     lift grows or after resolve.max_rounds rounds; a lift that makes the scale intersect itself is undone
 //!     and not tried again;
 //!  1. every scale in an intersecting pair that is not imbricate (an

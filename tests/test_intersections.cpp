@@ -48,15 +48,17 @@ TEST(IntersectionConfig, DefaultsAndValues) {
   EXPECT_EQ(d.resolve.max_rounds, 8);
   EXPECT_DOUBLE_EQ(d.resolve.height_factor, 0.75);
   EXPECT_DOUBLE_EQ(d.resolve.max_lift, 3.0);
+  EXPECT_DOUBLE_EQ(d.resolve.lift_factor, 1.75);
   EXPECT_EQ(d.validation.self_intersections, ValidationSpec::SelfIntersections::neighbours);
   const Config c = parse_config(kMinimal +
-                                    "resolve: {enabled: false, max_rounds: 3, height_factor: 0.5, max_lift: 1.5}\n"
+                                    "resolve: {enabled: false, max_rounds: 3, height_factor: 0.5, max_lift: 1.5, lift_factor: 1.2}\n"
                                     "validation: {self_intersections: full}\n",
                                 "/nonexistent-base");
   EXPECT_FALSE(c.resolve.enabled);
   EXPECT_EQ(c.resolve.max_rounds, 3);
   EXPECT_DOUBLE_EQ(c.resolve.height_factor, 0.5);
   EXPECT_DOUBLE_EQ(c.resolve.max_lift, 1.5);
+  EXPECT_DOUBLE_EQ(c.resolve.lift_factor, 1.2);
   EXPECT_EQ(c.validation.self_intersections, ValidationSpec::SelfIntersections::full);
   const Config off = parse_config(kMinimal, "/nonexistent-base", {"validation.self_intersections=off"});
   EXPECT_EQ(off.validation.self_intersections, ValidationSpec::SelfIntersections::off);
@@ -72,7 +74,9 @@ TEST(IntersectionConfig, ErrorsNameKeyLineAndColumn) {
   EXPECT_EQ(config_error(kMinimal + "validation: {self_intersections: ful}\n"),
             "t.yaml:4:34: validation.self_intersections: unknown mode 'ful' (did you mean 'full'?)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {rounds: 2}\n"),
-            "t.yaml:4:11: resolve.rounds: unknown key (valid: enabled, max_rounds, height_factor, max_lift, shrink_rounds)");
+            "t.yaml:4:11: resolve.rounds: unknown key (valid: enabled, max_rounds, height_factor, max_lift, lift_factor, shrink_rounds)");
+  EXPECT_EQ(config_error(kMinimal + "resolve: {lift_factor: 1}\n"),
+            "t.yaml:4:24: resolve.lift_factor: must be in (1, 8] (got 1)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {max_lift: 0.5}\n"),
             "t.yaml:4:21: resolve.max_lift: must be in [1, 8] (got 0.5)");
   EXPECT_EQ(config_error(kMinimal + "resolve: {max_lift: 9}\n"),

@@ -617,6 +617,7 @@ private:
       r.max_rounds = integer_in(*node, "resolve", "max_rounds", r.max_rounds);
       r.height_factor = number_in(*node, "resolve", "height_factor", r.height_factor);
       r.max_lift = number_in(*node, "resolve", "max_lift", r.max_lift);
+      r.lift_factor = number_in(*node, "resolve", "lift_factor", r.lift_factor);
       r.shrink_rounds = integer_in(*node, "resolve", "shrink_rounds", r.shrink_rounds);
     });
     if (const auto node = find(root, "validation")) attempt([&] {

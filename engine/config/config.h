@@ -168,9 +168,12 @@ struct ResolveSpec {
   int max_rounds = 8;          //!< lowering rounds; scales still intersecting then keep their surface patch
   double height_factor = 0.75; //!< a lowered scale's height is multiplied by this each round
   //! Largest factor on the height of an imbricate scale's overhang (what lies
-  //! above its proxy's reach_above), raised by 1 / height_factor a round
-  //! before any lowering; 1: no lifting.
+  //! above its proxy's reach_above), raised by lift_factor a round before
+  //! any lowering; 1: no lifting.
   double max_lift = 3.0;
+  //! The overhang lift's growth per round: 1.75 reaches max_lift = 3 in two
+  //! rounds (each round synthesises and detects every scale it lifts).
+  double lift_factor = 1.75;
   //! Rounds after the lowering that synthesise the scales still in a pair at
   //! full height with a footprint 0.75 times the last round's (0.75, 0.56,
   //! 0.42, 0.32 of the cell's fit), each kept where that clears it; 0: none.

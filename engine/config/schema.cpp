@@ -209,6 +209,8 @@ void add_stage_keys(std::vector<KeyInfo>& t) {
   t.push_back(ranged("resolve.max_lift", T::number,
                      "largest factor on the height of an imbricate scale's overhang, lifted before any lowering (1: none)",
                      "3", 1, false, 8, false));
+  t.push_back(ranged("resolve.lift_factor", T::number, "the overhang lift is multiplied by this each lifting round",
+                     "1.75", 1, true, 8, false));
   t.push_back(ranged("resolve.shrink_rounds", T::integer,
                      "rounds that retry the scales still in a pair at full height, each 0.75 times smaller (0: none)",
                      "4", 0, false, 8, false));
