@@ -359,7 +359,7 @@ TEST(ShingleRuns, OnAFlatPatchEachRearLiesOverItsNeighbourWithoutTouchingIt) {
   }
   // On a flat skin the plate stays within its cell; the shingles' rears lie
   // over their neighbours' fronts: most scales are partly covered (measured:
-  // shingle 6.0 % of the area and 66 % of the scales, keeled 8.4 % and 88 %;
+  // shingle 5.7 % of the area and 64 % of the scales, keeled 8.3 % and 88 %;
   // the area counts the undersides, which nothing covers).
   EXPECT_LT(coverage["plate"], 0.005);
   for (const std::string proxy : {"shingle", "keeled_shingle"}) {
@@ -399,7 +399,7 @@ const SnakeRun& shipped_snake() {
 TEST(ShingleRuns, TheSnakeIsImbricateClosedAndFreeOfIntersections) {
   // configs/snake.yaml at full size (598 regions, about 3 s): keeled
   // shingles along the bent cylinder, each rear over the next scale's front
-  // (measured: 28 % of the area, 98 % of the scales; none bare, 15 without
+  // (measured: 28 % of the area, 98 % of the scales; none bare, 14 without
   // the resolution's smaller scales, resolve.shrink_rounds).
   const SnakeRun& s = shipped_snake();
   const auto& report = s.run.report;
@@ -437,13 +437,13 @@ TEST(ShingleRuns, LiftingTheOverhangsLeavesFewerScalesBareThanNoLift) {
   // The same snake with resolve.max_lift = 1 (no lifting; imbricate scales
   // are not lowered either, see resolve_intersections), both without the
   // smaller scales that would clear what either leaves
-  // (resolve.shrink_rounds = 0): measured 23 bare against 15.
+  // (resolve.shrink_rounds = 0): measured 22 bare against 14.
   TempDir dir;
   const SnakeRun lifted = run_snake(dir, "lifted", {"resolve.shrink_rounds=0", "max_failed_fraction=1"});
   const SnakeRun lowered =
       run_snake(dir, "lowered", {"resolve.max_lift=1", "resolve.shrink_rounds=0", "max_failed_fraction=1"});
   // What the lift leaves bare, its causes say, the lifted overhang among
-  // them (measured 6 of 15; the other 9 intersect themselves).
+  // them (measured 7 of 14; the other 7 intersect themselves).
   int by_cause = 0, lifted_overhang = 0;
   for (const auto& cause : lifted.run.report["scales"]["bare"]["causes"].array()) {
     by_cause += cause["regions"].integer();
