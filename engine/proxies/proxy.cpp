@@ -233,9 +233,6 @@ struct SkirtLayout {
   //! and the raised hull's boundary (where the cut runs), is hidden and only
   //! carries the deformation: it coarsens away from both.
   std::vector<Vec2d> base_hull;
-  //! The bound next to the raised part: kSkirtEdge, or kHiddenSkirtEdge for
-  //! an overhanging proxy.
-  double near_edge = kSkirtEdge;
 
   //! xy distance from p to the boundary of the convex polygon `hull`, and
   //! whether p is inside it.
@@ -264,9 +261,11 @@ struct SkirtLayout {
     const double base = to_boundary(base_hull, p, in_base);
     return std::min(edge, in_base ? 0.0 : base);
   }
-  //! The skirt's edge bound at p: fine by the raised part, coarser outward.
+  //! The skirt's edge bound at p: fine by the raised part (kHiddenSkirtEdge
+  //! for an overhanging proxy, which alone has a base hull), coarser outward.
   double edge_bound(const Vec2d& p) const {
-    return std::min(kSkirtEdgeMax, near_edge + kSkirtGrowth * distance(p));
+    const double near = base_hull.size() < 3 ? kSkirtEdge : kHiddenSkirtEdge;
+    return std::min(kSkirtEdgeMax, near + kSkirtGrowth * distance(p));
   }
 };
 
@@ -695,7 +694,6 @@ SkirtLayout footprint_for(const Proxy& proxy) {
   };
   layout.raised_hull = hull_of(kept);
   layout.base_hull = hull_of(base);
-  if (overhangs) layout.near_edge = kHiddenSkirtEdge;
   return layout;
 }
 
