@@ -374,6 +374,12 @@ bool loops_certainly_simple(const std::vector<Vec3d>& p, const Vec3d& d, Embeddi
   return true;
 }
 
+//! Whether triangle t of the patch lies on the skin (every corner at height
+//! 0): the skin sheet of scale_sheets. \pre the patch has heights.
+inline bool on_skin(const ScalePatch& patch, const Tri& t) {
+  return patch.height[t[0]] == 0 && patch.height[t[1]] == 0 && patch.height[t[2]] == 0;
+}
+
 //! The sheets of a scale that is not embedded as a whole: its faces on the
 //! skin (every corner at height 0: the skirt and the stitch's ring), and its
 //! raised faces by their orientation along the scale's area-weighted normal
@@ -389,7 +395,7 @@ Vec3d scale_sheets(const ScalePatch& patch, EmbeddingScratch& s) {
   s.sheet.resize(patch.triangles.size());
   for (std::size_t f = 0; f < patch.triangles.size(); ++f) {
     const Tri& t = patch.triangles[f];
-    if (heights && patch.height[t[0]] == 0 && patch.height[t[1]] == 0 && patch.height[t[2]] == 0) {
+    if (heights && on_skin(patch, t)) {
       s.sheet[f] = 0;
     } else {
       s.sheet[f] = oriented_along(p[t[0]], p[t[1]], p[t[2]], normal) > 0 ? 1 : 2;
@@ -547,12 +553,6 @@ struct Outline {
 //! The margin below a right angle that the cones leave (radians): far above
 //! the rounding of the angles, so every face is certainly positive along d.
 constexpr double kConeMargin = 1e-6;
-
-//! Whether triangle t of the patch lies on the skin (every corner at height
-//! 0): the skin sheet of scale_sheets.
-inline bool on_skin(const ScalePatch& patch, const Tri& t) {
-  return patch.height[t[0]] == 0 && patch.height[t[1]] == 0 && patch.height[t[2]] == 0;
-}
 
 //! The boundary of a scale certified whole (each directed edge once): its
 //! directed edges between welded vertices without their reverse, which are
